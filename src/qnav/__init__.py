@@ -1,0 +1,31 @@
+"""qnav: mobile-robot path planning that learns.
+
+Q-learning over a 28-value local state under a supplied control policy (SCP), a small network
+for the states the table never saw, and A* as the yardstick. See the README for the tour.
+"""
+
+from __future__ import annotations
+
+from qnav.errors import (
+    ArgumentError,
+    InvalidPose,
+    MapFormatError,
+    ModelFileError,
+    QnavError,
+    ScenarioError,
+)
+from qnav.world import Grid, load_map
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ArgumentError",
+    "Grid",
+    "InvalidPose",
+    "MapFormatError",
+    "ModelFileError",
+    "QnavError",
+    "ScenarioError",
+    "__version__",
+    "load_map",
+]

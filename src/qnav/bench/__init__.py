@@ -1,0 +1,1 @@
+"""Benchmarks, printed as ratios against peers measured in the same run (``qnav bench ...``)."""

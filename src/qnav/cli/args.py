@@ -1,0 +1,126 @@
+"""Argument types and shared options of the ``qnav`` commands."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from qnav.errors import ArgumentError
+from qnav.world.grid import Cell, Grid
+from qnav.world.load import load_map
+
+
+def parse_cell(text: str, option: str) -> Cell:
+    """``"X,Y"`` (integers, column then row) as a cell."""
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return (int(parts[0]), int(parts[1]))
+    except ValueError:
+        raise ArgumentError(
+            f"{option}: {text!r} is not X,Y with two integers (column,row)"
+        ) from None
+
+
+def parse_point(text: str, option: str) -> tuple[float, float]:
+    """``"X,Y"`` in metres as a point."""
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        point = (float(parts[0]), float(parts[1]))
+    except ValueError:
+        raise ArgumentError(f"{option}: {text!r} is not X,Y with two numbers (metres)") from None
+    if not all(math.isfinite(v) for v in point):
+        raise ArgumentError(f"{option}: {text!r} is not a finite point")
+    return point
+
+
+def add_map_options(parser: argparse.ArgumentParser, required: bool = True) -> None:
+    """``--map`` and the loader options."""
+    parser.add_argument(
+        "--map",
+        required=required,
+        metavar="MAP",
+        help="map file (.map, .yaml, .txt, image) or builtin:NAME (see 'qnav maps')",
+    )
+    group = parser.add_argument_group("map loading")
+    group.add_argument(
+        "--swamp",
+        choices=("free", "blocked"),
+        default="free",
+        help="MovingAI 'S' (swamp) cells (default: free)",
+    )
+    group.add_argument(
+        "--water",
+        choices=("free", "blocked"),
+        default="blocked",
+        help="MovingAI 'W' (water) cells (default: blocked)",
+    )
+    group.add_argument(
+        "--unknown-free",
+        action="store_true",
+        help="ROS maps: treat unknown cells as free (default: blocked)",
+    )
+    group.add_argument(
+        "--threshold",
+        type=float,
+        default=0.5,
+        help="images: grey level in (0,1] at or above which a pixel is free",
+    )
+    group.add_argument("--negate", action="store_true", help="images: dark pixels are free")
+
+
+def load_map_arg(args: argparse.Namespace, spec: str | None = None) -> Grid:
+    """Load the map named by ``--map`` (or ``spec``) with the loader options in ``args``."""
+    if not 0.0 < args.threshold <= 1.0:
+        raise ArgumentError(f"--threshold: {args.threshold} must be in (0, 1]")
+    return load_map(
+        spec or args.map,
+        swamp_free=args.swamp == "free",
+        water_free=args.water == "free",
+        unknown_free=args.unknown_free,
+        threshold=args.threshold,
+        negate=args.negate,
+    )
+
+
+def add_endpoint_options(parser: argparse.ArgumentParser, required: bool) -> None:
+    """``--start``, ``--goal`` and ``--world``."""
+    parser.add_argument("--start", required=required, metavar="X,Y", help="start cell (column,row)")
+    parser.add_argument("--goal", required=required, metavar="X,Y", help="goal cell (column,row)")
+    parser.add_argument(
+        "--world",
+        action="store_true",
+        help="ROS maps: --start/--goal are metres in the map frame, not cells",
+    )
+
+
+def endpoints(args: argparse.Namespace, grid: Grid) -> tuple[Cell | None, Cell | None]:
+    """The start and goal cells from ``args`` (metres converted when ``--world``), each checked
+    to be a free cell of ``grid``; the map's own start/goal where an option is absent."""
+    out: list[Cell | None] = []
+    for option, value, fallback in (
+        ("--start", args.start, grid.start),
+        ("--goal", args.goal, grid.goal),
+    ):
+        if value is None:
+            out.append(fallback)
+            continue
+        if args.world:
+            if grid.resolution is None:
+                raise ArgumentError(f"--world: the map {grid.name} has no metric frame; give cells")
+            cell = grid.world_to_cell(parse_point(value, option))
+        else:
+            cell = parse_cell(value, option)
+        out.append(grid.require_free(cell, option))
+    return out[0], out[1]
+
+
+def check_force(path: str | None, force: bool, option: str) -> None:
+    """Refuse early, before any work, to overwrite an existing output file without ``--force``."""
+    import os
+
+    if path and os.path.exists(path) and not force:
+        raise ArgumentError(f"{option}: {path} exists; pass --force to overwrite it")

@@ -1,0 +1,91 @@
+"""``qnav scen``: check a planner against every optimal length of a MovingAI ``.scen`` file."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from qnav.cli.args import add_map_options, load_map_arg
+from qnav.errors import ArgumentError, ScenarioError
+from qnav.evaluate.scenarios import run_scenarios
+from qnav.world.builtin import BUILTINS, PREFIX, builtin_entry, builtin_scen_path
+from qnav.world.movingai import check_scen_fits, read_scen
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("scen", help="run a .scen file and compare lengths with its optima")
+    p.add_argument(
+        "scen",
+        metavar="FILE.scen",
+        help="scenario file, or builtin:NAME for a built-in map's own scenarios",
+    )
+    add_map_options(p, required=False)
+    p.add_argument("--planner", choices=("astar", "dijkstra"), default="astar")
+    p.add_argument("--limit", type=int, metavar="N", help="run only the first N lines")
+    p.add_argument("--last", action="store_true", help="with --limit: the last N lines instead")
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        help="allowed length error (default: half the last printed decimal + 1e-8 relative)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+
+
+def _find_map(scen: Path, map_name: str) -> str:
+    """The map a .scen names: beside the file, else a built-in of that name."""
+    base = Path(map_name.replace("\\", "/")).name
+    beside = scen.parent / base
+    if beside.exists():
+        return str(beside)
+    stem = base[: -len(".map")] if base.endswith(".map") else base
+    if stem in BUILTINS:
+        return PREFIX + stem
+    raise ScenarioError(f"{scen}: its map {base} is not beside it nor built in; pass --map")
+
+
+def run(args: argparse.Namespace) -> int:
+    from qnav.cli.plan import make_planner
+
+    if args.scen.startswith(PREFIX):
+        path = builtin_scen_path(args.scen)
+        if path is None:
+            raise ArgumentError(f"{args.scen}: this built-in map has no .scen file")
+        map_spec = args.map or PREFIX + builtin_entry(args.scen).name
+    else:
+        path = Path(args.scen)
+        map_spec = args.map
+    lines = read_scen(path)
+    if not lines:
+        raise ScenarioError(f"{path}: no scenario lines after the version line")
+    if args.limit is not None:
+        if args.limit < 1:
+            raise ArgumentError(f"--limit: {args.limit} must be at least 1")
+        lines = lines[-args.limit :] if args.last else lines[: args.limit]
+    grid = load_map_arg(args, map_spec or _find_map(path, lines[0].map_name))
+    check_scen_fits(lines, grid, str(path))
+    planner = make_planner(args.planner, grid, 8, False)
+    report = run_scenarios(planner.plan, lines, args.tolerance)
+    if args.json:
+        print(
+            json.dumps(
+                {"scen": str(path), "map": grid.name, "planner": args.planner, **report.to_dict()}
+            )
+        )
+        return 0 if report.ok else 1
+    print(f"{path.name} on {grid.name} ({grid.width}x{grid.height}), planner {args.planner}")
+    print(f"{'bucket':>6} {'lines':>6} {'mismatch':>8} {'max |error|':>12}")
+    for b in sorted(report.buckets.values(), key=lambda b: b.bucket):
+        print(f"{b.bucket:>6} {b.lines:>6} {b.mismatches:>8} {b.max_abs_error:>12.3g}")
+    per = report.seconds / max(report.lines, 1) * 1000
+    print(
+        f"{report.lines} lines, {len(report.mismatches)} mismatches, worst |error| "
+        f"{report.max_abs_error:.3g}, {report.seconds:.3f} s ({per:.3f} ms per query)"
+    )
+    for m in report.mismatches[:20]:
+        print(
+            f"  line {m['line']}: {m['start']} -> {m['goal']}: expected {m['expected']}, "
+            f"got {m['got']} {m['reason']}"
+        )
+    return 0 if report.ok else 1

@@ -1,0 +1,35 @@
+"""``qnav show``: a picture of a map."""
+
+from __future__ import annotations
+
+import argparse
+
+from qnav.cli.args import (
+    add_endpoint_options,
+    add_map_options,
+    check_force,
+    endpoints,
+    load_map_arg,
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("show", help="draw a map (with an optional start and goal) to a PNG")
+    p.add_argument("map", metavar="MAP", help="map file or builtin:NAME")
+    add_map_options(p, required=False)
+    add_endpoint_options(p, required=False)
+    p.add_argument("--out", metavar="PNG", help="output picture (default: NAME.png)")
+    p.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from qnav.plot.maps import plot_map, save_figure
+
+    grid = load_map_arg(args, args.map)
+    out = args.out or f"{grid.name}.png"
+    check_force(out, args.force, "--out")
+    start, goal = endpoints(args, grid)
+    path = save_figure(plot_map(grid, start=start, goal=goal), out, force=args.force)
+    print(f"{grid.name}: {grid.width}x{grid.height}, {grid.free_count} free cells -> {path}")
+    return 0

@@ -1,0 +1,39 @@
+"""What every planner returns: a :class:`PlanResult` value."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from qnav.world.grid import Cell
+
+
+@dataclass
+class PlanResult:
+    """The outcome of one planning query.
+
+    Attributes:
+        planner: the planner's name (``"astar"``, ...).
+        success: True only if the path reaches the goal.
+        cells: the path as ``(x, y)`` cells from start to goal inclusive (empty on failure).
+        length: path length in cells (1 per orthogonal step, sqrt(2) per diagonal); ``inf`` on failure.
+        expansions: nodes taken off the open list (search planners), else 0.
+        seconds: wall time of the query.
+        reason: why it failed (``""`` on success).
+    """
+
+    planner: str
+    success: bool
+    cells: list[Cell] = field(default_factory=list)
+    length: float = float("inf")
+    expansions: int = 0
+    seconds: float = 0.0
+    reason: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dictionary (cells as ``[x, y]`` lists; ``inf`` length as ``None``)."""
+        d = asdict(self)
+        d["path"] = [list(c) for c in d.pop("cells")]
+        if d["length"] == float("inf"):
+            d["length"] = None
+        return d

@@ -1,0 +1,35 @@
+"""The robot: a pose (cell + heading), the seven actions and the move rule (SPEC section 1)."""
+
+from __future__ import annotations
+
+from qnav.robot.actions import ACTION_ROTATION, N_ACTIONS, Action
+from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS, Heading, heading_towards
+from qnav.robot.motion import (
+    DIAGONAL_COST,
+    Motion,
+    Pose,
+    StepOutcome,
+    can_advance,
+    path_length,
+    step,
+    validate_path,
+)
+
+__all__ = [
+    "ACTION_ROTATION",
+    "DIAGONAL_COST",
+    "HEADING_DX",
+    "HEADING_DY",
+    "N_ACTIONS",
+    "N_HEADINGS",
+    "Action",
+    "Heading",
+    "Motion",
+    "Pose",
+    "StepOutcome",
+    "can_advance",
+    "heading_towards",
+    "path_length",
+    "step",
+    "validate_path",
+]

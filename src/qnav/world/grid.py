@@ -1,0 +1,195 @@
+"""The occupancy grid every planner and learner works on.
+
+Coordinates follow the MovingAI benchmark: a cell is ``(x, y) = (column, row)`` with ``(0, 0)``
+at the top-left and ``y`` growing downward. Maps that come from ROS also carry a metric frame
+(``resolution`` in metres per cell and the ``origin`` pose of the *lower-left* cell), and
+:meth:`Grid.cell_to_world` / :meth:`Grid.world_to_cell` convert between the two.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qnav.errors import InvalidPose, MapFormatError
+
+Cell = tuple[int, int]
+"""A grid cell as ``(x, y)`` = (column, row), ``(0, 0)`` top-left."""
+
+#: Refuse maps with more cells than this before allocating anything (about 268 M cells).
+MAX_CELLS = 1 << 28
+
+
+def check_size(height: int, width: int, where: str) -> None:
+    """Raise :class:`MapFormatError` unless ``height`` x ``width`` is a sane map size."""
+    if height <= 0 or width <= 0:
+        raise MapFormatError(f"{where}: map size {width}x{height} must be positive")
+    if height * width > MAX_CELLS:
+        raise MapFormatError(
+            f"{where}: map size {width}x{height} exceeds the limit of {MAX_CELLS} cells"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    """An occupancy grid: which cells a robot may stand on.
+
+    Attributes:
+        free: ``bool`` array of shape ``(height, width)``; ``free[y, x]`` is True for a free cell.
+            Read-only. Everything outside the array counts as blocked.
+        name: short name, e.g. the file's stem or ``"arena"``.
+        source: where the map came from (a path, ``builtin:NAME`` or a generator description).
+        resolution: metres per cell, when the format has it (ROS maps), else ``None``.
+        origin: ``(x, y, yaw)`` in metres and radians of the lower-left cell's outer corner in the
+            map frame (the ROS convention), else ``None``.
+        unknown: optional ``bool`` array like ``free`` marking cells whose occupancy is unknown
+            (ROS trinary maps). Unknown cells are blocked in ``free`` unless the loader was told
+            otherwise; the mask is kept so writers can round-trip it.
+        start, goal: an optional start and goal cell stored in the map file (ASCII maps).
+    """
+
+    free: np.ndarray
+    name: str = "grid"
+    source: str = ""
+    resolution: float | None = None
+    origin: tuple[float, float, float] | None = None
+    unknown: np.ndarray | None = None
+    start: Cell | None = None
+    goal: Cell | None = None
+    _digest: list[str] = field(default_factory=list, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        free = np.ascontiguousarray(self.free, dtype=bool)
+        if free.ndim != 2:
+            raise MapFormatError(f"{self.name}: occupancy array must be 2-D, got {free.ndim}-D")
+        check_size(free.shape[0], free.shape[1], self.name)
+        free.setflags(write=False)
+        object.__setattr__(self, "free", free)
+        if self.unknown is not None:
+            unknown = np.ascontiguousarray(self.unknown, dtype=bool)
+            if unknown.shape != free.shape:
+                raise MapFormatError(f"{self.name}: unknown mask shape differs from the map")
+            unknown.setflags(write=False)
+            object.__setattr__(self, "unknown", unknown)
+        if self.resolution is not None and not (
+            self.resolution > 0 and math.isfinite(self.resolution)
+        ):
+            raise MapFormatError(f"{self.name}: resolution must be a positive number")
+        for label in ("start", "goal"):
+            cell = getattr(self, label)
+            if cell is not None:
+                self.require_free(cell, label)
+
+    # -- shape ------------------------------------------------------------------------------
+    @property
+    def height(self) -> int:
+        """Number of rows."""
+        return int(self.free.shape[0])
+
+    @property
+    def width(self) -> int:
+        """Number of columns."""
+        return int(self.free.shape[1])
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(height, width)``, as numpy orders it."""
+        return (self.height, self.width)
+
+    @property
+    def free_count(self) -> int:
+        """Number of free cells."""
+        return int(np.count_nonzero(self.free))
+
+    # -- queries ----------------------------------------------------------------------------
+    def in_bounds(self, cell: Cell) -> bool:
+        """True if ``cell`` lies inside the grid."""
+        x, y = cell
+        return 0 <= x < self.width and 0 <= y < self.height
+
+    def is_free(self, cell: Cell) -> bool:
+        """True if ``cell`` is inside the grid and free (outside counts as blocked)."""
+        x, y = cell
+        return 0 <= x < self.width and 0 <= y < self.height and bool(self.free[y, x])
+
+    def require_free(self, cell: Cell, label: str = "cell") -> Cell:
+        """Return ``cell`` as ints, or raise :class:`InvalidPose` naming ``label`` and the fault."""
+        x, y = int(cell[0]), int(cell[1])
+        if not self.in_bounds((x, y)):
+            raise InvalidPose(
+                f"{label} ({x},{y}) is outside the map {self.name} "
+                f"({self.width}x{self.height}; x in 0..{self.width - 1}, y in 0..{self.height - 1})"
+            )
+        if not self.free[y, x]:
+            raise InvalidPose(f"{label} ({x},{y}) is on a blocked cell of the map {self.name}")
+        return (x, y)
+
+    def free_cells(self) -> np.ndarray:
+        """All free cells as an ``int`` array of shape ``(n, 2)`` holding ``(x, y)`` rows."""
+        ys, xs = np.nonzero(self.free)
+        return np.stack([xs, ys], axis=1)
+
+    def digest(self) -> str:
+        """SHA-256 of the occupancy (shape and cells), to name a map in model files and results."""
+        if not self._digest:
+            h = hashlib.sha256(f"{self.height}x{self.width}:".encode())
+            h.update(np.packbits(self.free).tobytes())
+            self._digest.append(h.hexdigest())
+        return self._digest[0]
+
+    def with_free(self, free: np.ndarray, **changes: object) -> Grid:
+        """A copy with another occupancy array (same metadata unless ``changes`` say otherwise)."""
+        fields = {
+            "name": self.name,
+            "source": self.source,
+            "resolution": self.resolution,
+            "origin": self.origin,
+            "unknown": None,
+            "start": None,
+            "goal": None,
+        }
+        fields.update(changes)
+        return Grid(free, **fields)  # type: ignore[arg-type]
+
+    # -- metric frame -----------------------------------------------------------------------
+    def _frame(self) -> tuple[float, float, float, float]:
+        if self.resolution is None:
+            raise MapFormatError(
+                f"{self.name}: the map has no metric frame (resolution and origin); use cells"
+            )
+        ox, oy, yaw = self.origin if self.origin is not None else (0.0, 0.0, 0.0)
+        return self.resolution, ox, oy, yaw
+
+    def cell_to_world(self, cell: Cell) -> tuple[float, float]:
+        """The centre of ``cell`` in metres in the map frame.
+
+        Row 0 is the top of the image, so the lower-left cell is ``(0, height - 1)`` and sits at
+        ``origin``; world ``y`` grows upward. A non-zero origin yaw rotates the grid about the origin.
+        """
+        res, ox, oy, yaw = self._frame()
+        x, y = cell
+        u = (x + 0.5) * res
+        v = (self.height - 1 - y + 0.5) * res
+        c, s = math.cos(yaw), math.sin(yaw)
+        return (ox + c * u - s * v, oy + s * u + c * v)
+
+    def world_to_cell(self, point: tuple[float, float]) -> Cell:
+        """The cell containing the point ``(x, y)`` in metres (it may lie outside the grid)."""
+        res, ox, oy, yaw = self._frame()
+        dx, dy = point[0] - ox, point[1] - oy
+        c, s = math.cos(yaw), math.sin(yaw)
+        u = c * dx + s * dy
+        v = -s * dx + c * dy
+        col = math.floor(u / res)
+        row_from_bottom = math.floor(v / res)
+        return (int(col), int(self.height - 1 - row_from_bottom))
+
+    def __repr__(self) -> str:
+        frame = f", resolution={self.resolution}, origin={self.origin}" if self.resolution else ""
+        return (
+            f"Grid(name={self.name!r}, {self.width}x{self.height}, free={self.free_count}"
+            f"{frame}, source={self.source!r})"
+        )
