@@ -6,6 +6,8 @@ for the states the table never saw, and A* as the yardstick. See the README for 
 
 from __future__ import annotations
 
+__version__ = "0.1.0"
+
 from qnav.errors import (
     ArgumentError,
     InvalidPose,
@@ -15,8 +17,6 @@ from qnav.errors import (
     ScenarioError,
 )
 from qnav.world import Grid, load_map
-
-__version__ = "0.1.0"
 
 __all__ = [
     "ArgumentError",
@@ -29,3 +29,5 @@ __all__ = [
     "__version__",
     "load_map",
 ]
+
+import qnav.env  # noqa: F401  (registers the Gymnasium environment qnav/GridNav-v0)

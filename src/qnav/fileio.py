@@ -69,6 +69,9 @@ def atomic_write_bytes(
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
+    except (FileExistsError, NotADirectoryError):
+        # mkdir's own "File exists" would not say which part of the path is in the way.
+        raise error(f"{p}: cannot write: part of {folder} is a file, not a folder") from None
     except OSError as exc:
         raise error(f"{p}: cannot write: {exc.strerror or exc}") from None
     try:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from qnav.errors import ArgumentError
+from qnav.errors import ArgumentError, InvalidPose
 from qnav.world.grid import Cell, Grid
 from qnav.world.load import load_map
 
@@ -18,9 +18,7 @@ def parse_cell(text: str, option: str) -> Cell:
             raise ValueError
         return (int(parts[0]), int(parts[1]))
     except ValueError:
-        raise ArgumentError(
-            f"{option}: {text!r} is not X,Y with two integers (column,row)"
-        ) from None
+        raise ArgumentError(f"{option}: {text!r} is not X,Y with two integers (column,row)") from None
 
 
 def parse_point(text: str, option: str) -> tuple[float, float]:
@@ -111,16 +109,41 @@ def endpoints(args: argparse.Namespace, grid: Grid) -> tuple[Cell | None, Cell |
         if args.world:
             if grid.resolution is None:
                 raise ArgumentError(f"--world: the map {grid.name} has no metric frame; give cells")
-            cell = grid.world_to_cell(parse_point(value, option))
+            out.append(world_cell(grid, parse_point(value, option), option))
         else:
-            cell = parse_cell(value, option)
-        out.append(grid.require_free(cell, option))
+            out.append(grid.require_free(parse_cell(value, option), option))
     return out[0], out[1]
 
 
-def check_force(path: str | None, force: bool, option: str) -> None:
-    """Refuse early, before any work, to overwrite an existing output file without ``--force``."""
+def world_cell(grid: Grid, point: tuple[float, float], option: str) -> Cell:
+    """The free cell of ``grid`` holding ``point`` (metres); errors speak of metres and cells."""
+    where = f"{option} ({point[0]:g},{point[1]:g}) m"
+    try:
+        cell = grid.world_to_cell(point)
+    except OverflowError:  # so far out that the cell index is infinite
+        cell = None
+    if cell is None or not grid.in_bounds(cell):
+        ox, oy, yaw = grid.origin or (0.0, 0.0, 0.0)
+        turned = f", turned {yaw:g} rad" if yaw else ""
+        raise InvalidPose(
+            f"{where} is outside the map {grid.name}: {grid.width}x{grid.height} cells of "
+            f"{grid.resolution:g} m from its lower-left corner at ({ox:g},{oy:g}) m{turned}"
+        )
+    return grid.require_free(cell, f"{where} -> cell")
+
+
+def check_force(path: str | None, force: bool, option: str, suffix: str = ".png") -> None:
+    """Refuse early, before any work, to write anywhere but a file name ending in ``suffix``
+    (pictures are always PNG), or over an existing file without ``--force``."""
     import os
 
-    if path and os.path.exists(path) and not force:
+    if not path:
+        return
+    # The pictures are always PNG; a .jpg or .pdf name would get PNG bytes under a false name.
+    kind = "PNG pictures" if suffix == ".png" else f"{suffix} files"
+    if not path.lower().endswith(suffix):
+        raise ArgumentError(f"{option}: {path}: qnav writes {kind}; give a name ending in {suffix}")
+    if os.path.isdir(path):
+        raise ArgumentError(f"{option}: {path} is a folder; give a file name ending in {suffix}")
+    if os.path.exists(path) and not force:
         raise ArgumentError(f"{option}: {path} exists; pass --force to overwrite it")

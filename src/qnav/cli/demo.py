@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from qnav.errors import ArgumentError
+from qnav.fileio import atomic_write_bytes
 
 MARKER = ".qnav-demo"
 
@@ -30,8 +31,12 @@ def prepare_out_dir(out: Path, force: bool) -> None:
         raise ArgumentError(
             f"--out: {out} holds files qnav did not write; pass --force or pick another folder"
         )
-    out.mkdir(parents=True, exist_ok=True)
-    (out / MARKER).write_text("written by qnav demo; files here are replaced on the next run\n")
+    atomic_write_bytes(
+        out / MARKER,
+        b"written by qnav demo; files here are replaced on the next run\n",
+        force=True,
+        error=ArgumentError,
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -40,12 +45,17 @@ def run(args: argparse.Namespace) -> int:
     from qnav.world.load import load_map
 
     out = Path(args.out)
-    prepare_out_dir(out, args.force)
+    # The map first: a bad --map must not leave an empty output folder behind.
     grid = load_map(args.map)
     start, goal = grid.start, grid.goal
     if start is None or goal is None:
         cells = grid.free_cells()
-        start, goal = tuple(cells[0]), tuple(cells[-1])
+        if len(cells) == 0:
+            raise ArgumentError(f"--map: the map {grid.name} has no free cell to plan between")
+        # Plain ints: numpy integers would not go into metrics.json.
+        start = (int(cells[0][0]), int(cells[0][1]))
+        goal = (int(cells[-1][0]), int(cells[-1][1]))
+    prepare_out_dir(out, args.force)
     result = AStar(grid).plan(start, goal)
     picture = save_figure(
         plot_map(
@@ -64,7 +74,9 @@ def run(args: argparse.Namespace) -> int:
         "goal": list(goal),
         "planners": {"astar": result.to_dict()},
     }
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    atomic_write_bytes(
+        out / "metrics.json", (json.dumps(metrics, indent=2) + "\n").encode(), force=True
+    )
     if args.json:
         print(json.dumps(metrics))
     else:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
 
@@ -11,15 +12,21 @@ from qnav.errors import QnavError
 
 EXIT_USAGE = 2
 
+#: Options whose value may start with a minus sign, e.g. ``--start -1.5,2`` (metres with --world).
+_SIGNED_OPTIONS = ("--start", "--goal")
+# A value like "-1.5,2" or "-3,-4": argparse would take it for an option and say "expected one
+# argument", since only a lone number such as "-1" counts as negative to it.
+_SIGNED_VALUE = re.compile(r"-[\d.][^=]*")
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         # One line, not argparse's usage block, so scripts and people see the fault at once.
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {one_line(message)}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from qnav.cli import bench, demo, maps, plan, scen, show
+    from qnav.cli import bench, demo, maps, plan, scen, show, train
 
     parser = _Parser(
         prog="qnav", description="Mobile-robot path planning that learns, checked against A*."
@@ -28,19 +35,44 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(
         dest="command", metavar="COMMAND", required=True, parser_class=_Parser
     )
-    for module in (maps, show, plan, scen, demo, bench):
+    for module in (maps, show, plan, scen, train, demo, bench):
         module.register(sub)
     return parser
+
+
+def _join_signed_values(argv: Sequence[str]) -> list[str]:
+    """``["--start", "-1,2"]`` as ``["--start=-1,2"]``, which argparse reads as meant."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        token = argv[i]
+        if token in _SIGNED_OPTIONS and i + 1 < len(argv) and _SIGNED_VALUE.fullmatch(argv[i + 1]):
+            out.append(f"{token}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(token)
+        i += 1
+    return out
+
+
+def one_line(message: str) -> str:
+    """``message`` with line breaks escaped (a file name may hold one), so it stays one line."""
+    return message.replace("\r", "\\r").replace("\n", "\\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``qnav`` with ``argv``; returns the exit code (0 ok, 1 a negative result, 2 bad input)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(_join_signed_values(sys.argv[1:] if argv is None else argv))
+    except SystemExit as exc:
+        # argparse exits on --help, --version and usage errors; callers get the code instead.
+        code = exc.code
+        return code if isinstance(code, int) else 0 if code is None else EXIT_USAGE
     try:
         return int(args.run(args))
     except QnavError as exc:
-        print(f"qnav: error: {exc}", file=sys.stderr)
+        print(f"qnav: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("qnav: interrupted", file=sys.stderr)

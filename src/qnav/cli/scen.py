@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from qnav.cli.args import add_map_options, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
 from qnav.world.builtin import BUILTINS, PREFIX, builtin_entry, builtin_scen_path
-from qnav.world.movingai import check_scen_fits, read_scen
+from qnav.world.movingai import check_one_map, check_scen_fits, read_scen
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -56,9 +57,17 @@ def run(args: argparse.Namespace) -> int:
     else:
         path = Path(args.scen)
         map_spec = args.map
+    if args.last and args.limit is None:
+        raise ArgumentError("--last: give --limit N too (the last N lines)")
+    if args.tolerance is not None and not (
+        math.isfinite(args.tolerance) and args.tolerance >= 0
+    ):
+        # A NaN or infinite tolerance would pass every line, failed plans included.
+        raise ArgumentError(f"--tolerance: {args.tolerance} must be a finite number >= 0")
     lines = read_scen(path)
     if not lines:
         raise ScenarioError(f"{path}: no scenario lines after the version line")
+    check_one_map(lines, str(path))
     if args.limit is not None:
         if args.limit < 1:
             raise ArgumentError(f"--limit: {args.limit} must be at least 1")

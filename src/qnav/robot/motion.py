@@ -46,6 +46,26 @@ def can_advance(free: np.ndarray, x: int, y: int, heading: int, corner_cutting: 
 
 
 @numba.njit(cache=True, nogil=True)
+def move_masks(free: np.ndarray, corner_cutting: bool) -> np.ndarray:
+    """Per cell, bit ``h`` set when a robot there facing heading ``h`` may move forward.
+
+    Shape ``(H, W)``, ``uint8``; 0 on blocked cells. :func:`can_advance` on every cell, computed
+    once per map so the training loop tests one bit.
+    """
+    out = np.zeros(free.shape, dtype=np.uint8)
+    for y in range(free.shape[0]):
+        for x in range(free.shape[1]):
+            if not free[y, x]:
+                continue
+            m = 0
+            for h in range(N_HEADINGS):
+                if can_advance(free, x, y, h, corner_cutting):
+                    m |= 1 << h
+            out[y, x] = m
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
 def step_raw(
     free: np.ndarray, x: int, y: int, heading: int, action: int, corner_cutting: bool
 ) -> tuple[int, int, int, float, bool]:

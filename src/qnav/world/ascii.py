@@ -10,7 +10,8 @@ Character set:
 =========  =====================================
 
 Lines starting with ``;`` are comments. Blank lines at the top or bottom are dropped; every
-remaining row must have the same length. CRLF endings are fine.
+remaining row must have the same length (a space is a free cell, so trailing spaces count).
+CRLF and old-Mac CR endings and a UTF-8 BOM are fine.
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ ASCII_BLOCKED = frozenset("#@")
 def parse_ascii(text: str, where: str = "<ascii>", name: str | None = None) -> Grid:
     """Parse an ASCII map (see the module docstring) into a :class:`Grid`."""
     rows = [
-        r.rstrip("\r")
-        for r in text.replace("\r\n", "\n").split("\n")
+        r
+        for r in text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
         if not r.lstrip().startswith(";")
     ]
     while rows and not rows[0].strip():

@@ -58,6 +58,8 @@ def sniff_kind(path: Path) -> str:
         return "ros"
     if suffix in IMAGE_SUFFIXES:
         return "image"
+    if suffix == ".scen":
+        raise MapFormatError(f"{path}: is a .scen scenario file, not a map; run 'qnav scen {path}'")
     if suffix in (".txt", ".ascii", ".asc"):
         return "ascii"
     try:
@@ -65,15 +67,20 @@ def sniff_kind(path: Path) -> str:
             head = fh.read(64)
     except FileNotFoundError:
         raise MapFormatError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise MapFormatError(f"{path}: is a folder, not a map file") from None
     except OSError as exc:
         raise MapFormatError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    if head.lower().startswith(b"type "):
+    text = head.removeprefix(b"\xef\xbb\xbf").lower()  # a UTF-8 BOM says nothing of the kind
+    if text.startswith(b"type "):
         return "movingai"
-    if head.startswith(b"image:") or b"resolution:" in head:
+    if text.startswith(b"version "):
+        raise MapFormatError(f"{path}: is a .scen scenario file, not a map; run 'qnav scen {path}'")
+    if text.startswith(b"image:") or b"resolution:" in text:
         return "ros"
     if (
-        head[:2] in (b"P2", b"P5", b"P6", b"BM")
-        or head.startswith(b"\x89PNG")
+        head[:2] in (b"P1", b"P2", b"P3", b"P4", b"P5", b"P6", b"BM")
+        or head.startswith((b"\x89PNG", b"GIF8", b"II*\x00", b"MM\x00*"))
         or head[:3] == b"\xff\xd8\xff"
     ):
         return "image"
@@ -104,6 +111,10 @@ def load_map(spec: str | os.PathLike[str], **options: object) -> Grid:
     """Load a map from a path or ``builtin:NAME``. See :func:`load_map_file` for ``options``."""
     text = os.fspath(spec)
     from qnav.world.builtin import PREFIX, load_builtin
+
+    if not text.strip():
+        # Path("") is the current folder, which would give a puzzling "is a folder" error.
+        raise ArgumentError("map: the map name is empty; give a file or builtin:NAME")
 
     if text.startswith(PREFIX):
         return load_builtin(text, **options)

@@ -11,8 +11,9 @@ Format (Sturtevant 2012, movingai.com/benchmarks/formats.html)::
 Terrain: ``.`` and ``G`` are free ground; ``@``, ``O`` (out of bounds) and ``T`` (trees) are
 blocked. ``S`` (swamp, passable from regular terrain) is free by default and ``W`` (water,
 not passable from regular terrain) is blocked by default; both are options, because a
-boolean grid cannot express "passable only from the same terrain". CRLF line endings and a
-missing final newline are accepted.
+boolean grid cannot express "passable only from the same terrain". CRLF line endings, a
+missing final newline, a UTF-8 BOM and spaces or tabs at the end of a row (never terrain, so
+dropping them changes nothing) are accepted; each header key may appear once, in any order.
 
 A ``.scen`` file starts with ``version 1`` (or ``version 1.0``) and then has tab-separated
 lines: bucket, map name, map width, map height, start x, start y, goal x, goal y, optimal
@@ -75,6 +76,8 @@ def parse_map(
                 f"{where}: line {i}: expected a header line 'type octile', 'height H' or "
                 f"'width W' before 'map', got {line[:40]!r}"
             )
+        if parts[0].lower() in header:
+            raise MapFormatError(f"{where}: line {i}: the header repeats '{parts[0].lower()}'")
         header[parts[0].lower()] = parts[1]
     if i == len(lines):
         if not text.strip():
@@ -92,7 +95,8 @@ def parse_map(
             f"{where}: height {header['height']!r} and width {header['width']!r} must be integers"
         ) from None
     check_size(height, width, where)
-    rows = lines[i + 1 :]
+    # Trailing blanks (an editor's, or a copy-paste's) are not terrain; drop them before measuring.
+    rows = [row.rstrip(" \t") for row in lines[i + 1 :]]
     while rows and rows[-1] == "":
         rows.pop()
     # Checked before allocating: a header can claim far more rows than the file holds.
@@ -226,6 +230,18 @@ def parse_scen(text: str, where: str = "<scen>") -> list[ScenarioLine]:
 def read_scen(path: str | os.PathLike[str]) -> list[ScenarioLine]:
     """Read a MovingAI ``.scen`` file."""
     return parse_scen(read_text(path, error=ScenarioError), str(path))
+
+
+def check_one_map(lines: Sequence[ScenarioLine], where: str = "<scen>") -> None:
+    """Raise :class:`ScenarioError` unless every line names the same map (ignoring folders),
+    since the lines are all run on one map."""
+    first = lines[0].map_basename if lines else ""
+    for line in lines:
+        if line.map_basename != first:
+            raise ScenarioError(
+                f"{where}: line {line.line_number}: names the map {line.map_basename}, but line "
+                f"{lines[0].line_number} names {first}; a .scen file must use one map"
+            )
 
 
 def check_scen_fits(lines: Sequence[ScenarioLine], grid: Grid, where: str = "<scen>") -> None:

@@ -107,7 +107,11 @@ def read_ros(
             malformed YAML, a missing or invalid key, or a missing or unreadable image.
     """
     meta = _load_yaml(yaml_path)
-    pixels = read_pixels(meta["image"])
+    try:
+        pixels = read_pixels(meta["image"])
+    except MapFormatError as exc:
+        # Name the YAML too: the user gave that file, not the image it points at.
+        raise MapFormatError(f"{yaml_path}: image {exc}") from exc
     occupancy = _occupancy(pixels, meta, strict)
     unknown = occupancy == _UNKNOWN
     free = occupancy == _FREE

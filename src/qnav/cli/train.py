@@ -1,0 +1,162 @@
+"""``qnav train``: Q-learning to convergence on one map, many maps, a folder or random maps."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from qnav.cli.args import add_endpoint_options, check_force, load_map_arg
+from qnav.errors import ArgumentError
+from qnav.world.grid import Grid
+from qnav.world.load import IMAGE_SUFFIXES
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="tabular Q-learning under the SCP until the Q-table converges")
+    p.add_argument(
+        "--map",
+        action="append",
+        default=[],
+        metavar="MAP",
+        help="a training map, builtin:NAME, or a folder of maps; repeat for several",
+    )
+    p.add_argument(
+        "--random-maps", type=int, default=0, metavar="N", help="also train on N random obstacle fields"
+    )
+    p.add_argument("--size", default="20x20", metavar="WxH", help="size of the random maps (default 20x20)")
+    p.add_argument(
+        "--density", type=float, default=0.2, help="obstacle density of the random maps (default 0.2)"
+    )
+    p.add_argument("--episodes", type=int, help="cap on training episodes (default from the config: 5000)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    p.add_argument("--config", metavar="FILE.toml", help="settings: [state], [reward], [learning] tables")
+    p.add_argument("--encoder", choices=("paper", "paper-heading", "full"), help="state key (default paper)")
+    p.add_argument(
+        "--start-goal",
+        choices=("auto", "fixed", "random"),
+        help="fixed start/goal (the map's S/G or --start/--goal) or random per episode",
+    )
+    add_endpoint_options(p, required=False)
+    p.add_argument("--out", required=True, metavar="MODEL", help="model file to write (.npz)")
+    p.add_argument("--curves", metavar="PNG", help="also draw the learning curves")
+    p.add_argument("--force", action="store_true", help="overwrite --out / --curves if they exist")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    # Loader options, shared with the other commands (no --map here: it is repeatable above).
+    group = p.add_argument_group("map loading")
+    group.add_argument("--swamp", choices=("free", "blocked"), default="free")
+    group.add_argument("--water", choices=("free", "blocked"), default="blocked")
+    group.add_argument("--unknown-free", action="store_true")
+    group.add_argument("--threshold", type=float, default=0.5)
+    group.add_argument("--negate", action="store_true")
+    p.set_defaults(run=run)
+
+
+def _parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ArgumentError(f"--size: {text!r} is not WxH (e.g. 20x20)") from None
+    if w < 2 or h < 2:
+        raise ArgumentError(f"--size: {text!r} must be at least 2x2")
+    return w, h
+
+
+def training_maps(args: argparse.Namespace) -> list[Grid]:
+    """The maps named by ``--map`` (folders expanded) and ``--random-maps``."""
+    from qnav.world.generators import random_field
+
+    grids: list[Grid] = []
+    for spec in args.map:
+        path = Path(spec)
+        if not spec.startswith("builtin:") and path.is_dir():
+            files = sorted(
+                f
+                for f in path.iterdir()
+                if f.suffix.lower() in {".map", ".yaml", ".yml", ".txt", *IMAGE_SUFFIXES}
+                and not (f.suffix.lower() == ".pgm" and f.with_suffix(".yaml").exists())
+            )
+            if not files:
+                raise ArgumentError(f"--map: folder {path} holds no map files")
+            grids.extend(load_map_arg(args, str(f)) for f in files)
+        else:
+            grids.append(load_map_arg(args, spec))
+    if args.random_maps < 0:
+        raise ArgumentError("--random-maps must be >= 0")
+    if args.random_maps:
+        w, h = _parse_size(args.size)
+        if not 0 <= args.density < 1:
+            raise ArgumentError(f"--density: {args.density} must be in [0, 1)")
+        grids.extend(
+            random_field(w, h, args.density, seed=args.seed * 100_003 + i, single_component=True)
+            for i in range(args.random_maps)
+        )
+    if not grids:
+        raise ArgumentError("give at least one --map or --random-maps N")
+    return grids
+
+
+def run(args: argparse.Namespace) -> int:
+    from qnav.cli.args import endpoints
+    from qnav.learn.config import load_config
+    from qnav.learn.model import Model, save_model
+    from qnav.learn.qlearning import TrainConfig, train
+
+    check_force(args.out, args.force, "--out", suffix=".npz")
+    check_force(args.curves, args.force, "--curves")
+    config = load_config(args.config) if args.config else TrainConfig()
+    learning = config.learning
+    if args.episodes is not None:
+        if args.episodes < 1:
+            raise ArgumentError(f"--episodes: {args.episodes} must be at least 1")
+        learning = dataclasses.replace(learning, episodes=args.episodes)
+    if args.start_goal:
+        learning = dataclasses.replace(learning, start_goal=args.start_goal)
+    state = dataclasses.replace(config.state, encoder=args.encoder) if args.encoder else config.state
+    config = dataclasses.replace(config, learning=learning, state=state)
+    grids = training_maps(args)
+    start = goal = None
+    if args.start or args.goal:
+        if len(grids) != 1:
+            raise ArgumentError("--start/--goal need exactly one training map")
+        start, goal = endpoints(args, grids[0])
+
+    bar = None
+    if not (args.quiet or args.json):
+        from tqdm import tqdm
+
+        bar = tqdm(total=learning.episodes, unit="ep", file=sys.stderr, desc="training", leave=False)
+
+    def progress(done: int, recent: dict[str, float]) -> None:
+        if bar is not None:
+            bar.update(done - bar.n)
+            bar.set_postfix(states=int(recent["states"]), success=f"{recent['success']:.2f}")
+
+    result = train(grids, config, seed=args.seed, start=start, goal=goal, progress=progress)
+    if bar is not None:
+        bar.close()
+    path = save_model(Model.from_training(result), args.out, force=args.force)
+    if args.curves:
+        from qnav.plot.curves import plot_curves
+        from qnav.plot.maps import save_figure
+
+        names = ", ".join(g.name for g in grids[:3]) + (" ..." if len(grids) > 3 else "")
+        save_figure(plot_curves(result.stats, f"Q-learning on {names}"), args.curves, force=args.force)
+    summary = {**result.summary(), "model": str(path), "maps": len(grids)}
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    verdict = "converged" if result.converged else "did NOT converge"
+    print(
+        f"{verdict} after {result.episodes} episodes on {len(grids)} map(s): {result.states} states, "
+        f"{result.training_collisions} collisions in training, "
+        f"{summary['successes']} episodes reached the goal"
+    )
+    print(
+        f"{result.steps} steps in {result.seconds:.2f} s ({result.steps_per_second:,.0f} steps/s); "
+        f"model -> {path}"
+    )
+    return 0

@@ -1,0 +1,231 @@
+"""``qnav/GridNav-v0``: the paper's navigation task as a Gymnasium environment.
+
+The rules are the compiled ones of :mod:`qnav.learn.dynamics`, the same the training loop runs,
+so an agent trained here and the built-in learner see one problem.
+
+- Observation: the paper's 28 values (:mod:`qnav.learn.state`), ``MultiDiscrete([2]*26 + [6, 6])``
+  of dtype ``int64``.
+- Actions: ``Discrete(7)``, the :class:`qnav.robot.Action` values. ``stop`` off the goal waits.
+- Reward: :mod:`qnav.learn.reward` with the configured weights.
+- ``terminated`` on reaching the goal or on a collision; ``truncated`` after
+  ``max_episode_steps`` (default: the learner's step budget for the map).
+- ``info``: ``action_mask`` (the SCP's allowed actions, ``int8`` of shape ``(7,)``), ``state_key``
+  (the learner's integer key), ``pose`` ``(x, y, heading)``, ``goal``, ``distance``, ``success``,
+  ``collision``.
+- ``reset(seed=..., options={"map": MAP, "start": (x, y), "goal": (x, y), "heading": h})``: MAP
+  is a :class:`~qnav.world.Grid`, a path or ``builtin:NAME``; with neither start nor goal given, a
+  joined pair is drawn from the environment's seeded generator (one given alone is kept and the
+  other drawn), and a missing heading is drawn too.
+- Render modes ``rgb_array`` (an ``(H*scale, W*scale, 3)`` image) and ``ansi`` (text).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from qnav.errors import ArgumentError
+from qnav.learn.dynamics import allowed, sense, transition
+from qnav.learn.mapset import MapSet
+from qnav.learn.qlearning import TrainConfig
+from qnav.learn.state import Encoder, features
+from qnav.robot.actions import N_ACTIONS
+from qnav.robot.headings import N_HEADINGS
+from qnav.world.grid import Cell, Grid
+from qnav.world.load import load_map
+
+HEADING_ARROWS = "→↗↑↖←↙↓↘"
+
+
+class GridNavEnv(gym.Env[np.ndarray, np.int64]):
+    """Drive a robot on a grid map to a goal, sensing only the paper's local state."""
+
+    metadata = {"render_modes": ["rgb_array", "ansi"], "render_fps": 8}
+
+    def __init__(
+        self,
+        map: Grid | str = "builtin:paper-20x20",
+        config: TrainConfig | None = None,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        scale: int = 12,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ArgumentError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+        self.config = config or TrainConfig()
+        self.render_mode = render_mode
+        self.scale = int(scale)
+        self._max_steps_arg = max_episode_steps
+        self.observation_space = spaces.MultiDiscrete(np.array([2] * 26 + [6, 6], dtype=np.int64))
+        self.action_space = spaces.Discrete(N_ACTIONS)
+        self._set_map(map)
+        self._pose = (0, 0, 0)
+        self._goal: Cell = (0, 0)
+        self._steps = 0
+        self._trail: list[Cell] = []
+        self._phi = 0.0
+        self._rel = 0.0
+        self._key = np.int64(0)
+
+    # -- set-up ------------------------------------------------------------------------------
+    def _set_map(self, spec: Grid | str) -> None:
+        grid = spec if isinstance(spec, Grid) else load_map(spec)
+        self.grid = grid
+        self._maps = MapSet.build([grid], self.config.learning.corner_cutting)
+        self._kind, self._dist_edges, self._angle_edges = self.config.state.arrays()
+        self._reward = self.config.reward.array()
+        self.max_episode_steps = self._max_steps_arg or self.config.learning.step_budget(grid)
+
+    def _random_pair(self) -> tuple[Cell, Cell]:
+        m = self._maps
+        i = int(self.np_random.integers(m.free_offset[0], m.free_offset[1]))
+        j = i
+        while j == i:
+            j = int(self.np_random.integers(m.region_start[i], m.region_end[i]))
+        w = self.grid.width
+        return (int(m.free[i] % w), int(m.free[i] // w)), (int(m.free[j] % w), int(m.free[j] // w))
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        if "map" in options:
+            self._set_map(options["map"])
+        start, goal = options.get("start"), options.get("goal")
+        if start is None or goal is None:
+            random_start, random_goal = self._random_pair()
+            start = random_start if start is None else start
+            goal = random_goal if goal is None else goal
+        start = self.grid.require_free(start, "start")
+        goal = self.grid.require_free(goal, "goal")
+        heading = options.get("heading")
+        heading = int(self.np_random.integers(N_HEADINGS)) if heading is None else int(heading) % N_HEADINGS
+        self._pose = (start[0], start[1], heading)
+        self._goal = goal
+        self._steps = 0
+        self._trail = [start]
+        self._sense()
+        return self._observation(), self._info(False, False)
+
+    # -- dynamics ----------------------------------------------------------------------------
+    def _sense(self) -> None:
+        x, y, h = self._pose
+        self._key, self._rel, self._phi = sense(
+            self._maps.windows,
+            0,
+            self.grid.width,
+            self.grid.height,
+            x,
+            y,
+            h,
+            self._goal[0],
+            self._goal[1],
+            self._kind,
+            self._dist_edges,
+            self._angle_edges,
+            self._reward,
+        )
+
+    def step(self, action: np.int64 | int) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        if not self.action_space.contains(np.int64(action)):
+            raise ArgumentError(f"action {action!r} is not in Discrete({N_ACTIONS})")
+        x, y, h = self._pose
+        gx, gy = self._goal
+        x2, y2, h2, _moved, hit, reached, key2, rel2, phi2, r = transition(
+            self._maps.moves,
+            self._maps.windows,
+            0,
+            self.grid.width,
+            self.grid.height,
+            x,
+            y,
+            h,
+            int(action),
+            gx,
+            gy,
+            self._phi,
+            self._kind,
+            self._dist_edges,
+            self._angle_edges,
+            self._reward,
+            self.config.learning.gamma,
+        )
+        self._pose = (int(x2), int(y2), int(h2))
+        self._key, self._rel, self._phi = key2, rel2, phi2
+        self._steps += 1
+        if (x2, y2) != self._trail[-1]:
+            self._trail.append((int(x2), int(y2)))
+        terminated = bool(reached or hit)
+        truncated = not terminated and self._steps >= self.max_episode_steps
+        return self._observation(), float(r), terminated, truncated, self._info(bool(reached), bool(hit))
+
+    # -- views -------------------------------------------------------------------------------
+    def _observation(self) -> np.ndarray:
+        x, y, h = self._pose
+        if self._kind == Encoder.PAPER:
+            key = self._key
+        else:
+            key, _, _ = sense(
+                self._maps.windows,
+                0,
+                self.grid.width,
+                self.grid.height,
+                x,
+                y,
+                h,
+                self._goal[0],
+                self._goal[1],
+                int(Encoder.PAPER),
+                self._dist_edges,
+                self._angle_edges,
+                self._reward,
+            )
+        return features(int(key)).astype(np.int64)
+
+    def action_mask(self) -> np.ndarray:
+        """The SCP's allowed actions at the current pose, ``int8`` of shape ``(7,)``."""
+        x, y, h = self._pose
+        bits = int(allowed(self._maps.moves, 0, self.grid.width, x, y, h, self._rel, True))
+        return np.array([(bits >> a) & 1 for a in range(N_ACTIONS)], dtype=np.int8)
+
+    def _info(self, success: bool, collision: bool) -> dict[str, Any]:
+        x, y, h = self._pose
+        return {
+            "action_mask": self.action_mask(),
+            "state_key": int(self._key),
+            "pose": (x, y, h),
+            "goal": self._goal,
+            "distance": math.hypot(self._goal[0] - x, self._goal[1] - y),
+            "success": success,
+            "collision": collision,
+        }
+
+    def render(self) -> np.ndarray | str | None:  # type: ignore[override]
+        if self.render_mode == "ansi":
+            return self._render_text()
+        if self.render_mode == "rgb_array":
+            return self._render_image()
+        return None
+
+    def _render_text(self) -> str:
+        chars = np.where(self.grid.free, ".", "#").astype("<U1")
+        for cx, cy in self._trail[:-1]:
+            chars[cy, cx] = "+"
+        chars[self._goal[1], self._goal[0]] = "G"
+        x, y, h = self._pose
+        chars[y, x] = HEADING_ARROWS[h]
+        return "\n".join("".join(row) for row in chars) + "\n"
+
+    def _render_image(self) -> np.ndarray:
+        img = np.where(self.grid.free[..., None], 255, 30).astype(np.uint8).repeat(3, axis=2)
+        for cx, cy in self._trail:
+            img[cy, cx] = (150, 190, 255)
+        img[self._goal[1], self._goal[0]] = (40, 200, 60)
+        x, y, _ = self._pose
+        img[y, x] = (230, 40, 40)
+        return img.repeat(self.scale, axis=0).repeat(self.scale, axis=1)

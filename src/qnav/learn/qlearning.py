@@ -1,0 +1,504 @@
+"""Tabular Q-learning under the supplied control policy (paper Section IV, eq. 7; SPEC section 5).
+
+    Q(s,a) <- (1 - alpha_n) Q(s,a) + alpha_n [r + gamma max_a' Q(s',a')]
+
+``alpha_n`` falls with n, the number of earlier updates of (s, a): ``alpha_n = 1/(1+n)**power``
+(power in (0.5, 1] keeps the Robbins-Monro conditions); a constant alpha is an option. The max
+runs over the actions the SCP allows in s' (the shielded action set, the one the robot really
+has there); with the SCP off, over all six moving actions.
+
+An episode (the paper's "training cycle") runs from a start until the goal (success), a collision
+(failure, possible only with the SCP off) or the step budget (timeout, bootstrapped: a time
+limit is not a terminal state). Training stops when no Q entry changed by more than
+``tolerance`` during ``patience`` consecutive episodes, or at ``episodes``.
+
+Everything per step runs in one compiled function with the state as an integer, the Q-table in
+flat arrays and the maps precomputed (:mod:`qnav.learn.mapset`): no Python work per step.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from qnav.errors import ArgumentError
+from qnav.learn.dynamics import allowed, sense, transition
+from qnav.learn.mapset import MapSet
+from qnav.learn.reward import RewardConfig
+from qnav.learn.rng import make_state, rand_below, rand_unit
+from qnav.learn.scp import FORWARD_ONLY
+from qnav.learn.state import StateConfig
+from qnav.learn.table import QTable, find_or_insert
+from qnav.robot.actions import N_ACTIONS
+from qnav.world.grid import Cell, Grid
+
+STOP_CONVERGED = 1
+STOP_TABLE_FULL = 2
+
+
+@dataclass(frozen=True)
+class QLearningConfig:
+    """Learning settings (SPEC section 5). The defaults, and why:
+
+    Attributes:
+        episodes: the cap on training episodes.
+        gamma: discount factor in (0, 1]. Default 1: the task is a shortest path with costs, and
+            with gamma < 1 spinning in place forever can cost less, discounted, than paying for
+            a long path (measured: greedy policies that loop).
+        alpha: ``"visits"`` (the paper's falling rate, alpha_n = (1 + n/alpha_scale)**-alpha_power
+            after n earlier updates of (s, a)) or ``"constant"``.
+        alpha_power, alpha_scale: shape of the falling rate. The plain 1/(1+n)**p falls so fast
+            that values far from the goal stop moving long before they are right; a scale of 50
+            keeps alpha near 1 for the first visits and still satisfies Robbins-Monro.
+        alpha_constant: the rate when ``alpha = "constant"``.
+        epsilon: chance of a random action among the SCP's allowed ones, else the greedy one.
+            1.0 is the paper's purely random exploration; the default 0.2 follows the greedy
+            route and refines it, and converged about three times sooner in our runs.
+        scp: explore under the SCP (no collisions); off gives epsilon-greedy over all moves,
+            where collisions happen and end the episode.
+        max_steps: step budget per episode; ``None`` gives ``steps_per_side * (width + height)``.
+        steps_per_side: see ``max_steps``.
+        tolerance: largest |delta Q| of an episode still counted as unchanged.
+        patience: how many consecutive unchanged episodes mean converged.
+        start_goal: ``"fixed"`` (the given start and goal, else the map's own ``S``/``G``: the
+            paper's setting), ``"random"`` (a new joined start and goal every episode), or
+            ``"auto"``: fixed when a start and goal are given or every map has ``S`` and ``G``.
+        corner_cutting: the move rule's corner-cutting switch.
+        q_init: value of a state-action pair never updated.
+    """
+
+    episodes: int = 5000
+    gamma: float = 1.0
+    alpha: str = "visits"
+    alpha_power: float = 0.8
+    alpha_scale: float = 50.0
+    alpha_constant: float = 0.1
+    epsilon: float = 0.2
+    scp: bool = True
+    max_steps: int | None = None
+    steps_per_side: int = 4
+    tolerance: float = 0.05
+    patience: int = 10
+    start_goal: str = "auto"
+    corner_cutting: bool = False
+    q_init: float = 0.0
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.episodes >= 1, "episodes must be at least 1"),
+            (0 < self.gamma <= 1, "gamma must be in (0, 1]"),
+            (self.alpha in ("visits", "constant"), "alpha must be 'visits' or 'constant'"),
+            (0 < self.alpha_power <= 1, "alpha_power must be in (0, 1]"),
+            (self.alpha_scale > 0, "alpha_scale must be > 0"),
+            (0 < self.alpha_constant <= 1, "alpha_constant must be in (0, 1]"),
+            (0 <= self.epsilon <= 1, "epsilon must be in [0, 1]"),
+            (self.max_steps is None or self.max_steps >= 1, "max_steps must be at least 1"),
+            (self.steps_per_side >= 1, "steps_per_side must be at least 1"),
+            (self.tolerance >= 0, "tolerance must be >= 0"),
+            (self.patience >= 1, "patience must be at least 1"),
+            (
+                self.start_goal in ("auto", "random", "fixed"),
+                "start_goal must be 'auto', 'random' or 'fixed'",
+            ),
+            (math.isfinite(self.q_init), "q_init must be finite"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ArgumentError(f"Q-learning config: {message}")
+
+    def step_budget(self, grid: Grid) -> int:
+        """The step budget of an episode on ``grid``."""
+        return (
+            self.max_steps if self.max_steps is not None else self.steps_per_side * (grid.width + grid.height)
+        )
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that shapes a training run: state encoding, reward and learning settings."""
+
+    state: StateConfig = field(default_factory=StateConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    learning: QLearningConfig = field(default_factory=QLearningConfig)
+
+
+# -- the compiled loop -------------------------------------------------------------------------
+
+
+@numba.njit(cache=True, nogil=True)
+def _pick(mask: int, qrow: np.ndarray, epsilon: float, rng: np.ndarray) -> int:
+    """An allowed action: forced, random (chance ``epsilon``) or greedy (lowest index on ties)."""
+    if mask == FORWARD_ONLY:
+        return 0
+    if epsilon >= 1.0 or rand_unit(rng) < epsilon:
+        count = 0
+        for a in range(N_ACTIONS):
+            count += (mask >> a) & 1
+        k = rand_below(rng, count)
+        for a in range(N_ACTIONS):
+            if (mask >> a) & 1:
+                if k == 0:
+                    return a
+                k -= 1
+    best, best_a = -np.inf, -1
+    for a in range(N_ACTIONS):
+        if (mask >> a) & 1 and qrow[a] > best:
+            best, best_a = qrow[a], a
+    return best_a
+
+
+@numba.njit(cache=True, nogil=True)
+def run_episodes(
+    moves,
+    windows,
+    map_offset,
+    map_width,
+    map_height,
+    free,
+    free_offset,
+    region_start,
+    region_end,
+    fixed_start,
+    fixed_goal,  # int64 [n_maps, 3] (x, y, heading or -1) and [n_maps, 2]; x < 0: random
+    max_steps,  # int64 [n_maps]
+    kind,
+    distance_edges,
+    angle_edges,
+    keys,
+    q,
+    visits,
+    size,
+    reward_params,
+    gamma,
+    alpha_mode,
+    alpha_power,
+    alpha_scale,
+    alpha_constant,
+    epsilon,
+    use_scp,
+    tolerance,
+    patience,
+    calm,  # calm[0]: consecutive unchanged episodes so far
+    rng,
+    n_episodes,
+    ep_stats,  # float64 [n_episodes, 9], columns as STAT_FIELDS
+    ep_start,  # int64 [n_episodes, 5]: x, y, heading, goal x, goal y
+    trace,  # float64 [cap, 6]: key, action, reward, next key, terminated, episode (cap 0: off)
+    trace_len,  # int64 [1]
+):
+    """Run up to ``n_episodes``; returns ``(episodes run, stop code)``. Stops early when the
+    table could fill during the next episode (stop code 2: grow it and call again) or on
+    convergence (stop code 1)."""
+    n_maps = map_offset.size
+    capacity = keys.size
+    for ep in range(n_episodes):
+        m = 0 if n_maps == 1 else rand_below(rng, n_maps)
+        budget = max_steps[m]
+        if 2 * (size[0] + budget + 1) > capacity:
+            return ep, 2
+        w = map_width[m]
+        base = map_offset[m]
+        # Start and goal: fixed, or random within one connected region.
+        if fixed_start[m, 0] >= 0:
+            x, y = fixed_start[m, 0], fixed_start[m, 1]
+            gx, gy = fixed_goal[m, 0], fixed_goal[m, 1]
+            h = fixed_start[m, 2] if fixed_start[m, 2] >= 0 else rand_below(rng, 8)
+        else:
+            lo, hi = free_offset[m], free_offset[m + 1]
+            i = lo + rand_below(rng, hi - lo)
+            j = i
+            while j == i:
+                j = region_start[i] + rand_below(rng, region_end[i] - region_start[i])
+            x, y = free[i] % w, free[i] // w
+            gx, gy = free[j] % w, free[j] // w
+            h = rand_below(rng, 8)
+        ep_start[ep, 0], ep_start[ep, 1], ep_start[ep, 2] = x, y, h
+        ep_start[ep, 3], ep_start[ep, 4] = gx, gy
+
+        states_before = size[0]
+        height = map_height[m]
+        key, rel, phi = sense(
+            windows, base, w, height, x, y, h, gx, gy, kind, distance_edges, angle_edges, reward_params
+        )
+        row = find_or_insert(keys, size, key)
+        steps, ret, max_dq, length, turns = 0, 0.0, 0.0, 0.0, 0
+        success, collision = False, False
+        while steps < budget:
+            mask = allowed(moves, base, w, x, y, h, rel, use_scp)
+            a = _pick(mask, q[row], epsilon, rng)
+            x2, y2, h2, moved, hit, reached, key2, rel2, phi2, r = transition(
+                moves,
+                windows,
+                base,
+                w,
+                height,
+                x,
+                y,
+                h,
+                a,
+                gx,
+                gy,
+                phi,
+                kind,
+                distance_edges,
+                angle_edges,
+                reward_params,
+                gamma,
+            )
+            terminal = reached or hit
+            row2 = row if hit else find_or_insert(keys, size, key2)
+            if terminal:
+                target = r
+            else:
+                mask2 = allowed(moves, base, w, x2, y2, h2, rel2, use_scp)
+                best = -np.inf
+                for b in range(N_ACTIONS):
+                    if (mask2 >> b) & 1 and q[row2, b] > best:
+                        best = q[row2, b]
+                target = r + gamma * best
+            n = visits[row, a]
+            alpha = alpha_constant if alpha_mode == 1 else (1.0 + n / alpha_scale) ** -alpha_power
+            old = q[row, a]
+            new = old + alpha * (target - old)
+            q[row, a] = new
+            visits[row, a] = n + 1
+            dq = abs(new - old)
+            if dq > max_dq:
+                max_dq = dq
+            t = trace_len[0]
+            if t < trace.shape[0]:
+                trace[t, 0], trace[t, 1], trace[t, 2] = key, a, r
+                trace[t, 3], trace[t, 4], trace[t, 5] = key2, terminal, ep
+                trace_len[0] = t + 1
+            ret += r
+            steps += 1
+            length += moved
+            turns += a != 0
+            if terminal:
+                success, collision = reached, hit
+                break
+            x, y, h, rel, phi, key, row = x2, y2, h2, rel2, phi2, key2, row2
+        s = ep_stats[ep]
+        s[0], s[1], s[2], s[3], s[4] = steps, ret, success, collision, max_dq
+        s[5], s[6], s[7], s[8] = size[0] - states_before, length, turns, m
+        calm[0] = calm[0] + 1 if max_dq <= tolerance else 0
+        if calm[0] >= patience:
+            return ep + 1, 1
+    return n_episodes, 0
+
+
+# -- the Python driver -------------------------------------------------------------------------
+
+STAT_FIELDS = ("steps", "return", "success", "collision", "max_dq", "new_states", "length", "turns", "map")
+
+
+@dataclass
+class TrainResult:
+    """What a training run produced and measured.
+
+    ``stats`` maps each of :data:`STAT_FIELDS` to a per-episode array (learning curves);
+    ``starts`` is ``(episodes, 5)``: start x, y, heading, goal x, goal y of each episode.
+    """
+
+    table: QTable
+    config: TrainConfig
+    seed: int
+    maps: list[dict[str, object]]
+    stats: dict[str, np.ndarray]
+    starts: np.ndarray
+    converged: bool
+    seconds: float
+    trace: np.ndarray | None = None
+
+    @property
+    def episodes(self) -> int:
+        return int(self.starts.shape[0])
+
+    @property
+    def states(self) -> int:
+        """Distinct states seen (the paper's 1021)."""
+        return len(self.table)
+
+    @property
+    def steps(self) -> int:
+        return int(self.stats["steps"].sum())
+
+    @property
+    def training_collisions(self) -> int:
+        return int(self.stats["collision"].sum())
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.steps / self.seconds if self.seconds > 0 else float("nan")
+
+    def summary(self) -> dict[str, object]:
+        """The figures ``qnav train`` prints."""
+        return {
+            "converged": self.converged,
+            "episodes": self.episodes,
+            "states": self.states,
+            "training_collisions": self.training_collisions,
+            "successes": int(self.stats["success"].sum()),
+            "steps": self.steps,
+            "seconds": self.seconds,
+            "steps_per_second": self.steps_per_second,
+        }
+
+
+def _endpoints(
+    grids: Sequence[Grid], cfg: QLearningConfig, start: Cell | None, goal: Cell | None, heading: int | None
+) -> tuple[np.ndarray, np.ndarray]:
+    fs = np.full((len(grids), 3), -1, dtype=np.int64)
+    fg = np.full((len(grids), 2), -1, dtype=np.int64)
+    mode = cfg.start_goal
+    if mode == "auto":
+        given = start is not None or goal is not None
+        mode = (
+            "fixed" if given or all(g.start is not None and g.goal is not None for g in grids) else "random"
+        )
+    if mode == "random":
+        if start is not None or goal is not None:
+            raise ArgumentError("a start or goal was given, but start_goal is 'random'; set it to 'fixed'")
+        return fs, fg
+    for m, g in enumerate(grids):
+        s = start if start is not None else g.start
+        t = goal if goal is not None else g.goal
+        if s is None or t is None:
+            raise ArgumentError(
+                f"map {g.name}: fixed start_goal needs a start and goal (give them, or S/G in the map)"
+            )
+        s, t = g.require_free(s, "start"), g.require_free(t, "goal")
+        if s == t:
+            raise ArgumentError(f"map {g.name}: start and goal are the same cell {s}")
+        fs[m] = (s[0], s[1], -1 if heading is None else int(heading) % 8)
+        fg[m] = t
+    return fs, fg
+
+
+def train(
+    grids: Grid | Sequence[Grid],
+    config: TrainConfig | None = None,
+    seed: int = 0,
+    *,
+    start: Cell | None = None,
+    goal: Cell | None = None,
+    heading: int | None = None,
+    table: QTable | None = None,
+    trace_capacity: int = 0,
+    progress: Callable[[int, dict[str, float]], None] | None = None,
+    chunk: int = 16,
+) -> TrainResult:
+    """Q-learning on ``grids`` (one map or many) until convergence or the episode cap.
+
+    Args:
+        grids: the training maps; each episode picks one at random.
+        config: all settings (defaults: :class:`TrainConfig`).
+        seed: every random choice flows from it; the same seed gives a byte-identical table.
+        start, goal, heading: with ``start_goal="fixed"``, the episode start (heading random if
+            ``None``) and goal; default the map's own ``S``/``G``.
+        table: continue training this table (the hybrid cycle) instead of a new one.
+        trace_capacity: record up to this many transitions (key, action, reward, next key,
+            terminated, episode) in ``result.trace``, to check the environment against.
+        progress: called after each chunk of episodes with the episodes done so far and the
+            last chunk's success rate and mean steps.
+    """
+    grids = [grids] if isinstance(grids, Grid) else list(grids)
+    config = config or TrainConfig()
+    cfg = config.learning
+    maps = MapSet.build(grids, cfg.corner_cutting)
+    fixed_start, fixed_goal = _endpoints(grids, cfg, start, goal, heading)
+    budgets = np.array([cfg.step_budget(g) for g in grids], dtype=np.int64)
+    kind, dist_edges, angle_edges = config.state.arrays()
+    table = table or QTable(4096, cfg.q_init)
+    reward_params = config.reward.array()
+    rng = make_state(seed)
+    calm = np.zeros(1, dtype=np.int64)
+    stats = np.zeros((cfg.episodes, len(STAT_FIELDS)), dtype=np.float64)
+    starts = np.zeros((cfg.episodes, 5), dtype=np.int64)
+    trace = np.zeros((trace_capacity, 6), dtype=np.float64)
+    trace_len = np.zeros(1, dtype=np.int64)
+    done, converged = 0, False
+    table.reserve(int(budgets.max()) + 1)
+
+    def run(want: int) -> tuple[int, int]:
+        return run_episodes(
+            maps.moves,
+            maps.windows,
+            maps.offset,
+            maps.width,
+            maps.height,
+            maps.free,
+            maps.free_offset,
+            maps.region_start,
+            maps.region_end,
+            fixed_start,
+            fixed_goal,
+            budgets,
+            kind,
+            dist_edges,
+            angle_edges,
+            table.keys,
+            table.q,
+            table.visits,
+            table.size,
+            reward_params,
+            cfg.gamma,
+            1 if cfg.alpha == "constant" else 0,
+            cfg.alpha_power,
+            cfg.alpha_scale,
+            cfg.alpha_constant,
+            cfg.epsilon,
+            cfg.scp,
+            cfg.tolerance,
+            cfg.patience,
+            calm,
+            rng,
+            want,
+            stats[done : done + want],
+            starts[done : done + want],
+            trace,
+            trace_len,
+        )
+
+    run(0)  # compile, or load the cached machine code, outside the timed part
+    t0 = time.perf_counter()
+    while done < cfg.episodes and not converged:
+        want = min(chunk, cfg.episodes - done)
+        table.reserve(int(budgets.max()) + 1)
+        t_chunk = time.perf_counter()
+        ran, code = run(want)
+        # Grow the chunks while they are short, so call overhead stays negligible.
+        if time.perf_counter() - t_chunk < 0.05:
+            chunk = min(chunk * 2, 1 << 16)
+        done += ran
+        converged = code == STOP_CONVERGED
+        if progress is not None and ran:
+            recent = stats[done - ran : done]
+            progress(
+                done,
+                {
+                    "success": float(recent[:, 2].mean()),
+                    "steps": float(recent[:, 0].mean()),
+                    "states": float(len(table)),
+                },
+            )
+    seconds = time.perf_counter() - t0
+    return TrainResult(
+        table=table,
+        config=config,
+        seed=seed,
+        maps=[
+            {"name": g.name, "source": g.source, "sha256": g.digest(), "width": g.width, "height": g.height}
+            for g in grids
+        ],
+        stats={name: stats[:done, i].copy() for i, name in enumerate(STAT_FIELDS)},
+        starts=starts[:done].copy(),
+        converged=converged,
+        seconds=seconds,
+        trace=trace[: trace_len[0]].copy() if trace_capacity else None,
+    )

@@ -1,0 +1,123 @@
+"""The reward (paper eq. 5-6; SPEC section 4): a potential plus the costs of moving.
+
+The potential grows as the robot nears the goal, faces it and keeps clear of obstacles::
+
+    phi(s) = - w_distance * d(s) - w_bearing * |bearing(s)| / 180 - w_clearance * blocked(s) / 8
+
+with ``d`` the Euclidean distance to the goal in cells and ``blocked`` the number of blocked or
+outside cells among the 8 around the robot. The step reward is::
+
+    r = shaping(phi(s), phi(s'))  - move_cost * distance moved - turn_cost * [a is a turn]
+        - step_cost + goal_bonus * [reached goal] - collision_penalty * [collided]
+
+``shaping`` is ``"potential"`` by default: gamma * phi(s') - phi(s) with phi = 0 at the end of an
+episode. Potential-based shaping (Ng, Harada and Russell, 1999) leaves the optimal policy
+unchanged, so the learned policy minimises the real costs (path length and turns) and the
+potential only speeds learning. ``"difference"`` is the paper's plain R(s') - R(s), which can bias
+the policy when gamma < 1; ``"none"`` drops the potential.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from qnav.errors import ArgumentError
+
+SHAPINGS = ("potential", "difference", "none")
+
+# The 8 cells around the robot in the window bit order (see qnav.learn.state).
+RING_BITS = np.uint32(sum(1 << i for i in (6, 7, 8, 11, 12, 15, 16, 17)))
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """All reward weights. Distances are in cells."""
+
+    shaping: str = "potential"
+    w_distance: float = 1.0
+    w_bearing: float = 0.5
+    w_clearance: float = 0.25
+    move_cost: float = 1.0
+    turn_cost: float = 0.25
+    step_cost: float = 0.0
+    goal_bonus: float = 10.0
+    collision_penalty: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.shaping not in SHAPINGS:
+            raise ArgumentError(f"reward shaping {self.shaping!r} is not one of {', '.join(SHAPINGS)}")
+        for name in (
+            "w_distance",
+            "w_bearing",
+            "w_clearance",
+            "move_cost",
+            "turn_cost",
+            "step_cost",
+            "goal_bonus",
+            "collision_penalty",
+        ):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
+                raise ArgumentError(f"reward {name} = {value!r} must be a finite number >= 0")
+
+    def array(self) -> np.ndarray:
+        """The weights as the compiled code takes them (order fixed by :data:`_FIELDS`)."""
+        return np.array([SHAPINGS.index(self.shaping), *(float(getattr(self, f)) for f in _FIELDS)])
+
+
+_FIELDS = (
+    "w_distance",
+    "w_bearing",
+    "w_clearance",
+    "move_cost",
+    "turn_cost",
+    "step_cost",
+    "goal_bonus",
+    "collision_penalty",
+)
+
+
+@numba.njit(cache=True, nogil=True)
+def potential(params: np.ndarray, distance: float, rel_bearing: float, window: np.uint32) -> float:
+    """phi(s) for a robot ``distance`` cells from the goal, ``rel_bearing`` degrees off, with
+    the 24-bit ``window`` around it."""
+    free_ring = 0
+    ring = np.uint32(window) & RING_BITS
+    while ring:
+        ring &= ring - np.uint32(1)
+        free_ring += 1
+    return -params[1] * distance - params[2] * abs(rel_bearing) / 180.0 - params[3] * (8 - free_ring) / 8.0
+
+
+@numba.njit(cache=True, nogil=True)
+def step_reward(
+    params: np.ndarray,
+    gamma: float,
+    phi_before: float,
+    phi_after: float,
+    moved: float,
+    turned: bool,
+    reached: bool,
+    collided: bool,
+) -> float:
+    """The reward of one step (see the module docstring). ``phi_after`` is ignored at the end of
+    an episode under ``potential`` shaping, where the potential is 0 by definition."""
+    mode = int(params[0])
+    terminal = reached or collided
+    if mode == 0:
+        shaped = (0.0 if terminal else gamma * phi_after) - phi_before
+    elif mode == 1:
+        shaped = phi_after - phi_before
+    else:
+        shaped = 0.0
+    r = shaped - params[4] * moved - params[6]
+    if turned:
+        r -= params[5]
+    if reached:
+        r += params[7]
+    if collided:
+        r -= params[8]
+    return r

@@ -1,0 +1,44 @@
+"""A small seeded random generator the compiled loops carry as explicit state.
+
+xorshift64* (Vigna 2016) seeded through splitmix64: fast, good enough for exploration, and
+its whole state is one ``uint64`` in an array, so a run is reproducible from its seed and can
+be paused and resumed between compiled calls without touching any global generator.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_MUL = np.uint64(2685821657736338717)
+
+
+def make_state(seed: int) -> np.ndarray:
+    """A generator state for ``seed`` (any Python int), as a ``uint64`` array of length 1."""
+    z = (int(seed) + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
+    z ^= z >> 31
+    return np.array([z or 1], dtype=np.uint64)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def next_u64(state: np.ndarray) -> np.uint64:
+    x = state[0]
+    x ^= x >> np.uint64(12)
+    x ^= x << np.uint64(25)
+    x ^= x >> np.uint64(27)
+    state[0] = x
+    return x * _MUL
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def rand_below(state: np.ndarray, n: int) -> int:
+    """A uniform integer in ``[0, n)`` (n >= 1; the modulo bias is below 2**-40 for n < 2**24)."""
+    return np.int64((next_u64(state) >> np.uint64(11)) % np.uint64(n))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def rand_unit(state: np.ndarray) -> float:
+    """A uniform float in ``[0, 1)``."""
+    return float(next_u64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)

@@ -1,0 +1,51 @@
+"""The supplied control policy (SCP, paper Section IV iii; SPEC section 3).
+
+1. If the cell ahead cannot be entered (blocked, outside, or a diagonal that would cut a
+   corner), only rotations are allowed.
+2. Else, if the goal lies within 45 degrees of the heading, move forward.
+3. Else any of the six moving actions may be chosen (at random, while exploring).
+
+``stop`` is never offered: it is the rule "stop at the goal", not a choice. The same mask is
+the run-time shield: no planner in qnav executes a move the SCP does not allow, so none ever
+moves into an obstacle. The SCP reads what the robot senses: whether the cell ahead is free
+(from its 5x5 window and heading) and the bearing to the goal.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from qnav.learn.state import bearing
+from qnav.robot.actions import N_ACTIONS, Action
+from qnav.robot.motion import Pose, can_advance
+from qnav.world.grid import Cell, Grid
+
+FORWARD_ONLY = np.uint8(1 << Action.FORWARD)
+ROTATIONS = np.uint8(
+    sum(1 << a for a in (Action.LEFT45, Action.RIGHT45, Action.LEFT90, Action.RIGHT90, Action.REVERSE))
+)
+MOVING = np.uint8(FORWARD_ONLY | ROTATIONS)
+
+
+@numba.njit(cache=True, nogil=True)
+def scp_mask(ahead_free: bool, rel_bearing: float) -> np.uint8:
+    """The allowed actions as a bit mask (bit ``a`` for :class:`Action` ``a``)."""
+    if not ahead_free:
+        return ROTATIONS
+    if abs(rel_bearing) <= 45.0:
+        return FORWARD_ONLY
+    return MOVING
+
+
+def allowed_mask(grid: Grid, pose: Pose, goal: Cell, corner_cutting: bool = False) -> np.ndarray:
+    """The SCP's action mask for ``pose``: ``int8`` array of shape ``(7,)``, 1 where allowed."""
+    ahead = can_advance(grid.free, pose.x, pose.y, int(pose.heading), corner_cutting)
+    bits = int(scp_mask(ahead, bearing(pose.x, pose.y, int(pose.heading), goal[0], goal[1])))
+    return np.array([(bits >> a) & 1 for a in range(N_ACTIONS)], dtype=np.int8)
+
+
+def allowed_actions(grid: Grid, pose: Pose, goal: Cell, corner_cutting: bool = False) -> list[Action]:
+    """The actions the SCP allows at ``pose`` heading for ``goal``."""
+    mask = allowed_mask(grid, pose, goal, corner_cutting)
+    return [Action(a) for a in range(N_ACTIONS) if mask[a]]

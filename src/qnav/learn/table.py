@@ -1,0 +1,135 @@
+"""The Q-table: an open-addressing hash from an integer state key to a row of 7 action values.
+
+Flat numpy arrays so the compiled training loop can read and grow-check it without Python:
+``keys[cap]`` (``EMPTY`` where unused), ``q[cap, 7]`` and ``visits[cap, 7]`` (the paper's n,
+the number of updates of each state-action pair). Linear probing with a Fibonacci hash; the
+capacity is a power of two and the load is kept at or below one half.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from qnav.robot.actions import N_ACTIONS
+
+EMPTY = np.int64(-1)
+_FIB = np.uint64(0x9E3779B97F4A7C15)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _slot(key: np.int64, mask: np.int64) -> np.int64:
+    return np.int64((np.uint64(key) * _FIB) >> np.uint64(20)) & mask
+
+
+@numba.njit(cache=True, nogil=True)
+def find(keys: np.ndarray, key: np.int64) -> np.int64:
+    """Row of ``key`` in ``keys``, or -1 if absent."""
+    mask = np.int64(keys.size - 1)
+    i = _slot(key, mask)
+    while True:
+        k = keys[i]
+        if k == key:
+            return i
+        if k == EMPTY:
+            return np.int64(-1)
+        i = (i + 1) & mask
+
+
+@numba.njit(cache=True, nogil=True)
+def find_or_insert(keys: np.ndarray, size: np.ndarray, key: np.int64) -> np.int64:
+    """Row of ``key``, inserting it (``size[0] += 1``) if absent. The caller keeps load <= 1/2."""
+    mask = np.int64(keys.size - 1)
+    i = _slot(key, mask)
+    while True:
+        k = keys[i]
+        if k == key:
+            return i
+        if k == EMPTY:
+            keys[i] = key
+            size[0] += 1
+            return i
+        i = (i + 1) & mask
+
+
+@numba.njit(cache=True, nogil=True)
+def _rehash(old_keys, old_q, old_n, keys, q, n):  # type: ignore[no-untyped-def]
+    size = np.zeros(1, dtype=np.int64)
+    for i in range(old_keys.size):
+        if old_keys[i] != EMPTY:
+            j = find_or_insert(keys, size, old_keys[i])
+            q[j] = old_q[i]
+            n[j] = old_n[i]
+
+
+class QTable:
+    """Action values per state key. ``q_init`` fills the rows of states seen for the first time."""
+
+    def __init__(self, capacity: int = 1 << 12, q_init: float = 0.0) -> None:
+        cap = 1 << max(4, int(capacity - 1).bit_length())
+        self.q_init = float(q_init)
+        self.keys = np.full(cap, EMPTY, dtype=np.int64)
+        self.q = np.full((cap, N_ACTIONS), self.q_init, dtype=np.float64)
+        self.visits = np.zeros((cap, N_ACTIONS), dtype=np.int64)
+        self.size = np.zeros(1, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return int(self.size[0])
+
+    @property
+    def capacity(self) -> int:
+        return int(self.keys.size)
+
+    def reserve(self, extra: int) -> None:
+        """Grow (doubling) until ``extra`` more states fit at load <= 1/2."""
+        need = 2 * (len(self) + int(extra))
+        cap = self.capacity
+        if need <= cap:
+            return
+        while cap < need:
+            cap *= 2
+        keys = np.full(cap, EMPTY, dtype=np.int64)
+        q = np.full((cap, N_ACTIONS), self.q_init, dtype=np.float64)
+        n = np.zeros((cap, N_ACTIONS), dtype=np.int64)
+        _rehash(self.keys, self.q, self.visits, keys, q, n)
+        self.keys, self.q, self.visits = keys, q, n
+
+    def row(self, key: int) -> int:
+        """Row of ``key`` or -1."""
+        return int(find(self.keys, np.int64(key)))
+
+    def values(self, key: int) -> np.ndarray | None:
+        """The 7 action values of ``key`` (a copy), or ``None`` if the state was never seen."""
+        r = self.row(key)
+        return None if r < 0 else self.q[r].copy()
+
+    # -- compact, ordered form: what model files store and tests compare ---------------------
+    def export(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(keys, q, visits)`` of the seen states only, sorted by key (deterministic)."""
+        used = self.keys != EMPTY
+        keys = self.keys[used]
+        order = np.argsort(keys, kind="stable")
+        return keys[order], self.q[used][order], self.visits[used][order]
+
+    @classmethod
+    def from_arrays(cls, keys: np.ndarray, q: np.ndarray, visits: np.ndarray, q_init: float = 0.0) -> QTable:
+        """Rebuild a table from :meth:`export`'s arrays."""
+        table = cls(2 * len(keys) + 16, q_init)
+        size = table.size
+        for k, qv, nv in zip(keys, q, visits, strict=True):
+            r = find_or_insert(table.keys, size, np.int64(k))
+            table.q[r] = qv
+            table.visits[r] = nv
+        return table
+
+    def greedy(self) -> tuple[np.ndarray, np.ndarray]:
+        """The optimal state-action table: ``(keys, a*)`` with a* = argmax over tried actions.
+
+        ``stop`` is never learned (it is the rule "stop at the goal"), so it is excluded; a state
+        whose only tried action is none gets -1.
+        """
+        keys, q, visits = self.export()
+        masked = np.where(visits[:, :-1] > 0, q[:, :-1], -np.inf)
+        best = np.argmax(masked, axis=1)
+        best[~np.isfinite(masked.max(axis=1))] = -1
+        return keys, best
