@@ -8,7 +8,14 @@ from qnav.env.gridnav import GridNavEnv
 
 ENV_ID = "qnav/GridNav-v0"
 
-if ENV_ID not in gym.registry:
-    gym.register(id=ENV_ID, entry_point="qnav.env.gridnav:GridNavEnv")
 
-__all__ = ["ENV_ID", "GridNavEnv"]
+
+def register_envs() -> None:
+    """Register qnav's environments with Gymnasium (also its plugin entry point)."""
+    if ENV_ID not in gym.registry:
+        gym.register(id=ENV_ID, entry_point="qnav.env.gridnav:GridNavEnv")
+
+
+register_envs()
+
+__all__ = ["ENV_ID", "GridNavEnv", "register_envs"]
