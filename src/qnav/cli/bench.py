@@ -14,17 +14,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmarks against peer implementations")
     bsub = p.add_subparsers(dest="bench", metavar="BENCH", required=True)
     a = bsub.add_parser("astar", help="A* against pyastar2d and scipy's Dijkstra on .scen queries")
-    a.add_argument(
-        "--maps", nargs="+", metavar="NAME", help="built-in maps with .scen files (default: all)"
-    )
-    a.add_argument(
-        "--queries", type=int, default=200, help="last N lines of each .scen (default 200)"
-    )
-    a.add_argument(
-        "--rounds", type=int, default=3, help="timed rounds; the best counts (default 3)"
-    )
+    a.add_argument("--maps", nargs="+", metavar="NAME", help="built-in maps with .scen files (default: all)")
+    a.add_argument("--queries", type=int, default=200, help="last N lines of each .scen (default 200)")
+    a.add_argument("--rounds", type=int, default=3, help="timed rounds; the best counts (default 3)")
     a.add_argument("--json", action="store_true", help="print JSON")
     a.set_defaults(run=run_astar)
+    t = bsub.add_parser("train", help="training steps per second against MiniGrid's random stepping")
+    t.add_argument("--steps", type=int, default=5_000_000, help="training steps per map (default 5,000,000)")
+    t.add_argument("--env-steps", type=int, default=20_000, help="steps for the Python environments")
+    t.add_argument("--small", default="builtin:paper-20x20", help="small map (default builtin:paper-20x20)")
+    t.add_argument("--large", default="builtin:maze512-32-9", help="large map (default builtin:maze512-32-9)")
+    t.add_argument("--json", action="store_true", help="print JSON")
+    t.set_defaults(run=run_train)
 
 
 def run_astar(args: argparse.Namespace) -> int:
@@ -65,4 +66,37 @@ def run_astar(args: argparse.Namespace) -> int:
                 f"{r.map:24} {r.size:>9} {r.queries:>7} {p.name:16} {ms:>9} "
                 f"{p.exact:>4}/{p.queries:<4} {p.setup_ms:>9.1f} {ratio:>14}  {p.note}"
             )
+    return 0
+
+
+def run_train(args: argparse.Namespace) -> int:
+    from qnav.bench.train import bench_train, process_peak_mb
+
+    if args.steps < 1000 or args.env_steps < 100:
+        raise ArgumentError("--steps must be at least 1000 and --env-steps at least 100")
+    rates = bench_train(
+        args.small,
+        args.large,
+        args.steps,
+        args.env_steps,
+        progress=None if args.json else lambda n: print(f"  measuring {n} ...", file=sys.stderr),
+    )
+    peer = rates[0]
+    if args.json:
+        rows = [None if r is None else {**asdict(r), "steps_per_second": r.steps_per_second} for r in rates]
+        print(json.dumps({"rates": rows, "process_peak_mb": process_peak_mb()}, indent=2))
+        return 0
+    print(f"{'loop':44} {'steps':>10} {'steps/s':>13} {'x MiniGrid':>10} {'peak MiB':>9}  note")
+    for r in rates:
+        if r is None:
+            print(
+                f"{'MiniGrid-Empty-16x16-v0':44} {'-':>10} {'-':>13} {'-':>10} {'-':>9}  "
+                "not installed: pip install 'qnav[bench]'"
+            )
+            continue
+        ratio = "" if peer is None else f"{r.steps_per_second / peer.steps_per_second:,.0f}x"
+        print(
+            f"{r.name:44} {r.steps:>10,} {r.steps_per_second:>13,.0f} {ratio:>10} {r.peak_mb:>9.1f}  {r.note}"
+        )
+    print(f"process peak resident memory: {process_peak_mb():.0f} MiB")
     return 0

@@ -8,14 +8,12 @@ forward bits per heading) and ``windows`` (the 24 window bits), flat, with the m
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
 from qnav.learn.reward import potential, step_reward
 from qnav.learn.scp import MOVING, scp_mask
-from qnav.learn.state import bearing, encode
+from qnav.learn.state import bearing, encode_sensed, goal_distance
 from qnav.robot.actions import ACTION_ROTATION
 from qnav.robot.headings import HEADING_DX, HEADING_DY
 
@@ -42,8 +40,11 @@ def sense(
     """What the robot knows at a pose: ``(state key, bearing to the goal, potential)``."""
     window = windows[base + y * width + x]
     rel = bearing(x, y, heading, gx, gy)
-    phi = potential(reward_params, math.hypot(gx - x, gy - y), rel, window)
-    key = encode(kind, window, x, y, heading, gx, gy, width, height, distance_edges, angle_edges)
+    d = goal_distance(x, y, gx, gy)
+    phi = potential(reward_params, d, rel, window)
+    key = encode_sensed(
+        kind, window, x, y, heading, gx, gy, width, height, rel, d, distance_edges, angle_edges
+    )
     return key, rel, phi
 
 

@@ -111,6 +111,12 @@ class QLearningConfig:
             if not ok:
                 raise ArgumentError(f"Q-learning config: {message}")
 
+    def alpha_table(self, size: int = 4096) -> np.ndarray:
+        """alpha_n for n = 0 .. size-1 (the compiled loop looks these up)."""
+        if self.alpha == "constant":
+            return np.full(size, self.alpha_constant)
+        return (1.0 + np.arange(size) / self.alpha_scale) ** -self.alpha_power
+
     def step_budget(self, grid: Grid) -> int:
         """The step budget of an episode on ``grid``."""
         return (
@@ -175,6 +181,7 @@ def run_episodes(
     size,
     reward_params,
     gamma,
+    alpha_table,  # float64: alpha_n for the first counts n
     alpha_mode,
     alpha_power,
     alpha_scale,
@@ -228,8 +235,8 @@ def run_episodes(
         row = find_or_insert(keys, size, key)
         steps, ret, max_dq, length, turns = 0, 0.0, 0.0, 0.0, 0
         success, collision = False, False
+        mask = allowed(moves, base, w, x, y, h, rel, use_scp)
         while steps < budget:
-            mask = allowed(moves, base, w, x, y, h, rel, use_scp)
             a = _pick(mask, q[row], epsilon, rng)
             x2, y2, h2, moved, hit, reached, key2, rel2, phi2, r = transition(
                 moves,
@@ -252,6 +259,7 @@ def run_episodes(
             )
             terminal = reached or hit
             row2 = row if hit else find_or_insert(keys, size, key2)
+            mask2 = mask
             if terminal:
                 target = r
             else:
@@ -262,7 +270,10 @@ def run_episodes(
                         best = q[row2, b]
                 target = r + gamma * best
             n = visits[row, a]
-            alpha = alpha_constant if alpha_mode == 1 else (1.0 + n / alpha_scale) ** -alpha_power
+            if n < alpha_table.size:  # pow() is slow; the common counts are looked up
+                alpha = alpha_table[n]
+            else:
+                alpha = alpha_constant if alpha_mode == 1 else (1.0 + n / alpha_scale) ** -alpha_power
             old = q[row, a]
             new = old + alpha * (target - old)
             q[row, a] = new
@@ -282,7 +293,7 @@ def run_episodes(
             if terminal:
                 success, collision = reached, hit
                 break
-            x, y, h, rel, phi, key, row = x2, y2, h2, rel2, phi2, key2, row2
+            x, y, h, rel, phi, key, row, mask = x2, y2, h2, rel2, phi2, key2, row2, mask2
         s = ep_stats[ep]
         s[0], s[1], s[2], s[3], s[4] = steps, ret, success, collision, max_dq
         s[5], s[6], s[7], s[8] = size[0] - states_before, length, turns, m
@@ -448,6 +459,7 @@ def train(
             table.size,
             reward_params,
             cfg.gamma,
+            cfg.alpha_table(),
             1 if cfg.alpha == "constant" else 0,
             cfg.alpha_power,
             cfg.alpha_scale,

@@ -34,8 +34,9 @@ def next_u64(state: np.ndarray) -> np.uint64:
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def rand_below(state: np.ndarray, n: int) -> int:
-    """A uniform integer in ``[0, n)`` (n >= 1; the modulo bias is below 2**-40 for n < 2**24)."""
-    return np.int64((next_u64(state) >> np.uint64(11)) % np.uint64(n))
+    """A uniform integer in ``[0, n)`` for 1 <= n < 2**32, by Lemire's multiply-shift (no
+    division; bias below n / 2**32)."""
+    return np.int64(((next_u64(state) >> np.uint64(32)) * np.uint64(n)) >> np.uint64(32))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

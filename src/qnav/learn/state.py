@@ -156,11 +156,21 @@ def bearing(x: int, y: int, heading: int, gx: int, gy: int) -> float:
     dy = y - gy  # rows grow downward; turn them so that up is positive
     if dx == 0 and dy == 0:
         return 0.0
+    # atan2 gives [-180, 180] and the heading [0, 315]: one correction of 360 wraps it.
     rel = math.degrees(math.atan2(dy, dx)) - 45.0 * heading
-    rel = (rel + 180.0) % 360.0 - 180.0
     if rel <= -180.0:
         rel += 360.0
+    elif rel > 180.0:
+        rel -= 360.0
     return rel
+
+
+@numba.njit(cache=True, nogil=True)
+def goal_distance(x: int, y: int, gx: int, gy: int) -> float:
+    """Euclidean distance to the goal in cells."""
+    dx = gx - x
+    dy = gy - y
+    return math.sqrt(dx * dx + dy * dy)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -186,6 +196,38 @@ def level(value: float, edges: np.ndarray) -> int:
 
 
 @numba.njit(cache=True, nogil=True)
+def encode_sensed(
+    kind: int,
+    window: int,
+    x: int,
+    y: int,
+    heading: int,
+    gx: int,
+    gy: int,
+    width: int,
+    height: int,
+    rel: float,
+    distance: float,
+    distance_edges: np.ndarray,
+    angle_edges: np.ndarray,
+) -> np.int64:
+    """The integer key of a state whose bearing ``rel`` and goal ``distance`` are already known
+    (the training loop senses them once per step for the key, the SCP and the reward)."""
+    if kind == 2:
+        cells = np.int64(width) * np.int64(height)
+        goal = np.int64(gy) * width + gx
+        cell = np.int64(y) * width + x
+        return (goal * cells + cell) * 8 + heading
+    key = np.int64(window)
+    key |= np.int64(rotation_code(rel)) << _ROT_SHIFT
+    key |= np.int64(level(distance, distance_edges)) << _DIST_SHIFT
+    key |= np.int64(level(abs(rel), angle_edges)) << _ANGLE_SHIFT
+    if kind == 1:
+        key |= np.int64(heading) << _HEADING_SHIFT
+    return key
+
+
+@numba.njit(cache=True, nogil=True)
 def encode(
     kind: int,
     window: int,
@@ -200,20 +242,11 @@ def encode(
     angle_edges: np.ndarray,
 ) -> np.int64:
     """The integer key of a state. ``window`` is the cell's entry of :func:`window_masks`."""
-    if kind == 2:
-        cells = np.int64(width) * np.int64(height)
-        goal = np.int64(gy) * width + gx
-        cell = np.int64(y) * width + x
-        return (goal * cells + cell) * 8 + heading
     rel = bearing(x, y, heading, gx, gy)
-    d = math.hypot(gx - x, gy - y)
-    key = np.int64(window)
-    key |= np.int64(rotation_code(rel)) << _ROT_SHIFT
-    key |= np.int64(level(d, distance_edges)) << _DIST_SHIFT
-    key |= np.int64(level(abs(rel), angle_edges)) << _ANGLE_SHIFT
-    if kind == 1:
-        key |= np.int64(heading) << _HEADING_SHIFT
-    return key
+    d = goal_distance(x, y, gx, gy)
+    return encode_sensed(
+        kind, window, x, y, heading, gx, gy, width, height, rel, d, distance_edges, angle_edges
+    )
 
 
 # -- Python views of a key -------------------------------------------------------------------
