@@ -43,9 +43,7 @@ def read_text(path: str | os.PathLike[str], error: type[QnavError] = MapFormatEr
         raise error(f"{path}: not a text file (byte {exc.start} is not UTF-8)") from None
 
 
-def check_writable(
-    path: str | os.PathLike[str], force: bool, error: type[QnavError] = QnavError
-) -> Path:
+def check_writable(path: str | os.PathLike[str], force: bool, error: type[QnavError] = QnavError) -> Path:
     """Raise ``error`` if ``path`` exists and ``force`` is false; return it as a :class:`Path`."""
     p = Path(path)
     if p.exists() and not force:

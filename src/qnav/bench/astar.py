@@ -59,9 +59,7 @@ def _pyastar2d(grid: Grid) -> QueryFn | None:
     weights = np.where(grid.free, 1.0, np.inf).astype(np.float32)
 
     def query(start: Cell, goal: Cell) -> float:
-        path = pyastar2d.astar_path(
-            weights, (start[1], start[0]), (goal[1], goal[0]), allow_diagonal=True
-        )
+        path = pyastar2d.astar_path(weights, (start[1], start[0]), (goal[1], goal[0]), allow_diagonal=True)
         if path is None:
             return float("inf")
         return path_length([(int(c), int(r)) for r, c in path])
@@ -126,9 +124,7 @@ def bench_map(name: str, queries: int = 200, rounds: int = 3, peers: bool = True
             )
     for label, _fn, setup, note in built:
         result.peers.append(
-            PeerTiming(
-                label, best[label] / len(lines) * 1000, setup, exact[label], len(lines), note
-            )
+            PeerTiming(label, best[label] / len(lines) * 1000, setup, exact[label], len(lines), note)
         )
     order = {label: i for i, (label, *_rest) in enumerate(contenders)}
     result.peers.sort(key=lambda p: order[p.name])

@@ -14,9 +14,7 @@ MARKER = ".qnav-demo"
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the demo on a built-in map and write its pictures")
-    p.add_argument(
-        "--out", default="demo-out", metavar="DIR", help="output folder (default demo-out)"
-    )
+    p.add_argument("--out", default="demo-out", metavar="DIR", help="output folder (default demo-out)")
     p.add_argument("--map", default="builtin:paper-20x20", help="map (default builtin:paper-20x20)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.add_argument("--force", action="store_true", help="write into a folder qnav did not make")
@@ -74,9 +72,7 @@ def run(args: argparse.Namespace) -> int:
         "goal": list(goal),
         "planners": {"astar": result.to_dict()},
     }
-    atomic_write_bytes(
-        out / "metrics.json", (json.dumps(metrics, indent=2) + "\n").encode(), force=True
-    )
+    atomic_write_bytes(out / "metrics.json", (json.dumps(metrics, indent=2) + "\n").encode(), force=True)
     if args.json:
         print(json.dumps(metrics))
     else:

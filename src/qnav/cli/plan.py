@@ -22,9 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--planner", choices=PLANNERS, default="astar", help="planner (default: astar)")
     add_map_options(p)
     add_endpoint_options(p, required=False)
-    p.add_argument(
-        "--connectivity", type=int, choices=(4, 8), default=8, help="4 or 8 (default) moves"
-    )
+    p.add_argument("--connectivity", type=int, choices=(4, 8), default=8, help="4 or 8 (default) moves")
     p.add_argument(
         "--corner-cutting",
         action="store_true",
@@ -52,9 +50,7 @@ def run(args: argparse.Namespace) -> int:
     start, goal = endpoints(args, grid)
     if start is None or goal is None:
         raise ArgumentError(f"--start and --goal are required: the map {grid.name} stores none")
-    result = make_planner(args.planner, grid, args.connectivity, args.corner_cutting).plan(
-        start, goal
-    )
+    result = make_planner(args.planner, grid, args.connectivity, args.corner_cutting).plan(start, goal)
     if args.plot:
         from qnav.plot.maps import plot_map, save_figure
 

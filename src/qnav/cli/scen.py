@@ -59,9 +59,7 @@ def run(args: argparse.Namespace) -> int:
         map_spec = args.map
     if args.last and args.limit is None:
         raise ArgumentError("--last: give --limit N too (the last N lines)")
-    if args.tolerance is not None and not (
-        math.isfinite(args.tolerance) and args.tolerance >= 0
-    ):
+    if args.tolerance is not None and not (math.isfinite(args.tolerance) and args.tolerance >= 0):
         # A NaN or infinite tolerance would pass every line, failed plans included.
         raise ArgumentError(f"--tolerance: {args.tolerance} must be a finite number >= 0")
     lines = read_scen(path)
@@ -77,11 +75,7 @@ def run(args: argparse.Namespace) -> int:
     planner = make_planner(args.planner, grid, 8, False)
     report = run_scenarios(planner.plan, lines, args.tolerance)
     if args.json:
-        print(
-            json.dumps(
-                {"scen": str(path), "map": grid.name, "planner": args.planner, **report.to_dict()}
-            )
-        )
+        print(json.dumps({"scen": str(path), "map": grid.name, "planner": args.planner, **report.to_dict()}))
         return 0 if report.ok else 1
     print(f"{path.name} on {grid.name} ({grid.width}x{grid.height}), planner {args.planner}")
     print(f"{'bucket':>6} {'lines':>6} {'mismatch':>8} {'max |error|':>12}")

@@ -15,6 +15,7 @@ import io
 import json
 import os
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from qnav import __version__
 from qnav.errors import ModelFileError, QnavError
 from qnav.fileio import atomic_write_bytes, check_writable
 from qnav.learn.config import config_from_dict, config_to_dict
+from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig, TrainResult
 from qnav.learn.table import QTable
 
@@ -33,17 +35,26 @@ FORMAT_VERSION = 1
 _TABLE_ARRAYS = ("q_keys", "q_values", "q_visits")
 
 
+#: Model-file prefixes of the two networks: the one trained on the Q-table (the hybrid's) and
+#: the one trained on the SCP's goal-seeking rule alone (the ANN-only planner's).
+NETWORK_PREFIXES = {"network": "net_", "ann": "ann_"}
+
+
 @dataclass
 class Model:
-    """A trained model: the Q-table, its configuration and everything recorded about it.
+    """A trained model: the Q-table, its networks, its configuration and what was recorded.
 
-    ``arrays`` holds extra named arrays saved beside the table (e.g. network weights).
+    ``network`` is trained on the converged table (the hybrid planner's); ``ann`` on the SCP's
+    goal-seeking rule without Q-learning (the ANN-only planner's). ``arrays`` holds any other
+    named arrays saved beside them.
     """
 
     table: QTable
     config: TrainConfig
     meta: dict[str, Any] = field(default_factory=dict)
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    network: Network | None = None
+    ann: Network | None = None
 
     @classmethod
     def from_training(cls, result: TrainResult) -> Model:
@@ -65,12 +76,18 @@ def save_model(model: Model, path: str | os.PathLike[str], *, force: bool = Fals
         "q_init": model.table.q_init,
         "states": len(keys),
     }
-    for name in model.arrays:
-        if name in (*_TABLE_ARRAYS, "metadata"):
+    arrays = dict(model.arrays)
+    for name in arrays:
+        if name in (*_TABLE_ARRAYS, "metadata") or name.startswith(tuple(NETWORK_PREFIXES.values())):
             raise ModelFileError(f"{path}: extra array name {name!r} is reserved")
+    for label, prefix in NETWORK_PREFIXES.items():
+        net = getattr(model, label)
+        if net is not None:
+            arrays.update(net.arrays(prefix))
+            meta[f"{label}_rule"] = net.rule
     buf = io.BytesIO()
     np.savez_compressed(
-        buf, q_keys=keys, q_values=q, q_visits=visits, metadata=np.array(json.dumps(meta)), **model.arrays
+        buf, q_keys=keys, q_values=q, q_visits=visits, metadata=np.array(json.dumps(meta)), **arrays
     )
     return atomic_write_bytes(path, buf.getvalue(), force=force, error=ModelFileError)
 
@@ -81,7 +98,10 @@ def load_model(path: str | os.PathLike[str]) -> Model:
     if not p.is_file():
         raise ModelFileError(f"{p}: no such file" if not p.exists() else f"{p}: is not a file")
     try:
-        with np.load(p, allow_pickle=False) as archive:
+        loaded = np.load(p, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise ModelFileError(f"{p}: not a qnav model (a single .npy array, not an .npz archive)")
+        with loaded as archive:
             names = set(archive.files)
             if "metadata" not in names or not set(_TABLE_ARRAYS) <= names:
                 raise ModelFileError(f"{p}: not a qnav model (no metadata or Q-table inside)")
@@ -89,7 +109,15 @@ def load_model(path: str | os.PathLike[str]) -> Model:
             arrays = {name: archive[name] for name in names}
     except QnavError:
         raise
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, zipfile.LargeZipFile) as exc:
+    except (
+        zipfile.BadZipFile,
+        zlib.error,
+        EOFError,
+        OSError,
+        ValueError,
+        KeyError,
+        zipfile.LargeZipFile,
+    ) as exc:
         raise ModelFileError(
             f"{p}: not a readable qnav model (truncated or not an .npz file: {exc})"
         ) from None
@@ -112,4 +140,16 @@ def load_model(path: str | os.PathLike[str]) -> Model:
     if q.shape != (len(keys), 7) or visits.shape != q.shape or keys.dtype != np.int64:
         raise ModelFileError(f"{p}: Q-table arrays have inconsistent shapes")
     table = QTable.from_arrays(keys, q, visits, float(meta.get("q_init", 0.0)))
-    return Model(table, config, meta, arrays)
+    nets: dict[str, Network | None] = {}
+    for label, prefix in NETWORK_PREFIXES.items():
+        rule = meta.get(f"{label}_rule")
+        if rule is None:
+            nets[label] = None
+            continue
+        try:
+            nets[label] = Network.from_arrays(arrays, prefix, str(rule))
+        except (KeyError, ValueError) as exc:
+            raise ModelFileError(f"{p}: {label} network weights are missing or malformed ({exc})") from None
+        for suffix in ("w1", "b1", "w2", "b2"):
+            arrays.pop(prefix + suffix)
+    return Model(table, config, meta, arrays, nets["network"], nets["ann"])

@@ -29,10 +29,11 @@ import numpy as np
 from qnav.errors import ArgumentError
 from qnav.learn.dynamics import allowed, sense, transition
 from qnav.learn.mapset import MapSet
+from qnav.learn.network import Network, scores_of_key
 from qnav.learn.reward import RewardConfig
 from qnav.learn.rng import make_state, rand_below, rand_unit
 from qnav.learn.scp import FORWARD_ONLY
-from qnav.learn.state import StateConfig
+from qnav.learn.state import StateConfig, encode_sensed, goal_distance
 from qnav.learn.table import QTable, find_or_insert
 from qnav.robot.actions import N_ACTIONS
 from qnav.world.grid import Cell, Grid
@@ -159,6 +160,15 @@ def _pick(mask: int, qrow: np.ndarray, epsilon: float, rng: np.ndarray) -> int:
 
 
 @numba.njit(cache=True, nogil=True)
+def _untried(mask: int, visits_row: np.ndarray) -> bool:
+    """True if none of the allowed actions was ever updated in this state."""
+    for a in range(N_ACTIONS):
+        if (mask >> a) & 1 and visits_row[a] > 0:
+            return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
 def run_episodes(
     moves,
     windows,
@@ -197,6 +207,12 @@ def run_episodes(
     ep_start,  # int64 [n_episodes, 5]: x, y, heading, goal x, goal y
     trace,  # float64 [cap, 6]: key, action, reward, next key, terminated, episode (cap 0: off)
     trace_len,  # int64 [1]
+    use_net,  # bool: let the network choose in states the table has not tried (the hybrid cycle)
+    net_w1,
+    net_b1,
+    net_w2,
+    net_b2,
+    net_paper,  # bool: the network's scores are the paper rule's prototype distances
 ):
     """Run up to ``n_episodes``; returns ``(episodes run, stop code)``. Stops early when the
     table could fill during the next episode (stop code 2: grow it and call again) or on
@@ -237,7 +253,30 @@ def run_episodes(
         success, collision = False, False
         mask = allowed(moves, base, w, x, y, h, rel, use_scp)
         while steps < budget:
-            a = _pick(mask, q[row], epsilon, rng)
+            if use_net and _untried(mask, visits[row]):
+                # The hybrid cycle: where the table knows nothing, the network chooses.
+                paper_key = key
+                if kind != 0:
+                    paper_key = encode_sensed(
+                        0,
+                        windows[base + y * w + x],
+                        x,
+                        y,
+                        h,
+                        gx,
+                        gy,
+                        w,
+                        height,
+                        rel,
+                        goal_distance(x, y, gx, gy),
+                        distance_edges,
+                        angle_edges,
+                    )
+                a = _pick(
+                    mask, scores_of_key(paper_key, net_w1, net_b1, net_w2, net_b2, net_paper), epsilon, rng
+                )
+            else:
+                a = _pick(mask, q[row], epsilon, rng)
             x2, y2, h2, moved, hit, reached, key2, rel2, phi2, r = transition(
                 moves,
                 windows,
@@ -401,6 +440,7 @@ def train(
     heading: int | None = None,
     table: QTable | None = None,
     trace_capacity: int = 0,
+    network: Network | None = None,
     progress: Callable[[int, dict[str, float]], None] | None = None,
     chunk: int = 16,
 ) -> TrainResult:
@@ -415,6 +455,8 @@ def train(
         table: continue training this table (the hybrid cycle) instead of a new one.
         trace_capacity: record up to this many transitions (key, action, reward, next key,
             terminated, episode) in ``result.trace``, to check the environment against.
+        network: with a network, episodes are guided by it in states the table has not tried
+            (the hybrid cycle of SPEC section 7); exploration and updates are otherwise the same.
         progress: called after each chunk of episodes with the episodes done so far and the
             last chunk's success rate and mean steps.
     """
@@ -435,6 +477,10 @@ def train(
     trace_len = np.zeros(1, dtype=np.int64)
     done, converged = 0, False
     table.reserve(int(budgets.max()) + 1)
+    if network is not None:
+        net_arrays = (network.w1, network.b1, network.w2, network.b2)
+    else:
+        net_arrays = (np.zeros((1, 28)), np.zeros(1), np.zeros((7, 1)), np.zeros(7))
 
     def run(want: int) -> tuple[int, int]:
         return run_episodes(
@@ -475,6 +521,9 @@ def train(
             starts[done : done + want],
             trace,
             trace_len,
+            network is not None,
+            *net_arrays,
+            network is not None and network.rule == "paper",
         )
 
     run(0)  # compile, or load the cached machine code, outside the timed part

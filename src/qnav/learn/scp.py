@@ -49,3 +49,30 @@ def allowed_actions(grid: Grid, pose: Pose, goal: Cell, corner_cutting: bool = F
     """The actions the SCP allows at ``pose`` heading for ``goal``."""
     mask = allowed_mask(grid, pose, goal, corner_cutting)
     return [Action(a) for a in range(N_ACTIONS) if mask[a]]
+
+
+#: Heading change of the five turns, in 45-degree steps (left45, right45, left90, right90, reverse).
+_TURNS = np.array([1, -1, 2, -2, 4], dtype=np.int64)
+
+
+@numba.njit(cache=True, nogil=True)
+def seek_goal(mask: int, rel_bearing: float) -> int:
+    """The SCP's own goal-seeking rule, the label source of the ANN-only planner (paper Fig. 2):
+    forward when allowed and the goal is within 45 degrees; otherwise the allowed turn that
+    leaves the goal closest to straight ahead (ties: the smaller turn, then the left one)."""
+    if mask & 1 and abs(rel_bearing) <= 45.0:
+        return 0
+    best_a, best_err = -1, np.inf
+    for i in range(5):
+        a = i + 1
+        if (mask >> a) & 1:
+            err = rel_bearing - 45.0 * _TURNS[i]
+            while err > 180.0:
+                err -= 360.0
+            while err <= -180.0:
+                err += 360.0
+            if abs(err) < best_err - 1e-9:
+                best_a, best_err = a, abs(err)
+    if best_a < 0:
+        return 0 if mask & 1 else -1
+    return best_a

@@ -86,6 +86,4 @@ class Dijkstra:
         while chain[-1] != start[1] * w + start[0]:
             chain.append(int(pred[chain[-1]]))
         cells = [(c % w, c // w) for c in reversed(chain)]
-        return PlanResult(
-            self.name, True, cells, float(dist[target]), settled, time.perf_counter() - t0
-        )
+        return PlanResult(self.name, True, cells, float(dist[target]), settled, time.perf_counter() - t0)

@@ -20,6 +20,13 @@ class PlanResult:
         expansions: nodes taken off the open list (search planners), else 0.
         seconds: wall time of the query.
         reason: why it failed (``""`` on success).
+        poses: ``(x, y, heading)`` after every step, start first (learned planners; A* leaves it
+            empty).
+        actions: the :class:`~qnav.robot.Action` values executed, ending with ``stop`` on success.
+        turns: turn actions executed; steps: actions executed (moves and turns).
+        collisions: moves into an obstacle (0 for every shielded planner).
+        fallbacks: steps where the planner's own source knew nothing and a fallback chose.
+        loops: steps where the preferred action led back to a visited pose and another was taken.
     """
 
     planner: str
@@ -29,11 +36,19 @@ class PlanResult:
     expansions: int = 0
     seconds: float = 0.0
     reason: str = ""
+    poses: list[tuple[int, int, int]] = field(default_factory=list)
+    actions: list[int] = field(default_factory=list)
+    turns: int = 0
+    steps: int = 0
+    collisions: int = 0
+    fallbacks: int = 0
+    loops: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dictionary (cells as ``[x, y]`` lists; ``inf`` length as ``None``)."""
         d = asdict(self)
         d["path"] = [list(c) for c in d.pop("cells")]
+        d["poses"] = [list(p) for p in d["poses"]]
         if d["length"] == float("inf"):
             d["length"] = None
         return d

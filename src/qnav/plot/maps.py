@@ -51,9 +51,7 @@ def draw_map(
     start = start or grid.start
     goal = goal or grid.goal
     if start is not None:
-        ax.plot(
-            *start, "o", color="limegreen", markeredgecolor="black", markersize=8, label="start"
-        )
+        ax.plot(*start, "o", color="limegreen", markeredgecolor="black", markersize=8, label="start")
     if goal is not None:
         ax.plot(*goal, "*", color="gold", markeredgecolor="black", markersize=12, label="goal")
     if paths or start is not None or goal is not None:
@@ -80,9 +78,7 @@ def plot_map(
     return fig
 
 
-def save_figure(
-    fig: Figure, path: str | os.PathLike[str], *, force: bool = False, dpi: int = 120
-) -> Path:
+def save_figure(fig: Figure, path: str | os.PathLike[str], *, force: bool = False, dpi: int = 120) -> Path:
     """Save ``fig`` as PNG (atomically; refuses to overwrite unless ``force``) and close it."""
     buf = io.BytesIO()
     try:

@@ -109,9 +109,7 @@ class StepOutcome:
 
 def step(grid: Grid, pose: Pose, action: Action, corner_cutting: bool = False) -> StepOutcome:
     """Apply ``action`` to ``pose`` on ``grid`` under the move rule."""
-    x, y, h, dist, hit = step_raw(
-        grid.free, pose.x, pose.y, int(pose.heading), int(action), corner_cutting
-    )
+    x, y, h, dist, hit = step_raw(grid.free, pose.x, pose.y, int(pose.heading), int(action), corner_cutting)
     return StepOutcome(Pose(int(x), int(y), Heading(int(h))), float(dist), bool(hit))
 
 
@@ -167,8 +165,6 @@ def validate_path(
         if dx != 0 and dy != 0:
             if four_connected:
                 return f"step {i} from {(x0, y0)} to {(x1, y1)} is diagonal in a 4-connected path"
-            if not corner_cutting and not (
-                grid.is_free((x0 + dx, y0)) and grid.is_free((x0, y0 + dy))
-            ):
+            if not corner_cutting and not (grid.is_free((x0 + dx, y0)) and grid.is_free((x0, y0 + dy))):
                 return f"step {i} from {(x0, y0)} to {(x1, y1)} cuts a corner"
     return None

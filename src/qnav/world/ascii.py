@@ -47,17 +47,13 @@ def parse_ascii(text: str, where: str = "<ascii>", name: str | None = None) -> G
     marks: dict[str, Cell] = {}
     for y, row in enumerate(rows):
         if len(row) != width:
-            raise MapFormatError(
-                f"{where}: row {y} has {len(row)} characters, the first row has {width}"
-            )
+            raise MapFormatError(f"{where}: row {y} has {len(row)} characters, the first row has {width}")
         for x, ch in enumerate(row):
             if ch in ASCII_FREE:
                 free[y, x] = True
                 if ch in "SG":
                     if ch in marks:
-                        raise MapFormatError(
-                            f"{where}: more than one {ch!r} (at {marks[ch]} and {(x, y)})"
-                        )
+                        raise MapFormatError(f"{where}: more than one {ch!r} (at {marks[ch]} and {(x, y)})")
                     marks[ch] = (x, y)
             elif ch not in ASCII_BLOCKED:
                 raise MapFormatError(

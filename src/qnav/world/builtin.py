@@ -44,9 +44,7 @@ BUILTINS: dict[str, BuiltinMap] = {
     m.name: m
     for m in [
         BuiltinMap("empty-room", "ascii", "ascii/empty-room.txt", "empty 16x16 walled room"),
-        BuiltinMap(
-            "paper-20x20", "ascii", "ascii/paper-20x20.txt", "20x20 obstacle field like the paper's"
-        ),
+        BuiltinMap("paper-20x20", "ascii", "ascii/paper-20x20.txt", "20x20 obstacle field like the paper's"),
         BuiltinMap("u-trap", "ascii", "ascii/u-trap.txt", "U-shaped trap between start and goal"),
         BuiltinMap("small-maze", "ascii", "ascii/small-maze.txt", "small perfect maze"),
         BuiltinMap("four-rooms", "ascii", "ascii/four-rooms.txt", "four rooms joined by doorways"),
@@ -55,13 +53,9 @@ BUILTINS: dict[str, BuiltinMap] = {
             BuiltinMap(name, "movingai", f"movingai/{name}.map", desc, f"movingai/{scen}")
             for name, scen, desc in _MOVINGAI
         ),
-        BuiltinMap(
-            "turtlebot3-world", "ros", "ros/map.yaml", "ROS: TurtleBot3 world, 0.05 m cells"
-        ),
+        BuiltinMap("turtlebot3-world", "ros", "ros/map.yaml", "ROS: TurtleBot3 world, 0.05 m cells"),
         BuiltinMap("depot", "ros", "ros/depot.yaml", "ROS Nav2: depot, 0.05 m cells"),
-        BuiltinMap(
-            "ten-by-ten", "ros", "ros/TenByTen.yaml", "ROS Nav2 costmap test map, 1 m cells"
-        ),
+        BuiltinMap("ten-by-ten", "ros", "ros/TenByTen.yaml", "ROS Nav2 costmap test map, 1 m cells"),
     ]
 }
 

@@ -28,9 +28,7 @@ def check_size(height: int, width: int, where: str) -> None:
     if height <= 0 or width <= 0:
         raise MapFormatError(f"{where}: map size {width}x{height} must be positive")
     if height * width > MAX_CELLS:
-        raise MapFormatError(
-            f"{where}: map size {width}x{height} exceeds the limit of {MAX_CELLS} cells"
-        )
+        raise MapFormatError(f"{where}: map size {width}x{height} exceeds the limit of {MAX_CELLS} cells")
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,9 +72,7 @@ class Grid:
                 raise MapFormatError(f"{self.name}: unknown mask shape differs from the map")
             unknown.setflags(write=False)
             object.__setattr__(self, "unknown", unknown)
-        if self.resolution is not None and not (
-            self.resolution > 0 and math.isfinite(self.resolution)
-        ):
+        if self.resolution is not None and not (self.resolution > 0 and math.isfinite(self.resolution)):
             raise MapFormatError(f"{self.name}: resolution must be a positive number")
         for label in ("start", "goal"):
             cell = getattr(self, label)

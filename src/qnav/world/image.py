@@ -102,9 +102,7 @@ def read_pixels(path: str | os.PathLike[str]) -> Pixels:
     return _read_with_pillow(file, where)
 
 
-def read_image(
-    path: str | os.PathLike[str], *, threshold: float = 0.5, negate: bool = False
-) -> Grid:
+def read_image(path: str | os.PathLike[str], *, threshold: float = 0.5, negate: bool = False) -> Grid:
     """Load a drawn map: a cell is free when its pixel is light enough.
 
     Each pixel's brightness is the mean of its R, G and B samples over the full-scale value

@@ -13,9 +13,7 @@ from pathlib import Path
 from qnav.errors import ArgumentError, MapFormatError
 from qnav.world.grid import Grid
 
-IMAGE_SUFFIXES = frozenset(
-    {".png", ".pgm", ".pnm", ".ppm", ".bmp", ".jpg", ".jpeg", ".gif", ".tif", ".tiff"}
-)
+IMAGE_SUFFIXES = frozenset({".png", ".pgm", ".pnm", ".ppm", ".bmp", ".jpg", ".jpeg", ".gif", ".tif", ".tiff"})
 KINDS = ("movingai", "ros", "ascii", "image")
 
 
@@ -100,9 +98,7 @@ def load_map_file(path: str | os.PathLike[str], kind: str | None = None, **optio
     every = set().union(*known.values())
     unknown = sorted(set(options) - every)
     if unknown:
-        raise ArgumentError(
-            f"unknown map option(s) {', '.join(unknown)}; known: {', '.join(sorted(every))}"
-        )
+        raise ArgumentError(f"unknown map option(s) {', '.join(unknown)}; known: {', '.join(sorted(every))}")
     mine = {k: v for k, v in options.items() if k in known[kind]}
     return _loader(kind)(p, **mine)
 

@@ -101,16 +101,13 @@ def parse_map(
         rows.pop()
     # Checked before allocating: a header can claim far more rows than the file holds.
     if len(rows) != height:
-        raise MapFormatError(
-            f"{where}: header says height {height} but the map has {len(rows)} rows"
-        )
+        raise MapFormatError(f"{where}: header says height {height} but the map has {len(rows)} rows")
     table = terrain_table(swamp_free, water_free)
     free = np.empty((height, width), dtype=bool)
     for r, row in enumerate(rows):
         if len(row) != width:
             raise MapFormatError(
-                f"{where}: row {r} (line {i + 2 + r}) has {len(row)} characters, "
-                f"header says width {width}"
+                f"{where}: row {r} (line {i + 2 + r}) has {len(row)} characters, header says width {width}"
             )
         codes = table[np.frombuffer(row.encode("latin-1", errors="replace"), dtype=np.uint8)]
         bad = np.flatnonzero(codes < 0)
@@ -125,9 +122,7 @@ def parse_map(
     return Grid(free, name=stem, source=where)
 
 
-def read_map(
-    path: str | os.PathLike[str], *, swamp_free: bool = True, water_free: bool = False
-) -> Grid:
+def read_map(path: str | os.PathLike[str], *, swamp_free: bool = True, water_free: bool = False) -> Grid:
     """Read a MovingAI ``.map`` file. See :func:`parse_map`."""
     where = str(path)
     return parse_map(read_text(path), where, swamp_free=swamp_free, water_free=water_free)
@@ -189,9 +184,7 @@ def parse_scen(text: str, where: str = "<scen>") -> list[ScenarioLine]:
         raise ScenarioError(f"{where}: file is empty")
     head = lines[first].split()
     if len(head) != 2 or head[0].lower() != "version" or head[1] not in ("1", "1.0"):
-        raise ScenarioError(
-            f"{where}: line {first + 1}: expected 'version 1', got {lines[first][:40]!r}"
-        )
+        raise ScenarioError(f"{where}: line {first + 1}: expected 'version 1', got {lines[first][:40]!r}")
     out: list[ScenarioLine] = []
     for n in range(first + 1, len(lines)):
         raw = lines[n]
@@ -219,11 +212,7 @@ def parse_scen(text: str, where: str = "<scen>") -> list[ScenarioLine]:
         bucket, w, h, sx, sy, gx, gy = ints
         text_len = fields[8].strip()
         decimals = len(text_len.split(".", 1)[1]) if "." in text_len else 0
-        out.append(
-            ScenarioLine(
-                bucket, fields[1].strip(), w, h, (sx, sy), (gx, gy), length, n + 1, decimals
-            )
-        )
+        out.append(ScenarioLine(bucket, fields[1].strip(), w, h, (sx, sy), (gx, gy), length, n + 1, decimals))
     return out
 
 

@@ -83,8 +83,7 @@ def read_pnm(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
     if int(samples.max()) > maxval:
         bad = np.argwhere(samples > maxval)[0]
         raise MapFormatError(
-            f"{where}: sample {int(samples[tuple(bad)])} at x={bad[1]}, y={bad[0]} "
-            f"exceeds maxval {maxval}"
+            f"{where}: sample {int(samples[tuple(bad)])} at x={bad[1]}, y={bad[0]} exceeds maxval {maxval}"
         )
     return np.ascontiguousarray(samples, dtype=dtype), maxval
 
@@ -209,9 +208,7 @@ def _plain_raster(data: bytes, pos: int, count: int, where: str) -> np.ndarray:
     # Netpbm's plain-format reader skips comments in the raster too.
     tokens = _PLAIN_COMMENT.sub(b" ", body).split()
     if len(tokens) < count:
-        raise MapFormatError(
-            f"{where}: truncated pixel data: expected {count} samples, found {len(tokens)}"
-        )
+        raise MapFormatError(f"{where}: truncated pixel data: expected {count} samples, found {len(tokens)}")
     tokens = np.array(tokens[:count])
     digits = np.char.isdigit(tokens)
     if not digits.all():

@@ -85,9 +85,7 @@ _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 _PLAIN = re.compile(r"[\w./][\w./-]*")
 
 
-def read_ros(
-    yaml_path: str | os.PathLike[str], *, unknown_free: bool = False, strict: bool = False
-) -> Grid:
+def read_ros(yaml_path: str | os.PathLike[str], *, unknown_free: bool = False, strict: bool = False) -> Grid:
     """Load a ROS map_server map (YAML metadata plus image).
 
     Args:
@@ -164,9 +162,7 @@ def write_ros(
     if not force:
         for target in (yaml_file, image_file):
             if target.exists():
-                raise MapFormatError(
-                    f"{target} exists; pass force=True (CLI: --force) to overwrite"
-                )
+                raise MapFormatError(f"{target} exists; pass force=True (CLI: --force) to overwrite")
 
     raster = np.full(grid.shape, OCCUPIED_PIXEL, dtype=np.uint8)
     raster[grid.free] = FREE_PIXEL

@@ -1,0 +1,288 @@
+"""The paper's whole pipeline (Sections IV-V; SPEC sections 6-7): Q-learning to convergence, the
+network trained on the converged table, then hybrid cycles.
+
+A cycle runs more episodes (paper: 15) guided by the network in states the table has not tried,
+keeps updating the Q-table, retrains the network on it, and plans the probe route with the hybrid
+planner. The cycles stop when, for ``stable_cycles`` (paper: 3) cycles in a row, the size of the
+state table, the Q-table and the shortest route stayed the same (the paper's words); or at
+``max_cycles``. "The Q-table stayed the same" is read as: no state was added and no state's
+greedy action a*(s) changed. (Every exploring episode nudges some Q-values, and a first update of
+a pair moves it by the whole TD error, so asking that no value moves at all never ends.)
+
+Beside it, the ANN-only network of the paper's Fig. 2 is trained without Q-learning, on states of
+the same maps labelled by the SCP's goal-seeking rule.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qnav.errors import ArgumentError
+from qnav.learn.mapset import MapSet
+from qnav.learn.model import Model
+from qnav.learn.network import RULES, Agreement, Network, NetworkConfig, agreement, fit, split
+from qnav.learn.qlearning import TrainConfig, TrainResult, train
+from qnav.learn.scp import scp_mask, seek_goal
+from qnav.learn.state import Encoder, bearing, encode_sensed, features_batch, goal_distance
+from qnav.learn.table import QTable
+from qnav.world.grid import Cell, Grid
+
+_HEADING_BITS = np.int64(~(np.int64(7) << 32))
+
+
+@dataclass(frozen=True)
+class HybridConfig:
+    """Settings of the network stage and the hybrid cycles.
+
+    ``cycle_epsilon`` is the exploration of the cycles' episodes: 0 by default, because the paper's
+    cycles are guided by the network toward an optimised path, not explored at random.
+    """
+
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+    episodes_per_cycle: int = 15
+    cycle_epsilon: float = 0.0
+    stable_cycles: int = 3
+    max_cycles: int = 20
+    ann_samples: int = 4000
+
+    def __post_init__(self) -> None:
+        if (
+            self.episodes_per_cycle < 1
+            or self.stable_cycles < 1
+            or self.max_cycles < 1
+            or self.ann_samples < 10
+        ):
+            raise ArgumentError(
+                "hybrid config: episodes_per_cycle, stable_cycles, max_cycles must be >= 1, ann_samples >= 10"
+            )
+
+
+@dataclass
+class CycleRecord:
+    """What one hybrid cycle changed."""
+
+    cycle: int
+    episodes: int
+    new_states: int
+    max_dq: float
+    policy_changes: int
+    route_success: bool
+    route_length: float
+    agreement: float
+    unchanged: bool
+
+
+@dataclass
+class PipelineResult:
+    """The model and every figure of the paper's pipeline."""
+
+    model: Model
+    training: TrainResult
+    agreement: dict[str, Agreement]
+    ann_agreement: float
+    cycles: list[CycleRecord]
+    stable: bool
+    probe: tuple[Cell, Cell]
+
+    def summary(self) -> dict[str, object]:
+        return {
+            **self.training.summary(),
+            "agreement": {rule: a.to_dict() for rule, a in self.agreement.items()},
+            "ann_agreement_with_rule": self.ann_agreement,
+            "cycles": [dataclasses.asdict(c) for c in self.cycles],
+            "cycles_stable": self.stable,
+            "states_after_cycles": len(self.model.table),
+        }
+
+
+def table_dataset(table: QTable, encoder: str) -> tuple[np.ndarray, np.ndarray]:
+    """The converged table's states as the network's inputs ``(n, 28)`` and labels a*(s) ``(n,)``.
+
+    Under ``paper-heading`` keys the heading is dropped and a state seen with several headings
+    keeps the label of its most visited one.
+    """
+    kind = Encoder.parse(encoder)
+    if kind is Encoder.FULL:
+        raise ArgumentError("the network reads the paper's 28 values; the 'full' encoder has none")
+    keys, best = table.greedy()
+    _, _, visits = table.export()
+    ok = best >= 0
+    keys, best, weight = keys[ok], best[ok], visits[ok].sum(axis=1)
+    if kind is Encoder.PAPER_HEADING:
+        keys = keys & _HEADING_BITS
+        order = np.lexsort((-weight, keys))
+        keys, best = keys[order], best[order]
+        first = np.r_[True, keys[1:] != keys[:-1]]
+        keys, best = keys[first], best[first]
+    return features_batch(keys).astype(np.float64), best.astype(np.int64)
+
+
+def rule_dataset(
+    grids: Sequence[Grid], config: TrainConfig, samples: int, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """States of ``grids`` (random poses and joined goals) labelled by the SCP's goal-seeking
+    rule: the training data of the ANN-only planner, which never sees a Q-value."""
+    maps = MapSet.build(grids, config.learning.corner_cutting)
+    _, de, ae = config.state.arrays()
+    rng = np.random.default_rng(seed)
+    keys, labels = [], []
+    seen: set[int] = set()
+    for _ in range(samples * 4):
+        if len(keys) >= samples:
+            break
+        m = int(rng.integers(len(grids)))
+        lo, hi = maps.free_offset[m], maps.free_offset[m + 1]
+        i = int(rng.integers(lo, hi))
+        j = int(rng.integers(maps.region_start[i], maps.region_end[i]))
+        if i == j:
+            continue
+        w, base = int(maps.width[m]), int(maps.offset[m])
+        x, y = int(maps.free[i] % w), int(maps.free[i] // w)
+        gx, gy = int(maps.free[j] % w), int(maps.free[j] // w)
+        h = int(rng.integers(8))
+        rel = bearing(x, y, h, gx, gy)
+        key = int(
+            encode_sensed(
+                0,
+                maps.windows[base + y * w + x],
+                x,
+                y,
+                h,
+                gx,
+                gy,
+                w,
+                int(maps.height[m]),
+                rel,
+                goal_distance(x, y, gx, gy),
+                de,
+                ae,
+            )
+        )
+        if key in seen:
+            continue
+        ahead = bool((maps.moves[base + y * w + x] >> h) & 1)
+        seen.add(key)
+        keys.append(key)
+        labels.append(int(seek_goal(int(scp_mask(ahead, rel)), rel)))
+    return features_batch(np.array(keys, dtype=np.int64)).astype(np.float64), np.array(labels, dtype=np.int64)
+
+
+def _policy_changes(before: tuple[np.ndarray, np.ndarray], after: tuple[np.ndarray, np.ndarray]) -> int:
+    """States whose greedy action a*(s) is new or different between two :meth:`QTable.greedy`."""
+    old = dict(zip(before[0].tolist(), before[1].tolist(), strict=True))
+    return sum(old.get(k) != a for k, a in zip(after[0].tolist(), after[1].tolist(), strict=True))
+
+
+def _probe(grids: Sequence[Grid], maps: MapSet, seed: int) -> tuple[Cell, Cell]:
+    g = grids[0]
+    if g.start is not None and g.goal is not None:
+        return g.start, g.goal
+    rng = np.random.default_rng(seed)
+    i = int(rng.integers(maps.free_offset[0], maps.free_offset[1]))
+    j = i
+    while j == i:
+        j = int(rng.integers(maps.region_start[i], maps.region_end[i]))
+    w = g.width
+    return (int(maps.free[i] % w), int(maps.free[i] // w)), (int(maps.free[j] % w), int(maps.free[j] // w))
+
+
+def run_pipeline(
+    grids: Grid | Sequence[Grid],
+    config: TrainConfig | None = None,
+    hybrid: HybridConfig | None = None,
+    seed: int = 0,
+    *,
+    start: Cell | None = None,
+    goal: Cell | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> PipelineResult:
+    """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``."""
+    from qnav.planners.learned import LearnedPlanner
+
+    grids = [grids] if isinstance(grids, Grid) else list(grids)
+    config = config or TrainConfig()
+    hybrid = hybrid or HybridConfig()
+    say = progress or (lambda _msg: None)
+
+    say("Q-learning to convergence")
+    first = train(grids, config, seed, start=start, goal=goal)
+    table = first.table
+
+    say("network on the converged table")
+    x, y = table_dataset(table, config.state.encoder)
+    if len(y) < 2:
+        raise ArgumentError("the Q-table has fewer than 2 states with a learned action; train longer")
+    train_idx, held_idx = split(len(y), hybrid.network.holdout, seed)
+    agreements: dict[str, Agreement] = {}
+    nets: dict[str, Network] = {}
+    for rule in RULES:
+        cfg = dataclasses.replace(hybrid.network, rule=rule)
+        nets[rule] = fit(x[train_idx], y[train_idx], cfg, seed)
+        agreements[rule] = agreement(nets[rule], x, y, train_idx, held_idx)
+    net = nets[hybrid.network.rule]
+
+    say("ANN-only network on the goal-seeking rule")
+    rx, ry = rule_dataset(grids, config, hybrid.ann_samples, seed)
+    ann = fit(rx, ry, hybrid.network, seed)
+    ann_agreement = float(np.mean(ann.act(rx) == ry))
+
+    maps = MapSet.build(grids, config.learning.corner_cutting)
+    probe = (start, goal) if start is not None and goal is not None else _probe(grids, maps, seed)
+    cycle_learning = dataclasses.replace(
+        config.learning, episodes=hybrid.episodes_per_cycle, patience=1 << 30, epsilon=hybrid.cycle_epsilon
+    )
+    cycle_config = dataclasses.replace(config, learning=cycle_learning)
+    records: list[CycleRecord] = []
+    calm, last_route = 0, None
+    for c in range(1, hybrid.max_cycles + 1):
+        say(f"hybrid cycle {c}")
+        before = len(table)
+        greedy_before = table.greedy()
+        r = train(grids, cycle_config, seed + 1000 * c, start=start, goal=goal, table=table, network=net)
+        x, y = table_dataset(table, config.state.encoder)
+        train_idx, held_idx = split(len(y), hybrid.network.holdout, seed)
+        net = fit(x[train_idx], y[train_idx], hybrid.network, seed)
+        model = Model(table, config, network=net, ann=ann)
+        route = LearnedPlanner(model, "hybrid").plan(grids[0], probe[0], probe[1])
+        max_dq = float(r.stats["max_dq"].max()) if r.episodes else 0.0
+        same_route = (
+            last_route is not None
+            and route.success == last_route[0]
+            and math.isclose(route.length, last_route[1])
+        )
+        changes = _policy_changes(greedy_before, table.greedy())
+        unchanged = len(table) == before and changes == 0 and same_route
+        calm = calm + 1 if unchanged else 0
+        last_route = (route.success, route.length)
+        records.append(
+            CycleRecord(
+                cycle=c,
+                episodes=r.episodes,
+                new_states=len(table) - before,
+                max_dq=max_dq,
+                policy_changes=changes,
+                route_success=route.success,
+                route_length=route.length,
+                agreement=agreement(net, x, y, train_idx, held_idx).all,
+                unchanged=unchanged,
+            )
+        )
+        if calm >= hybrid.stable_cycles:
+            break
+    meta = {
+        "seed": seed,
+        "maps": first.maps,
+        "training": first.summary(),
+        "agreement": {rule: a.to_dict() for rule, a in agreements.items()},
+        "cycles": [dataclasses.asdict(rec) for rec in records],
+        "network_config": dataclasses.asdict(hybrid.network),
+    }
+    model = Model(table, config, meta, network=net, ann=ann)
+    return PipelineResult(
+        model, first, agreements, ann_agreement, records, calm >= hybrid.stable_cycles, probe
+    )

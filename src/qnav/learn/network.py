@@ -1,0 +1,320 @@
+"""The paper's network (eq. 8-10; SPEC section 6): 28 inputs, a sigmoid hidden layer, 7 outputs
+read winner-take-all, trained on the state-action pairs of the converged Q-table.
+
+Hidden size: eq. 8, n = sqrt(n_in + n_out) + A = sqrt(35) + 4 ~ 10 with A = 4, the default.
+
+Two training rules:
+
+``paper``
+    The input-to-hidden weights by steepest-descent backpropagation of the mean square error
+    (eq. 9, learning rate 0.01); the hidden-to-output weights by the winner-take-all (Kohonen)
+    rule of eq. 10, W_i <- W_i + a (p - W_i), which pulls the winning output neuron's weight
+    vector toward the hidden pattern p. With labels, the neuron that should win (the table's
+    action) is the one pulled. The output neurons are thus prototypes of hidden
+    patterns, and the one nearest the pattern wins: score_i = -||p - W_i||^2. The MSE that
+    trains the hidden layer is between sigmoid(score) and the one-hot action.
+
+``backprop``
+    Every weight by backpropagation of the softmax cross-entropy (the loss a classifier trained
+    this way normally uses), scores = W2 p + b2, read by argmax.
+
+Everything is seeded: the same data and seed give the same weights.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from qnav.errors import ArgumentError
+from qnav.learn.state import N_FEATURES
+from qnav.robot.actions import N_ACTIONS
+
+RULES = ("paper", "backprop")
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """Shape and training settings of the network.
+
+    ``learning_rate`` ``None`` means the rule's default: 0.01 for ``paper`` (eq. 9's value) and
+    0.5 for ``backprop`` (plain gradient descent on this small net needs a larger step to fit
+    in a few hundred epochs). ``holdout`` is the share of table states kept out of training to
+    measure agreement on states the net never saw.
+    """
+
+    rule: str = "paper"
+    hidden: int = 10
+    learning_rate: float | None = None
+    kohonen_rate: float = 0.05
+    epochs: int = 300
+    batch_size: int = 32
+    holdout: float = 0.2
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.rule in RULES, f"rule must be one of {', '.join(RULES)}"),
+            (self.hidden >= 1, "hidden must be at least 1"),
+            (
+                self.learning_rate is None or (self.learning_rate > 0 and math.isfinite(self.learning_rate)),
+                "learning_rate must be > 0",
+            ),
+            (0 < self.kohonen_rate <= 1, "kohonen_rate must be in (0, 1]"),
+            (self.epochs >= 1, "epochs must be at least 1"),
+            (self.batch_size >= 1, "batch_size must be at least 1"),
+            (0 <= self.holdout < 1, "holdout must be in [0, 1)"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ArgumentError(f"network config: {message}")
+
+    @property
+    def rate(self) -> float:
+        """The learning rate in force."""
+        if self.learning_rate is not None:
+            return self.learning_rate
+        return 0.01 if self.rule == "paper" else 0.5
+
+
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * z))  # the stable form of 1 / (1 + exp(-z))
+
+
+@dataclass
+class Network:
+    """Weights of the 28-H-7 network.
+
+    Attributes:
+        w1: ``(hidden, 28)`` input-to-hidden weights; ``b1`` ``(hidden,)``.
+        w2: ``(7, hidden)`` hidden-to-output weights (prototypes under the ``paper`` rule);
+            ``b2`` ``(7,)`` (unused, zero, under ``paper``).
+        rule: the training rule, which also fixes how scores are read.
+    """
+
+    w1: np.ndarray
+    b1: np.ndarray
+    w2: np.ndarray
+    b2: np.ndarray
+    rule: str = "paper"
+
+    @classmethod
+    def initial(cls, hidden: int, rule: str, seed: int) -> Network:
+        """Seeded small random weights (Glorot-uniform)."""
+        rng = np.random.default_rng(seed)
+        lim1 = math.sqrt(6.0 / (N_FEATURES + hidden))
+        lim2 = math.sqrt(6.0 / (hidden + N_ACTIONS))
+        w1 = rng.uniform(-lim1, lim1, (hidden, N_FEATURES))
+        w2 = (
+            rng.uniform(0.0, 1.0, (N_ACTIONS, hidden))
+            if rule == "paper"
+            else rng.uniform(-lim2, lim2, (N_ACTIONS, hidden))
+        )
+        return cls(w1, np.zeros(hidden), w2, np.zeros(N_ACTIONS), rule)
+
+    @property
+    def hidden(self) -> int:
+        return int(self.w1.shape[0])
+
+    def hidden_layer(self, x: np.ndarray) -> np.ndarray:
+        """Hidden activations, ``(n, hidden)``, of inputs ``x`` ``(n, 28)``."""
+        return _sigmoid(x @ self.w1.T + self.b1)
+
+    def scores(self, x: np.ndarray) -> np.ndarray:
+        """Output scores ``(n, 7)``; the action is their argmax (winner-take-all)."""
+        p = self.hidden_layer(np.atleast_2d(np.asarray(x, dtype=np.float64)))
+        if self.rule == "paper":
+            return -((p[:, None, :] - self.w2[None, :, :]) ** 2).sum(axis=2)
+        return p @ self.w2.T + self.b2
+
+    def act(self, x: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """The winning action per input row, ``(n,)``; ``stop`` never wins (it is a rule), and
+        with ``mask`` ``(n, 7)`` or ``(7,)`` only allowed actions compete."""
+        s = self.scores(x)
+        s[:, N_ACTIONS - 1] = -np.inf
+        if mask is not None:
+            s = np.where(np.broadcast_to(np.asarray(mask, dtype=bool), s.shape), s, -np.inf)
+        return np.argmax(s, axis=1)
+
+    # -- storage in model files ----------------------------------------------------------------
+    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
+        """The weights as named arrays for :mod:`qnav.learn.model`."""
+        return {
+            f"{prefix}w1": self.w1,
+            f"{prefix}b1": self.b1,
+            f"{prefix}w2": self.w2,
+            f"{prefix}b2": self.b2,
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], prefix: str, rule: str) -> Network:
+        """Rebuild from :meth:`arrays`; raises ``KeyError`` if a weight is missing."""
+        w1, b1 = arrays[f"{prefix}w1"], arrays[f"{prefix}b1"]
+        w2, b2 = arrays[f"{prefix}w2"], arrays[f"{prefix}b2"]
+        h = w1.shape[0]
+        if (
+            w1.shape != (h, N_FEATURES)
+            or b1.shape != (h,)
+            or w2.shape != (N_ACTIONS, h)
+            or b2.shape != (N_ACTIONS,)
+        ):
+            raise ValueError("network weights have inconsistent shapes")
+        return cls(w1, b1, w2, b2, rule)
+
+
+@dataclass
+class Agreement:
+    """How often the network picks the table's action a*(s).
+
+    ``confusion[i, j]`` counts states whose table action is ``i`` and network action ``j``.
+    """
+
+    train: float
+    held_out: float | None
+    all: float
+    states: int
+    matches: int
+    per_action: dict[str, float] = field(default_factory=dict)
+    confusion: np.ndarray = field(default_factory=lambda: np.zeros((N_ACTIONS, N_ACTIONS), dtype=np.int64))
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "train": self.train,
+            "held_out": self.held_out,
+            "all": self.all,
+            "states": self.states,
+            "matches": self.matches,
+            "per_action": self.per_action,
+            "confusion": self.confusion.tolist(),
+        }
+
+
+def _batches(n: int, size: int, rng: np.random.Generator):  # type: ignore[no-untyped-def]
+    order = rng.permutation(n)
+    for i in range(0, n, size):
+        yield order[i : i + size]
+
+
+def _step_paper(net: Network, x: np.ndarray, y: np.ndarray, cfg: NetworkConfig) -> None:
+    p = net.hidden_layer(x)  # (b, h)
+    diff = p[:, None, :] - net.w2[None, :, :]  # (b, 7, h)
+    s = -(diff**2).sum(axis=2)  # (b, 7)
+    o = _sigmoid(s)
+    target = np.eye(N_ACTIONS)[y]
+    # eq. 9: steepest descent on E = mean (o - t)^2, into the hidden layer only.
+    d_s = 2.0 * (o - target) * o * (1.0 - o) / (len(y) * N_ACTIONS)
+    d_p = (d_s[:, :, None] * (-2.0 * diff)).sum(axis=1)
+    d_z = d_p * p * (1.0 - p)
+    net.w1 -= cfg.rate * d_z.T @ x
+    net.b1 -= cfg.rate * d_z.sum(axis=0)
+    # eq. 10, the winner-take-all rule: only the neuron that should win moves, toward the pattern.
+    # (Also pushing a wrong winner away, as LVQ1 does, measured worse: 30% against 38% agreement.)
+    # Per mini-batch: k pulls of rate a toward patterns are one pull of 1 - (1-a)^k toward their mean.
+    counts = np.bincount(y, minlength=N_ACTIONS)
+    sums = np.zeros_like(net.w2)
+    np.add.at(sums, y, p)
+    hit = counts > 0
+    rate = 1.0 - (1.0 - cfg.kohonen_rate) ** counts[hit]
+    net.w2[hit] += rate[:, None] * (sums[hit] / counts[hit, None] - net.w2[hit])
+
+
+def _step_backprop(net: Network, x: np.ndarray, y: np.ndarray, cfg: NetworkConfig) -> None:
+    p = net.hidden_layer(x)
+    s = p @ net.w2.T + net.b2
+    s -= s.max(axis=1, keepdims=True)
+    e = np.exp(s)
+    prob = e / e.sum(axis=1, keepdims=True)
+    d_s = (prob - np.eye(N_ACTIONS)[y]) / len(y)  # softmax cross-entropy
+    d_p = d_s @ net.w2
+    d_z = d_p * p * (1.0 - p)
+    net.w2 -= cfg.rate * d_s.T @ p
+    net.b2 -= cfg.rate * d_s.sum(axis=0)
+    net.w1 -= cfg.rate * d_z.T @ x
+    net.b1 -= cfg.rate * d_z.sum(axis=0)
+
+
+def fit(
+    x: np.ndarray, y: np.ndarray, cfg: NetworkConfig, seed: int = 0, net: Network | None = None
+) -> Network:
+    """Train a network on inputs ``x`` ``(n, 28)`` and table actions ``y`` ``(n,)`` in 0..5."""
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.int64)
+    if x.ndim != 2 or x.shape[1] != N_FEATURES or len(x) != len(y) or len(y) == 0:
+        raise ArgumentError(f"network training needs (n, {N_FEATURES}) inputs and n labels, n > 0")
+    if y.min() < 0 or y.max() >= N_ACTIONS - 1:
+        raise ArgumentError("network labels must be moving actions 0..5 (stop is a rule, not learned)")
+    net = net or Network.initial(cfg.hidden, cfg.rule, seed)
+    rng = np.random.default_rng(seed + 1)
+    step = _step_paper if cfg.rule == "paper" else _step_backprop
+    for _ in range(cfg.epochs):
+        for idx in _batches(len(y), cfg.batch_size, rng):
+            step(net, x[idx], y[idx], cfg)
+    return net
+
+
+def split(n: int, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Seeded train / held-out index split of ``n`` states."""
+    order = np.random.default_rng(seed).permutation(n)
+    cut = n - round(holdout * n)
+    return np.sort(order[:cut]), np.sort(order[cut:])
+
+
+def agreement(
+    net: Network, x: np.ndarray, y: np.ndarray, train_idx: np.ndarray, held_idx: np.ndarray
+) -> Agreement:
+    """:class:`Agreement` of ``net`` with the table actions ``y``."""
+    from qnav.robot.actions import Action
+
+    pred = net.act(x)
+    hit = pred == y
+    confusion = np.zeros((N_ACTIONS, N_ACTIONS), dtype=np.int64)
+    np.add.at(confusion, (y, pred), 1)
+    per_action = {
+        Action(a).name.lower(): float(hit[y == a].mean()) for a in range(N_ACTIONS - 1) if np.any(y == a)
+    }
+    return Agreement(
+        train=float(hit[train_idx].mean()) if len(train_idx) else float("nan"),
+        held_out=float(hit[held_idx].mean()) if len(held_idx) else None,
+        all=float(hit.mean()),
+        states=len(y),
+        matches=int(hit.sum()),
+        per_action=per_action,
+        confusion=confusion,
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def scores_of_key(
+    key: np.int64, w1: np.ndarray, b1: np.ndarray, w2: np.ndarray, b2: np.ndarray, paper_rule: bool
+) -> np.ndarray:
+    """The network's 7 scores for one paper state key (compiled, for the training loop)."""
+    x = np.empty(N_FEATURES)
+    rot = (key >> 24) & 3
+    x[0] = rot >> 1
+    x[1] = rot & 1
+    for i in range(24):
+        x[2 + i] = (key >> i) & 1
+    x[26] = (key >> 26) & 7
+    x[27] = (key >> 29) & 7
+    hidden = w1.shape[0]
+    p = np.empty(hidden)
+    for j in range(hidden):
+        z = b1[j]
+        for i in range(N_FEATURES):
+            z += w1[j, i] * x[i]
+        p[j] = 1.0 / (1.0 + math.exp(-z))
+    out = np.empty(N_ACTIONS)
+    for a in range(N_ACTIONS):
+        s = 0.0
+        if paper_rule:
+            for j in range(hidden):
+                d = p[j] - w2[a, j]
+                s -= d * d
+        else:
+            s = b2[a]
+            for j in range(hidden):
+                s += w2[a, j] * p[j]
+        out[a] = s
+    return out

@@ -1,0 +1,260 @@
+"""The learned planners (SPEC section 8): ``qlearning``, ``ann`` and ``hybrid``, each driving
+the robot closed-loop from start to goal behind the SCP shield.
+
+Every step the robot senses its state, the planner ranks the actions the SCP allows (so no
+planner ever moves into an obstacle), and the best-ranked one is executed:
+
+- ``qlearning``: the Q-table's values over the actions tried in that state;
+- ``ann``: the network trained without Q-learning on the SCP's goal-seeking rule (paper Fig. 2);
+- ``hybrid``: the Q-table where the state is known, the table-trained network elsewhere
+  (paper Fig. 3).
+
+Where the Q-table knows nothing (it has tried no allowed action in that state) the hybrid asks
+its network and ``qlearning`` falls back to the SCP's goal-seeking rule; ``fallbacks`` counts
+those steps. A failed run keeps the cells it drove in ``cells`` (to draw), with an infinite
+``length``.
+
+Loops: a pose (cell and heading) visited before means the robot is going round. The planner
+then takes its best-ranked action that leads to a pose not yet visited; if every allowed action
+leads back, the one leading to the least visited pose. A pose entered more than
+``max_revisits`` times ends the run as a failure (reason ``loop``). A run that has not arrived
+within its step budget fails with reason ``step budget``. Neither is ever reported as success.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from qnav.errors import ArgumentError
+from qnav.learn.dynamics import allowed, sense, transition
+from qnav.learn.mapset import MapSet
+from qnav.learn.model import Model
+from qnav.learn.network import Network
+from qnav.learn.scp import seek_goal
+from qnav.learn.state import encode_sensed, features, goal_distance
+from qnav.planners.result import PlanResult
+from qnav.robot.actions import N_ACTIONS, Action
+from qnav.robot.headings import Heading
+from qnav.world.grid import Cell, Grid
+
+PLANNER_NAMES = ("hybrid", "qlearning", "ann")
+MOVING_ACTIONS = N_ACTIONS - 1
+
+
+@dataclass
+class Sensed:
+    """What a planner is given at each step: the learner's key, the paper's 28 values, the mask."""
+
+    key: int
+    features: np.ndarray
+    mask: int
+    rel: float
+
+
+class LearnedPlanner:
+    """A closed-loop planner driven by a trained :class:`~qnav.learn.model.Model`.
+
+    Args:
+        model: the trained model.
+        kind: ``"hybrid"``, ``"qlearning"`` or ``"ann"``.
+        max_revisits: how often a pose may be entered before the run counts as a loop.
+        steps_per_side: the step budget is this times (width + height) unless ``plan`` is given one.
+    """
+
+    def __init__(
+        self, model: Model, kind: str = "hybrid", max_revisits: int = 3, steps_per_side: int = 4
+    ) -> None:
+        if kind not in PLANNER_NAMES:
+            raise ArgumentError(f"planner {kind!r} is not one of {', '.join(PLANNER_NAMES)}")
+        if kind == "ann" and model.ann is None:
+            raise ArgumentError(
+                "this model has no ANN-only network; train it with the full pipeline (qnav demo)"
+            )
+        if kind == "hybrid" and model.network is None:
+            raise ArgumentError(
+                "this model has no network trained on its Q-table; run the hybrid pipeline first"
+            )
+        self.model = model
+        self.name = kind
+        self.max_revisits = max_revisits
+        self.steps_per_side = steps_per_side
+        self._maps: dict[str, MapSet] = {}
+
+    # -- one decision ----------------------------------------------------------------------------
+    def scores(self, sensed: Sensed) -> tuple[np.ndarray | None, bool]:
+        """Scores of the 7 actions (higher is better) and whether a fallback was needed.
+
+        ``None`` scores mean "use the goal-seeking rule".
+        """
+        table = self.model.table
+        if self.name in ("qlearning", "hybrid"):
+            row = table.row(sensed.key)
+            if row >= 0:
+                tried = table.visits[row] > 0
+                allowed_tried = tried & _bits(sensed.mask)
+                if allowed_tried.any():
+                    return np.where(allowed_tried, table.q[row], -np.inf), False
+            if self.name == "qlearning":
+                return None, True
+            return self._net_scores(self.model.network, sensed), True
+        return self._net_scores(self.model.ann, sensed), False
+
+    @staticmethod
+    def _net_scores(net: Network | None, sensed: Sensed) -> np.ndarray | None:
+        if net is None:
+            return None
+        return net.scores(sensed.features[None, :].astype(np.float64))[0]
+
+    def ranking(self, sensed: Sensed) -> tuple[list[int], bool]:
+        """The allowed actions, best first, and whether a fallback chose."""
+        scores, fallback = self.scores(sensed)
+        allowed_actions = [a for a in range(MOVING_ACTIONS) if (sensed.mask >> a) & 1]
+        if scores is None:
+            first = int(seek_goal(sensed.mask, sensed.rel))
+            rest = [a for a in allowed_actions if a != first]
+            return [first, *rest], True
+        ranked = sorted(allowed_actions, key=lambda a: (-scores[a], a))
+        return ranked, fallback
+
+    def act(self, observation: np.ndarray, info: dict[str, object]) -> Action:
+        """The action for one step of closed-loop control in ``qnav/GridNav-v0``: ``observation``
+        is its 28 values, ``info`` its step info (``state_key`` and ``action_mask``)."""
+        mask_arr = np.asarray(info["action_mask"], dtype=np.int64)
+        mask = int(sum(int(m) << a for a, m in enumerate(mask_arr)))
+        if mask == 0:
+            return Action.STOP
+        sensed = Sensed(int(info["state_key"]), np.asarray(observation), mask, _bearing_from(info))
+        ranked, _ = self.ranking(sensed)
+        return Action(ranked[0])
+
+    # -- a whole run -----------------------------------------------------------------------------
+    def _mapset(self, grid: Grid) -> MapSet:
+        key = grid.digest()
+        if key not in self._maps:
+            self._maps[key] = MapSet.build([grid], self.model.config.learning.corner_cutting)
+        return self._maps[key]
+
+    def plan(
+        self,
+        grid: Grid,
+        start: Cell,
+        goal: Cell,
+        heading: int | Heading = Heading.EAST,
+        max_steps: int | None = None,
+    ) -> PlanResult:
+        """Drive from ``start`` (facing ``heading``) toward ``goal`` and report what happened."""
+        t0 = time.perf_counter()
+        start = grid.require_free(start, "start")
+        goal = grid.require_free(goal, "goal")
+        cfg = self.model.config
+        maps = self._mapset(grid)
+        kind, de, ae = cfg.state.arrays()
+        rp = cfg.reward.array()
+        w, h_ = grid.width, grid.height
+        budget = max_steps if max_steps is not None else self.steps_per_side * (w + h_)
+        x, y, h = start[0], start[1], int(heading) % 8
+        gx, gy = goal
+        key, rel, phi = sense(maps.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
+        poses = [(x, y, h)]
+        cells = [start]
+        actions: list[int] = []
+        visits = Counter({(x, y, h): 1})
+        length, turns, fallbacks, loops = 0.0, 0, 0, 0
+        reason = ""
+        while True:
+            if (x, y) == goal:
+                actions.append(int(Action.STOP))
+                break
+            if len(actions) >= budget:
+                reason = f"step budget: {budget} steps without reaching the goal"
+                break
+            mask = int(allowed(maps.moves, 0, w, x, y, h, rel, True))
+            paper_key = (
+                key
+                if kind == 0
+                else encode_sensed(
+                    0,
+                    maps.windows[y * w + x],
+                    x,
+                    y,
+                    h,
+                    gx,
+                    gy,
+                    w,
+                    h_,
+                    rel,
+                    goal_distance(x, y, gx, gy),
+                    de,
+                    ae,
+                )
+            )
+            sensed = Sensed(int(key), features(int(paper_key)), mask, float(rel))
+            ranked, fell_back = self.ranking(sensed)
+            fallbacks += fell_back
+            choice, nxt = None, None
+            for a in ranked:  # the best action that leads somewhere new
+                out = transition(
+                    maps.moves, maps.windows, 0, w, h_, x, y, h, a, gx, gy, phi, kind, de, ae, rp, 1.0
+                )
+                if visits[(int(out[0]), int(out[1]), int(out[2]))] == 0:
+                    choice, nxt = a, out
+                    break
+            if choice is None:  # every allowed action leads back: the least visited pose
+                outs = [
+                    (
+                        a,
+                        transition(
+                            maps.moves, maps.windows, 0, w, h_, x, y, h, a, gx, gy, phi, kind, de, ae, rp, 1.0
+                        ),
+                    )
+                    for a in ranked
+                ]
+                choice, nxt = min(outs, key=lambda ao: visits[(int(ao[1][0]), int(ao[1][1]), int(ao[1][2]))])
+            if choice != ranked[0]:
+                loops += 1
+            x2, y2, h2, moved, hit, _reached, key, rel, phi, _r = nxt
+            assert not hit, "the SCP shield let a collision through"
+            x, y, h = int(x2), int(y2), int(h2)
+            actions.append(int(choice))
+            length += moved
+            turns += choice != 0
+            poses.append((x, y, h))
+            if (x, y) != cells[-1]:
+                cells.append((x, y))
+            visits[(x, y, h)] += 1
+            if visits[(x, y, h)] > self.max_revisits:
+                reason = f"loop: pose {(x, y, Heading(h).name.lower())} entered {visits[(x, y, h)]} times"
+                break
+        success = not reason
+        return PlanResult(
+            planner=self.name,
+            success=success,
+            cells=cells,
+            length=length if success else float("inf"),
+            seconds=time.perf_counter() - t0,
+            reason=reason,
+            poses=poses,
+            actions=actions,
+            turns=turns,
+            steps=len(actions) - (1 if success else 0),
+            collisions=0,
+            fallbacks=fallbacks,
+            loops=loops,
+        )
+
+
+def _bits(mask: int) -> np.ndarray:
+    return np.array([(mask >> a) & 1 for a in range(N_ACTIONS)], dtype=bool)
+
+
+def _bearing_from(info: dict[str, object]) -> float:
+    """The bearing to the goal from an environment info dict (pose and goal)."""
+    from qnav.learn.state import bearing
+
+    x, y, h = info["pose"]  # type: ignore[misc]
+    gx, gy = info["goal"]  # type: ignore[misc]
+    return float(bearing(int(x), int(y), int(h), int(gx), int(gy)))
