@@ -826,7 +826,7 @@ def test_tiny_resolution_does_not_overflow(tmp_path, refused):
 
 def test_demo_on_a_map_without_free_cells(tmp_path, refused):
     path = write(tmp_path, "solid.txt", "####\n####\n")
-    refused(["demo", "--map", path, "--out", tmp_path / "out"], "--map", "solid", "no free cell")
+    refused(["demo", "--map", path, "--out", tmp_path / "out"], "--map", "solid", "no two free cells")
     assert not (tmp_path / "out").exists()
 
 

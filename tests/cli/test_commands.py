@@ -245,45 +245,82 @@ def test_scen_tolerance_option(tmp_path, qnav):
 # -- qnav demo --------------------------------------------------------------------------------
 
 
+QUICK_DEMO = ("--episodes", "3000", "--pairs", "5", "--cycles", "2")
+DEMO_FILES = (
+    "paths.png",
+    "curves.png",
+    "curves-paper-setting.png",
+    "hybrid.gif",
+    "model.npz",
+    "metrics.json",
+)
+
+
 def _check_demo_output(folder) -> dict:  # type: ignore[no-untyped-def]
-    assert (folder / "astar.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert (folder / "paths.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert (folder / "curves.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert (folder / "hybrid.gif").read_bytes()[:6] == b"GIF89a"
+    assert all((folder / name).is_file() for name in DEMO_FILES)
     metrics = json.loads((folder / "metrics.json").read_text())
     assert metrics["planners"]["astar"]["success"] is True
+    for key in ("planners", "agreement", "episodes", "states", "training_collisions"):
+        assert key in metrics
+    assert set(metrics["planners"]) == {"hybrid", "qlearning", "ann", "astar"}
+    assert set(metrics["agreement"]) == {"paper", "backprop"}
     return metrics
 
 
-def test_demo_writes_picture_and_metrics_and_runs_again(tmp_path, qnav):
+def test_the_default_demo_meets_its_promises(tmp_path, qnav):
+    """The full default pipeline on the paper's map: zero collisions, the hybrid arrives, and its
+    path is no longer than the ANN-only planner's."""
     out = tmp_path / "demo"
     run = qnav("demo", "--out", out)
     assert run.code == 0, run.err
     metrics = _check_demo_output(out)
     assert metrics["map"] == "paper-20x20"
-    assert metrics["planners"]["astar"]["length"] == pytest.approx(26.38477631, abs=1e-6)
-    again = qnav("demo", "--out", out, "--json")
+    assert metrics["training_collisions"] == 0
+    assert metrics["paper_setting"]["converged"] is True
+    hybrid, ann = metrics["planners"]["hybrid"], metrics["planners"]["ann"]
+    assert hybrid["success"] and hybrid["collisions"] == 0
+    assert ann["success"] and hybrid["length"] <= ann["length"] + 1e-9
+    assert all(p["collisions"] == 0 for p in metrics["evaluation"]["planners"].values())
+    assert "paper (Dubey et al. 2012)" in run.out and "83" in run.out and "1021" in run.out
+
+
+def test_demo_runs_again_into_its_own_folder_with_the_same_figures(tmp_path, qnav):
+    out = tmp_path / "demo"
+    first = qnav("demo", "--out", out, *QUICK_DEMO)
+    assert first.code == 0, first.err
+    metrics = _check_demo_output(out)
+    again = qnav("demo", "--out", out, "--json", *QUICK_DEMO)
     assert again.code == 0, again.err
-    assert json.loads(again.out)["planners"]["astar"]["length"] == metrics["planners"]["astar"]["length"]
+    second = json.loads(again.out)
+    for key in ("episodes", "states", "start", "goal"):
+        assert second[key] == metrics[key]
+    for name in ("hybrid", "qlearning", "ann", "astar"):
+        assert second["planners"][name]["path"] == metrics["planners"][name]["path"]
 
 
 def test_demo_refuses_a_folder_it_did_not_make(tmp_path, qnav):
     out = tmp_path / "mine"
     out.mkdir()
     keep = write(out, "thesis.tex", "do not touch")
-    run = qnav("demo", "--out", out)
+    run = qnav("demo", "--out", out, *QUICK_DEMO)
     assert run.code == 2 and len(run.err.splitlines()) == 1
     assert "--out" in run.err and "--force" in run.err
     assert sorted(p.name for p in out.iterdir()) == ["thesis.tex"]
-    assert qnav("demo", "--out", out, "--force").code == 0
+    assert qnav("demo", "--out", out, "--force", *QUICK_DEMO).code == 0
     _check_demo_output(out)
     assert keep.read_text() == "do not touch"
 
 
 def test_demo_into_an_empty_existing_folder(tmp_path, qnav):
-    assert qnav("demo", "--out", tmp_path).code == 0
+    assert qnav("demo", "--out", tmp_path, *QUICK_DEMO).code == 0
     _check_demo_output(tmp_path)
 
 
 def test_demo_on_a_map_without_a_stored_start_and_goal(tmp_path, qnav):
-    run = qnav("demo", "--map", "builtin:arena", "--out", tmp_path / "d", "--json")
+    run = qnav("demo", "--map", "builtin:arena", "--out", tmp_path / "d", "--json", *QUICK_DEMO)
     assert run.code == 0, run.err
     metrics = json.loads(run.out)
     assert metrics["map"] == "arena" and all(isinstance(v, int) for v in metrics["start"])

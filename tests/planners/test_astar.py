@@ -61,8 +61,9 @@ def test_known_room_values_for_each_move_rule() -> None:
 
 @pytest.mark.parametrize(("connectivity", "corner_cutting"), [(8, False), (8, True), (4, False)])
 @given(case=grids_with_pair())
-def test_astar_equals_dijkstra(case: tuple[Grid, tuple[int, int], tuple[int, int]],
-                               connectivity: int, corner_cutting: bool) -> None:
+def test_astar_equals_dijkstra(
+    case: tuple[Grid, tuple[int, int], tuple[int, int]], connectivity: int, corner_cutting: bool
+) -> None:
     grid, start, goal = case
     ours = AStar(grid, connectivity, corner_cutting).plan(start, goal)
     reference = Dijkstra(grid, connectivity, corner_cutting).distances(start)[goal[1], goal[0]]

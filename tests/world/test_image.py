@@ -55,12 +55,8 @@ def test_threshold_and_negate(tmp_path: Path) -> None:
     assert read_image(path, threshold=1.0).free.tolist() == [[False, False, False, False, True]]
     # negate: free when 1 - brightness >= threshold (128 is 0.498 dark).
     assert read_image(path, negate=True).free.tolist() == [[True, True, False, False, False]]
-    assert read_image(path, negate=True, threshold=0.8).free.tolist() == [
-        [True, True, False, False, False]
-    ]
-    assert read_image(path, negate=True, threshold=0.81).free.tolist() == [
-        [True, False, False, False, False]
-    ]
+    assert read_image(path, negate=True, threshold=0.8).free.tolist() == [[True, True, False, False, False]]
+    assert read_image(path, negate=True, threshold=0.81).free.tolist() == [[True, False, False, False, False]]
 
 
 def test_row_zero_is_the_top(tmp_path: Path) -> None:
@@ -76,9 +72,7 @@ def test_colour_is_the_mean_of_rgb(tmp_path: Path) -> None:
     rgb = np.array([[[255, 255, 0], [255, 0, 0], [0, 255, 0], [255, 255, 255]]], np.uint8)
     Image.fromarray(rgb, "RGB").save(tmp_path / "c.png")
     assert read_image(tmp_path / "c.png").free.tolist() == [[True, False, False, True]]
-    assert read_image(tmp_path / "c.png", threshold=0.7).free.tolist() == [
-        [False, False, False, True]
-    ]
+    assert read_image(tmp_path / "c.png", threshold=0.7).free.tolist() == [[False, False, False, True]]
 
 
 def test_alpha_is_ignored_except_full_transparency(tmp_path: Path) -> None:

@@ -164,9 +164,7 @@ _BAD = {
 
 
 @pytest.mark.parametrize("content, fragment", list(_BAD.values()), ids=list(_BAD))
-def test_malformed_files_raise_map_format_error(
-    tmp_path: Path, content: bytes, fragment: str
-) -> None:
+def test_malformed_files_raise_map_format_error(tmp_path: Path, content: bytes, fragment: str) -> None:
     path = _write(tmp_path / "broken-file.pgm", content)
     with pytest.raises(MapFormatError) as info:
         read_pgm(path)

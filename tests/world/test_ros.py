@@ -158,9 +158,7 @@ def _grids(draw: st.DrawFn) -> Grid:
             st.sampled_from([0.05, 1.0, 1e-5, 2.5e-7, 123456789.0]),
         )
     )
-    coordinate = st.one_of(
-        st.floats(-1e6, 1e6, **finite), st.sampled_from([0.0, -0.0, 1e-9, -1e20, 5e-324])
-    )
+    coordinate = st.one_of(st.floats(-1e6, 1e6, **finite), st.sampled_from([0.0, -0.0, 1e-9, -1e20, 5e-324]))
     origin = (draw(coordinate), draw(coordinate), draw(st.floats(-math.pi, math.pi)))
     return Grid(free, name="r", resolution=resolution, origin=origin, unknown=unknown)
 
@@ -336,9 +334,7 @@ def test_scale_mode_cost_rounding_to_100_is_occupied(tmp_path: Path) -> None:
     # Thresholds 0 and 0.99: v = 90 has occ 0.647, cost rint(65.4) = 65 -> unknown;
     # v = 3 has occ 0.988 (below 0.99), but cost rint(99.8) = 100, which nav2 calls occupied.
     write_pgm(tmp_path / "c.pgm", np.array([[90, 3]], np.uint8))
-    grid = read_ros(
-        _map_yaml(tmp_path, "c.pgm", mode="scale", free_thresh=0.0, occupied_thresh=0.99)
-    )
+    grid = read_ros(_map_yaml(tmp_path, "c.pgm", mode="scale", free_thresh=0.0, occupied_thresh=0.99))
     assert grid.unknown.tolist() == [[True, False]]
     assert grid.free.tolist() == [[False, False]]
 
@@ -382,9 +378,7 @@ def test_jpeg_image(tmp_path: Path) -> None:
 def test_colour_png_uses_the_mean_of_rgb(tmp_path: Path) -> None:
     # Means: white 255 free; (255,255,0) 170 -> occ 0.33 unknown; red 85 -> occ 0.67 occupied;
     # green 85 too (luminance would make it lighter); (250,255,255) 253.3 free.
-    rgb = np.array(
-        [[[255, 255, 255], [255, 255, 0], [255, 0, 0], [0, 255, 0], [250, 255, 255]]], np.uint8
-    )
+    rgb = np.array([[[255, 255, 255], [255, 255, 0], [255, 0, 0], [0, 255, 0], [250, 255, 255]]], np.uint8)
     Image.fromarray(rgb, "RGB").save(tmp_path / "c.png")
     grid = read_ros(_map_yaml(tmp_path, "c.png"))
     np.testing.assert_array_equal(grid.free, [[1, 0, 0, 0, 1]])
@@ -513,9 +507,7 @@ def test_the_good_yaml_above_is_good(tmp_path: Path) -> None:
     ],
     ids=["missing", "text", "truncated png", "truncated pgm", "bad pgm header"],
 )
-def test_bad_image_raises_map_format_error(
-    tmp_path: Path, image_bytes: bytes | None, fragment: str
-) -> None:
+def test_bad_image_raises_map_format_error(tmp_path: Path, image_bytes: bytes | None, fragment: str) -> None:
     image = tmp_path / "bad-image.png"
     if image_bytes is not None:
         image.write_bytes(image_bytes)
@@ -526,9 +518,7 @@ def test_bad_image_raises_map_format_error(
 
 
 def test_truncated_png_pixel_data(tmp_path: Path) -> None:
-    Image.fromarray(np.random.default_rng(0).integers(0, 255, (64, 64), np.uint8)).save(
-        tmp_path / "full.png"
-    )
+    Image.fromarray(np.random.default_rng(0).integers(0, 255, (64, 64), np.uint8)).save(tmp_path / "full.png")
     data = (tmp_path / "full.png").read_bytes()
     (tmp_path / "cut.png").write_bytes(data[: len(data) // 2])
     with pytest.raises(MapFormatError, match=r"cut\.png: not a readable image"):

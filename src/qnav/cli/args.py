@@ -4,10 +4,15 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING
 
 from qnav.errors import ArgumentError, InvalidPose
+from qnav.robot.headings import Heading
 from qnav.world.grid import Cell, Grid
 from qnav.world.load import load_map
+
+if TYPE_CHECKING:
+    from qnav.learn.model import Model
 
 
 def parse_cell(text: str, option: str) -> Cell:
@@ -147,3 +152,34 @@ def check_force(path: str | None, force: bool, option: str, suffix: str = ".png"
         raise ArgumentError(f"{option}: {path} is a folder; give a file name ending in {suffix}")
     if os.path.exists(path) and not force:
         raise ArgumentError(f"{option}: {path} exists; pass --force to overwrite it")
+
+
+HEADING_NAMES = {h.name.lower(): int(h) for h in Heading} | {
+    "e": 0,
+    "ne": 1,
+    "n": 2,
+    "nw": 3,
+    "w": 4,
+    "sw": 5,
+    "s": 6,
+    "se": 7,
+}
+
+
+def parse_heading(text: str) -> int:
+    """A heading: 0-7 (counter-clockwise from east) or a name (``east``, ``ne``, ...)."""
+    key = text.strip().lower()
+    if key in HEADING_NAMES:
+        return HEADING_NAMES[key]
+    if key.isdigit() and 0 <= int(key) < 8:
+        return int(key)
+    raise ArgumentError(f"--heading: {text!r} is not 0-7 or one of e, ne, n, nw, w, sw, s, se")
+
+
+def load_model_arg(path: str | None) -> Model | None:
+    """The model named by ``--model``, or ``None``."""
+    if path is None:
+        return None
+    from qnav.learn.model import load_model
+
+    return load_model(path)

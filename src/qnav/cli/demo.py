@@ -16,6 +16,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the demo on a built-in map and write its pictures")
     p.add_argument("--out", default="demo-out", metavar="DIR", help="output folder (default demo-out)")
     p.add_argument("--map", default="builtin:paper-20x20", help="map (default builtin:paper-20x20)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    p.add_argument("--episodes", type=int, default=20_000, help="Q-learning episode cap (default 20000)")
+    p.add_argument("--pairs", type=int, default=50, help="random pairs for the evaluation (default 50)")
+    p.add_argument("--cycles", type=int, default=20, help="cap on hybrid cycles (default 20)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.add_argument("--force", action="store_true", help="write into a folder qnav did not make")
     p.set_defaults(run=run)
@@ -38,47 +42,39 @@ def prepare_out_dir(out: Path, force: bool) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from qnav.planners.astar import AStar
-    from qnav.plot.maps import plot_map, save_figure
+    import sys
+
+    from qnav.report.demo import format_report, run_demo
     from qnav.world.load import load_map
 
+    if args.seed < 0 or args.episodes < 1 or args.pairs < 1 or args.cycles < 1:
+        raise ArgumentError("--seed must be >= 0, --episodes, --pairs and --cycles >= 1")
     out = Path(args.out)
-    # The map first: a bad --map must not leave an empty output folder behind.
-    grid = load_map(args.map)
-    start, goal = grid.start, grid.goal
-    if start is None or goal is None:
-        cells = grid.free_cells()
-        if len(cells) == 0:
-            raise ArgumentError(f"--map: the map {grid.name} has no free cell to plan between")
-        # Plain ints: numpy integers would not go into metrics.json.
-        start = (int(cells[0][0]), int(cells[0][1]))
-        goal = (int(cells[-1][0]), int(cells[-1][1]))
+    from qnav.learn.mapset import MapSet
+
+    try:  # a bad or unusable --map fails before anything is written
+        MapSet.build([load_map(args.map)])
+    except ArgumentError as exc:
+        raise ArgumentError(f"--map: {exc}") from None
     prepare_out_dir(out, args.force)
-    result = AStar(grid).plan(start, goal)
-    picture = save_figure(
-        plot_map(
-            grid,
-            start=start,
-            goal=goal,
-            paths={"astar": result.cells},
-            title=f"A* on {grid.name}: length {result.length:.2f}",
-        ),
-        out / "astar.png",
-        force=True,
-    )
-    metrics = {
-        "map": grid.name,
-        "start": list(start),
-        "goal": list(goal),
-        "planners": {"astar": result.to_dict()},
-    }
-    atomic_write_bytes(out / "metrics.json", (json.dumps(metrics, indent=2) + "\n").encode(), force=True)
+    bar = None
+    if not args.json:
+        from tqdm import tqdm
+
+        bar = tqdm(total=None, bar_format="{desc} [{elapsed}]", file=sys.stderr, leave=False, disable=None)
+
+    def progress(message: str) -> None:
+        if bar is not None:
+            bar.set_description_str(f"demo: {message}")
+
+    result = run_demo(out, args.map, args.seed, args.episodes, args.pairs, args.cycles, progress)
+    if bar is not None:
+        bar.close()
+    metrics = result.metrics()
     if args.json:
         print(json.dumps(metrics))
-    else:
-        print(
-            f"A* on {grid.name} ({grid.width}x{grid.height}) from {start} to {goal}: "
-            f"length {result.length:.3f}, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
-        )
-        print(f"wrote {picture} and {out / 'metrics.json'}")
-    return 0 if result.success else 1
+        return 0
+    print(format_report(result))
+    print()
+    print("wrote " + ", ".join(sorted(result.files.values())))
+    return 0  # a planner that failed is a finding, shown in the tables, not an error of the demo

@@ -1,4 +1,4 @@
-"""``qnav plan``: plan one start/goal query."""
+"""``qnav plan``: plan one start/goal query with any planner."""
 
 from __future__ import annotations
 
@@ -11,22 +11,25 @@ from qnav.cli.args import (
     check_force,
     endpoints,
     load_map_arg,
+    load_model_arg,
+    parse_heading,
 )
 from qnav.errors import ArgumentError
-
-PLANNERS = ("astar", "dijkstra")
+from qnav.planners.registry import ALL_PLANNERS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="plan a path from --start to --goal on --map")
-    p.add_argument("--planner", choices=PLANNERS, default="astar", help="planner (default: astar)")
+    p.add_argument("--planner", choices=ALL_PLANNERS, default="astar", help="planner (default: astar)")
+    p.add_argument("--model", metavar="MODEL", help="trained model (.npz) for hybrid, qlearning and ann")
     add_map_options(p)
     add_endpoint_options(p, required=False)
-    p.add_argument("--connectivity", type=int, choices=(4, 8), default=8, help="4 or 8 (default) moves")
+    p.add_argument("--heading", default="e", help="start heading, 0-7 or e/ne/n/... (default e)")
+    p.add_argument("--connectivity", type=int, choices=(4, 8), default=8, help="A*: 4 or 8 (default) moves")
     p.add_argument(
         "--corner-cutting",
         action="store_true",
-        help="allow diagonal steps past a blocked side cell (off: the MovingAI rule)",
+        help="A*: allow diagonal steps past a blocked side cell (off: the MovingAI rule)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="PNG", help="also draw the path to this picture")
@@ -34,39 +37,51 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def make_planner(name: str, grid, connectivity: int, corner_cutting: bool):  # type: ignore[no-untyped-def]
-    if name == "astar":
-        from qnav.planners.astar import AStar
-
-        return AStar(grid, connectivity, corner_cutting)
-    from qnav.planners.dijkstra import Dijkstra
-
-    return Dijkstra(grid, connectivity, corner_cutting)
-
-
 def run(args: argparse.Namespace) -> int:
+    from qnav.planners.registry import make_planner
+
+    heading = parse_heading(args.heading)
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
     start, goal = endpoints(args, grid)
     if start is None or goal is None:
         raise ArgumentError(f"--start and --goal are required: the map {grid.name} stores none")
-    result = make_planner(args.planner, grid, args.connectivity, args.corner_cutting).plan(start, goal)
+    model = load_model_arg(args.model)
+    planner = make_planner(
+        args.planner, model, connectivity=args.connectivity, corner_cutting=args.corner_cutting
+    )
+    result = planner.plan(grid, start, goal, heading)
     if args.plot:
         from qnav.plot.maps import plot_map, save_figure
 
+        verdict = (
+            f"length {result.length:.2f}" if result.success else f"FAILED ({result.reason.split(':')[0]})"
+        )
         save_figure(
-            plot_map(grid, start=start, goal=goal, paths={args.planner: result.cells}),
+            plot_map(
+                grid,
+                start=start,
+                goal=goal,
+                paths={args.planner: result.cells},
+                title=f"{args.planner} on {grid.name}: {verdict}",
+            ),
             args.plot,
             force=args.force,
         )
     if args.json:
-        out = {"map": grid.name, "start": list(start), "goal": list(goal), **result.to_dict()}
+        out = {
+            "map": grid.name,
+            "start": list(start),
+            "goal": list(goal),
+            "heading": heading,
+            **result.to_dict(),
+        }
         print(json.dumps(out))
     elif result.success:
         print(
             f"{args.planner} on {grid.name}: {start} -> {goal}: length {result.length:.6f}, "
-            f"{len(result.cells)} cells, {result.expansions} expansions, "
-            f"{result.seconds * 1000:.2f} ms"
+            f"{len(result.cells)} cells, {result.steps} steps, {result.turns} turns, "
+            f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
         )
     else:
         print(f"{args.planner} on {grid.name}: {start} -> {goal}: FAILED: {result.reason}")

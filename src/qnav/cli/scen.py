@@ -47,7 +47,7 @@ def _find_map(scen: Path, map_name: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from qnav.cli.plan import make_planner
+    from qnav.planners.registry import SearchPlanner
 
     if args.scen.startswith(PREFIX):
         path = builtin_scen_path(args.scen)
@@ -72,8 +72,8 @@ def run(args: argparse.Namespace) -> int:
         lines = lines[-args.limit :] if args.last else lines[: args.limit]
     grid = load_map_arg(args, map_spec or _find_map(path, lines[0].map_name))
     check_scen_fits(lines, grid, str(path))
-    planner = make_planner(args.planner, grid, 8, False)
-    report = run_scenarios(planner.plan, lines, args.tolerance)
+    planner = SearchPlanner(args.planner)
+    report = run_scenarios(lambda s, g: planner.plan(grid, s, g), lines, args.tolerance)
     if args.json:
         print(json.dumps({"scen": str(path), "map": grid.name, "planner": args.planner, **report.to_dict()}))
         return 0 if report.ok else 1

@@ -128,7 +128,9 @@ def run(args: argparse.Namespace) -> int:
     if not (args.quiet or args.json):
         from tqdm import tqdm
 
-        bar = tqdm(total=learning.episodes, unit="ep", file=sys.stderr, desc="training", leave=False)
+        bar = tqdm(
+            total=learning.episodes, unit="ep", file=sys.stderr, desc="training", leave=False, disable=None
+        )
 
     def progress(done: int, recent: dict[str, float]) -> None:
         if bar is not None:

@@ -15,7 +15,7 @@ so an agent trained here and the built-in learner see one problem.
 - ``reset(seed=..., options={"map": MAP, "start": (x, y), "goal": (x, y), "heading": h})``: MAP
   is a :class:`~qnav.world.Grid`, a path or ``builtin:NAME``; with neither start nor goal given, a
   joined pair is drawn from the environment's seeded generator (one given alone is kept and the
-  other drawn), and a missing heading is drawn too.
+  other drawn from the cells joined to it), and a missing heading is drawn too.
 - Render modes ``rgb_array`` (an ``(H*scale, W*scale, 3)`` image) and ``ansi`` (text).
 """
 
@@ -28,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from qnav.errors import ArgumentError
+from qnav.errors import ArgumentError, InvalidPose
 from qnav.learn.dynamics import allowed, sense, transition
 from qnav.learn.mapset import MapSet
 from qnav.learn.qlearning import TrainConfig
@@ -89,6 +89,18 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         w = self.grid.width
         return (int(m.free[i] % w), int(m.free[i] // w)), (int(m.free[j] % w), int(m.free[j] // w))
 
+    def _partner(self, cell: Cell, label: str) -> Cell:
+        """A random free cell joined to ``cell`` (the given start or goal), never ``cell`` itself."""
+        m = self._maps
+        w = self.grid.width
+        found = np.flatnonzero(m.free == cell[1] * w + cell[0])
+        if found.size == 0:
+            raise InvalidPose(f"{label} {cell} is joined to no other free cell of the map {self.grid.name}")
+        i = j = int(found[0])
+        while j == i:
+            j = int(self.np_random.integers(m.region_start[i], m.region_end[i]))
+        return (int(m.free[j] % w), int(m.free[j] // w))
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -97,10 +109,14 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         if "map" in options:
             self._set_map(options["map"])
         start, goal = options.get("start"), options.get("goal")
-        if start is None or goal is None:
-            random_start, random_goal = self._random_pair()
-            start = random_start if start is None else start
-            goal = random_goal if goal is None else goal
+        if start is None and goal is None:
+            start, goal = self._random_pair()
+        elif goal is None:  # the other end is drawn from the given one's region
+            start = self.grid.require_free(start, "start")
+            goal = self._partner(start, "start")
+        elif start is None:
+            goal = self.grid.require_free(goal, "goal")
+            start = self._partner(goal, "goal")
         start = self.grid.require_free(start, "start")
         goal = self.grid.require_free(goal, "goal")
         heading = options.get("heading")

@@ -40,12 +40,14 @@ class HybridConfig:
     """Settings of the network stage and the hybrid cycles.
 
     ``cycle_epsilon`` is the exploration of the cycles' episodes: 0 by default, because the paper's
-    cycles are guided by the network toward an optimised path, not explored at random.
+    cycles are guided by the network toward an optimised path, not explored at random. Each cycle
+    retrains the network for ``cycle_epochs`` epochs starting from the previous cycle's weights.
     """
 
     network: NetworkConfig = field(default_factory=NetworkConfig)
     episodes_per_cycle: int = 15
     cycle_epsilon: float = 0.0
+    cycle_epochs: int = 30
     stable_cycles: int = 3
     max_cycles: int = 20
     ann_samples: int = 4000
@@ -58,7 +60,8 @@ class HybridConfig:
             or self.ann_samples < 10
         ):
             raise ArgumentError(
-                "hybrid config: episodes_per_cycle, stable_cycles, max_cycles must be >= 1, ann_samples >= 10"
+                "hybrid config: episodes_per_cycle, cycle_epochs, stable_cycles, max_cycles must be >= 1, "
+                "ann_samples >= 10"
             )
 
 
@@ -237,6 +240,7 @@ def run_pipeline(
         config.learning, episodes=hybrid.episodes_per_cycle, patience=1 << 30, epsilon=hybrid.cycle_epsilon
     )
     cycle_config = dataclasses.replace(config, learning=cycle_learning)
+    cycle_net_config = dataclasses.replace(hybrid.network, epochs=hybrid.cycle_epochs)
     records: list[CycleRecord] = []
     calm, last_route = 0, None
     for c in range(1, hybrid.max_cycles + 1):
@@ -246,7 +250,8 @@ def run_pipeline(
         r = train(grids, cycle_config, seed + 1000 * c, start=start, goal=goal, table=table, network=net)
         x, y = table_dataset(table, config.state.encoder)
         train_idx, held_idx = split(len(y), hybrid.network.holdout, seed)
-        net = fit(x[train_idx], y[train_idx], hybrid.network, seed)
+        # Warm start: the table changed a little, so a few epochs from the last weights suffice.
+        net = fit(x[train_idx], y[train_idx], cycle_net_config, seed, net=net)
         model = Model(table, config, network=net, ann=ann)
         route = LearnedPlanner(model, "hybrid").plan(grids[0], probe[0], probe[1])
         max_dq = float(r.stats["max_dq"].max()) if r.episodes else 0.0

@@ -51,7 +51,7 @@ class NetworkConfig:
     learning_rate: float | None = None
     kohonen_rate: float = 0.05
     epochs: int = 300
-    batch_size: int = 32
+    batch_size: int = 64
     holdout: float = 0.2
 
     def __post_init__(self) -> None:

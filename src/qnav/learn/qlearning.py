@@ -532,7 +532,9 @@ def train(
         want = min(chunk, cfg.episodes - done)
         table.reserve(int(budgets.max()) + 1)
         t_chunk = time.perf_counter()
+        traced = int(trace_len[0])
         ran, code = run(want)
+        trace[traced : trace_len[0], 5] += done  # the compiled loop numbers this call's episodes from 0
         # Grow the chunks while they are short, so call overhead stays negligible.
         if time.perf_counter() - t_chunk < 0.05:
             chunk = min(chunk * 2, 1 << 16)

@@ -15,6 +15,12 @@ episode. Potential-based shaping (Ng, Harada and Russell, 1999) leaves the optim
 unchanged, so the learned policy minimises the real costs (path length and turns) and the
 potential only speeds learning. ``"difference"`` is the paper's plain R(s') - R(s), which can bias
 the policy when gamma < 1; ``"none"`` drops the potential.
+
+The collision penalty (default 1000) must exceed the goal bonus plus the cost of any path the
+robot may have to drive: the shaping telescopes to the same total whether an episode ends at
+the goal or against a wall, so with a small penalty crashing early is cheaper than a long
+drive, and an agent trained without the SCP learns to crash. (Measured with 10: every episode
+on the paper map ended in a collision.)
 """
 
 from __future__ import annotations
@@ -44,7 +50,7 @@ class RewardConfig:
     turn_cost: float = 0.25
     step_cost: float = 0.0
     goal_bonus: float = 10.0
-    collision_penalty: float = 10.0
+    collision_penalty: float = 1000.0
 
     def __post_init__(self) -> None:
         if self.shaping not in SHAPINGS:

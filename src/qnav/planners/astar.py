@@ -1,13 +1,27 @@
 """A*: the optimal grid path under the move rule of SPEC section 1, the yardstick for length.
 
 8-connected octile moves (1 straight, sqrt(2) diagonal) without corner cutting by default, as
-the MovingAI benchmarks assume; 4-connected moves and corner cutting are options.
+the MovingAI benchmarks assume; 4-connected moves and corner cutting are options. The heuristic
+is the plain octile (Manhattan when 4-connected) distance, so ``expansions`` means the textbook
+thing: cells taken off the open list.
 
-Why it is fast: the search is one compiled (numba) function over flat arrays. The grid is padded
-with a blocked border so neighbours need no bounds checks; the open list is an indexed binary
-heap (decrease-key, so it never holds more than one entry per cell); per-cell arrays are reused
-across queries on the same map and invalidated with a generation counter instead of being cleared.
-Ties on f are broken toward the larger g, which expands far fewer cells on open maps.
+Why it is fast: the search is one compiled (numba) function over flat arrays.
+
+* The grid is padded with a blocked border, and each cell carries a byte of legal moves, so
+  neighbours need no bounds or corner checks.
+* g is kept exactly, as the counts of straight and diagonal moves (g = a + b*sqrt(2)), and f is
+  computed from the summed counts in one expression, so equal f values compare equal as floats.
+* Open cells whose f equals the f just expanded (the common case of walking straight at the
+  goal) go on a LIFO stack instead of the heap: they are minimal already, and the top is the
+  deepest (largest g), the usual tie-break. Only the other cells go through the heap.
+* The heap is 4-ary with decrease-key, keyed on f alone, and picks the smallest child without
+  branches; the per-cell ``info`` word holds the query's open/closed mark and the heap position.
+* A relaxation that cannot improve is skipped before it is tried: a neighbour that the parent
+  of the expanded cell also reaches, more cheaply, already has a g at least as good (see
+  :func:`_prune_table`). The search is unchanged; only the no-op relaxations are gone.
+* Indices are cast to unsigned, so numba emits no negative-index wraparound code.
+* Per-cell arrays are reused across queries on the same map and invalidated with a generation
+  counter instead of being cleared.
 """
 
 from __future__ import annotations
@@ -23,148 +37,250 @@ from qnav.world.grid import Cell, Grid
 
 SQRT2 = 1.4142135623730951
 
+#: Index of the lowest set bit of each byte, to walk a move mask bit by bit (public numba has no
+#: count-trailing-zeros, and its internal one may move).
+_LOWEST_BIT = np.array([(b & -b).bit_length() - 1 if b else 0 for b in range(256)], dtype=np.int64)
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _less(fa: float, ga: float, fb: float, gb: float) -> bool:
-    # Smaller f first; on a tie the deeper node (larger g) first.
-    return fa < fb or (fa == fb and ga > gb)
+# Indexing with an unsigned integer lets numba skip its negative-index wraparound, which is on
+# the critical path of every heap step; the hot loops index as ``a[U(i)]``.
+U = np.uint64
+
+# Move k: (dx, dy); 0-3 straight, 4-7 diagonal. Entry 8 is "no move", the parent entry of the
+# start cell.
+_OX = np.array([1, 0, -1, 0, 1, -1, -1, 1, 0], dtype=np.int64)
+_OY = np.array([0, -1, 0, 1, -1, -1, 1, 1, 0], dtype=np.int64)
+
+
+def _prune_table() -> np.ndarray:
+    """``table[k_in, parent_moves]``: the moves of a cell, reached by move ``k_in``, not worth trying.
+
+    When cell ``c`` is expanded its parent ``p`` has been, and every legal neighbour ``n`` of
+    ``p`` then got ``g(n) <= g(p) + cost(p, n)`` (directly, or by this argument one step back
+    if ``p`` skipped it). So if ``n`` is also a neighbour of ``c`` and
+    ``cost(p, n) < cost(p, c) + cost(c, n)`` (true by a margin of at least 0.41, so rounding
+    cannot matter), relaxing ``n`` from ``c`` cannot lower ``g(n)``. ``parent_moves`` is ``p``'s
+    legal-move byte, so blocked cells and the corner rule are respected. The parent itself is
+    always skipped (it is closed). Row 8 is for the start, which has no parent.
+    """
+    moves = [(int(_OX[k]), int(_OY[k])) for k in range(8)]
+    cost = [1.0] * 4 + [SQRT2] * 4
+    parent_moves = np.arange(256, dtype=np.uint8)
+    table = np.zeros((9, 256), dtype=np.uint8)
+    for k_in, (dx, dy) in enumerate(moves):
+        for e, (ex, ey) in enumerate(moves):
+            via = (dx + ex, dy + ey)  # n relative to p
+            if via == (0, 0):
+                table[k_in] |= np.uint8(1 << e)
+            elif via in moves:
+                j = moves.index(via)
+                if cost[j] < cost[k_in] + cost[e] - 0.1:
+                    table[k_in] |= ((parent_moves >> j) & 1) << e
+    return table
+
+
+_PRUNE = _prune_table()
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _move_masks(passable: np.ndarray, pw: int, eight: bool, corner_cutting: bool) -> np.ndarray:
-    """Per padded cell, a bit per legal move (bit k for offset k of :data:`_OFFSETS`).
+def _cell_bytes(passable: np.ndarray, pw: int, eight: bool, corner_cutting: bool) -> np.ndarray:
+    """Two bytes per padded cell: its legal moves (bit k for move k), then room for the move
+    that reached it in the current query.
 
-    Computed once per map, so the search tests one bit instead of up to three cells.
+    The moves are computed once per map, so the search tests one byte instead of up to three
+    cells; the two bytes share a cache line.
     """
     n = passable.size
-    ox = np.array([1, 0, -1, 0, 1, -1, -1, 1])
-    oy = np.array([0, -1, 0, 1, -1, -1, 1, 1])
-    masks = np.zeros(n, dtype=np.uint8)
+    out = np.zeros(2 * n, dtype=np.uint8)
     n_moves = 8 if eight else 4
     for cur in range(pw, n - pw):
         if passable[cur] == 0:
             continue
         m = 0
         for k in range(n_moves):
-            nb = cur + oy[k] * pw + ox[k]
-            if passable[nb] == 0:
+            if passable[cur + _OY[k] * pw + _OX[k]] == 0:
                 continue
-            side_blocked = passable[cur + ox[k]] == 0 or passable[cur + oy[k] * pw] == 0
+            side_blocked = passable[cur + _OX[k]] == 0 or passable[cur + _OY[k] * pw] == 0
             if k >= 4 and not corner_cutting and side_blocked:
                 continue
             m |= 1 << k
-        masks[cur] = m
-    return masks
+        out[2 * cur] = m
+    return out
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _search(
-    masks: np.ndarray,  # uint8 per padded cell: legal moves, from _move_masks
+    cellb: np.ndarray,  # uint8, 2 per padded cell: legal moves, move that reached it
     pw: int,  # padded width
     start: int,
     goal: int,
     eight: bool,
-    g: np.ndarray,  # float64 per cell
-    parent: np.ndarray,  # int64 per cell
-    info: np.ndarray,  # int64 per cell: (mark << 32) | heap position; mark 2*gen open, 2*gen+1 closed
-    heap_node: np.ndarray,  # int64
+    cell: np.ndarray,  # int64, 2 per padded cell: g as (straight << 32 | diagonal), info
     heap_f: np.ndarray,  # float64
-    heap_g: np.ndarray,  # float64
+    heap_node: np.ndarray,  # int32
+    stack: np.ndarray,  # int32
     gen: int,
-    path_out: np.ndarray,  # int64, room for every cell
+    path: np.ndarray,  # int64, room for 2 per free cell
 ) -> tuple[int, int, float]:
     """Returns ``(path_cells, expansions, length)``; ``path_cells`` is 0 if no path exists.
 
-    The path is written to ``path_out[:path_cells]`` as padded indices, goal first. One int64
-    per cell holds both the open/closed mark of this query and the cell's heap position, so a
-    neighbour test costs one load.
+    The path is written to ``path[:2 * path_cells]`` as ``x, y`` pairs (unpadded), start first.
+    ``info`` is ``gen << 33 | closed << 32 | heap position`` (position all ones: on the stack),
+    so one load tells whether a cell was seen in this query and where it is.
     """
-    gx, gy = goal % pw, goal // pw
-    ox = np.array([1, 0, -1, 0, 1, -1, -1, 1])
-    oy = np.array([0, -1, 0, 1, -1, -1, 1, 1])
-    off = oy * pw + ox
-    cost = np.array([1.0, 1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2, SQRT2])
-    n_moves = 8 if eight else 4
-    open_mark = np.int64(2 * gen) << 32
-    closed_mark = np.int64(2 * gen + 1) << 32
-    hi = np.int64(-1) << 32
-    lo = (np.int64(1) << 32) - 1
+    gy = goal // pw
+    gx = goal - gy * pw
+    off = np.empty(9, dtype=np.int64)
+    for k in range(9):
+        off[k] = _OY[k] * pw + _OX[k]
+    # h = (hi + h_sign * lo) + (h_diag * lo) * sqrt2 with hi, lo the larger and smaller of
+    # |dx|, |dy|: octile when 8-connected, Manhattan when 4-connected.
+    h_sign = -1 if eight else 1
+    h_diag = 1 if eight else 0
+    open_mark = np.int64(gen) << 33
+    closed_mark = open_mark | (np.int64(1) << 32)
+    low = (np.int64(1) << 32) - 1
+    on_stack = open_mark | low
+    closed_g = np.int64(-(2**31)) << 32  # g = -2^31 for closed cells: no new g is better
 
-    g[start] = 0.0
-    parent[start] = -1
-    heap_node[0], heap_f[0], heap_g[0] = start, 0.0, 0.0
-    info[start] = open_mark
-    size = 1
+    sy = start // pw
+    ddx = abs(start - sy * pw - gx)
+    ddy = abs(sy - gy)
+    f_cur = float(max(ddx, ddy) + h_sign * min(ddx, ddy)) + float(h_diag * min(ddx, ddy)) * SQRT2
+    cell[U(2 * start)] = 0
+    cell[U(2 * start + 1)] = on_stack
+    cellb[U(2 * start + 1)] = 8
+    stack[U(0)] = start
+    n_stack = 1
+    heap_f[U(0)] = np.inf
+    size = 0
     expansions = 0
-    while size > 0:
-        cur = heap_node[0]
-        size -= 1
-        if size > 0:  # move the last entry to the root and sift it down
-            node, f, gg = heap_node[size], heap_f[size], heap_g[size]
-            i = 0
-            while True:
-                c = 2 * i + 1
-                if c >= size:
-                    break
-                r = c + 1
-                if r < size and _less(heap_f[r], heap_g[r], heap_f[c], heap_g[c]):
-                    c = r
-                if not _less(heap_f[c], heap_g[c], f, gg):
-                    break
-                moved = heap_node[c]
-                heap_node[i], heap_f[i], heap_g[i] = moved, heap_f[c], heap_g[c]
-                info[moved] = open_mark | i
-                i = c
-            heap_node[i], heap_f[i], heap_g[i] = node, f, gg
-            info[node] = open_mark | i
-        info[cur] = closed_mark
+    while True:
+        if n_stack > 0:
+            n_stack -= 1
+            cur = np.int64(stack[U(n_stack)])
+        elif size > 0:
+            cur = np.int64(heap_node[U(0)])
+            f_cur = heap_f[U(0)]
+            size -= 1
+            if size > 0:  # refill the root: move the hole down, then place the last entry
+                node = heap_node[U(size)]
+                f = heap_f[U(size)]
+                # Slots past the end of the last sibling group hold +inf, so every node has
+                # four children to compare and a missing one never wins.
+                heap_f[U(size)] = np.inf
+                i = 0
+                while True:
+                    c = 4 * i + 1
+                    if c >= size:
+                        break
+                    f1 = heap_f[U(c)]
+                    f2 = heap_f[U(c + 1)]
+                    f3 = heap_f[U(c + 2)]
+                    f4 = heap_f[U(c + 3)]
+                    s12 = f2 < f1
+                    s34 = f4 < f3
+                    fa = f2 if s12 else f1
+                    fb = f4 if s34 else f3
+                    sb = fb < fa
+                    c += np.int64(s12) + sb * (2 + np.int64(s34) - np.int64(s12))
+                    moved = heap_node[U(c)]
+                    heap_node[U(i)] = moved
+                    heap_f[U(i)] = heap_f[U(c)]
+                    cell[U(2 * np.int64(moved) + 1)] = open_mark | i
+                    i = c
+                while i > 0:  # the last entry is large: this rarely climbs
+                    p = (i - 1) >> 2
+                    fp = heap_f[U(p)]
+                    if not f < fp:
+                        break
+                    moved = heap_node[U(p)]
+                    heap_node[U(i)] = moved
+                    heap_f[U(i)] = fp
+                    cell[U(2 * np.int64(moved) + 1)] = open_mark | i
+                    i = p
+                heap_node[U(i)] = node
+                heap_f[U(i)] = f
+                cell[U(2 * np.int64(node) + 1)] = open_mark | i
+        else:
+            break
+        g_counts = cell[U(2 * cur)]
+        cell[U(2 * cur)] = closed_g
+        cell[U(2 * cur + 1)] = closed_mark
         expansions += 1
+        a = g_counts >> 32
+        b = g_counts & low
+        k_in = np.int64(cellb[U(2 * cur + 1)])
         if cur == goal:
-            n = 0
+            n = 1
             node = cur
-            while node != -1:
-                path_out[n] = node
+            while node != start:
+                node -= off[U(cellb[U(2 * node + 1)])]
                 n += 1
-                node = parent[node]
-            return n, expansions, g[cur]
-        gcur = g[cur]
+            node = cur
+            j = n
+            while j > 0:
+                j -= 1
+                y = node // pw
+                path[U(2 * j)] = node - y * pw - 1
+                path[U(2 * j + 1)] = y - 1
+                node -= off[U(cellb[U(2 * node + 1)])]
+            return n, expansions, float(a) + float(b) * SQRT2
         cy = cur // pw
-        cx = cur - cy * pw
-        m = masks[cur]
-        for k in range(n_moves):
-            if not (m >> k) & 1:
+        dx0 = cur - cy * pw - gx
+        dy0 = cy - gy
+        parent_moves = cellb[U(2 * (cur - off[U(k_in)]))]
+        m = np.int64(cellb[U(2 * cur)] & ~_PRUNE[U(k_in), U(parent_moves)])
+        g_straight = float(a + 1) + float(b) * SQRT2
+        g_diagonal = float(a) + float(b + 1) * SQRT2
+        while m != 0:
+            k = _LOWEST_BIT[U(m)]
+            m &= m - 1
+            nb = cur + off[U(k)]
+            info = cell[U(2 * nb + 1)]
+            diagonal = k >= 4
+            ng = g_diagonal if diagonal else g_straight
+            seen = (info >> 33) == gen
+            if seen:
+                q = cell[U(2 * nb)]
+                if ng >= float(q >> 32) + float(q & low) * SQRT2:
+                    continue
+            ddx = abs(dx0 + _OX[U(k)])
+            ddy = abs(dy0 + _OY[U(k)])
+            lo = min(ddx, ddy)
+            na = a + 1 - diagonal
+            nd = b + diagonal
+            f = float(na + max(ddx, ddy) + h_sign * lo) + float(nd + h_diag * lo) * SQRT2
+            cell[U(2 * nb)] = (na << 32) | nd
+            cellb[U(2 * nb + 1)] = k
+            if seen:
+                i = info & low
+                if i == low:  # on the stack (f cannot drop below f_cur): the new g is enough
+                    continue
+            elif f == f_cur:
+                stack[U(n_stack)] = nb
+                n_stack += 1
+                cell[U(2 * nb + 1)] = on_stack
                 continue
-            nb = cur + off[k]
-            st = info[nb]
-            tag = st & hi
-            if tag == closed_mark:
-                continue
-            ng = gcur + cost[k]
-            is_open = tag == open_mark
-            if is_open and ng >= g[nb]:
-                continue
-            ddx, ddy = abs(cx + ox[k] - gx), abs(cy + oy[k] - gy)
-            if eight:
-                f = ng + max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy)
-            else:
-                f = ng + float(ddx + ddy)
-            g[nb] = ng
-            parent[nb] = cur
-            if is_open:  # decrease-key: sift up from where it stands
-                i = st & lo
             else:
                 i = size
                 size += 1
-            while i > 0:
-                p = (i - 1) >> 1
-                if not _less(f, ng, heap_f[p], heap_g[p]):
+                if i & 3 == 1:  # first of a new sibling group: its empty slots must lose
+                    heap_f[U(i + 1)] = np.inf
+                    heap_f[U(i + 2)] = np.inf
+                    heap_f[U(i + 3)] = np.inf
+            while i > 0:  # insert or decrease-key: sift up from where it stands
+                p = (i - 1) >> 2
+                fp = heap_f[U(p)]
+                if not f < fp:
                     break
-                moved = heap_node[p]
-                heap_node[i], heap_f[i], heap_g[i] = moved, heap_f[p], heap_g[p]
-                info[moved] = open_mark | i
+                moved = heap_node[U(p)]
+                heap_node[U(i)] = moved
+                heap_f[U(i)] = fp
+                cell[U(2 * np.int64(moved) + 1)] = open_mark | i
                 i = p
-            heap_node[i], heap_f[i], heap_g[i] = nb, f, ng
-            info[nb] = open_mark | i
+            heap_node[U(i)] = nb
+            heap_f[U(i)] = f
+            cell[U(2 * nb + 1)] = open_mark | i
     return 0, expansions, np.inf
 
 
@@ -189,61 +305,52 @@ class AStar:
         self.connectivity = connectivity
         self.corner_cutting = corner_cutting
         h, w = grid.shape
-        self._pw = w + 2
+        self._w, self._h, self._pw = w, h, w + 2
         padded = np.zeros((h + 2, w + 2), dtype=np.uint8)
         padded[1:-1, 1:-1] = grid.free
-        self._masks = _move_masks(padded.ravel(), self._pw, connectivity == 8, corner_cutting)
-        n = padded.size
-        self._g = np.empty(n, dtype=np.float64)
-        self._parent = np.empty(n, dtype=np.int64)
-        self._info = np.zeros(n, dtype=np.int64)
-        cap = int(np.count_nonzero(grid.free)) + 1
-        self._heap_node = np.empty(cap, dtype=np.int64)
+        self._free = padded.tobytes()  # for the fast validity test in plan()
+        self._eight = connectivity == 8
+        # Grid caps maps at 2^28 cells, so padded indices and heap positions fit int32.
+        self._cellb = _cell_bytes(padded.ravel(), self._pw, self._eight, corner_cutting)
+        self._cell = np.zeros(2 * padded.size, dtype=np.int64)
+        cap = int(np.count_nonzero(grid.free)) + 8  # + the heap's sentinel slots
         self._heap_f = np.empty(cap, dtype=np.float64)
-        self._heap_g = np.empty(cap, dtype=np.float64)
-        self._path = np.empty(cap, dtype=np.int64)
+        self._heap_node = np.empty(cap, dtype=np.int32)
+        self._stack = np.empty(cap, dtype=np.int32)
+        self._path = np.empty(2 * cap, dtype=np.int64)
         self._gen = 0
-
-    def _index(self, cell: Cell) -> int:
-        return (cell[1] + 1) * self._pw + cell[0] + 1
 
     def plan(self, start: Cell, goal: Cell) -> PlanResult:
         """The optimal path from ``start`` to ``goal`` (both free cells, else :class:`InvalidPose`)."""
         t0 = time.perf_counter()
-        start = self.grid.require_free(start, "start")
-        goal = self.grid.require_free(goal, "goal")
-        if 2 * self._gen + 3 >= np.iinfo(np.int32).max:
-            self._info[:] = 0
-            self._gen = 0
-        self._gen += 1
+        w, h, pw, free = self._w, self._h, self._pw, self._free
+        sx, sy, gx, gy = int(start[0]), int(start[1]), int(goal[0]), int(goal[1])
+        s = (sy + 1) * pw + sx + 1
+        g = (gy + 1) * pw + gx + 1
+        if not (0 <= sx < w and 0 <= sy < h and free[s]):
+            self.grid.require_free(start, "start")  # raises, with the reason
+        if not (0 <= gx < w and 0 <= gy < h and free[g]):
+            self.grid.require_free(goal, "goal")
+        gen = self._gen + 1
+        if gen >= 1 << 29:  # the mark would overflow info: forget every query so far
+            self._cell[:] = 0
+            gen = 1
+        self._gen = gen
         n, expansions, length = _search(
-            self._masks,
-            self._pw,
-            self._index(start),
-            self._index(goal),
-            self.connectivity == 8,
-            self._g,
-            self._parent,
-            self._info,
-            self._heap_node,
-            self._heap_f,
-            self._heap_g,
-            self._gen,
-            self._path,
-        )
-        seconds = time.perf_counter() - t0
+            self._cellb, pw, s, g, self._eight, self._cell,
+            self._heap_f, self._heap_node, self._stack, gen, self._path,
+        )  # fmt: skip
         if n == 0:
             return PlanResult(
                 self.name,
                 False,
-                expansions=int(expansions),
-                seconds=seconds,
-                reason=f"no path from {start} to {goal}: they are not connected",
+                expansions=expansions,
+                seconds=time.perf_counter() - t0,
+                reason=f"no path from {(sx, sy)} to {(gx, gy)}: they are not connected",
             )
-        idx = self._path[:n][::-1].astype(np.int64)
-        xs, ys = idx % self._pw - 1, idx // self._pw - 1
-        cells = list(zip(xs.tolist(), ys.tolist(), strict=True))
-        return PlanResult(self.name, True, cells, float(length), int(expansions), seconds)
+        xy = iter(self._path[: 2 * n].tolist())
+        cells = list(zip(xy, xy, strict=True))
+        return PlanResult(self.name, True, cells, length, expansions, time.perf_counter() - t0)
 
 
 def astar(

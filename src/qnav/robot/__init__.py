@@ -11,7 +11,9 @@ from qnav.robot.motion import (
     StepOutcome,
     can_advance,
     path_length,
+    path_turns,
     step,
+    turn_actions,
     validate_path,
 )
 
@@ -30,6 +32,8 @@ __all__ = [
     "can_advance",
     "heading_towards",
     "path_length",
+    "path_turns",
     "step",
+    "turn_actions",
     "validate_path",
 ]

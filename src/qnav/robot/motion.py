@@ -9,6 +9,7 @@ cost time (a step) but no distance, and are counted separately.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -132,6 +133,25 @@ class Motion:
             self.rotation_degrees += abs(action.rotation) * 45
         if outcome.collided:
             self.collisions += 1
+
+
+def turn_actions(from_heading: int, to_heading: int) -> int:
+    """Fewest turn actions from one heading to another: 45 or 90 degrees, or reverse, take one
+    action each; 135 degrees takes two."""
+    d = (int(to_heading) - int(from_heading)) % N_HEADINGS
+    return (0, 1, 1, 2, 1, 2, 1, 1)[d]
+
+
+def path_turns(cells: Sequence[Cell], heading: int) -> int:
+    """Turn actions a robot starting with ``heading`` needs to follow the cell path ``cells``."""
+    from qnav.robot.headings import heading_towards
+
+    turns, h = 0, int(heading)
+    for (x0, y0), (x1, y1) in itertools.pairwise(cells):
+        want = int(heading_towards(x1 - x0, y1 - y0))
+        turns += turn_actions(h, want)
+        h = want
+    return turns
 
 
 def path_length(cells: Sequence[Cell]) -> float:

@@ -1,0 +1,69 @@
+"""``qnav evaluate``: every planner on every start/goal pair of a map, against A*."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from qnav.cli.args import add_map_options, load_map_arg, load_model_arg
+from qnav.errors import ArgumentError
+from qnav.planners.registry import ALL_PLANNERS
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "evaluate", help="all planners on many start/goal pairs: success, length ratio to A*, ..."
+    )
+    p.add_argument("--model", required=True, metavar="MODEL", help="trained model (.npz)")
+    add_map_options(p)
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--scen", metavar="FILE.scen", help="take the pairs from a MovingAI scenario file")
+    src.add_argument(
+        "--pairs", type=int, default=100, metavar="N", help="N random joined pairs (default 100)"
+    )
+    p.add_argument("--limit", type=int, metavar="N", help="with --scen: only the first N lines")
+    p.add_argument(
+        "--planners", nargs="+", choices=ALL_PLANNERS, default=["hybrid", "qlearning", "ann", "astar"]
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the pairs and start headings (default 0)")
+    p.add_argument("--json", action="store_true", help="print JSON keyed by planner")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from qnav.evaluate.compare import evaluate, format_table, random_pairs
+    from qnav.planners.registry import make_planner
+    from qnav.world.movingai import check_scen_fits, read_scen
+
+    model = load_model_arg(args.model)
+    grid = load_map_arg(args)
+    if args.scen:
+        lines = read_scen(args.scen)
+        if args.limit is not None:
+            if args.limit < 1:
+                raise ArgumentError(f"--limit: {args.limit} must be at least 1")
+            lines = lines[: args.limit]
+        check_scen_fits(lines, grid, args.scen)
+        headings = np.random.default_rng(args.seed).integers(8, size=len(lines))
+        pairs = [(s.start, s.goal, int(h)) for s, h in zip(lines, headings, strict=True)]
+    else:
+        pairs = random_pairs(grid, args.pairs, args.seed, model.config.learning.corner_cutting)
+    planners = [make_planner(name, model) for name in dict.fromkeys(args.planners)]
+    bar = None
+    if not args.json:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=len(pairs), unit="pair", file=sys.stderr, desc="evaluating", leave=False, disable=None
+        )
+    result = evaluate(grid, planners, pairs, progress=(lambda i: bar.update(i - bar.n)) if bar else None)
+    if bar is not None:
+        bar.close()
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(format_table(result))
+    return 0

@@ -1,0 +1,168 @@
+"""Every planner on every start/goal pair, measured against A* on the same pair.
+
+Per planner: success rate, mean and median ratio of path length to A*'s (over the pairs the
+planner solved), turns, steps, collisions and time per plan, and why the failures failed.
+Pairs come from a ``.scen`` file or are drawn (joined, seeded); each pair also gets a seeded
+start heading, the same for every planner.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from qnav.errors import ArgumentError
+from qnav.planners.registry import Planner, SearchPlanner
+from qnav.planners.result import PlanResult
+from qnav.world.grid import Cell, Grid
+
+Pair = tuple[Cell, Cell, int]  # start, goal, start heading
+
+
+def random_pairs(grid: Grid, n: int, seed: int = 0, corner_cutting: bool = False) -> list[Pair]:
+    """``n`` seeded start/goal pairs of distinct joined free cells, each with a start heading."""
+    if n < 1:
+        raise ArgumentError(f"--pairs: {n} must be at least 1")
+    structure = ndimage.generate_binary_structure(2, 2 if corner_cutting else 1)
+    labels, _ = ndimage.label(grid.free, structure=structure)
+    cells = grid.free_cells()
+    sizes = np.bincount(labels.ravel())
+    ok = sizes[labels[cells[:, 1], cells[:, 0]]] >= 2
+    cells = cells[ok]
+    if len(cells) == 0:
+        raise ArgumentError(f"map {grid.name}: no two free cells are joined, so no pair can be drawn")
+    rng = np.random.default_rng(seed)
+    out: list[Pair] = []
+    while len(out) < n:
+        a = cells[rng.integers(len(cells))]
+        same = cells[labels[cells[:, 1], cells[:, 0]] == labels[a[1], a[0]]]
+        b = same[rng.integers(len(same))]
+        if (a == b).all():
+            continue
+        out.append(((int(a[0]), int(a[1])), (int(b[0]), int(b[1])), int(rng.integers(8))))
+    return out
+
+
+@dataclass
+class PlannerSummary:
+    """One planner's figures over all pairs."""
+
+    planner: str
+    pairs: int
+    successes: int = 0
+    length_ratio_mean: float | None = None
+    length_ratio_median: float | None = None
+    turns_mean: float | None = None
+    steps_mean: float | None = None
+    collisions: int = 0
+    seconds_per_plan: float = 0.0
+    failures: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.pairs if self.pairs else float("nan")
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "planner": self.planner,
+            "pairs": self.pairs,
+            "successes": self.successes,
+            "success_rate": self.success_rate,
+            "length_ratio_mean": self.length_ratio_mean,
+            "length_ratio_median": self.length_ratio_median,
+            "turns_mean": self.turns_mean,
+            "steps_mean": self.steps_mean,
+            "collisions": self.collisions,
+            "seconds_per_plan": self.seconds_per_plan,
+            "failures": self.failures,
+        }
+
+
+@dataclass
+class Evaluation:
+    """All planners on one map. ``results[name][i]`` is planner ``name`` on ``pairs[i]``."""
+
+    map: str
+    pairs: list[Pair]
+    results: dict[str, list[PlanResult]]
+    reference: list[PlanResult]
+    summaries: dict[str, PlannerSummary]
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "map": self.map,
+            "pairs": len(self.pairs),
+            "planners": {k: v.to_dict() for k, v in self.summaries.items()},
+        }
+
+
+def _summarise(name: str, results: Sequence[PlanResult], reference: Sequence[PlanResult]) -> PlannerSummary:
+    s = PlannerSummary(name, len(results))
+    ratios, turns, steps = [], [], []
+    reasons: Counter[str] = Counter()
+    for r, ref in zip(results, reference, strict=True):
+        s.collisions += r.collisions
+        s.seconds_per_plan += r.seconds / max(1, len(results))
+        if r.success:
+            s.successes += 1
+            if ref.success and ref.length > 0:
+                ratios.append(r.length / ref.length)
+            turns.append(r.turns)
+            steps.append(r.steps)
+        else:
+            reasons[r.reason.split(":")[0] or "failed"] += 1
+    if ratios:
+        s.length_ratio_mean = float(np.mean(ratios))
+        s.length_ratio_median = float(statistics.median(ratios))
+    if turns:
+        s.turns_mean = float(np.mean(turns))
+        s.steps_mean = float(np.mean(steps))
+    s.failures = dict(reasons)
+    return s
+
+
+def evaluate(
+    grid: Grid,
+    planners: Sequence[Planner],
+    pairs: Sequence[Pair],
+    progress: Callable[[int], None] | None = None,
+) -> Evaluation:
+    """Plan every pair with every planner and with A* (the yardstick)."""
+    astar = SearchPlanner("astar")
+    reference = [astar.plan(grid, s, g, h) for s, g, h in pairs]
+    results: dict[str, list[PlanResult]] = {p.name: [] for p in planners}
+    for i, (s, g, h) in enumerate(pairs):
+        for p in planners:
+            results[p.name].append(p.plan(grid, s, g, h))
+        if progress:
+            progress(i + 1)
+    summaries = {name: _summarise(name, rs, reference) for name, rs in results.items()}
+    return Evaluation(grid.name, list(pairs), results, reference, summaries)
+
+
+def format_table(evaluation: Evaluation) -> str:
+    """The summaries as a text table."""
+    head = (
+        f"{'planner':10} {'success':>9} {'len/A* mean':>11} {'median':>7} {'turns':>7} {'steps':>7} "
+        f"{'collisions':>10} {'ms/plan':>8}  failures"
+    )
+    lines = [f"{evaluation.map}: {len(evaluation.pairs)} start/goal pairs", head]
+
+    def num(v: float | None, fmt: str) -> str:
+        return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+    for s in evaluation.summaries.values():
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "-"
+        lines.append(
+            f"{s.planner:10} {s.successes:>4}/{s.pairs:<4} {num(s.length_ratio_mean, '.3f'):>11} "
+            f"{num(s.length_ratio_median, '.3f'):>7} {num(s.turns_mean, '.1f'):>7} "
+            f"{num(s.steps_mean, '.1f'):>7} "
+            f"{s.collisions:>10} {s.seconds_per_plan * 1000:>8.2f}  {fails}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,208 @@
+"""The end-to-end demo: the paper's whole pipeline on one map, four planners, figures, metrics.
+
+Two training settings are run:
+
+- the paper's: one fixed start and goal (the map's ``S`` and ``G``), Q-learning until the table
+  converges (the paper reports 83 cycles and 1021 states), then the network and hybrid cycles;
+- a random one: a new start and goal every episode, the same episode cap, so the table covers
+  the whole map. This model drives the four-planner comparison and is the one saved.
+
+Then one seeded random start and goal is planned by ``hybrid``, ``qlearning``, ``ann`` and
+``astar``, drawn side by side, and the hybrid's run is animated. ``metrics.json`` holds every
+figure, including an evaluation over ``pairs`` random start/goal pairs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from qnav.evaluate.compare import Evaluation, evaluate, format_table, random_pairs
+from qnav.fileio import atomic_write_bytes
+from qnav.learn.hybrid import HybridConfig, PipelineResult, run_pipeline
+from qnav.learn.model import save_model
+from qnav.learn.qlearning import QLearningConfig, TrainConfig
+from qnav.planners.registry import make_planner
+from qnav.planners.result import PlanResult
+from qnav.world.grid import Grid
+from qnav.world.load import load_map
+
+PAPER = {
+    "episodes": 83,
+    "states": 1021,
+    "agreement": 786 / 1021,
+    "agreement_text": "77% (786/1021)",
+    "training_collisions": 0,
+    "hybrid_vs_ann": "shorter",
+}
+PLANNERS = ("hybrid", "qlearning", "ann", "astar")
+
+
+@dataclass
+class DemoResult:
+    """Everything the demo measured and wrote."""
+
+    grid: Grid
+    paper_setting: PipelineResult
+    random_setting: PipelineResult
+    pair: tuple[tuple[int, int], tuple[int, int], int]
+    plans: dict[str, PlanResult]
+    evaluation: Evaluation
+    files: dict[str, str]
+
+    def metrics(self) -> dict[str, Any]:
+        """The content of ``metrics.json``."""
+
+        def setting(p: PipelineResult) -> dict[str, Any]:
+            return {
+                "converged": p.training.converged,
+                "episodes": p.training.episodes,
+                "states": p.training.states,
+                "states_after_cycles": len(p.model.table),
+                "training_collisions": p.training.training_collisions,
+                "agreement": {rule: a.train for rule, a in p.agreement.items()},
+                "agreement_held_out": {rule: a.held_out for rule, a in p.agreement.items()},
+                "cycles": len(p.cycles),
+                "cycles_stable": p.stable,
+                "seconds": p.training.seconds,
+            }
+
+        rnd = self.random_setting
+        return {
+            "map": self.grid.name,
+            "start": list(self.pair[0]),
+            "goal": list(self.pair[1]),
+            "heading": self.pair[2],
+            "paper": PAPER,
+            "paper_setting": setting(self.paper_setting),
+            "random_setting": setting(rnd),
+            # The headline figures are the paper setting's (the paper's own experiment).
+            "episodes": self.paper_setting.training.episodes,
+            "states": self.paper_setting.training.states,
+            "training_collisions": self.paper_setting.training.training_collisions
+            + rnd.training.training_collisions,
+            "agreement": {rule: a.train for rule, a in self.paper_setting.agreement.items()},
+            "planners": {name: r.to_dict() for name, r in self.plans.items()},
+            "evaluation": self.evaluation.to_dict(),
+            "files": self.files,
+        }
+
+
+def _write_json(path: Path, data: dict[str, Any]) -> None:
+    atomic_write_bytes(path, (json.dumps(data, indent=2) + "\n").encode(), force=True)
+
+
+def run_demo(
+    out: Path,
+    map_spec: str = "builtin:paper-20x20",
+    seed: int = 0,
+    episodes: int = 20_000,
+    pairs: int = 50,
+    cycles: int = 20,
+    progress: Callable[[str], None] | None = None,
+) -> DemoResult:
+    """Run the demo into the folder ``out`` (which the caller has checked may be written)."""
+    from qnav.plot.curves import plot_curves
+    from qnav.plot.maps import save_figure
+    from qnav.plot.paths import animate_run, plot_side_by_side
+
+    say = progress or (lambda _m: None)
+    grid = load_map(map_spec)
+    hybrid = HybridConfig(max_cycles=cycles)
+    base = TrainConfig(learning=QLearningConfig(episodes=episodes))
+    paper = None
+    if grid.start is not None and grid.goal is not None:
+        say("paper setting: fixed start and goal")
+        paper_cfg = dataclasses.replace(base, learning=dataclasses.replace(base.learning, start_goal="fixed"))
+        paper = run_pipeline(grid, paper_cfg, hybrid, seed, progress=lambda m: say(f"paper setting: {m}"))
+    say("random setting: a new start and goal every episode")
+    rnd_cfg = dataclasses.replace(base, learning=dataclasses.replace(base.learning, start_goal="random"))
+    rnd = run_pipeline(grid, rnd_cfg, hybrid, seed, progress=lambda m: say(f"random setting: {m}"))
+    paper = paper or rnd
+
+    say("planning one random start and goal with all four planners")
+    pair = random_pairs(grid, 1, seed)[0]
+    planners = [make_planner(name, rnd.model) for name in PLANNERS]
+    plans = {p.name: p.plan(grid, pair[0], pair[1], pair[2]) for p in planners}
+    say(f"evaluating on {pairs} random pairs")
+    evaluation = evaluate(grid, planners, random_pairs(grid, pairs, seed + 1))
+
+    files = {
+        "paths": str(
+            save_figure(plot_side_by_side(grid, plans, pair[0], pair[1]), out / "paths.png", force=True)
+        ),
+        "curves": str(
+            save_figure(
+                plot_curves(rnd.training.stats, f"Q-learning on {grid.name}, random starts"),
+                out / "curves.png",
+                force=True,
+            )
+        ),
+        "curves_paper_setting": str(
+            save_figure(
+                plot_curves(paper.training.stats, f"Q-learning on {grid.name}, fixed start and goal"),
+                out / "curves-paper-setting.png",
+                force=True,
+            )
+        ),
+        "hybrid_gif": str(animate_run(grid, plans["hybrid"], pair[1], out / "hybrid.gif", force=True)),
+        "model": str(save_model(rnd.model, out / "model.npz", force=True)),
+    }
+    result = DemoResult(grid, paper, rnd, pair, plans, evaluation, files)
+    files["metrics"] = str(out / "metrics.json")
+    _write_json(out / "metrics.json", result.metrics())
+    return result
+
+
+def format_report(result: DemoResult) -> str:
+    """The demo's tables: the paper's figures first, then this run's; then the planners."""
+
+    def pct(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.1f}%"
+
+    def row(label: str, p: PipelineResult) -> str:
+        conv = "yes" if p.training.converged else "no (cap)"
+        return (
+            f"{label:34} {p.training.episodes:>8} {conv:>9} {p.training.states:>7} "
+            f"{pct(p.agreement['paper'].train):>10} {pct(p.agreement['backprop'].train):>10} "
+            f"{pct(p.agreement['paper'].held_out):>10} {p.training.training_collisions:>10}"
+        )
+
+    plans = result.plans
+    hyb, ann = plans["hybrid"], plans["ann"]
+    if hyb.success and ann.success:
+        verdict = (
+            "shorter"
+            if hyb.length < ann.length - 1e-9
+            else ("equal" if abs(hyb.length - ann.length) < 1e-9 else "LONGER")
+        )
+    else:
+        verdict = f"hybrid {'ok' if hyb.success else 'failed'}, ann {'ok' if ann.success else 'failed'}"
+    lines = [
+        f"{'':34} {'episodes':>8} {'converged':>9} {'states':>7} {'agree WTA':>10} {'agree BP':>10} "
+        f"{'held-out':>10} {'collisions':>10}",
+        f"{'paper (Dubey et al. 2012)':34} {PAPER['episodes']:>8} {'yes':>9} {PAPER['states']:>7} "
+        f"{'77.0%':>10} {'-':>10} {'-':>10} {0:>10}",
+        row("qnav, paper setting (fixed S/G)", result.paper_setting),
+        row("qnav, random starts and goals", result.random_setting),
+        "",
+        f"hybrid path vs ANN-only path: paper: shorter; qnav: {verdict} "
+        f"({hyb.length:.2f} vs {ann.length:.2f} cells)",
+        "",
+        f"one random query {result.pair[0]} -> {result.pair[1]} (start heading {result.pair[2]}):",
+        f"{'planner':10} {'success':>7} {'length':>8} {'/A*':>6} {'turns':>6} {'steps':>6} "
+        f"{'collisions':>10}",
+    ]
+    ref = plans["astar"].length
+    for name, r in plans.items():
+        ratio = f"{r.length / ref:.3f}" if r.success and ref > 0 else "-"
+        length = f"{r.length:.2f}" if r.success else "-"
+        lines.append(
+            f"{name:10} {r.success!s:>7} {length:>8} {ratio:>6} {r.turns:>6} {r.steps:>6} {r.collisions:>10}"
+        )
+    lines += ["", format_table(result.evaluation)]
+    return "\n".join(lines)

@@ -1,0 +1,105 @@
+"""``qnav train``: one map, random maps, a folder of maps, the curves, and its refusals."""
+
+from __future__ import annotations
+
+import json
+
+from qnav.learn.model import load_model
+from qnav.world.builtin import load_builtin
+
+from .cli_helpers import PNG_SIGNATURE, copy_data, write
+
+SUMMARY_KEYS = {"converged", "episodes", "states", "training_collisions", "seconds", "steps_per_second"}
+
+
+def _summary(run) -> dict:  # type: ignore[no-untyped-def]
+    assert run.code == 0, run.err
+    assert run.err == ""
+    lines = run.out.splitlines()
+    assert len(lines) == 1, run.out
+    return json.loads(lines[0])
+
+
+def test_train_the_paper_map_json(tmp_path, qnav):
+    out = tmp_path / "M.npz"
+    summary = _summary(qnav("train", "--map", "builtin:paper-20x20", "--out", out, "--json"))
+    assert set(summary) >= SUMMARY_KEYS
+    assert summary["converged"] is True
+    assert 100 <= summary["episodes"] < 5000
+    assert 500 <= summary["states"] <= 5000
+    assert summary["training_collisions"] == 0
+    assert summary["seconds"] > 0 and summary["steps_per_second"] > 0
+    assert summary["model"] == str(out) and summary["maps"] == 1
+    model = load_model(out)
+    assert len(model.table) == summary["states"]
+    assert model.meta["maps"][0]["sha256"] == load_builtin("paper-20x20").digest()
+    assert model.meta["seed"] == 0 and model.meta["training"]["episodes"] == summary["episodes"]
+
+
+def test_train_prints_a_readable_summary_and_draws_curves(tmp_path, qnav):
+    out, curves = tmp_path / "m.npz", tmp_path / "x.png"
+    run = qnav(
+        "train", "--map", "builtin:corridor", "--out", out, "--curves", curves, "--quiet", "--seed", "3"
+    )
+    assert run.code == 0, run.err
+    first, second = run.out.splitlines()
+    assert "episodes on 1 map(s)" in first and "0 collisions in training" in first
+    assert "steps/s" in second and str(out) in second
+    assert curves.read_bytes().startswith(PNG_SIGNATURE)
+    assert load_model(out).meta["seed"] == 3
+
+
+def test_train_on_random_maps(tmp_path, qnav):
+    out = tmp_path / "r.npz"
+    args = ["--random-maps", "3", "--size", "12x12", "--density", "0.2", "--episodes", "200"]
+    summary = _summary(qnav("train", *args, "--out", out, "--json"))
+    assert summary["maps"] == 3 and summary["episodes"] <= 200
+    assert summary["training_collisions"] == 0
+    maps = load_model(out).meta["maps"]
+    assert [(m["width"], m["height"]) for m in maps] == [(12, 12)] * 3
+    assert len({m["sha256"] for m in maps}) == 3
+    assert load_model(out).config.learning.episodes == 200
+
+
+def test_train_on_a_folder_of_maps(tmp_path, qnav):
+    folder = tmp_path / "maps"
+    folder.mkdir()
+    copy_data("ascii/corridor.txt", folder)
+    copy_data("movingai/empty-16-16.map", folder)
+    write(folder, "notes.md", "not a map")
+    out = tmp_path / "f.npz"
+    summary = _summary(qnav("train", "--map", folder, "--episodes", "300", "--out", out, "--json"))
+    assert summary["maps"] == 2
+    names = [m["name"] for m in load_model(out).meta["maps"]]
+    assert names == ["corridor", "empty-16-16"]
+
+
+def test_bad_config_is_refused(tmp_path, refused):
+    bad = write(tmp_path, "bad.toml", '[learning]\nepisodes = "many"\n')
+    out = tmp_path / "m.npz"
+    refused(["train", "--map", "builtin:corridor", "--config", bad, "--out", out], "bad.toml", "episodes")
+    assert not out.exists()
+    unknown = write(tmp_path, "unknown.toml", "[learning]\nepisode = 3\n")
+    refused(["train", "--map", "builtin:corridor", "--config", unknown, "--out", out], "episode")
+
+
+def test_existing_out_is_refused_without_force(tmp_path, qnav, refused):
+    out = tmp_path / "existing.npz"
+    out.write_bytes(b"keep me")
+    refused(["train", "--map", "builtin:corridor", "--out", out], "existing.npz", "--force")
+    assert out.read_bytes() == b"keep me"
+    run = qnav("train", "--map", "builtin:corridor", "--episodes", "50", "--out", out, "--force", "--json")
+    assert run.code == 0, run.err
+    assert load_model(out).config.learning.episodes == 50
+
+
+def test_other_refusals(tmp_path, refused):
+    out = tmp_path / "m.npz"
+    refused(["train", "--out", out], "--map")
+    refused(["train", "--random-maps", "2", "--size", "12by12", "--out", out], "--size")
+    refused(["train", "--map", "builtin:corridor", "--episodes", "0", "--out", out], "--episodes")
+    refused(["train", "--map", "builtin:corridor", "--out", tmp_path / "m.pkl"], ".npz")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    refused(["train", "--map", empty, "--out", out], "no map files")
+    assert not out.exists()
