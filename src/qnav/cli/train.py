@@ -40,6 +40,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="fixed start/goal (the map's S/G or --start/--goal) or random per episode",
     )
     add_endpoint_options(p, required=False)
+    p.add_argument(
+        "--hybrid",
+        action="store_true",
+        help="then the paper's whole pipeline: the networks on the converged table and the "
+        "hybrid cycles, so the model also serves the hybrid and ann planners",
+    )
+    p.add_argument("--cycles", type=int, default=20, help="with --hybrid: cap on hybrid cycles (default 20)")
     p.add_argument("--out", required=True, metavar="MODEL", help="model file to write (.npz)")
     p.add_argument("--curves", metavar="PNG", help="also draw the learning curves")
     p.add_argument("--force", action="store_true", help="overwrite --out / --curves if they exist")
@@ -137,17 +144,43 @@ def run(args: argparse.Namespace) -> int:
             bar.update(done - bar.n)
             bar.set_postfix(states=int(recent["states"]), success=f"{recent['success']:.2f}")
 
-    result = train(grids, config, seed=args.seed, start=start, goal=goal, progress=progress)
+    extra: dict[str, object] = {}
+    if args.hybrid:
+        from qnav.learn.hybrid import HybridConfig, run_pipeline
+
+        if args.cycles < 1:
+            raise ArgumentError(f"--cycles: {args.cycles} must be at least 1")
+        stage = (lambda m: bar.set_description_str(m)) if bar is not None else None
+        pipeline = run_pipeline(
+            grids,
+            config,
+            HybridConfig(max_cycles=args.cycles),
+            args.seed,
+            start=start,
+            goal=goal,
+            progress=stage,
+        )
+        result, model = pipeline.training, pipeline.model
+        extra = {
+            "agreement": {rule: a.train for rule, a in pipeline.agreement.items()},
+            "agreement_held_out": {rule: a.held_out for rule, a in pipeline.agreement.items()},
+            "cycles": len(pipeline.cycles),
+            "cycles_stable": pipeline.stable,
+            "states_after_cycles": len(model.table),
+        }
+    else:
+        result = train(grids, config, seed=args.seed, start=start, goal=goal, progress=progress)
+        model = Model.from_training(result)
     if bar is not None:
         bar.close()
-    path = save_model(Model.from_training(result), args.out, force=args.force)
+    path = save_model(model, args.out, force=args.force)
     if args.curves:
         from qnav.plot.curves import plot_curves
         from qnav.plot.maps import save_figure
 
         names = ", ".join(g.name for g in grids[:3]) + (" ..." if len(grids) > 3 else "")
         save_figure(plot_curves(result.stats, f"Q-learning on {names}"), args.curves, force=args.force)
-    summary = {**result.summary(), "model": str(path), "maps": len(grids)}
+    summary = {**result.summary(), **extra, "model": str(path), "maps": len(grids)}
     if args.json:
         print(json.dumps(summary))
         return 0
@@ -161,4 +194,10 @@ def run(args: argparse.Namespace) -> int:
         f"{result.steps} steps in {result.seconds:.2f} s ({result.steps_per_second:,.0f} steps/s); "
         f"model -> {path}"
     )
+    if extra:
+        agree = ", ".join(f"{rule} {100 * v:.1f}%" for rule, v in extra["agreement"].items())  # type: ignore[union-attr]
+        print(
+            f"network agreement with the table: {agree}; {extra['cycles']} hybrid cycles "
+            f"({'stable' if extra['cycles_stable'] else 'cap reached'})"
+        )
     return 0

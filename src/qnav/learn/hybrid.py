@@ -15,6 +15,7 @@ the same maps labelled by the SCP's goal-seeking rule.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
@@ -55,6 +56,7 @@ class HybridConfig:
     def __post_init__(self) -> None:
         if (
             self.episodes_per_cycle < 1
+            or self.cycle_epochs < 1
             or self.stable_cycles < 1
             or self.max_cycles < 1
             or self.ann_samples < 10
@@ -214,7 +216,9 @@ def run_pipeline(
 
     say("Q-learning to convergence")
     first = train(grids, config, seed, start=start, goal=goal)
-    table = first.table
+    # The cycles train a copy: ``first`` keeps the converged table, so its figures (states,
+    # the paper's 1021) stay those of the convergence, not of the cycles after it.
+    table = copy.deepcopy(first.table)
 
     say("network on the converged table")
     x, y = table_dataset(table, config.state.encoder)

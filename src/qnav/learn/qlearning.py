@@ -137,21 +137,24 @@ class TrainConfig:
 # -- the compiled loop -------------------------------------------------------------------------
 
 
+#: For each 7-bit action mask: how many actions it allows, and the k-th allowed action.
+_MASK_COUNT = np.array([bin(m).count("1") for m in range(128)], dtype=np.int64)
+_MASK_NTH = np.array(
+    [
+        [[a for a in range(7) if m >> a & 1][k] if k < bin(m).count("1") else -1 for k in range(7)]
+        for m in range(128)
+    ],
+    dtype=np.int64,
+)
+
+
 @numba.njit(cache=True, nogil=True)
 def _pick(mask: int, qrow: np.ndarray, epsilon: float, rng: np.ndarray) -> int:
     """An allowed action: forced, random (chance ``epsilon``) or greedy (lowest index on ties)."""
     if mask == FORWARD_ONLY:
         return 0
     if epsilon >= 1.0 or rand_unit(rng) < epsilon:
-        count = 0
-        for a in range(N_ACTIONS):
-            count += (mask >> a) & 1
-        k = rand_below(rng, count)
-        for a in range(N_ACTIONS):
-            if (mask >> a) & 1:
-                if k == 0:
-                    return a
-                k -= 1
+        return _MASK_NTH[mask, rand_below(rng, _MASK_COUNT[mask])]
     best, best_a = -np.inf, -1
     for a in range(N_ACTIONS):
         if (mask >> a) & 1 and qrow[a] > best:

@@ -90,11 +90,14 @@ _FIELDS = (
 def potential(params: np.ndarray, distance: float, rel_bearing: float, window: np.uint32) -> float:
     """phi(s) for a robot ``distance`` cells from the goal, ``rel_bearing`` degrees off, with
     the 24-bit ``window`` around it."""
-    free_ring = 0
-    ring = np.uint32(window) & RING_BITS
-    while ring:
-        ring &= ring - np.uint32(1)
-        free_ring += 1
+    # Population count of the ring bits, branch-free (SWAR).
+    v = np.uint64(window) & np.uint64(RING_BITS)
+    v = v - ((v >> np.uint64(1)) & np.uint64(0x55555555))
+    v = (v & np.uint64(0x33333333)) + ((v >> np.uint64(2)) & np.uint64(0x33333333))
+    free_ring = np.int64(
+        (((v + (v >> np.uint64(4))) & np.uint64(0x0F0F0F0F)) * np.uint64(0x01010101) >> np.uint64(24))
+        & np.uint64(0xFF)
+    )
     return -params[1] * distance - params[2] * abs(rel_bearing) / 180.0 - params[3] * (8 - free_ring) / 8.0
 
 

@@ -176,22 +176,18 @@ def goal_distance(x: int, y: int, gx: int, gy: int) -> float:
 @numba.njit(cache=True, nogil=True)
 def rotation_code(rel: float) -> int:
     """The paper's two bits as ``2 * bit0 + bit1``: 3 none, 1 right 90, 2 left 90, 0 for 180."""
-    if abs(rel) <= 45.0:
-        return 3
-    if 45.0 < rel <= 135.0:
-        return 2
-    if -135.0 <= rel < -45.0:
-        return 1
-    return 0
+    a = abs(rel)
+    # none when |rel| <= 45; 180 when |rel| > 135; else left 90 (rel > 0) or right 90.
+    side = np.int64(2) if rel > 0.0 else np.int64(1)
+    return np.int64(3) if a <= 45.0 else (np.int64(0) if a > 135.0 else side)
 
 
 @numba.njit(cache=True, nogil=True)
 def level(value: float, edges: np.ndarray) -> int:
     """How many of the increasing ``edges`` are at or below ``value`` (0 .. len(edges))."""
     n = 0
-    for e in edges:
-        if value >= e:
-            n += 1
+    for i in range(edges.size):
+        n += np.int64(value >= edges[i])  # arithmetic, not a branch: levels vary step to step
     return n
 
 
