@@ -216,7 +216,7 @@ GOAL_MAP = parse_ascii(
         (1, 1, 0, Action.LEFT90, 0.0, -0.25 - 0.125),
         (1, 1, 0, Action.RIGHT90, 0.0, -0.25 - 0.125),
         (1, 1, 0, Action.REVERSE, 0.0, -0.25 - 0.125),
-        (1, 1, 0, Action.STOP, 0.0, -0.125),  # waiting: time, no distance, no turn
+        (1, 1, 0, Action.STOP, 0.0, -0.25 - 0.125),  # waiting: charged as a turn, no distance
         (3, 1, 0, Action.FORWARD, 1.0, -1.0 - 0.125 + 16.0),  # east into the goal (4, 1)
         (3, 2, 1, Action.FORWARD, SQRT2, -SQRT2 - 0.125 + 16.0),  # north-east into the goal
         (3, 1, 1, Action.FORWARD, 0.0, -0.125 - 64.0),  # north-east into the wall (4, 0): no move

@@ -7,6 +7,7 @@ import json
 import sys
 from dataclasses import asdict
 
+from qnav.cli import bench_scaling
 from qnav.errors import ArgumentError
 
 
@@ -19,6 +20,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     a.add_argument("--rounds", type=int, default=3, help="timed rounds; the best counts (default 3)")
     a.add_argument("--json", action="store_true", help="print JSON")
     a.set_defaults(run=run_astar)
+    su = bsub.add_parser("suite", help="a benchmark suite: maps x regimes x planners x seeds, resumable")
+    su.add_argument(
+        "--suite",
+        required=True,
+        metavar="NAME|FILE",
+        help="a shipped suite (smoke, paper, movingai) or a suite .toml file",
+    )
+    su.add_argument("--out", metavar="DIR", help="results folder (default bench-NAME); a re-run resumes it")
+    su.add_argument("--json", action="store_true", help="print the summary as JSON")
+    su.set_defaults(run=run_suite_cmd)
+    rp = bsub.add_parser(
+        "reproduce", help="run the paper suite and write REPRODUCTION.md: claims vs measured"
+    )
+    rp.add_argument("--out", default="reproduction", metavar="DIR", help="folder (default reproduction)")
+    rp.set_defaults(run=run_reproduce_cmd)
     t = bsub.add_parser("train", help="training steps per second against MiniGrid's random stepping")
     t.add_argument("--steps", type=int, default=5_000_000, help="training steps per map (default 5,000,000)")
     t.add_argument("--env-steps", type=int, default=20_000, help="steps for the Python environments")
@@ -26,6 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--large", default="builtin:maze512-32-9", help="large map (default builtin:maze512-32-9)")
     t.add_argument("--json", action="store_true", help="print JSON")
     t.set_defaults(run=run_train)
+    bench_scaling.register(bsub)
 
 
 def run_astar(args: argparse.Namespace) -> int:
@@ -99,4 +116,63 @@ def run_train(args: argparse.Namespace) -> int:
             f"{r.name:44} {r.steps:>10,} {r.steps_per_second:>13,.0f} {ratio:>10} {r.peak_mb:>9.1f}  {r.note}"
         )
     print(f"process peak resident memory: {process_peak_mb():.0f} MiB")
+    return 0
+
+
+def run_suite_cmd(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from qnav.bench.stats import format_summary
+    from qnav.bench.suite import load_suite, run_suite
+
+    suite = load_suite(args.suite)
+    out = Path(args.out or f"bench-{suite.name}")
+    if out.exists() and not out.is_dir():
+        raise ArgumentError(f"--out: {out} exists and is not a folder")
+    if out.exists() and any(out.iterdir()) and not (out / "jobs").is_dir():
+        raise ArgumentError(f"--out: {out} holds files that are not a suite run; pick another folder")
+    total = len(suite.jobs())
+    bar = None
+    if not args.json:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=total, unit="job", file=sys.stderr, desc=f"suite {suite.name}", leave=False, disable=None
+        )
+
+    def progress(key: str) -> None:
+        if bar is not None:
+            bar.set_postfix_str(key[:40])
+            bar.update(1)
+
+    run = run_suite(suite, out, progress)
+    if bar is not None:
+        bar.close()
+    summary = json.loads((out / "summary.json").read_text())
+    if args.json:
+        print(json.dumps({**summary, "ran": run.ran, "skipped": run.skipped, "failed": run.failed}))
+    else:
+        print(format_summary(summary))
+        print(
+            f"\n{len(run.ran)} jobs run, {len(run.skipped)} already finished, {len(run.failed)} failed; "
+            f"results in {out}/ (results.csv, summary.json, summary.png, gallery.png, curves.png)"
+        )
+    return 1 if run.failed else 0
+
+
+def run_reproduce_cmd(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from qnav.report.reproduce import run_reproduce
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ArgumentError(f"--out: {out} exists and is not a folder")
+    if out.exists() and any(out.iterdir()) and not (out / "jobs").is_dir():
+        raise ArgumentError(f"--out: {out} holds files that are not a suite run; pick another folder")
+    found, path = run_reproduce(out, lambda key: print(f"  job {key}", file=sys.stderr))
+    width = max(len(c.claim) for c in found)
+    for c in found:
+        print(f"{c.claim:{width}}  paper {c.paper:8}  qnav {c.qnav}  -> {c.reached}")
+    print(f"wrote {path}")
     return 0

@@ -5,7 +5,10 @@ so an agent trained here and the built-in learner see one problem.
 
 - Observation: the paper's 28 values (:mod:`qnav.learn.state`), ``MultiDiscrete([2]*26 + [6, 6])``
   of dtype ``int64``.
-- Actions: ``Discrete(7)``, the :class:`qnav.robot.Action` values. ``stop`` off the goal waits.
+- Actions: ``Discrete(7)``, the :class:`qnav.robot.Action` values. ``stop`` off the goal waits and
+  costs what a turn costs. The SCP's mask is ``info["action_mask"]`` and ``env.action_masks()``
+  (the name sb3-contrib's MaskablePPO uses). The reward's shaping is exact for gamma = 1 (the
+  learner's); an agent discounting at 0.99 sees a nearly neutral shaping.
 - Reward: :mod:`qnav.learn.reward` with the configured weights.
 - ``terminated`` on reaching the goal or on a collision; ``truncated`` after
   ``max_episode_steps`` (default: the learner's step budget for the map).
@@ -202,6 +205,10 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
                 self._reward,
             )
         return features(int(key)).astype(np.int64)
+
+    def action_masks(self) -> np.ndarray:
+        """The SCP's mask as booleans, under the name sb3-contrib's MaskablePPO looks for."""
+        return self.action_mask().astype(bool)
 
     def action_mask(self) -> np.ndarray:
         """The SCP's allowed actions at the current pose, ``int8`` of shape ``(7,)``."""

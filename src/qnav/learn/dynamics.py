@@ -81,7 +81,8 @@ def transition(
 ):  # -> (x2, y2, heading2, moved, collided, reached, key2, rel2, phi2, reward)
     """Apply ``action`` at a pose with potential ``phi``; sense the result and score it.
 
-    A blocked ``forward`` is a collision: the pose stays. ``stop`` (off the goal) waits in place.
+    A blocked ``forward`` is a collision: the pose stays. ``stop`` (off the goal) waits in place
+    and costs what a turn costs.
     """
     x2, y2, h2, moved, hit = x, y, heading, 0.0, False
     if action == 0:
@@ -97,6 +98,8 @@ def transition(
     key2, rel2, phi2 = sense(
         windows, base, width, height, x2, y2, h2, gx, gy, kind, distance_edges, angle_edges, reward_params
     )
-    turned = action != 0 and action != STOP
-    r = step_reward(reward_params, gamma, phi, phi2, moved, turned, reached, hit)
+    # Waiting (stop off the goal) is charged as a turn: it costs time and goes nowhere, and a free
+    # wait would let an agent without the SCP's mask idle out every episode at no cost.
+    timed = action != 0
+    r = step_reward(reward_params, gamma, phi, phi2, moved, timed, reached, hit)
     return x2, y2, h2, moved, hit, reached, key2, rel2, phi2, r

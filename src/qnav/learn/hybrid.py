@@ -54,6 +54,8 @@ class HybridConfig:
     ann_samples: int = 4000
 
     def __post_init__(self) -> None:
+        if not 0 <= self.cycle_epsilon <= 1:
+            raise ArgumentError(f"hybrid config: cycle_epsilon {self.cycle_epsilon} must be in [0, 1]")
         if (
             self.episodes_per_cycle < 1
             or self.cycle_epochs < 1

@@ -34,6 +34,18 @@ from qnav.errors import ArgumentError
 
 SHAPINGS = ("potential", "difference", "none")
 
+#: The weights of :class:`RewardConfig`; their order is the compiled code's params[1:].
+WEIGHTS = (
+    "w_distance",
+    "w_bearing",
+    "w_clearance",
+    "move_cost",
+    "turn_cost",
+    "step_cost",
+    "goal_bonus",
+    "collision_penalty",
+)
+
 # The 8 cells around the robot in the window bit order (see qnav.learn.state).
 RING_BITS = np.uint32(sum(1 << i for i in (6, 7, 8, 11, 12, 15, 16, 17)))
 
@@ -55,35 +67,14 @@ class RewardConfig:
     def __post_init__(self) -> None:
         if self.shaping not in SHAPINGS:
             raise ArgumentError(f"reward shaping {self.shaping!r} is not one of {', '.join(SHAPINGS)}")
-        for name in (
-            "w_distance",
-            "w_bearing",
-            "w_clearance",
-            "move_cost",
-            "turn_cost",
-            "step_cost",
-            "goal_bonus",
-            "collision_penalty",
-        ):
+        for name in WEIGHTS:
             value = getattr(self, name)
             if not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
                 raise ArgumentError(f"reward {name} = {value!r} must be a finite number >= 0")
 
     def array(self) -> np.ndarray:
-        """The weights as the compiled code takes them (order fixed by :data:`_FIELDS`)."""
-        return np.array([SHAPINGS.index(self.shaping), *(float(getattr(self, f)) for f in _FIELDS)])
-
-
-_FIELDS = (
-    "w_distance",
-    "w_bearing",
-    "w_clearance",
-    "move_cost",
-    "turn_cost",
-    "step_cost",
-    "goal_bonus",
-    "collision_penalty",
-)
+        """The shaping mode then the weights, in :data:`WEIGHTS` order, as the compiled code takes them."""
+        return np.array([SHAPINGS.index(self.shaping), *(float(getattr(self, f)) for f in WEIGHTS)])
 
 
 @numba.njit(cache=True, nogil=True)

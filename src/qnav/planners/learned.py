@@ -217,7 +217,8 @@ class LearnedPlanner:
             if choice != ranked[0]:
                 loops += 1
             x2, y2, h2, moved, hit, _reached, key, rel, phi, _r = nxt
-            assert not hit, "the SCP shield let a collision through"
+            if hit:  # the shield's promise; a failure here is a bug in qnav, not bad input
+                raise RuntimeError(f"the SCP shield let a collision through at {(x, y, h)}")
             x, y, h = int(x2), int(y2), int(h2)
             actions.append(int(choice))
             length += moved

@@ -1,0 +1,150 @@
+"""Statistics of a suite's result rows: per regime, map and planner, with bootstrap intervals.
+
+The length ratio to A* is averaged over a planner's successful plans; its 95% interval comes
+from a seeded bootstrap over seeds (each seed's mean ratio is one sample), so it says how much
+the figure moves from one training run to the next. With one seed the interval is that seed's
+value twice.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+BOOTSTRAP_RESAMPLES = 2000
+
+
+def bootstrap_interval(samples: Sequence[float], seed: int = 0, level: float = 0.95) -> tuple[float, float]:
+    """The ``level`` percentile interval of the mean of ``samples`` by bootstrap resampling."""
+    x = np.asarray([s for s in samples if s is not None and math.isfinite(s)], dtype=float)
+    if x.size == 0:
+        return (math.nan, math.nan)
+    if x.size == 1:
+        return (float(x[0]), float(x[0]))
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, x.size, size=(BOOTSTRAP_RESAMPLES, x.size))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return (float(lo), float(hi))
+
+
+def _mean(values: Sequence[float | None]) -> float | None:
+    v = [x for x in values if x is not None]
+    return float(np.mean(v)) if v else None
+
+
+def summarise(
+    suite: Any, rows: Sequence[dict[str, Any]], records: Sequence[dict[str, Any]]
+) -> dict[str, Any]:
+    """The suite's summary: one entry per (regime, map, planner), the failed jobs, and the
+    generalisation gap of every non-``self`` regime against ``self`` where both ran."""
+    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        groups[(r["regime"], r["map"], r["planner"])].append(r)
+    training: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for rec in records:
+        if rec.get("status") == "done" and rec.get("training"):
+            training[(rec["regime"], rec["map"])].append(rec["training"])
+    entries = []
+    for (regime, map_name, planner), rs in sorted(groups.items()):
+        by_seed: dict[int, list[dict[str, Any]]] = defaultdict(list)
+        for r in rs:
+            by_seed[r["seed"]].append(r)
+        seed_ratio = [_mean([r["length_ratio"] for r in v if r["success"]]) for v in by_seed.values()]
+        seed_success = [float(np.mean([r["success"] for r in v])) for v in by_seed.values()]
+        ratios = [r["length_ratio"] for r in rs if r["success"] and r["length_ratio"] is not None]
+        tr = training.get((regime, map_name), []) if planner not in ("astar", "dijkstra") else []
+        entries.append(
+            {
+                "regime": regime,
+                "map": map_name,
+                "planner": planner,
+                "plans": len(rs),
+                "seeds": len(by_seed),
+                "success_rate": float(np.mean([r["success"] for r in rs])),
+                "success_ci": bootstrap_interval(seed_success),
+                "length_ratio_mean": float(np.mean(ratios)) if ratios else None,
+                "length_ratio_median": float(np.median(ratios)) if ratios else None,
+                "length_ratio_ci": bootstrap_interval([s for s in seed_ratio if s is not None]),
+                "turns_mean": _mean([r["turns"] for r in rs if r["success"]]),
+                "steps_mean": _mean([r["steps"] for r in rs if r["success"]]),
+                "collisions": int(sum(r["collisions"] for r in rs)),
+                "seconds_per_plan": float(np.mean([r["seconds"] for r in rs])),
+                "training_episodes": _mean([t["episodes"] for t in tr]),
+                "training_states": _mean([t["states"] for t in tr]),
+                "training_converged": sum(bool(t["converged"]) for t in tr) if tr else None,
+            }
+        )
+    index = {(e["regime"], e["map"], e["planner"]): e for e in entries}
+    gaps = []
+    for e in entries:
+        if e["regime"] == "self":
+            continue
+        base = index.get(("self", e["map"], e["planner"]))
+        if base is None or e["planner"] in ("astar", "dijkstra"):
+            continue
+        gaps.append(
+            {
+                "regime": e["regime"],
+                "map": e["map"],
+                "planner": e["planner"],
+                "success_rate_change": e["success_rate"] - base["success_rate"],
+                "length_ratio_change": None
+                if e["length_ratio_mean"] is None or base["length_ratio_mean"] is None
+                else e["length_ratio_mean"] - base["length_ratio_mean"],
+            }
+        )
+    failed = [
+        {"map": r["map"], "regime": r["regime"], "seed": r["seed"], "error": r["error"]}
+        for r in records
+        if r.get("status") == "error"
+    ]
+    return {
+        "suite": suite.name,
+        "description": suite.description,
+        "entries": entries,
+        "generalisation": gaps,
+        "failed_jobs": failed,
+    }
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """The summary as text tables."""
+
+    def num(v: Any, fmt: str) -> str:
+        return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+    lines = [
+        f"suite {summary['suite']}: {summary['description']}",
+        f"{'regime':10} {'map':24} {'planner':9} {'plans':>5} {'success':>7} {'len/A*':>7} "
+        f"{'95% CI':>15} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} {'ms/plan':>8} {'train ep':>8} "
+        f"{'states':>7}",
+    ]
+    for e in summary["entries"]:
+        lo, hi = e["length_ratio_ci"]
+        ci = "-" if e["length_ratio_mean"] is None else f"[{num(lo, '.3f')}, {num(hi, '.3f')}]"
+        lines.append(
+            f"{e['regime']:10} {e['map'][:24]:24} {e['planner']:9} {e['plans']:>5} "
+            f"{100 * e['success_rate']:>6.1f}% "
+            f"{num(e['length_ratio_mean'], '.3f'):>7} {ci:>15} {num(e['length_ratio_median'], '.3f'):>7} "
+            f"{num(e['turns_mean'], '.1f'):>6} {num(e['steps_mean'], '.1f'):>6} {e['collisions']:>4} "
+            f"{1000 * e['seconds_per_plan']:>8.2f} {num(e['training_episodes'], '.0f'):>8} "
+            f"{num(e['training_states'], '.0f'):>7}"
+        )
+    if summary["generalisation"]:
+        lines += [
+            "",
+            "generalisation (regime minus training on the test map itself):",
+            f"{'regime':10} {'map':24} {'planner':9} {'success':>9} {'len/A*':>8}",
+        ]
+        for g in summary["generalisation"]:
+            lines.append(
+                f"{g['regime']:10} {g['map'][:24]:24} {g['planner']:9} "
+                f"{100 * g['success_rate_change']:>+8.1f}% {num(g['length_ratio_change'], '+.3f'):>8}"
+            )
+    for f in summary["failed_jobs"]:
+        lines.append(f"FAILED job {f['map']} / {f['regime']} / seed {f['seed']}: {f['error']}")
+    return "\n".join(lines)

@@ -1,0 +1,511 @@
+"""Benchmark suites: maps x training regimes x planners x seeds, described in TOML, run resumably.
+
+A suite file::
+
+    name = "smoke"
+    description = "seconds; used by the tests"
+    seeds = [0, 1]
+    planners = ["hybrid", "qlearning", "ann", "astar"]
+
+    [[regimes]]
+    name = "self"              # train on the test map itself
+    kind = "self"
+    episodes = 2000            # Q-learning episode cap
+    start_goal = "random"
+    cycles = 3                 # cap on hybrid cycles
+    epochs = 300               # network training epochs
+
+    [[regimes]]
+    name = "generated"         # train on generated maps only, test on the suite's maps
+    kind = "generated"
+    maps = 8                   # how many random fields
+    size = "20x20"
+    density = 0.2
+    episodes = 3000
+
+    [[maps]]
+    map = "builtin:paper-20x20"
+    pairs = 20                 # seeded random start/goal pairs
+
+    [[maps]]
+    map = "builtin:arena"
+    scen = "builtin"           # the map's shipped .scen (or a path); `limit` lines
+    limit = 40
+    # map_pair = true          # with random pairs: the map's own S and G as pair 0
+
+    [[maps]]
+    random = { size = "24x24", density = 0.25 }   # a seeded random field per seed
+    pairs = 20
+
+Every job has a key (map, regime, seed); it trains once and plans every pair with every planner,
+giving one result row per plan with the key plus the planner. A finished job's rows are written
+atomically to ``jobs/KEY.csv`` with its record in ``jobs/KEY.json``, so a killed run resumes
+where it stopped; a job that raises is recorded with its error and the others go on.
+``results.csv`` (tidy, one row per plan) and ``summary.json`` are rebuilt from the job files.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import io
+import json
+import tomllib
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from qnav.errors import ArgumentError
+from qnav.fileio import atomic_write_bytes, read_text
+
+ROW_FIELDS = (
+    "map",
+    "regime",
+    "planner",
+    "seed",
+    "pair",
+    "start_x",
+    "start_y",
+    "goal_x",
+    "goal_y",
+    "heading",
+    "success",
+    "length",
+    "astar_length",
+    "length_ratio",
+    "turns",
+    "steps",
+    "collisions",
+    "seconds",
+    "reason",
+)
+
+
+@dataclass(frozen=True)
+class Regime:
+    """How the model of a job is trained."""
+
+    name: str
+    kind: str = "self"  # "self" | "generated"
+    episodes: int = 5000
+    start_goal: str = "random"
+    cycles: int = 5
+    epochs: int = 300
+    maps: int = 8
+    size: str = "20x20"
+    density: float = 0.2
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """One test map of a suite and where its start/goal pairs come from."""
+
+    label: str
+    map: str | None = None
+    random_size: str | None = None
+    random_density: float = 0.2
+    pairs: int = 20
+    scen: str | None = None
+    limit: int | None = None
+    map_pair: bool = False
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A parsed suite file."""
+
+    name: str
+    description: str
+    seeds: tuple[int, ...]
+    planners: tuple[str, ...]
+    regimes: tuple[Regime, ...]
+    maps: tuple[MapSpec, ...]
+    source: str = ""
+
+    def jobs(self) -> list[tuple[MapSpec, Regime, int]]:
+        return [(m, r, s) for r in self.regimes for m in self.maps for s in self.seeds]
+
+
+def _size(text: str, where: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in str(text).lower().split("x"))
+    except ValueError:
+        raise ArgumentError(f"{where}: size {text!r} is not WxH") from None
+    if w < 4 or h < 4:
+        raise ArgumentError(f"{where}: size {text!r} must be at least 4x4")
+    return w, h
+
+
+def parse_suite(text: str, where: str = "<suite>") -> Suite:
+    """Parse a suite's TOML text (see the module docstring)."""
+    from qnav.planners.registry import ALL_PLANNERS
+
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ArgumentError(f"{where}: not valid TOML: {exc}") from None
+    known = {"name", "description", "seeds", "planners", "regimes", "maps"}
+    bad = sorted(set(data) - known)
+    if bad:
+        raise ArgumentError(f"{where}: unknown key(s) {', '.join(bad)}; known: {', '.join(sorted(known))}")
+    seeds = data.get("seeds", [0])
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and s >= 0 for s in seeds):
+        raise ArgumentError(f"{where}: seeds must be a non-empty list of integers >= 0")
+    planners = data.get("planners", ["hybrid", "qlearning", "ann", "astar"])
+    if not isinstance(planners, list) or not planners or any(p not in ALL_PLANNERS for p in planners):
+        raise ArgumentError(f"{where}: planners must be a list of {', '.join(ALL_PLANNERS)}")
+    regimes = []
+    for i, r in enumerate(data.get("regimes", [{"name": "self"}])):
+        label = f"{where}: regimes[{i}]"
+        if not isinstance(r, dict) or "name" not in r:
+            raise ArgumentError(f"{label}: needs a name")
+        fields = {f.name for f in dataclasses.fields(Regime)}
+        extra = sorted(set(r) - fields)
+        if extra:
+            raise ArgumentError(f"{label}: unknown key(s) {', '.join(extra)}")
+        try:
+            regime = Regime(**r)
+        except TypeError as exc:
+            raise ArgumentError(f"{label}: {exc}") from None
+        if regime.kind not in ("self", "generated"):
+            raise ArgumentError(f"{label}: kind must be 'self' or 'generated'")
+        if min(regime.episodes, regime.cycles, regime.maps, regime.epochs) < 1 or not 0 <= regime.density < 1:
+            raise ArgumentError(f"{label}: episodes, cycles, epochs, maps must be >= 1 and density in [0, 1)")
+        if regime.start_goal not in ("auto", "fixed", "random"):
+            raise ArgumentError(f"{label}: start_goal must be auto, fixed or random")
+        _size(regime.size, label)
+        regimes.append(regime)
+    if len({r.name for r in regimes}) != len(regimes):
+        raise ArgumentError(f"{where}: regime names must differ")
+    maps = []
+    for i, m in enumerate(data.get("maps", [])):
+        label = f"{where}: maps[{i}]"
+        if not isinstance(m, dict):
+            raise ArgumentError(f"{label}: must be a table")
+        extra = sorted(set(m) - {"map", "random", "pairs", "scen", "limit", "label", "map_pair"})
+        if extra:
+            raise ArgumentError(f"{label}: unknown key(s) {', '.join(extra)}")
+        if ("map" in m) == ("random" in m):
+            raise ArgumentError(f"{label}: give exactly one of map = ... or random = {{size, density}}")
+        pairs, limit = m.get("pairs", 20), m.get("limit")
+        if (
+            not isinstance(pairs, int)
+            or pairs < 1
+            or (limit is not None and (not isinstance(limit, int) or limit < 1))
+        ):
+            raise ArgumentError(f"{label}: pairs and limit must be integers >= 1")
+        if "random" in m:
+            rnd = m["random"]
+            if not isinstance(rnd, dict) or "size" not in rnd:
+                raise ArgumentError(f"{label}: random needs a size")
+            _size(rnd["size"], label)
+            density = float(rnd.get("density", 0.2))
+            name = m.get("label", f"random-{rnd['size']}-{density:g}")
+            maps.append(MapSpec(name, None, rnd["size"], density, pairs))
+        else:
+            spec = str(m["map"])
+            name = m.get("label", spec.removeprefix("builtin:").rsplit("/", 1)[-1].rsplit(".", 1)[0])
+            maps.append(
+                MapSpec(name, spec, None, 0.2, pairs, m.get("scen"), limit, bool(m.get("map_pair", False)))
+            )
+    if not maps:
+        raise ArgumentError(f"{where}: a suite needs at least one [[maps]] entry")
+    if len({m.label for m in maps}) != len(maps):
+        raise ArgumentError(f"{where}: map labels must differ (give label = ... to tell them apart)")
+    return Suite(
+        str(data.get("name", Path(where).stem)),
+        str(data.get("description", "")),
+        tuple(seeds),
+        tuple(dict.fromkeys(planners)),
+        tuple(regimes),
+        tuple(maps),
+        where,
+    )
+
+
+SHIPPED = ("smoke", "paper", "movingai")
+
+
+def load_suite(name_or_path: str) -> Suite:
+    """A shipped suite by name (``smoke``, ``paper``, ``movingai``) or a suite file."""
+    if name_or_path in SHIPPED:
+        path = Path(str(resources.files("qnav") / "bench" / "suites" / f"{name_or_path}.toml"))
+    else:
+        path = Path(name_or_path)
+        if not path.suffix:
+            raise ArgumentError(
+                f"--suite: {name_or_path!r} is neither a shipped suite ({', '.join(SHIPPED)}) "
+                "nor a .toml file"
+            )
+    return parse_suite(read_text(path, error=ArgumentError), str(path))
+
+
+# -- running ------------------------------------------------------------------------------------
+
+
+def job_key(spec: MapSpec, regime: Regime, seed: int) -> str:
+    """A file-safe key of a job: its map, regime and seed, readable and unique."""
+    raw = f"{spec.label}|{regime.name}|{seed}"
+    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in f"{spec.label}__{regime.name}__s{seed}")
+    return f"{safe}-{hashlib.sha1(raw.encode()).hexdigest()[:8]}"
+
+
+def _test_map(spec: MapSpec, seed: int):  # type: ignore[no-untyped-def]
+    from qnav.world.generators import random_field
+    from qnav.world.load import load_map
+
+    if spec.map is not None:
+        return load_map(spec.map)
+    w, h = _size(spec.random_size or "20x20", spec.label)
+    return random_field(w, h, spec.random_density, seed=10_007 * seed + 17, single_component=True)
+
+
+def _pairs(spec: MapSpec, grid, seed: int):  # type: ignore[no-untyped-def]
+    from qnav.evaluate.compare import random_pairs
+    from qnav.world.builtin import builtin_scen_path
+    from qnav.world.movingai import check_scen_fits, read_scen
+
+    if spec.scen is None:
+        pairs = random_pairs(grid, spec.pairs, seed)
+        if spec.map_pair:  # the map's own start and goal first (the paper's single query)
+            if grid.start is None or grid.goal is None:
+                raise ArgumentError(f"{spec.label}: map_pair = true but the map stores no start and goal")
+            pairs = [(grid.start, grid.goal, int(np.random.default_rng(seed).integers(8))), *pairs]
+        return pairs
+    path = builtin_scen_path(spec.map) if spec.scen == "builtin" else Path(spec.scen)
+    if path is None:
+        raise ArgumentError(f"{spec.label}: scen = 'builtin' but {spec.map} has no shipped .scen")
+    lines = read_scen(path)[: spec.limit]
+    check_scen_fits(lines, grid, str(path))
+    headings = np.random.default_rng(seed).integers(8, size=len(lines))
+    return [(s.start, s.goal, int(h)) for s, h in zip(lines, headings, strict=True)]
+
+
+def _training_maps(regime: Regime, grid, seed: int):  # type: ignore[no-untyped-def]
+    from qnav.world.generators import random_field
+
+    if regime.kind == "self":
+        return [grid]
+    w, h = _size(regime.size, regime.name)
+    return [
+        random_field(w, h, regime.density, seed=1_000_003 * seed + i, single_component=True)
+        for i in range(regime.maps)
+    ]
+
+
+def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -> dict[str, Any]:
+    """Train one model and plan every pair with every planner; returns the job record with its
+    rows and its training curves. Pure: the same arguments give the same result."""
+    from qnav.evaluate.compare import evaluate
+    from qnav.learn.hybrid import HybridConfig, run_pipeline
+    from qnav.learn.network import NetworkConfig
+    from qnav.learn.qlearning import QLearningConfig, TrainConfig
+    from qnav.planners.registry import make_planner
+
+    grid = _test_map(spec, seed)
+    pairs = _pairs(spec, grid, seed)
+    learned = [p for p in planners if p not in ("astar", "dijkstra")]
+    model, training = None, {}
+    curves: dict[str, list[float]] = {}
+    if learned:
+        config = TrainConfig(learning=QLearningConfig(episodes=regime.episodes, start_goal=regime.start_goal))
+        hybrid = HybridConfig(max_cycles=regime.cycles, network=NetworkConfig(epochs=regime.epochs))
+        pipeline = run_pipeline(_training_maps(regime, grid, seed), config, hybrid, seed)
+        model = pipeline.model
+        t = pipeline.training
+        training = {
+            "episodes": t.episodes,
+            "converged": t.converged,
+            "states": t.states,
+            "training_collisions": t.training_collisions,
+            "train_seconds": t.seconds,
+            "agreement_paper": pipeline.agreement["paper"].train,
+            "agreement_backprop": pipeline.agreement["backprop"].train,
+            "cycles": len(pipeline.cycles),
+        }
+        curves = {k: t.stats[k].tolist() for k in ("success", "steps", "return")}
+    evaluation = evaluate(grid, [make_planner(p, model) for p in planners], pairs)
+    rows = []
+    for name in planners:
+        for i, (res, ref, (s, g, h)) in enumerate(
+            zip(evaluation.results[name], evaluation.reference, pairs, strict=True)
+        ):
+            ratio = res.length / ref.length if res.success and ref.success and ref.length > 0 else None
+            rows.append(
+                {
+                    "map": spec.label,
+                    "regime": regime.name,
+                    "planner": name,
+                    "seed": seed,
+                    "pair": i,
+                    "start_x": s[0],
+                    "start_y": s[1],
+                    "goal_x": g[0],
+                    "goal_y": g[1],
+                    "heading": h,
+                    "success": int(res.success),
+                    "length": res.length if res.success else None,
+                    "astar_length": ref.length if ref.success else None,
+                    "length_ratio": ratio,
+                    "turns": res.turns,
+                    "steps": res.steps,
+                    "collisions": res.collisions,
+                    "seconds": res.seconds,
+                    "reason": res.reason,
+                }
+            )
+    paths = {name: [list(c) for c in evaluation.results[name][0].cells] for name in planners}
+    return {
+        "status": "done",
+        "map": spec.label,
+        "regime": regime.name,
+        "seed": seed,
+        "training": training,
+        "rows": rows,
+        "curves": curves,
+        "gallery": {"start": list(pairs[0][0]), "goal": list(pairs[0][1]), "paths": paths},
+    }
+
+
+def _csv_text(rows: Sequence[dict[str, Any]]) -> str:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=ROW_FIELDS, lineterminator="\n")
+    writer.writeheader()
+    for r in rows:
+        writer.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in ROW_FIELDS})
+    return buf.getvalue()
+
+
+@dataclass
+class SuiteRun:
+    """What a run of a suite did: the jobs it ran now, skipped as finished, and that failed."""
+
+    suite: Suite
+    out: Path
+    ran: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    failed: dict[str, str] = field(default_factory=dict)
+
+
+def run_suite(
+    suite: Suite,
+    out: Path,
+    progress: Callable[[str], None] | None = None,
+    job: Callable[..., dict[str, Any]] = run_job,
+) -> SuiteRun:
+    """Run every job of ``suite`` not finished in ``out``, then rebuild ``results.csv`` and
+    ``summary.json``."""
+    jobs_dir = out / "jobs"
+    jobs_dir.mkdir(parents=True, exist_ok=True)
+    run = SuiteRun(suite, out)
+    for spec, regime, seed in suite.jobs():
+        key = job_key(spec, regime, seed)
+        record_path = jobs_dir / f"{key}.json"
+        if record_path.exists():
+            try:
+                if json.loads(record_path.read_text()).get("status") == "done":
+                    run.skipped.append(key)
+                    continue
+            except (OSError, ValueError):
+                pass  # a damaged record is redone
+        if progress:
+            progress(key)
+        try:
+            record = job(spec, regime, seed, suite.planners)
+        except Exception as exc:  # any fault of one job is recorded; the others go on
+            record = {
+                "status": "error",
+                "map": spec.label,
+                "regime": regime.name,
+                "seed": seed,
+                "error": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(limit=5),
+            }
+            run.failed[key] = record["error"]
+        else:
+            run.ran.append(key)
+            atomic_write_bytes(jobs_dir / f"{key}.csv", _csv_text(record.pop("rows")).encode(), force=True)
+        # The record last: its presence is what marks the job finished.
+        atomic_write_bytes(record_path, (json.dumps(record) + "\n").encode(), force=True)
+    from qnav.bench.stats import summarise
+
+    rows = collect_rows(out)
+    records = load_records(out)
+    atomic_write_bytes(out / "results.csv", _csv_text(rows).encode(), force=True)
+    summary = summarise(suite, rows, records)
+    atomic_write_bytes(out / "summary.json", (json.dumps(summary, indent=2) + "\n").encode(), force=True)
+    write_figures(suite, summary, records, out)
+    return run
+
+
+def write_figures(
+    suite: Suite, summary: dict[str, Any], records: Sequence[dict[str, Any]], out: Path
+) -> None:
+    """``summary.png`` (success and length ratio with intervals), ``gallery.png`` (each map's first
+    pair, every planner) and ``curves.png`` (learning curves across seeds)."""
+    from qnav.plot.maps import save_figure
+    from qnav.plot.suite import plot_gallery, plot_seed_curves, plot_summary
+
+    save_figure(plot_summary(summary), out / "summary.png", force=True)
+    first_seed = suite.seeds[0]
+    specs = {m.label: m for m in suite.maps}
+    items = [
+        (f"{r['map']} / {r['regime']}", _test_map(specs[r["map"]], first_seed), r["gallery"])
+        for r in records
+        if r.get("status") == "done" and r["seed"] == first_seed and r["map"] in specs
+    ]
+    save_figure(plot_gallery(items), out / "gallery.png", force=True)
+    save_figure(plot_seed_curves(records), out / "curves.png", force=True)
+
+
+def load_records(out: Path) -> list[dict[str, Any]]:
+    """Every job record in ``out/jobs``, finished or failed."""
+    records = []
+    for p in sorted((out / "jobs").glob("*.json")):
+        try:
+            records.append(json.loads(p.read_text()))
+        except (OSError, ValueError):
+            continue
+    return records
+
+
+def collect_rows(out: Path) -> list[dict[str, Any]]:
+    """Every result row of the finished jobs in ``out``, with numbers parsed."""
+    rows = []
+    for p in sorted((out / "jobs").glob("*.csv")):
+        with p.open(newline="") as fh:
+            for r in csv.DictReader(fh):
+                rows.append({k: _parse(k, v) for k, v in r.items()})
+    return rows
+
+
+_INTS = {
+    "seed",
+    "pair",
+    "start_x",
+    "start_y",
+    "goal_x",
+    "goal_y",
+    "heading",
+    "success",
+    "turns",
+    "steps",
+    "collisions",
+}
+_FLOATS = {"length", "astar_length", "length_ratio", "seconds"}
+
+
+def _parse(key: str, value: str) -> Any:
+    if value == "":
+        return None
+    if key in _INTS:
+        return int(value)
+    if key in _FLOATS:
+        return float(value)
+    return value

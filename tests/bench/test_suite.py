@@ -1,0 +1,230 @@
+"""Benchmark suites: parsing, a real run of the shipped smoke suite, resuming, failures, statistics."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from qnav.bench.stats import bootstrap_interval, summarise
+from qnav.bench.suite import ROW_FIELDS, job_key, load_suite, parse_suite, run_job, run_suite
+from qnav.cli.main import main
+from qnav.errors import ArgumentError
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):  # type: ignore[no-untyped-def]
+    out = tmp_path_factory.mktemp("smoke")
+    suite = load_suite("smoke")
+    run = run_suite(suite, out)
+    return suite, out, run
+
+
+def test_shipped_suites_parse():
+    for name in ("smoke", "paper", "movingai"):
+        suite = load_suite(name)
+        assert suite.name == name and suite.jobs()
+    paper = load_suite("paper")
+    assert [m.map for m in paper.maps] == ["builtin:paper-20x20"]
+    assert paper.regimes[0].start_goal == "fixed"
+    movingai = load_suite("movingai")
+    assert {r.kind for r in movingai.regimes} == {"self", "generated"}
+    assert all(m.scen == "builtin" for m in movingai.maps if m.map and "turtlebot3" not in m.map)
+
+
+def test_smoke_suite_writes_a_tidy_table_summary_and_figures(smoke_run):
+    suite, out, run = smoke_run
+    assert not run.failed and len(run.ran) == len(suite.jobs()) == 8
+    with (out / "results.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == ROW_FIELDS
+    pairs_per_job = {m.label: m.pairs for m in suite.maps}
+    expected = sum(pairs_per_job[m.label] * len(suite.planners) for m, _, _ in suite.jobs())
+    assert len(rows) == expected
+    assert all(int(r["collisions"]) == 0 for r in rows)
+    astar = [r for r in rows if r["planner"] == "astar"]
+    assert all(r["success"] == "1" and float(r["length_ratio"]) == pytest.approx(1.0) for r in astar)
+    for r in rows:  # no planner beats A*
+        if r["success"] == "1":
+            assert float(r["length"]) >= float(r["astar_length"]) - 1e-9
+    summary = json.loads((out / "summary.json").read_text())
+    assert {e["planner"] for e in summary["entries"]} == set(suite.planners)
+    for e in summary["entries"]:
+        assert 0 <= e["success_rate"] <= 1 and e["seeds"] == 2
+        if e["length_ratio_mean"] is not None:
+            lo, hi = e["length_ratio_ci"]
+            assert lo <= hi
+        if e["planner"] != "astar":
+            assert e["training_episodes"] == 300
+    assert {g["regime"] for g in summary["generalisation"]} == {"generated"}
+    for name in ("summary.png", "gallery.png", "curves.png"):
+        assert (out / name).read_bytes()[:8] == PNG
+
+
+def test_a_rerun_skips_every_finished_job(smoke_run):
+    suite, out, _ = smoke_run
+    calls = []
+
+    def job(*args):  # type: ignore[no-untyped-def]
+        calls.append(args)
+        raise AssertionError("a finished job was run again")
+
+    again = run_suite(suite, out, job=job)
+    assert calls == [] and len(again.skipped) == len(suite.jobs()) and not again.ran
+
+
+def test_an_interrupted_run_resumes_only_the_missing_jobs(tmp_path):
+    suite = load_suite("smoke")
+    done = []
+
+    def interrupted(spec, regime, seed, planners):  # type: ignore[no-untyped-def]
+        if len(done) == 3:
+            raise KeyboardInterrupt  # as if the run were killed here
+        done.append(job_key(spec, regime, seed))
+        return run_job(spec, regime, seed, planners)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_suite(suite, tmp_path, job=interrupted)
+    assert len(list((tmp_path / "jobs").glob("*.json"))) == 3
+    resumed = []
+
+    def counting(spec, regime, seed, planners):  # type: ignore[no-untyped-def]
+        resumed.append(job_key(spec, regime, seed))
+        return run_job(spec, regime, seed, planners)
+
+    run = run_suite(suite, tmp_path, job=counting)
+    assert set(run.skipped) == set(done) and not set(resumed) & set(done)
+    assert len(resumed) == len(suite.jobs()) - 3
+
+
+def test_a_failing_job_is_recorded_and_the_others_go_on(tmp_path):
+    suite = load_suite("smoke")
+    bad = job_key(*suite.jobs()[1][:3])
+
+    def job(spec, regime, seed, planners):  # type: ignore[no-untyped-def]
+        if job_key(spec, regime, seed) == bad:
+            raise RuntimeError("disk on fire")
+        return run_job(spec, regime, seed, planners)
+
+    run = run_suite(suite, tmp_path, job=job)
+    assert list(run.failed) == [bad] and "disk on fire" in run.failed[bad]
+    assert len(run.ran) == len(suite.jobs()) - 1
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert len(summary["failed_jobs"]) == 1 and "disk on fire" in summary["failed_jobs"][0]["error"]
+    # The failed job is tried again on the next run.
+    rerun = run_suite(suite, tmp_path)
+    assert rerun.ran == [bad] and not rerun.failed
+
+
+def test_the_cli_runs_a_suite_file_and_prints_its_table(tmp_path, capsys):
+    suite_file = tmp_path / "tiny.toml"
+    suite_file.write_text(
+        'name = "tiny"\nseeds = [3]\nplanners = ["astar", "qlearning"]\n'
+        '[[regimes]]\nname = "self"\nepisodes = 200\ncycles = 1\nepochs = 5\n'
+        '[[maps]]\nmap = "builtin:room-32-32-4"\nscen = "builtin"\nlimit = 4\n'
+    )
+    code = main(["bench", "suite", "--suite", str(suite_file), "--out", str(tmp_path / "out"), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["suite"] == "tiny" and len(out["ran"]) == 1
+    entries = {e["planner"]: e for e in out["entries"]}
+    assert entries["astar"]["success_rate"] == 1.0 and entries["astar"]["plans"] == 4
+
+
+@pytest.mark.parametrize(
+    ("text", "fault"),
+    [
+        ("seeds = []\n[[maps]]\nmap = 'builtin:arena'", "seeds"),
+        ("planners = ['dstar']\n[[maps]]\nmap = 'builtin:arena'", "planners"),
+        ("[[maps]]\nmap = 'builtin:arena'\nrandom = { size = '8x8' }", "exactly one"),
+        ("name = 'x'", "at least one"),
+        ("[[regimes]]\nname = 'a'\nkind = 'other'\n[[maps]]\nmap = 'builtin:arena'", "kind"),
+        ("[[regimes]]\nname = 'a'\nepisodes = 0\n[[maps]]\nmap = 'builtin:arena'", "episodes"),
+        ("[[maps]]\nrandom = { size = '2x2' }", "at least 4x4"),
+        ("colour = 'red'\n[[maps]]\nmap = 'builtin:arena'", "unknown key"),
+        ("[[maps]]\nmap = 'builtin:arena'\npairs = 0", "pairs"),
+        ("this is = not toml =", "not valid TOML"),
+    ],
+)
+def test_bad_suite_files(text: str, fault: str):
+    with pytest.raises(ArgumentError, match=fault):
+        parse_suite(text, "bad.toml")
+
+
+def test_unknown_suite_name_is_a_one_line_error(tmp_path, capsys):
+    assert main(["bench", "suite", "--suite", "nosuch"]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert main(["bench", "suite", "--suite", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_bootstrap_interval():
+    assert bootstrap_interval([2.0]) == (2.0, 2.0)
+    lo, hi = bootstrap_interval([1.0, 1.2, 0.9, 1.1, 1.05])
+    assert 0.9 <= lo < 1.05 < hi <= 1.2
+    assert bootstrap_interval([1.0, 2.0]) == bootstrap_interval([1.0, 2.0])  # seeded
+    assert all(math.isnan(v) for v in bootstrap_interval([]))
+
+
+def test_summary_counts_failures_and_gaps():
+    suite = parse_suite("[[maps]]\nmap = 'builtin:arena'", "s.toml")
+    rows = [
+        {
+            "regime": "self",
+            "map": "m",
+            "planner": "hybrid",
+            "seed": 0,
+            "success": 1,
+            "length_ratio": 1.5,
+            "turns": 2,
+            "steps": 9,
+            "collisions": 0,
+            "seconds": 0.1,
+        },
+        {
+            "regime": "self",
+            "map": "m",
+            "planner": "hybrid",
+            "seed": 1,
+            "success": 0,
+            "length_ratio": None,
+            "turns": 5,
+            "steps": 50,
+            "collisions": 0,
+            "seconds": 0.2,
+        },
+        {
+            "regime": "gen",
+            "map": "m",
+            "planner": "hybrid",
+            "seed": 0,
+            "success": 1,
+            "length_ratio": 2.0,
+            "turns": 2,
+            "steps": 9,
+            "collisions": 0,
+            "seconds": 0.1,
+        },
+    ]
+    summary = summarise(
+        suite, rows, [{"status": "error", "map": "m", "regime": "gen", "seed": 1, "error": "x"}]
+    )
+    by = {(e["regime"], e["planner"]): e for e in summary["entries"]}
+    assert (
+        by[("self", "hybrid")]["success_rate"] == 0.5 and by[("self", "hybrid")]["length_ratio_mean"] == 1.5
+    )
+    gap = summary["generalisation"][0]
+    assert gap["success_rate_change"] == pytest.approx(0.5) and gap["length_ratio_change"] == pytest.approx(
+        0.5
+    )
+    assert summary["failed_jobs"] == [{"map": "m", "regime": "gen", "seed": 1, "error": "x"}]
+
+
+def test_job_keys_are_file_safe_and_distinct():
+    suite = load_suite("movingai")
+    keys = [job_key(*j) for j in suite.jobs()]
+    assert len(set(keys)) == len(keys)
+    assert all(Path(k).name == k and "/" not in k for k in keys)
