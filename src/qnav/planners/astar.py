@@ -346,7 +346,7 @@ class AStar:
                 False,
                 expansions=expansions,
                 seconds=time.perf_counter() - t0,
-                reason=f"no path from {(sx, sy)} to {(gx, gy)}: they are not connected",
+                reason=f"not connected: no path from {(sx, sy)} to {(gx, gy)}",
             )
         xy = iter(self._path[: 2 * n].tolist())
         cells = list(zip(xy, xy, strict=True))

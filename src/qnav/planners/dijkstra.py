@@ -80,7 +80,7 @@ class Dijkstra:
                 False,
                 expansions=settled,
                 seconds=time.perf_counter() - t0,
-                reason=f"no path from {start} to {goal}: they are not connected",
+                reason=f"not connected: no path from {start} to {goal}",
             )
         chain = [target]
         while chain[-1] != start[1] * w + start[0]:

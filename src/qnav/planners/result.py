@@ -19,7 +19,8 @@ class PlanResult:
         length: path length in cells (1 per orthogonal step, sqrt(2) per diagonal); ``inf`` on failure.
         expansions: nodes taken off the open list (search planners), else 0.
         seconds: wall time of the query.
-        reason: why it failed (``""`` on success).
+        reason: why it failed (``""`` on success): a short tag (``not connected``, ``loop``,
+            ``step budget``), a colon, then the details; evaluations group failures by the tag.
         poses: ``(x, y, heading)`` after every step, start first (learned planners; A* leaves it
             empty).
         actions: the :class:`~qnav.robot.Action` values executed, ending with ``stop`` on success.
