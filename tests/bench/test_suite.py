@@ -228,3 +228,16 @@ def test_job_keys_are_file_safe_and_distinct():
     keys = [job_key(*j) for j in suite.jobs()]
     assert len(set(keys)) == len(keys)
     assert all(Path(k).name == k and "/" not in k for k in keys)
+
+
+def test_editing_a_suite_never_reuses_results_made_under_the_old_settings():
+    import dataclasses
+
+    spec, regime, seed = load_suite("smoke").jobs()[0]
+    assert job_key(spec, regime, seed) == job_key(spec, regime, seed)
+    assert job_key(spec, dataclasses.replace(regime, episodes=regime.episodes + 1), seed) != job_key(
+        spec, regime, seed
+    )
+    assert job_key(dataclasses.replace(spec, pairs=spec.pairs + 1), regime, seed) != job_key(
+        spec, regime, seed
+    )

@@ -304,3 +304,22 @@ def test_rule_dataset_draws_from_every_map():
     assert all(h > 0 for h in homes)
     for row, label in zip(x.astype(np.int64).tolist(), y.tolist(), strict=True):
         assert any(label in s.get(tuple(row), ()) for s in sets)
+
+
+def test_table_dataset_keeps_the_most_visited_states_when_capped(pipeline):
+    from qnav.learn.state import features_batch
+
+    table = pipeline.training.table
+    _, y_all = table_dataset(table, "paper")
+    x, y = table_dataset(table, "paper", max_states=50)
+    assert len(y) == 50 < len(y_all)
+    keys, best = table.greedy()
+    _, _, visits = table.export()
+    ok = best >= 0
+    weight = {
+        tuple(f): int(v)
+        for f, v in zip(features_batch(keys[ok]).tolist(), visits[ok].sum(axis=1), strict=True)
+    }
+    kept = {tuple(r) for r in x.astype(int).tolist()}
+    dropped = set(weight) - kept
+    assert min(weight[k] for k in kept) >= max(weight[k] for k in dropped)

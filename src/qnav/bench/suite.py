@@ -37,7 +37,8 @@ A suite file::
     random = { size = "24x24", density = 0.25 }   # a seeded random field per seed
     pairs = 20
 
-Every job has a key (map, regime, seed); it trains once and plans every pair with every planner,
+Every job has a key (map, regime, seed, and a digest of their settings); it trains once and plans
+every pair with every planner,
 giving one result row per plan with the key plus the planner. A finished job's rows are written
 atomically to ``jobs/KEY.csv`` with its record in ``jobs/KEY.json``, so a killed run resumes
 where it stopped; a job that raises is recorded with its error and the others go on.
@@ -250,10 +251,11 @@ def load_suite(name_or_path: str) -> Suite:
 
 
 def job_key(spec: MapSpec, regime: Regime, seed: int) -> str:
-    """A file-safe key of a job: its map, regime and seed, readable and unique."""
-    raw = f"{spec.label}|{regime.name}|{seed}"
+    """A file-safe key of a job: its map, regime and seed, readable, plus a digest of the map's and
+    regime's full settings, so that editing a suite never reuses a result made under the old ones."""
+    settings = json.dumps([dataclasses.asdict(spec), dataclasses.asdict(regime), seed], sort_keys=True)
     safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in f"{spec.label}__{regime.name}__s{seed}")
-    return f"{safe}-{hashlib.sha1(raw.encode()).hexdigest()[:8]}"
+    return f"{safe}-{hashlib.sha1(settings.encode()).hexdigest()[:8]}"
 
 
 def _test_map(spec: MapSpec, seed: int):  # type: ignore[no-untyped-def]

@@ -43,9 +43,11 @@ class HybridConfig:
     ``cycle_epsilon`` is the exploration of the cycles' episodes: 0 by default, because the paper's
     cycles are guided by the network toward an optimised path, not explored at random. Each cycle
     retrains the network for ``cycle_epochs`` epochs starting from the previous cycle's weights.
+    ``max_states`` caps the states the network is fitted on (the most visited ones).
     """
 
     network: NetworkConfig = field(default_factory=NetworkConfig)
+    max_states: int = 20_000
     episodes_per_cycle: int = 15
     cycle_epsilon: float = 0.0
     cycle_epochs: int = 30
@@ -54,6 +56,8 @@ class HybridConfig:
     ann_samples: int = 4000
 
     def __post_init__(self) -> None:
+        if self.max_states < 2:
+            raise ArgumentError(f"hybrid config: max_states {self.max_states} must be at least 2")
         if not 0 <= self.cycle_epsilon <= 1:
             raise ArgumentError(f"hybrid config: cycle_epsilon {self.cycle_epsilon} must be in [0, 1]")
         if (
@@ -107,11 +111,15 @@ class PipelineResult:
         }
 
 
-def table_dataset(table: QTable, encoder: str) -> tuple[np.ndarray, np.ndarray]:
+def table_dataset(
+    table: QTable, encoder: str, max_states: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The converged table's states as the network's inputs ``(n, 28)`` and labels a*(s) ``(n,)``.
 
     Under ``paper-heading`` keys the heading is dropped and a state seen with several headings
-    keeps the label of its most visited one.
+    keeps the label of its most visited one. With ``max_states``, only that many of the most
+    visited states are kept (their labels are the most reliable, and fitting stays fast on tables
+    of many maps).
     """
     kind = Encoder.parse(encoder)
     if kind is Encoder.FULL:
@@ -126,7 +134,21 @@ def table_dataset(table: QTable, encoder: str) -> tuple[np.ndarray, np.ndarray]:
         keys, best = keys[order], best[order]
         first = np.r_[True, keys[1:] != keys[:-1]]
         keys, best = keys[first], best[first]
+    if max_states is not None and len(keys) > max_states:
+        weight_of = dict(zip(*_visit_weights(table), strict=True))
+        w = np.array([weight_of.get(int(k), 0) for k in keys])
+        keep = np.sort(np.argsort(-w, kind="stable")[:max_states])
+        keys, best = keys[keep], best[keep]
     return features_batch(keys).astype(np.float64), best.astype(np.int64)
+
+
+def _visit_weights(table: QTable) -> tuple[list[int], list[int]]:
+    """Each paper key (heading bits dropped) and its total visits."""
+    keys, _, visits = table.export()
+    total: dict[int, int] = {}
+    for k, v in zip((keys & _HEADING_BITS).tolist(), visits.sum(axis=1).tolist(), strict=True):
+        total[k] = total.get(k, 0) + v
+    return list(total), list(total.values())
 
 
 def rule_dataset(
@@ -223,7 +245,7 @@ def run_pipeline(
     table = copy.deepcopy(first.table)
 
     say("network on the converged table")
-    x, y = table_dataset(table, config.state.encoder)
+    x, y = table_dataset(table, config.state.encoder, hybrid.max_states)
     if len(y) < 2:
         raise ArgumentError("the Q-table has fewer than 2 states with a learned action; train longer")
     train_idx, held_idx = split(len(y), hybrid.network.holdout, seed)
@@ -254,7 +276,7 @@ def run_pipeline(
         before = len(table)
         greedy_before = table.greedy()
         r = train(grids, cycle_config, seed + 1000 * c, start=start, goal=goal, table=table, network=net)
-        x, y = table_dataset(table, config.state.encoder)
+        x, y = table_dataset(table, config.state.encoder, hybrid.max_states)
         train_idx, held_idx = split(len(y), hybrid.network.holdout, seed)
         # Warm start: the table changed a little, so a few epochs from the last weights suffice.
         net = fit(x[train_idx], y[train_idx], cycle_net_config, seed, net=net)
