@@ -241,3 +241,20 @@ def test_editing_a_suite_never_reuses_results_made_under_the_old_settings():
     assert job_key(dataclasses.replace(spec, pairs=spec.pairs + 1), regime, seed) != job_key(
         spec, regime, seed
     )
+
+
+def test_files_of_jobs_the_suite_no_longer_has_are_left_out(smoke_run, tmp_path):
+    import shutil
+
+    suite, out, _ = smoke_run
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    stale = copy / "jobs" / "old-job-00000000"
+    stale.with_suffix(".csv").write_text((copy / "results.csv").read_text())
+    stale.with_suffix(".json").write_text(
+        '{"status": "error", "map": "x", "regime": "y", "seed": 9, "error": "e"}'
+    )
+    again = run_suite(suite, copy)
+    assert len(again.skipped) == len(suite.jobs())
+    assert (copy / "results.csv").read_text() == (out / "results.csv").read_text()
+    assert json.loads((copy / "summary.json").read_text())["failed_jobs"] == []

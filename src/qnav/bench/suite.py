@@ -437,8 +437,8 @@ def run_suite(
         atomic_write_bytes(record_path, (json.dumps(record) + "\n").encode(), force=True)
     from qnav.bench.stats import summarise
 
-    rows = collect_rows(out)
-    records = load_records(out)
+    rows = collect_rows(out, suite)
+    records = load_records(out, suite)
     atomic_write_bytes(out / "results.csv", _csv_text(rows).encode(), force=True)
     summary = summarise(suite, rows, records)
     atomic_write_bytes(out / "summary.json", (json.dumps(summary, indent=2) + "\n").encode(), force=True)
@@ -466,10 +466,17 @@ def write_figures(
     save_figure(plot_seed_curves(records), out / "curves.png", force=True)
 
 
-def load_records(out: Path) -> list[dict[str, Any]]:
-    """Every job record in ``out/jobs``, finished or failed."""
+def suite_keys(suite: Suite) -> list[str]:
+    """The job keys of ``suite``, in run order."""
+    return [job_key(m, r, s) for m, r, s in suite.jobs()]
+
+
+def load_records(out: Path, suite: Suite) -> list[dict[str, Any]]:
+    """The records of ``suite``'s jobs in ``out/jobs``, finished or failed. Files of other jobs
+    (say, from before the suite was edited) are left out."""
     records = []
-    for p in sorted((out / "jobs").glob("*.json")):
+    for key in suite_keys(suite):
+        p = out / "jobs" / f"{key}.json"
         try:
             records.append(json.loads(p.read_text()))
         except (OSError, ValueError):
@@ -477,10 +484,13 @@ def load_records(out: Path) -> list[dict[str, Any]]:
     return records
 
 
-def collect_rows(out: Path) -> list[dict[str, Any]]:
-    """Every result row of the finished jobs in ``out``, with numbers parsed."""
+def collect_rows(out: Path, suite: Suite) -> list[dict[str, Any]]:
+    """The result rows of ``suite``'s finished jobs in ``out``, with numbers parsed."""
     rows = []
-    for p in sorted((out / "jobs").glob("*.csv")):
+    for key in suite_keys(suite):
+        p = out / "jobs" / f"{key}.csv"
+        if not p.is_file():
+            continue
         with p.open(newline="") as fh:
             for r in csv.DictReader(fh):
                 rows.append({k: _parse(k, v) for k, v in r.items()})

@@ -214,7 +214,7 @@ def run_reproduce(out: Path, progress: Callable[[str], None] | None = None) -> t
     """Run the ``paper`` suite into ``out`` (resuming it) and write ``out/REPRODUCTION.md``."""
     suite = load_suite("paper")
     run_suite(suite, out, progress)
-    found = claims(collect_rows(out), load_records(out))
+    found = claims(collect_rows(out, suite), load_records(out, suite))
     path = atomic_write_bytes(out / "REPRODUCTION.md", render(found, str(out)).encode(), force=True)
     (out / "claims.json").write_text(json.dumps([c.__dict__ for c in found], indent=2) + "\n")
     return found, path
