@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from qnav.bench.train import _timed_then_traced
+from qnav.bench.train import timed_then_traced
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import evaluate, random_pairs
 from qnav.learn.hybrid import HybridConfig, run_pipeline
@@ -201,7 +201,7 @@ def _rate_run(grid: Grid, steps: int, seed: int) -> tuple[int, float, float, int
         states = result.states
         return result.steps, result.seconds
 
-    n, seconds, peak = _timed_then_traced(run)
+    n, seconds, peak = timed_then_traced(run)
     return n, seconds, peak, states, per_episode
 
 

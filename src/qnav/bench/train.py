@@ -43,7 +43,7 @@ class StepRate:
         return self.steps / self.seconds if self.seconds > 0 else float("nan")
 
 
-def _timed_then_traced(fn: Callable[[], tuple[int, float]]) -> tuple[int, float, float]:
+def timed_then_traced(fn: Callable[[], tuple[int, float]]) -> tuple[int, float, float]:
     """Time ``fn`` untraced (tracing slows Python code severalfold), then run it again under
     ``tracemalloc`` for its peak allocation in MiB."""
     steps, seconds = fn()
@@ -71,7 +71,7 @@ def bench_training(map_spec: str, target_steps: int, seed: int = 0) -> StepRate:
         result = train(grid, config, seed=seed)
         return result.steps, result.seconds
 
-    steps, seconds, peak = _timed_then_traced(run)
+    steps, seconds, peak = timed_then_traced(run)
     return StepRate(
         f"qnav train {grid.name} ({grid.width}x{grid.height})",
         steps,
@@ -101,7 +101,7 @@ def bench_gridnav_env(steps: int, seed: int = 0) -> StepRate:
 
     env = gym.make("qnav/GridNav-v0", map="builtin:paper-20x20")
     _random_steps(env, 200, seed)  # warm up
-    s, t, peak = _timed_then_traced(lambda: _random_steps(env, steps, seed))
+    s, t, peak = timed_then_traced(lambda: _random_steps(env, steps, seed))
     env.close()
     return StepRate("qnav/GridNav-v0 (Python env)", s, t, peak, "random actions, paper-20x20")
 
@@ -115,7 +115,7 @@ def bench_minigrid(steps: int, seed: int = 0) -> StepRate | None:
         return None
     env = gym.make("MiniGrid-Empty-16x16-v0")
     _random_steps(env, 200, seed)
-    s, t, peak = _timed_then_traced(lambda: _random_steps(env, steps, seed))
+    s, t, peak = timed_then_traced(lambda: _random_steps(env, steps, seed))
     env.close()
     return StepRate("MiniGrid-Empty-16x16-v0", s, t, peak, "random actions (the peer)")
 
