@@ -35,7 +35,7 @@ from qnav.learn.mapset import MapSet
 from qnav.learn.model import Model
 from qnav.learn.network import Network
 from qnav.learn.scp import seek_goal
-from qnav.learn.state import encode_sensed, features, goal_distance
+from qnav.learn.state import bearing, encode_sensed, features, goal_distance
 from qnav.planners.result import PlanResult
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import Heading
@@ -254,8 +254,6 @@ def _bits(mask: int) -> np.ndarray:
 
 def _bearing_from(info: dict[str, object]) -> float:
     """The bearing to the goal from an environment info dict (pose and goal)."""
-    from qnav.learn.state import bearing
-
     x, y, h = info["pose"]  # type: ignore[misc]
     gx, gy = info["goal"]  # type: ignore[misc]
     return float(bearing(int(x), int(y), int(h), int(gx), int(gy)))
