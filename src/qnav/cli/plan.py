@@ -33,7 +33,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="PNG", help="also draw the path to this picture")
-    p.add_argument("--force", action="store_true", help="overwrite --plot if it exists")
+    p.add_argument(
+        "--export",
+        metavar="FILE",
+        help="write the path for a robot: .csv, .json or .yaml (nav_msgs/Path); metres and "
+        "radians in the map frame for ROS maps, cells otherwise",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite --plot / --export if they exist")
     p.set_defaults(run=run)
 
 
@@ -43,6 +49,13 @@ def run(args: argparse.Namespace) -> int:
     heading = parse_heading(args.heading)
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
+    if args.export:
+        from qnav.planners.export import FORMATS
+
+        suffix = "." + args.export.rsplit(".", 1)[-1].lower() if "." in args.export else ""
+        if suffix not in FORMATS:
+            raise ArgumentError(f"--export: {args.export}: give a name ending in .csv, .json or .yaml")
+        check_force(args.export, args.force, "--export", suffix=suffix)
     start, goal = endpoints(args, grid)
     if start is None or goal is None:
         raise ArgumentError(f"--start and --goal are required: the map {grid.name} stores none")
@@ -68,6 +81,10 @@ def run(args: argparse.Namespace) -> int:
             args.plot,
             force=args.force,
         )
+    if args.export and result.success:
+        from qnav.planners.export import export_path
+
+        export_path(result, grid, args.export, start_heading=heading, force=args.force)
     if args.json:
         out = {
             "map": grid.name,
