@@ -74,7 +74,7 @@ def test_a_rerun_skips_every_finished_job(smoke_run):
         calls.append(args)
         raise AssertionError("a finished job was run again")
 
-    again = run_suite(suite, out, job=job)
+    again = run_suite(suite, out, job=job, backend="serial")
     assert calls == [] and len(again.skipped) == len(suite.jobs()) and not again.ran
 
 
@@ -89,7 +89,7 @@ def test_an_interrupted_run_resumes_only_the_missing_jobs(tmp_path):
         return run_job(spec, regime, seed, planners)
 
     with pytest.raises(KeyboardInterrupt):
-        run_suite(suite, tmp_path, job=interrupted)
+        run_suite(suite, tmp_path, job=interrupted, backend="serial")
     assert len(list((tmp_path / "jobs").glob("*.json"))) == 3
     resumed = []
 
@@ -97,7 +97,7 @@ def test_an_interrupted_run_resumes_only_the_missing_jobs(tmp_path):
         resumed.append(job_key(spec, regime, seed))
         return run_job(spec, regime, seed, planners)
 
-    run = run_suite(suite, tmp_path, job=counting)
+    run = run_suite(suite, tmp_path, job=counting, backend="serial")
     assert set(run.skipped) == set(done) and not set(resumed) & set(done)
     assert len(resumed) == len(suite.jobs()) - 3
 
@@ -111,7 +111,7 @@ def test_a_failing_job_is_recorded_and_the_others_go_on(tmp_path):
             raise RuntimeError("disk on fire")
         return run_job(spec, regime, seed, planners)
 
-    run = run_suite(suite, tmp_path, job=job)
+    run = run_suite(suite, tmp_path, job=job, backend="serial")
     assert list(run.failed) == [bad] and "disk on fire" in run.failed[bad]
     assert len(run.ran) == len(suite.jobs()) - 1
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -258,3 +258,29 @@ def test_files_of_jobs_the_suite_no_longer_has_are_left_out(smoke_run, tmp_path)
     assert len(again.skipped) == len(suite.jobs())
     assert (copy / "results.csv").read_text() == (out / "results.csv").read_text()
     assert json.loads((copy / "summary.json").read_text())["failed_jobs"] == []
+
+
+def _table(folder: Path) -> list[dict[str, str]]:
+    """results.csv without the timing column (wall time differs from run to run)."""
+    with (folder / "results.csv").open() as fh:
+        return [{k: v for k, v in r.items() if k != "seconds"} for r in csv.DictReader(fh)]
+
+
+def test_the_process_pool_and_in_process_runs_give_the_same_table(smoke_run, tmp_path):
+    suite, out, _ = smoke_run  # the fixture ran on the default backend: a local process pool
+    serial = run_suite(suite, tmp_path / "serial", backend="serial")
+    assert not serial.failed
+    assert _table(tmp_path / "serial") == _table(out)
+
+
+def test_ray_runs_the_same_jobs_with_the_same_table(smoke_run, tmp_path):
+    """A local Ray with 2 CPUs: the same keys and the same results as the local backend."""
+    suite, out, _ = smoke_run
+    run = run_suite(suite, tmp_path / "ray", backend="ray", workers=2)
+    assert not run.failed and sorted(run.ran) == sorted(job_key(*j) for j in suite.jobs())
+    assert _table(tmp_path / "ray") == _table(out)
+
+
+def test_an_unknown_backend_is_refused(tmp_path):
+    with pytest.raises(ArgumentError, match="backend"):
+        run_suite(load_suite("smoke"), tmp_path, backend="slurm")

@@ -395,17 +395,111 @@ class SuiteRun:
     failed: dict[str, str] = field(default_factory=dict)
 
 
+BACKENDS = ("local", "serial", "ray")
+
+
+def _error_record(spec: MapSpec, regime: Regime, seed: int, exc: BaseException) -> dict[str, Any]:
+    return {
+        "status": "error",
+        "map": spec.label,
+        "regime": regime.name,
+        "seed": seed,
+        "error": f"{type(exc).__name__}: {exc}",
+        "traceback": "".join(traceback.format_exception(exc, limit=5)),
+    }
+
+
+def _results(
+    todo: list[tuple[str, MapSpec, Regime, int]],
+    planners: Sequence[str],
+    job: Callable[..., dict[str, Any]],
+    backend: str,
+    workers: int | None,
+    address: str | None,
+):  # -> iterator of (key, record), in completion order
+    """Run the jobs on ``backend``; every job yields its record, an error record if it raised."""
+    if backend == "serial" or not todo:
+        for key, spec, regime, seed in todo:
+            try:
+                yield key, job(spec, regime, seed, planners)
+            except Exception as exc:  # one job's fault is recorded; the others go on
+                yield key, _error_record(spec, regime, seed, exc)
+    elif backend == "local":
+        import concurrent.futures as cf
+        import multiprocessing
+        import os
+
+        n = workers or min(len(todo), os.cpu_count() or 1)
+        # spawn, not fork: numba and BLAS threads do not survive a fork cleanly.
+        with cf.ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {
+                pool.submit(job, spec, regime, seed, planners): (key, spec, regime, seed)
+                for key, spec, regime, seed in todo
+            }
+            for fut in cf.as_completed(futures):
+                key, spec, regime, seed = futures[fut]
+                try:
+                    yield key, fut.result()
+                except Exception as exc:
+                    yield key, _error_record(spec, regime, seed, exc)
+    elif backend == "ray":
+        try:
+            import ray
+        except ImportError:
+            raise ArgumentError("--backend ray needs ray: pip install 'qnav[distributed]'") from None
+        started = not ray.is_initialized()
+        if started:
+            ray.init(
+                address=address,
+                num_cpus=workers if address is None else None,
+                include_dashboard=False,
+                log_to_driver=False,
+                ignore_reinit_error=True,
+            )
+        try:
+            remote = ray.remote(job)
+            refs = {
+                remote.remote(spec, regime, seed, planners): (key, spec, regime, seed)
+                for key, spec, regime, seed in todo
+            }
+            pending = list(refs)
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                key, spec, regime, seed = refs[done[0]]
+                try:
+                    yield key, ray.get(done[0])
+                except Exception as exc:
+                    yield key, _error_record(spec, regime, seed, exc)
+        finally:
+            if started:
+                ray.shutdown()
+    else:
+        raise ArgumentError(f"--backend: {backend!r} is not one of {', '.join(BACKENDS)}")
+
+
 def run_suite(
     suite: Suite,
     out: Path,
     progress: Callable[[str], None] | None = None,
     job: Callable[..., dict[str, Any]] = run_job,
+    *,
+    backend: str = "local",
+    workers: int | None = None,
+    address: str | None = None,
 ) -> SuiteRun:
     """Run every job of ``suite`` not finished in ``out``, then rebuild ``results.csv`` and
-    ``summary.json``."""
+    ``summary.json``.
+
+    ``backend``: ``"local"`` (a process pool of ``workers`` processes, default one per core),
+    ``"serial"`` (in this process) or ``"ray"`` (a Ray cluster at ``address``, or a local Ray
+    with ``workers`` CPUs). Jobs are pure, so every backend gives the same keys and results.
+    """
+    if backend not in BACKENDS:
+        raise ArgumentError(f"--backend: {backend!r} is not one of {', '.join(BACKENDS)}")
     jobs_dir = out / "jobs"
     jobs_dir.mkdir(parents=True, exist_ok=True)
     run = SuiteRun(suite, out)
+    todo = []
     for spec, regime, seed in suite.jobs():
         key = job_key(spec, regime, seed)
         record_path = jobs_dir / f"{key}.json"
@@ -416,25 +510,19 @@ def run_suite(
                     continue
             except (OSError, ValueError):
                 pass  # a damaged record is redone
+        todo.append((key, spec, regime, seed))
+    for key, record in _results(todo, suite.planners, job, backend, workers, address):
         if progress:
             progress(key)
-        try:
-            record = job(spec, regime, seed, suite.planners)
-        except Exception as exc:  # any fault of one job is recorded; the others go on
-            record = {
-                "status": "error",
-                "map": spec.label,
-                "regime": regime.name,
-                "seed": seed,
-                "error": f"{type(exc).__name__}: {exc}",
-                "traceback": traceback.format_exc(limit=5),
-            }
-            run.failed[key] = record["error"]
-        else:
+        if record.get("status") == "done":
             run.ran.append(key)
             atomic_write_bytes(jobs_dir / f"{key}.csv", _csv_text(record.pop("rows")).encode(), force=True)
+        else:
+            run.failed[key] = record["error"]
         # The record last: its presence is what marks the job finished.
-        atomic_write_bytes(record_path, (json.dumps(record) + "\n").encode(), force=True)
+        atomic_write_bytes(jobs_dir / f"{key}.json", (json.dumps(record) + "\n").encode(), force=True)
+    order = {key: i for i, (key, *_rest) in enumerate(todo)}
+    run.ran.sort(key=order.__getitem__)
     from qnav.bench.stats import summarise
 
     rows = collect_rows(out, suite)

@@ -28,6 +28,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a shipped suite (smoke, paper, movingai) or a suite .toml file",
     )
     su.add_argument("--out", metavar="DIR", help="results folder (default bench-NAME); a re-run resumes it")
+    su.add_argument(
+        "--backend",
+        choices=("local", "serial", "ray"),
+        default="local",
+        help="local: a process pool (default); serial: in this process; ray: a Ray cluster",
+    )
+    su.add_argument(
+        "--workers", type=int, help="processes (local) or CPUs of a local Ray (default: all cores)"
+    )
+    su.add_argument("--address", help="with --backend ray: the cluster, e.g. ray://head:10001 or auto")
     su.add_argument("--json", action="store_true", help="print the summary as JSON")
     su.set_defaults(run=run_suite_cmd)
     rp = bsub.add_parser(
@@ -145,7 +155,11 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
             bar.set_postfix_str(key[:40])
             bar.update(1)
 
-    run = run_suite(suite, out, progress)
+    if args.workers is not None and args.workers < 1:
+        raise ArgumentError(f"--workers: {args.workers} must be at least 1")
+    if args.address and args.backend != "ray":
+        raise ArgumentError("--address needs --backend ray")
+    run = run_suite(suite, out, progress, backend=args.backend, workers=args.workers, address=args.address)
     if bar is not None:
         bar.close()
     summary = json.loads((out / "summary.json").read_text())
