@@ -108,3 +108,16 @@ def test_greedy_ignores_untried_actions_and_stop():
     keys, best = table.greedy()
     assert keys.tolist() == [10, 20, 30, 40, 50]
     assert best.tolist() == [0, -1, 3, -1, 1]
+
+
+def test_deepcopy_is_independent_and_keeps_everything():
+    import copy
+
+    table = fill([3, 17, 2**40])
+    twin = copy.deepcopy(table)
+    assert len(twin) == 3 and twin.capacity == table.capacity and twin.q_init == table.q_init
+    for key in (3, 17, 2**40):
+        assert np.array_equal(twin.values(key), table.values(key))
+    twin.q[twin.row(17), 0] = 123.0
+    insert(twin, 99)
+    assert table.q[table.row(17), 0] != 123.0 and table.row(99) == -1 and len(table) == 3

@@ -47,22 +47,38 @@ def timed_then_traced(fn: Callable[[], tuple[int, float]]) -> tuple[int, float, 
     """Time ``fn`` untraced (tracing slows Python code severalfold), then run it again under
     ``tracemalloc`` for its peak allocation in MiB."""
     steps, seconds = fn()
+    return steps, seconds, traced_peak_mb(fn)
+
+
+def traced_peak_mb(fn: Callable[[], object]) -> float:
+    """The peak traced allocation of one call of ``fn``, MiB."""
     tracemalloc.start()
     try:
         fn()
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
-    return steps, seconds, peak / 2**20
+    return peak / 2**20
 
 
-def bench_training(map_spec: str, target_steps: int, seed: int = 0) -> StepRate:
+@dataclass
+class Loop:
+    """A stepping loop ready to be timed: ``run()`` returns ``(steps, seconds)``."""
+
+    name: str
+    note: str
+    run: Callable[[], tuple[int, float]]
+
+
+def training_loop(map_spec: str, target_steps: int, seed: int = 0) -> Loop:
     """The compiled training loop on ``map_spec`` for about ``target_steps`` steps."""
     grid = load_map(map_spec)
     learning = QLearningConfig(start_goal="random", patience=1 << 30, episodes=1 << 30)
-    # Calibrate the episode count on a short run so each map does about target_steps steps.
-    probe = train(grid, TrainConfig(learning=dataclasses.replace(learning, episodes=200)), seed=seed)
-    per_episode = max(1.0, probe.steps / probe.episodes)
+    # Calibrate the episode count on a short run so each map does about target_steps steps;
+    # the run also compiles (or loads) everything the timed runs call.
+    probe = train(grid, TrainConfig(learning=dataclasses.replace(learning, episodes=2000)), seed=seed)
+    # Episodes shorten as the policy improves: calibrate on the probe's later half.
+    per_episode = max(1.0, float(probe.stats["steps"][probe.episodes // 2 :].mean()))
     config = TrainConfig(
         learning=dataclasses.replace(learning, episodes=max(4, int(target_steps / per_episode)))
     )
@@ -71,13 +87,10 @@ def bench_training(map_spec: str, target_steps: int, seed: int = 0) -> StepRate:
         result = train(grid, config, seed=seed)
         return result.steps, result.seconds
 
-    steps, seconds, peak = timed_then_traced(run)
-    return StepRate(
+    return Loop(
         f"qnav train {grid.name} ({grid.width}x{grid.height})",
-        steps,
-        seconds,
-        peak,
         "compiled loop, SCP exploration, random start/goal",
+        run,
     )
 
 
@@ -93,7 +106,7 @@ def _random_steps(env, steps: int, seed: int) -> tuple[int, float]:  # type: ign
     return steps, time.perf_counter() - t0
 
 
-def bench_gridnav_env(steps: int, seed: int = 0) -> StepRate:
+def gridnav_loop(steps: int, seed: int = 0) -> Loop:
     """qnav's Gymnasium environment under random actions."""
     import gymnasium as gym
 
@@ -101,12 +114,14 @@ def bench_gridnav_env(steps: int, seed: int = 0) -> StepRate:
 
     env = gym.make("qnav/GridNav-v0", map="builtin:paper-20x20")
     _random_steps(env, 200, seed)  # warm up
-    s, t, peak = timed_then_traced(lambda: _random_steps(env, steps, seed))
-    env.close()
-    return StepRate("qnav/GridNav-v0 (Python env)", s, t, peak, "random actions, paper-20x20")
+    return Loop(
+        "qnav/GridNav-v0 (Python env)",
+        "random actions, paper-20x20",
+        lambda: _random_steps(env, steps, seed),
+    )
 
 
-def bench_minigrid(steps: int, seed: int = 0) -> StepRate | None:
+def minigrid_loop(steps: int, seed: int = 0) -> Loop | None:
     """MiniGrid-Empty-16x16-v0 under random actions, or ``None`` if minigrid is not installed."""
     try:
         import gymnasium as gym
@@ -115,9 +130,9 @@ def bench_minigrid(steps: int, seed: int = 0) -> StepRate | None:
         return None
     env = gym.make("MiniGrid-Empty-16x16-v0")
     _random_steps(env, 200, seed)
-    s, t, peak = timed_then_traced(lambda: _random_steps(env, steps, seed))
-    env.close()
-    return StepRate("MiniGrid-Empty-16x16-v0", s, t, peak, "random actions (the peer)")
+    return Loop(
+        "MiniGrid-Empty-16x16-v0", "random actions (the peer)", lambda: _random_steps(env, steps, seed)
+    )
 
 
 def process_peak_mb() -> float:
@@ -131,17 +146,36 @@ def bench_train(
     large: str = "builtin:maze512-32-9",
     train_steps: int = 5_000_000,
     env_steps: int = 20_000,
+    rounds: int = 3,
     progress: Callable[[str], None] | None = None,
 ) -> list[StepRate | None]:
-    """All measurements, in print order; the MiniGrid entry is ``None`` if it is not installed."""
-    out: list[StepRate | None] = []
-    for label, fn in (
-        ("MiniGrid", lambda: bench_minigrid(env_steps)),
-        ("GridNav env", lambda: bench_gridnav_env(env_steps)),
-        (small, lambda: bench_training(small, train_steps)),
-        (large, lambda: bench_training(large, train_steps)),
-    ):
+    """All measurements, in print order; the MiniGrid entry is ``None`` if it is not installed.
+
+    The loops run in ``rounds`` interleaved rounds and each keeps its fastest: on a shared
+    machine a slow spell then hits every loop alike instead of one, and the ratios hold.
+    """
+    if progress:
+        progress("setting up")
+    loops = [
+        minigrid_loop(env_steps),
+        gridnav_loop(env_steps),
+        training_loop(small, train_steps),
+        training_loop(large, train_steps),
+    ]
+    best: list[tuple[int, float] | None] = [None] * len(loops)
+    for r in range(rounds):
         if progress:
-            progress(label)
-        out.append(fn())
+            progress(f"round {r + 1} of {rounds}")
+        for i, loop in enumerate(loops):
+            if loop is None:
+                continue
+            steps, seconds = loop.run()
+            if best[i] is None or steps / seconds > best[i][0] / best[i][1]:
+                best[i] = (steps, seconds)
+    out: list[StepRate | None] = []
+    for loop, measured in zip(loops, best, strict=True):
+        if loop is None or measured is None:
+            out.append(None)
+            continue
+        out.append(StepRate(loop.name, measured[0], measured[1], traced_peak_mb(loop.run), loop.note))
     return out

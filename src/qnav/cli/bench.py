@@ -50,6 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--env-steps", type=int, default=20_000, help="steps for the Python environments")
     t.add_argument("--small", default="builtin:paper-20x20", help="small map (default builtin:paper-20x20)")
     t.add_argument("--large", default="builtin:maze512-32-9", help="large map (default builtin:maze512-32-9)")
+    t.add_argument(
+        "--rounds", type=int, default=3, help="interleaved timed rounds; the best counts (default 3)"
+    )
     t.add_argument("--json", action="store_true", help="print JSON")
     t.set_defaults(run=run_train)
     bench_scaling.register(bsub)
@@ -99,14 +102,15 @@ def run_astar(args: argparse.Namespace) -> int:
 def run_train(args: argparse.Namespace) -> int:
     from qnav.bench.train import bench_train, process_peak_mb
 
-    if args.steps < 1000 or args.env_steps < 100:
-        raise ArgumentError("--steps must be at least 1000 and --env-steps at least 100")
+    if args.steps < 1000 or args.env_steps < 100 or args.rounds < 1:
+        raise ArgumentError("--steps must be at least 1000, --env-steps at least 100 and --rounds at least 1")
     rates = bench_train(
         args.small,
         args.large,
         args.steps,
         args.env_steps,
-        progress=None if args.json else lambda n: print(f"  measuring {n} ...", file=sys.stderr),
+        args.rounds,
+        progress=None if args.json else lambda n: print(f"  {n} ...", file=sys.stderr),
     )
     peer = rates[0]
     if args.json:

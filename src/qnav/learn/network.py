@@ -289,32 +289,46 @@ def agreement(
 def scores_of_key(
     key: np.int64, w1: np.ndarray, b1: np.ndarray, w2: np.ndarray, b2: np.ndarray, paper_rule: bool
 ) -> np.ndarray:
-    """The network's 7 scores for one paper state key (compiled, for the training loop)."""
-    x = np.empty(N_FEATURES)
+    """The network's 7 scores for one paper state key (compiled)."""
+    buffers = np.zeros((3, max(N_FEATURES, w1.shape[0], N_ACTIONS)))
+    scores_into(key, w1, b1, w2, b2, paper_rule, buffers)
+    return buffers[2, :N_ACTIONS].copy()
+
+
+@numba.njit(cache=True, nogil=True)
+def scores_into(
+    key: np.int64,
+    w1: np.ndarray,
+    b1: np.ndarray,
+    w2: np.ndarray,
+    b2: np.ndarray,
+    paper_rule: bool,
+    buffers: np.ndarray,
+) -> None:
+    """:func:`scores_of_key` without allocating, for the training loop: ``buffers`` is float64
+    ``(3, n)`` with n >= 28, hidden, 7; row 0 takes the input, row 1 the hidden layer and the
+    scores land in ``buffers[2, :7]``."""
     rot = (key >> 24) & 3
-    x[0] = rot >> 1
-    x[1] = rot & 1
+    buffers[0, 0] = rot >> 1
+    buffers[0, 1] = rot & 1
     for i in range(24):
-        x[2 + i] = (key >> i) & 1
-    x[26] = (key >> 26) & 7
-    x[27] = (key >> 29) & 7
+        buffers[0, 2 + i] = (key >> i) & 1
+    buffers[0, 26] = (key >> 26) & 7
+    buffers[0, 27] = (key >> 29) & 7
     hidden = w1.shape[0]
-    p = np.empty(hidden)
     for j in range(hidden):
         z = b1[j]
         for i in range(N_FEATURES):
-            z += w1[j, i] * x[i]
-        p[j] = 1.0 / (1.0 + math.exp(-z))
-    out = np.empty(N_ACTIONS)
+            z += w1[j, i] * buffers[0, i]
+        buffers[1, j] = 1.0 / (1.0 + math.exp(-z))
     for a in range(N_ACTIONS):
         s = 0.0
         if paper_rule:
             for j in range(hidden):
-                d = p[j] - w2[a, j]
+                d = buffers[1, j] - w2[a, j]
                 s -= d * d
         else:
             s = b2[a]
             for j in range(hidden):
-                s += w2[a, j] * p[j]
-        out[a] = s
-    return out
+                s += w2[a, j] * buffers[1, j]
+        buffers[2, a] = s

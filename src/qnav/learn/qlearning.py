@@ -27,13 +27,13 @@ import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import allowed, sense, transition
+from qnav.learn.dynamics import allowed, sense_toward, transition_toward
 from qnav.learn.mapset import MapSet
-from qnav.learn.network import Network, scores_of_key
+from qnav.learn.network import Network, scores_into
 from qnav.learn.reward import RewardConfig
 from qnav.learn.rng import make_state, rand_below, rand_unit
 from qnav.learn.scp import FORWARD_ONLY
-from qnav.learn.state import StateConfig, encode_sensed, goal_distance
+from qnav.learn.state import StateConfig, encode_sensed, goal_direction, goal_distance
 from qnav.learn.table import QTable, find_or_insert
 from qnav.robot.actions import N_ACTIONS
 from qnav.world.grid import Cell, Grid
@@ -112,7 +112,7 @@ class QLearningConfig:
             if not ok:
                 raise ArgumentError(f"Q-learning config: {message}")
 
-    def alpha_table(self, size: int = 4096) -> np.ndarray:
+    def alpha_table(self, size: int = 1 << 16) -> np.ndarray:
         """alpha_n for n = 0 .. size-1 (the compiled loop looks these up)."""
         if self.alpha == "constant":
             return np.full(size, self.alpha_constant)
@@ -146,32 +146,68 @@ _MASK_NTH = np.array(
     ],
     dtype=np.int64,
 )
+#: Added to a row of Q before a max over the allowed actions: 0 where mask ``m`` allows the
+#: action, -inf where not. A sum and a max instead of a test per action, which the processor
+#: would mispredict (the masks change from step to step).
+_MASK_FLOOR = np.array([[0.0 if m >> a & 1 else -np.inf for a in range(7)] for m in range(128)])
 
 
-@numba.njit(cache=True, nogil=True)
-def _pick(mask: int, qrow: np.ndarray, epsilon: float, rng: np.ndarray) -> int:
-    """An allowed action: forced, random (chance ``epsilon``) or greedy (lowest index on ties)."""
+@numba.njit(cache=True, nogil=True, inline="always")
+def _pick(mask: int, q: np.ndarray, row: int, epsilon: float, rng: np.uint64) -> tuple[int, np.uint64]:
+    """``(action, next generator state)``: an allowed action, forced, random (chance ``epsilon``)
+    or greedy on ``q[row]`` (lowest index on ties). Takes the row index, not a row view: a view
+    costs a reference count."""
     if mask == FORWARD_ONLY:
-        return 0
-    if epsilon >= 1.0 or rand_unit(rng) < epsilon:
-        return _MASK_NTH[mask, rand_below(rng, _MASK_COUNT[mask])]
-    best, best_a = -np.inf, -1
-    for a in range(N_ACTIONS):
-        if (mask >> a) & 1 and qrow[a] > best:
-            best, best_a = qrow[a], a
-    return best_a
+        return 0, rng
+    explore = epsilon >= 1.0
+    if not explore:
+        rng, u = rand_unit(rng)
+        explore = u < epsilon
+    if explore:
+        rng, k = rand_below(rng, _MASK_COUNT[mask])
+        return _MASK_NTH[mask, k], rng
+    # A tournament, lower indices on the left so that ties go to them: three rounds of
+    # comparisons instead of a chain of seven, which sits on the step's critical path.
+    v0, a0 = _better(q[row, 0] + _MASK_FLOOR[mask, 0], 0, q[row, 1] + _MASK_FLOOR[mask, 1], 1)
+    v2, a2 = _better(q[row, 2] + _MASK_FLOOR[mask, 2], 2, q[row, 3] + _MASK_FLOOR[mask, 3], 3)
+    v4, a4 = _better(q[row, 4] + _MASK_FLOOR[mask, 4], 4, q[row, 5] + _MASK_FLOOR[mask, 5], 5)
+    v6, a6 = q[row, 6] + _MASK_FLOOR[mask, 6], 6
+    v0, a0 = _better(v0, a0, v2, a2)
+    v4, a4 = _better(v4, a4, v6, a6)
+    v0, a0 = _better(v0, a0, v4, a4)
+    return (a0 if v0 > -np.inf else -1), rng
 
 
-@numba.njit(cache=True, nogil=True)
-def _untried(mask: int, visits_row: np.ndarray) -> bool:
-    """True if none of the allowed actions was ever updated in this state."""
+@numba.njit(cache=True, nogil=True, inline="always")
+def _better(v: float, a: int, w: float, b: int) -> tuple[float, int]:
+    """``(w, b)`` if ``w > v``, else ``(v, a)``: ties keep the left (lower) action."""
+    right = w > v
+    return (w if right else v), (b if right else a)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _best_allowed(mask: int, q: np.ndarray, row: int) -> float:
+    """max of ``q[row, a]`` over the actions ``a`` that ``mask`` allows."""
+    best = -np.inf
     for a in range(N_ACTIONS):
-        if (mask >> a) & 1 and visits_row[a] > 0:
+        best = max(best, q[row, a] + _MASK_FLOOR[mask, a])
+    return best
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _untried(mask: int, visits: np.ndarray, row: int) -> bool:
+    """True if none of the allowed actions was ever updated in state ``row``."""
+    for a in range(N_ACTIONS):
+        if (mask >> a) & 1 and visits[row, a] > 0:
             return False
     return True
 
 
-@numba.njit(cache=True, nogil=True)
+# Without numba's reference counting (``_nrt=False``, numba's own switch): the counts it puts
+# around arrays handed to helpers inside the loop are atomic instructions it cannot prune in
+# branching code (numba issue #2350), and they took a third of the time of a step. The loop
+# allocates nothing, so it needs none: the network's scores go into buffers the caller gives.
+@numba.njit(cache=True, nogil=True, _nrt=False)
 def run_episodes(
     moves,
     windows,
@@ -216,16 +252,35 @@ def run_episodes(
     net_w2,
     net_b2,
     net_paper,  # bool: the network's scores are the paper rule's prototype distances
+    net_buffers,  # float64 [3, max(28, hidden, 7)]: the network's input, hidden layer, scores
 ):
     """Run up to ``n_episodes``; returns ``(episodes run, stop code)``. Stops early when the
     table could fill during the next episode (stop code 2: grow it and call again) or on
     convergence (stop code 1)."""
     n_maps = map_offset.size
     capacity = keys.size
+    # Tuples and a plain integer in the loop, not arrays: values the compiler keeps in registers.
+    de = (distance_edges[0], distance_edges[1], distance_edges[2], distance_edges[3], distance_edges[4])
+    ae = (angle_edges[0], angle_edges[1], angle_edges[2], angle_edges[3], angle_edges[4])
+    rp = (
+        reward_params[0],
+        reward_params[1],
+        reward_params[2],
+        reward_params[3],
+        reward_params[4],
+        reward_params[5],
+        reward_params[6],
+        reward_params[7],
+        reward_params[8],
+    )
+    state = rng[0]
     for ep in range(n_episodes):
-        m = 0 if n_maps == 1 else rand_below(rng, n_maps)
+        m = 0
+        if n_maps > 1:
+            state, m = rand_below(state, n_maps)
         budget = max_steps[m]
         if 2 * (size[0] + budget + 1) > capacity:
+            rng[0] = state
             return ep, 2
         w = map_width[m]
         base = map_offset[m]
@@ -233,30 +288,35 @@ def run_episodes(
         if fixed_start[m, 0] >= 0:
             x, y = fixed_start[m, 0], fixed_start[m, 1]
             gx, gy = fixed_goal[m, 0], fixed_goal[m, 1]
-            h = fixed_start[m, 2] if fixed_start[m, 2] >= 0 else rand_below(rng, 8)
+            h = fixed_start[m, 2]
+            if h < 0:
+                state, h = rand_below(state, 8)
         else:
             lo, hi = free_offset[m], free_offset[m + 1]
-            i = lo + rand_below(rng, hi - lo)
+            state, i = rand_below(state, hi - lo)
+            i += lo
             j = i
             while j == i:
-                j = region_start[i] + rand_below(rng, region_end[i] - region_start[i])
+                state, j = rand_below(state, region_end[i] - region_start[i])
+                j += region_start[i]
             x, y = free[i] % w, free[i] // w
             gx, gy = free[j] % w, free[j] // w
-            h = rand_below(rng, 8)
+            state, h = rand_below(state, 8)
         ep_start[ep, 0], ep_start[ep, 1], ep_start[ep, 2] = x, y, h
         ep_start[ep, 3], ep_start[ep, 4] = gx, gy
 
         states_before = size[0]
         height = map_height[m]
-        key, rel, phi = sense(
-            windows, base, w, height, x, y, h, gx, gy, kind, distance_edges, angle_edges, reward_params
+        direction, distance = goal_direction(x, y, gx, gy), goal_distance(x, y, gx, gy)
+        key, rel, phi = sense_toward(
+            windows, base, w, height, x, y, h, gx, gy, direction, distance, kind, de, ae, rp
         )
         row = find_or_insert(keys, size, key)
         steps, ret, max_dq, length, turns = 0, 0.0, 0.0, 0.0, 0
         success, collision = False, False
         mask = allowed(moves, base, w, x, y, h, rel, use_scp)
         while steps < budget:
-            if use_net and _untried(mask, visits[row]):
+            if use_net and _untried(mask, visits, row):
                 # The hybrid cycle: where the table knows nothing, the network chooses.
                 paper_key = key
                 if kind != 0:
@@ -272,15 +332,14 @@ def run_episodes(
                         height,
                         rel,
                         goal_distance(x, y, gx, gy),
-                        distance_edges,
-                        angle_edges,
+                        de,
+                        ae,
                     )
-                a = _pick(
-                    mask, scores_of_key(paper_key, net_w1, net_b1, net_w2, net_b2, net_paper), epsilon, rng
-                )
+                scores_into(paper_key, net_w1, net_b1, net_w2, net_b2, net_paper, net_buffers)
+                a, state = _pick(mask, net_buffers, 2, epsilon, state)
             else:
-                a = _pick(mask, q[row], epsilon, rng)
-            x2, y2, h2, moved, hit, reached, key2, rel2, phi2, r = transition(
+                a, state = _pick(mask, q, row, epsilon, state)
+            x2, y2, h2, moved, hit, reached, key2, rel2, phi2, r, direction2, distance2 = transition_toward(
                 moves,
                 windows,
                 base,
@@ -293,10 +352,12 @@ def run_episodes(
                 gx,
                 gy,
                 phi,
+                direction,
+                distance,
                 kind,
-                distance_edges,
-                angle_edges,
-                reward_params,
+                de,
+                ae,
+                rp,
                 gamma,
             )
             terminal = reached or hit
@@ -306,11 +367,7 @@ def run_episodes(
                 target = r
             else:
                 mask2 = allowed(moves, base, w, x2, y2, h2, rel2, use_scp)
-                best = -np.inf
-                for b in range(N_ACTIONS):
-                    if (mask2 >> b) & 1 and q[row2, b] > best:
-                        best = q[row2, b]
-                target = r + gamma * best
+                target = r + gamma * _best_allowed(mask2, q, row2)
             n = visits[row, a]
             if n < alpha_table.size:  # pow() is slow; the common counts are looked up
                 alpha = alpha_table[n]
@@ -336,12 +393,15 @@ def run_episodes(
                 success, collision = reached, hit
                 break
             x, y, h, rel, phi, key, row, mask = x2, y2, h2, rel2, phi2, key2, row2, mask2
-        s = ep_stats[ep]
-        s[0], s[1], s[2], s[3], s[4] = steps, ret, success, collision, max_dq
-        s[5], s[6], s[7], s[8] = size[0] - states_before, length, turns, m
+            direction, distance = direction2, distance2
+        ep_stats[ep, 0], ep_stats[ep, 1], ep_stats[ep, 2] = steps, ret, success
+        ep_stats[ep, 3], ep_stats[ep, 4], ep_stats[ep, 5] = collision, max_dq, size[0] - states_before
+        ep_stats[ep, 6], ep_stats[ep, 7], ep_stats[ep, 8] = length, turns, m
         calm[0] = calm[0] + 1 if max_dq <= tolerance else 0
         if calm[0] >= patience:
+            rng[0] = state
             return ep + 1, 1
+    rng[0] = state
     return n_episodes, 0
 
 
@@ -484,6 +544,7 @@ def train(
         net_arrays = (network.w1, network.b1, network.w2, network.b2)
     else:
         net_arrays = (np.zeros((1, 28)), np.zeros(1), np.zeros((7, 1)), np.zeros(7))
+    net_buffers = np.zeros((3, max(28, net_arrays[0].shape[0], N_ACTIONS)))
 
     def run(want: int) -> tuple[int, int]:
         return run_episodes(
@@ -527,6 +588,7 @@ def train(
             network is not None,
             *net_arrays,
             network is not None and network.rule == "paper",
+            net_buffers,
         )
 
     run(0)  # compile, or load the cached machine code, outside the timed part

@@ -77,7 +77,7 @@ class RewardConfig:
         return np.array([SHAPINGS.index(self.shaping), *(float(getattr(self, f)) for f in WEIGHTS)])
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def potential(params: np.ndarray, distance: float, rel_bearing: float, window: np.uint32) -> float:
     """phi(s) for a robot ``distance`` cells from the goal, ``rel_bearing`` degrees off, with
     the 24-bit ``window`` around it."""
@@ -92,7 +92,7 @@ def potential(params: np.ndarray, distance: float, rel_bearing: float, window: n
     return -params[1] * distance - params[2] * abs(rel_bearing) / 180.0 - params[3] * (8 - free_ring) / 8.0
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def step_reward(
     params: np.ndarray,
     gamma: float,
@@ -113,11 +113,9 @@ def step_reward(
         shaped = phi_after - phi_before
     else:
         shaped = 0.0
+    # Products with the flags, not branches (exact: the flags are 0 or 1).
     r = shaped - params[4] * moved - params[6]
-    if turned:
-        r -= params[5]
-    if reached:
-        r += params[7]
-    if collided:
-        r -= params[8]
+    r -= params[5] * turned
+    r += params[7] * reached
+    r -= params[8] * collided
     return r

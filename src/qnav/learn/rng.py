@@ -1,8 +1,9 @@
 """A small seeded random generator the compiled loops carry as explicit state.
 
 xorshift64* (Vigna 2016) seeded through splitmix64: fast, good enough for exploration, and
-its whole state is one ``uint64`` in an array, so a run is reproducible from its seed and can
-be paused and resumed between compiled calls without touching any global generator.
+its whole state is one ``uint64``, kept between compiled calls in an array of length 1, so a
+run is reproducible from its seed and can be paused and resumed without touching any global
+generator.
 """
 
 from __future__ import annotations
@@ -23,23 +24,26 @@ def make_state(seed: int) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def next_u64(state: np.ndarray) -> np.uint64:
-    x = state[0]
+def next_u64(state: np.uint64) -> tuple[np.uint64, np.uint64]:
+    """``(next state, 64 random bits)``. The state is a plain integer so a compiled loop keeps it
+    in a register: an array would cost a reference count per draw."""
+    x = state
     x ^= x >> np.uint64(12)
     x ^= x << np.uint64(25)
     x ^= x >> np.uint64(27)
-    state[0] = x
-    return x * _MUL
+    return x, x * _MUL
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def rand_below(state: np.ndarray, n: int) -> int:
-    """A uniform integer in ``[0, n)`` for 1 <= n < 2**32, by Lemire's multiply-shift (no
-    division; bias below n / 2**32)."""
-    return np.int64(((next_u64(state) >> np.uint64(32)) * np.uint64(n)) >> np.uint64(32))
+def rand_below(state: np.uint64, n: int) -> tuple[np.uint64, np.int64]:
+    """``(next state, a uniform integer in [0, n))`` for 1 <= n < 2**32, by Lemire's
+    multiply-shift (no division; bias below n / 2**32)."""
+    state, bits = next_u64(state)
+    return state, np.int64(((bits >> np.uint64(32)) * np.uint64(n)) >> np.uint64(32))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def rand_unit(state: np.ndarray) -> float:
-    """A uniform float in ``[0, 1)``."""
-    return float(next_u64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+def rand_unit(state: np.uint64) -> tuple[np.uint64, float]:
+    """``(next state, a uniform float in [0, 1))``."""
+    state, bits = next_u64(state)
+    return state, float(bits >> np.uint64(11)) * (1.0 / 9007199254740992.0)

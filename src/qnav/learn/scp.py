@@ -28,14 +28,12 @@ ROTATIONS = np.uint8(
 MOVING = np.uint8(FORWARD_ONLY | ROTATIONS)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def scp_mask(ahead_free: bool, rel_bearing: float) -> np.uint8:
     """The allowed actions as a bit mask (bit ``a`` for :class:`Action` ``a``)."""
-    if not ahead_free:
-        return ROTATIONS
-    if abs(rel_bearing) <= 45.0:
-        return FORWARD_ONLY
-    return MOVING
+    # Selects, not branches: which rule applies changes from step to step.
+    toward = FORWARD_ONLY if abs(rel_bearing) <= 45.0 else MOVING
+    return toward if ahead_free else ROTATIONS
 
 
 def allowed_mask(grid: Grid, pose: Pose, goal: Cell, corner_cutting: bool = False) -> np.ndarray:

@@ -149,15 +149,20 @@ def window_masks(free: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True, nogil=True)
-def bearing(x: int, y: int, heading: int, gx: int, gy: int) -> float:
-    """Bearing to the goal relative to the heading, degrees in (-180, 180], CCW positive."""
-    dx = gx - x
-    dy = y - gy  # rows grow downward; turn them so that up is positive
-    if dx == 0 and dy == 0:
-        return 0.0
-    # atan2 gives [-180, 180] and the heading [0, 315]: one correction of 360 wraps it.
-    rel = math.degrees(math.atan2(dy, dx)) - 45.0 * heading
+@numba.njit(cache=True, nogil=True, inline="always")
+def goal_direction(x: int, y: int, gx: int, gy: int) -> float:
+    """Direction from a cell to the goal in the map frame: degrees in [-180, 180], CCW from +x
+    (east); 0 at the goal itself."""
+    # rows grow downward; turn them so that up is positive
+    return math.degrees(math.atan2(y - gy, gx - x))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def relative_bearing(direction: float, heading: int) -> float:
+    """The goal ``direction`` (from :func:`goal_direction`) relative to ``heading``: degrees in
+    (-180, 180], CCW positive. (At the goal itself the bearing is 0: see :func:`bearing`.)"""
+    # direction is in [-180, 180] and the heading in [0, 315]: one correction of 360 wraps it.
+    rel = direction - 45.0 * heading
     if rel <= -180.0:
         rel += 360.0
     elif rel > 180.0:
@@ -165,7 +170,15 @@ def bearing(x: int, y: int, heading: int, gx: int, gy: int) -> float:
     return rel
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
+def bearing(x: int, y: int, heading: int, gx: int, gy: int) -> float:
+    """Bearing to the goal relative to the heading, degrees in (-180, 180], CCW positive."""
+    if x == gx and y == gy:
+        return 0.0
+    return relative_bearing(goal_direction(x, y, gx, gy), heading)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
 def goal_distance(x: int, y: int, gx: int, gy: int) -> float:
     """Euclidean distance to the goal in cells."""
     dx = gx - x
@@ -173,7 +186,7 @@ def goal_distance(x: int, y: int, gx: int, gy: int) -> float:
     return math.sqrt(dx * dx + dy * dy)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def rotation_code(rel: float) -> int:
     """The paper's two bits as ``2 * bit0 + bit1``: 3 none, 1 right 90, 2 left 90, 0 for 180."""
     a = abs(rel)
@@ -182,16 +195,17 @@ def rotation_code(rel: float) -> int:
     return np.int64(3) if a <= 45.0 else (np.int64(0) if a > 135.0 else side)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def level(value: float, edges: np.ndarray) -> int:
-    """How many of the increasing ``edges`` are at or below ``value`` (0 .. len(edges))."""
+    """How many of the increasing ``edges`` (an array or a tuple) are at or below ``value``
+    (0 .. len(edges))."""
     n = 0
-    for i in range(edges.size):
+    for i in range(len(edges)):
         n += np.int64(value >= edges[i])  # arithmetic, not a branch: levels vary step to step
     return n
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def encode_sensed(
     kind: int,
     window: int,

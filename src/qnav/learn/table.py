@@ -62,19 +62,50 @@ def _rehash(old_keys, old_q, old_n, keys, q, n):  # type: ignore[no-untyped-def]
             n[j] = old_n[i]
 
 
+#: Bytes of one state's record: its key, its 7 values and its 7 visit counts.
+_RECORD = 128
+
+
+def _records(cap: int, q_init: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(keys, q, visits)`` for ``cap`` slots: views (int64 ``(cap,)``, float64 and int64
+    ``(cap, 7)``) into one buffer of 128-byte records aligned to 128 bytes. A slot's key and
+    values share a cache line and its counts the next, which the processor fetches with it:
+    the training loop is bound by these fetches, and separate arrays cost two more per step."""
+    raw = np.empty(cap * _RECORD + _RECORD, dtype=np.uint8)
+    skip = -raw.ctypes.data % _RECORD
+    store = raw[skip : skip + cap * _RECORD].view(np.int64).reshape(cap, _RECORD // 8)
+    keys = store[:, 0]
+    q = store[:, 1 : 1 + N_ACTIONS].view(np.float64)
+    visits = store[:, 8 : 8 + N_ACTIONS]
+    keys[:] = EMPTY
+    q[:] = q_init
+    visits[:] = 0
+    return keys, q, visits
+
+
 class QTable:
-    """Action values per state key. ``q_init`` fills the rows of states seen for the first time."""
+    """Action values per state key. ``q_init`` fills the rows of states seen for the first time.
+
+    ``keys`` (int64 ``(capacity,)``, ``EMPTY`` where unused), ``q`` (float64) and ``visits``
+    (int64, both ``(capacity, 7)``) are views into one buffer of per-slot records (see
+    :func:`_records`); a key's row is its slot.
+    """
 
     def __init__(self, capacity: int = 1 << 12, q_init: float = 0.0) -> None:
         cap = 1 << max(4, int(capacity - 1).bit_length())
         self.q_init = float(q_init)
-        self.keys = np.full(cap, EMPTY, dtype=np.int64)
-        self.q = np.full((cap, N_ACTIONS), self.q_init, dtype=np.float64)
-        self.visits = np.zeros((cap, N_ACTIONS), dtype=np.int64)
+        self.keys, self.q, self.visits = _records(cap, self.q_init)
         self.size = np.zeros(1, dtype=np.int64)
 
     def __len__(self) -> int:
         return int(self.size[0])
+
+    def __deepcopy__(self, memo: dict[int, object]) -> QTable:
+        # Keep the record layout (a plain copy of the views would not, and the compiled loop
+        # would be compiled again for the other layout).
+        twin = QTable(self.capacity, self.q_init)
+        twin.keys[:], twin.q[:], twin.visits[:], twin.size[:] = self.keys, self.q, self.visits, self.size
+        return twin
 
     @property
     def capacity(self) -> int:
@@ -88,9 +119,7 @@ class QTable:
             return
         while cap < need:
             cap *= 2
-        keys = np.full(cap, EMPTY, dtype=np.int64)
-        q = np.full((cap, N_ACTIONS), self.q_init, dtype=np.float64)
-        n = np.zeros((cap, N_ACTIONS), dtype=np.int64)
+        keys, q, n = _records(cap, self.q_init)
         _rehash(self.keys, self.q, self.visits, keys, q, n)
         self.keys, self.q, self.visits = keys, q, n
 
