@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 BOOTSTRAP_RESAMPLES = 2000
+#: Planners that need no training (no training figures in their entries).
+_UNTRAINED = ("astar", "dijkstra", "astar-replan", "astar-once")
 
 
 def bootstrap_interval(samples: Sequence[float], seed: int = 0, level: float = 0.95) -> tuple[float, float]:
@@ -56,35 +58,46 @@ def summarise(
         seed_ratio = [_mean([r["length_ratio"] for r in v if r["success"]]) for v in by_seed.values()]
         seed_success = [float(np.mean([r["success"] for r in v])) for v in by_seed.values()]
         ratios = [r["length_ratio"] for r in rs if r["success"] and r["length_ratio"] is not None]
-        tr = training.get((regime, map_name), []) if planner not in ("astar", "dijkstra") else []
-        entries.append(
-            {
-                "regime": regime,
-                "map": map_name,
-                "planner": planner,
-                "plans": len(rs),
-                "seeds": len(by_seed),
-                "success_rate": float(np.mean([r["success"] for r in rs])),
-                "success_ci": bootstrap_interval(seed_success),
-                "length_ratio_mean": float(np.mean(ratios)) if ratios else None,
-                "length_ratio_median": float(np.median(ratios)) if ratios else None,
-                "length_ratio_ci": bootstrap_interval([s for s in seed_ratio if s is not None]),
-                "turns_mean": _mean([r["turns"] for r in rs if r["success"]]),
-                "steps_mean": _mean([r["steps"] for r in rs if r["success"]]),
-                "collisions": int(sum(r["collisions"] for r in rs)),
-                "seconds_per_plan": float(np.mean([r["seconds"] for r in rs])),
-                "training_episodes": _mean([t["episodes"] for t in tr]),
-                "training_states": _mean([t["states"] for t in tr]),
-                "training_converged": sum(bool(t["converged"]) for t in tr) if tr else None,
-            }
-        )
+        tr = training.get((regime, map_name), []) if planner not in _UNTRAINED else []
+        entry = {
+            "regime": regime,
+            "map": map_name,
+            "planner": planner,
+            "plans": len(rs),
+            "seeds": len(by_seed),
+            "success_rate": float(np.mean([r["success"] for r in rs])),
+            "success_ci": bootstrap_interval(seed_success),
+            "length_ratio_mean": float(np.mean(ratios)) if ratios else None,
+            "length_ratio_median": float(np.median(ratios)) if ratios else None,
+            "length_ratio_ci": bootstrap_interval([s for s in seed_ratio if s is not None]),
+            "turns_mean": _mean([r["turns"] for r in rs if r["success"]]),
+            "steps_mean": _mean([r["steps"] for r in rs if r["success"]]),
+            "collisions": int(sum(r["collisions"] for r in rs)),
+            "seconds_per_plan": float(np.mean([r["seconds"] for r in rs])),
+            "training_episodes": _mean([t["episodes"] for t in tr]),
+            "training_states": _mean([t["states"] for t in tr]),
+            "training_converged": sum(bool(t["converged"]) for t in tr) if tr else None,
+        }
+        if any(r.get("replans") is not None for r in rs):
+            entry["replans_mean"] = _mean([r.get("replans") for r in rs])
+        if any(r.get("waits") is not None for r in rs):  # a map with moving obstacles
+            ok = [r for r in rs if r["success"]]
+            entry.update(
+                {
+                    "moving": True,
+                    "extra_length_mean": _mean([r.get("extra_length") for r in ok]),
+                    "replans_mean": _mean([r.get("replans") for r in rs]),
+                    "waits_mean": _mean([r.get("waits") for r in rs]),
+                }
+            )
+        entries.append(entry)
     index = {(e["regime"], e["map"], e["planner"]): e for e in entries}
     gaps = []
     for e in entries:
         if e["regime"] == "self":
             continue
         base = index.get(("self", e["map"], e["planner"]))
-        if base is None or e["planner"] in ("astar", "dijkstra"):
+        if base is None or e["planner"] in _UNTRAINED:
             continue
         gaps.append(
             {
@@ -117,32 +130,54 @@ def format_summary(summary: dict[str, Any]) -> str:
     def num(v: Any, fmt: str) -> str:
         return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
 
-    lines = [
-        f"suite {summary['suite']}: {summary['description']}",
-        f"{'regime':10} {'map':24} {'planner':9} {'plans':>5} {'success':>7} {'len/A*':>7} "
-        f"{'95% CI':>15} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} {'ms/plan':>8} {'train ep':>8} "
-        f"{'states':>7}",
-    ]
-    for e in summary["entries"]:
+    lines = [f"suite {summary['suite']}: {summary['description']}"]
+    static = [e for e in summary["entries"] if not e.get("moving")]
+    moving = [e for e in summary["entries"] if e.get("moving")]
+    # A replans column only when a re-planning planner ran (other suites print as before).
+    replanning = any("replans_mean" in e for e in static)
+    if static or not moving:
+        lines.append(
+            f"{'regime':10} {'map':24} {'planner':12} {'plans':>5} {'success':>7} {'len/A*':>7} "
+            f"{'95% CI':>15} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} {'ms/plan':>8} "
+            f"{'train ep':>8} {'states':>7}" + (f" {'replans':>7}" if replanning else "")
+        )
+    for e in static:
         lo, hi = e["length_ratio_ci"]
         ci = "-" if e["length_ratio_mean"] is None else f"[{num(lo, '.3f')}, {num(hi, '.3f')}]"
         lines.append(
-            f"{e['regime']:10} {e['map'][:24]:24} {e['planner']:9} {e['plans']:>5} "
+            f"{e['regime']:10} {e['map'][:24]:24} {e['planner']:12} {e['plans']:>5} "
             f"{100 * e['success_rate']:>6.1f}% "
             f"{num(e['length_ratio_mean'], '.3f'):>7} {ci:>15} {num(e['length_ratio_median'], '.3f'):>7} "
             f"{num(e['turns_mean'], '.1f'):>6} {num(e['steps_mean'], '.1f'):>6} {e['collisions']:>4} "
             f"{1000 * e['seconds_per_plan']:>8.2f} {num(e['training_episodes'], '.0f'):>8} "
             f"{num(e['training_states'], '.0f'):>7}"
+            + (f" {num(e.get('replans_mean'), '.2f'):>7}" if replanning else "")
         )
+    if moving:
+        lines += [
+            "",
+            "moving obstacles (the same schedules for every planner; extra length = length - static "
+            "A*, over successes):",
+            f"{'regime':10} {'map':24} {'planner':12} {'runs':>5} {'success':>7} {'coll':>5} "
+            f"{'extra len':>9} {'len/A*':>7} {'replans':>7} {'waits':>6} {'steps':>6} {'ms/run':>7}",
+        ]
+        for e in moving:
+            lines.append(
+                f"{e['regime']:10} {e['map'][:24]:24} {e['planner']:12} {e['plans']:>5} "
+                f"{100 * e['success_rate']:>6.1f}% {e['collisions']:>5} "
+                f"{num(e['extra_length_mean'], '.2f'):>9} {num(e['length_ratio_mean'], '.3f'):>7} "
+                f"{num(e['replans_mean'], '.2f'):>7} {num(e['waits_mean'], '.2f'):>6} "
+                f"{num(e['steps_mean'], '.1f'):>6} {1000 * e['seconds_per_plan']:>7.2f}"
+            )
     if summary["generalisation"]:
         lines += [
             "",
             "generalisation (regime minus training on the test map itself):",
-            f"{'regime':10} {'map':24} {'planner':9} {'success':>9} {'len/A*':>8}",
+            f"{'regime':10} {'map':24} {'planner':12} {'success':>9} {'len/A*':>8}",
         ]
         for g in summary["generalisation"]:
             lines.append(
-                f"{g['regime']:10} {g['map'][:24]:24} {g['planner']:9} "
+                f"{g['regime']:10} {g['map'][:24]:24} {g['planner']:12} "
                 f"{100 * g['success_rate_change']:>+8.1f}% {num(g['length_ratio_change'], '+.3f'):>8}"
             )
     for f in summary["failed_jobs"]:

@@ -37,6 +37,22 @@ A suite file::
     random = { size = "24x24", density = 0.25 }   # a seeded random field per seed
     pairs = 20
 
+    [[maps]]
+    map = "builtin:random-32-32-10"
+    pairs = 20
+    obstacles = { count = 8, period = 4, kind = "mixed", size = 2 }   # moving obstacles
+
+A map entry with ``obstacles`` (the fields of :class:`qnav.world.obstacles.ObstacleSpec`:
+``count``, ``period`` in steps, ``kind`` ``blink``/``walk``/``patrol``/``mixed``, ``size``, the
+largest block side in cells, and ``placement`` ``path``/``uniform``) runs its pairs among moving
+obstacles (:mod:`qnav.evaluate.dynamic`): every planner of the suite that can (``hybrid``,
+``qlearning``, ``ann``, and the A* robots ``astar-replan`` and ``astar-once``) on the same
+schedule per pair, drawn from the job's seed and the pair's index. Static planners (``astar``,
+``dijkstra``) are skipped on such maps and the A* robots on maps without obstacles. Its rows
+gain ``replans``, ``waits`` and ``extra_length`` (length minus the static A* optimum); the
+printed summary gets a moving-obstacle table, and the run writes ``moving.gif`` (on the first
+such map, the first seed's pair with the longest A* path, every robot side by side).
+
 Every job has a key (map, regime, seed, and a digest of their settings); it trains once and plans
 every pair with every planner,
 giving one result row per plan with the key plus the planner. A finished job's rows are written
@@ -63,7 +79,9 @@ from typing import Any
 import numpy as np
 
 from qnav.errors import ArgumentError
+from qnav.evaluate.dynamic import ALL_DYNAMIC, SEARCH_ROBOTS
 from qnav.fileio import atomic_write_bytes, read_text
+from qnav.world.obstacles import ObstacleSpec
 
 ROW_FIELDS = (
     "map",
@@ -86,6 +104,11 @@ ROW_FIELDS = (
     "seconds",
     "reason",
 )
+#: Extra columns of the rows of maps with moving obstacles (written only when some row has them,
+#: so suites without obstacles keep their tables as they were).
+DYNAMIC_FIELDS = ("replans", "waits", "extra_length")
+#: Planners on static maps whose rows also count replans.
+REPLANNING = ("global-local",)
 
 
 @dataclass(frozen=True)
@@ -115,6 +138,14 @@ class MapSpec:
     scen: str | None = None
     limit: int | None = None
     map_pair: bool = False
+    obstacles: ObstacleSpec | None = None
+
+    def planners(self, planners: Sequence[str]) -> list[str]:
+        """Those of ``planners`` that run on this map: with obstacles, the ones that can drive
+        among them; without, all but the A* robots that need them."""
+        if self.obstacles is None:
+            return [p for p in planners if p not in SEARCH_ROBOTS]
+        return [p for p in planners if p in ALL_DYNAMIC]
 
 
 @dataclass(frozen=True)
@@ -159,8 +190,9 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
     if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and s >= 0 for s in seeds):
         raise ArgumentError(f"{where}: seeds must be a non-empty list of integers >= 0")
     planners = data.get("planners", ["hybrid", "qlearning", "ann", "astar"])
-    if not isinstance(planners, list) or not planners or any(p not in ALL_PLANNERS for p in planners):
-        raise ArgumentError(f"{where}: planners must be a list of {', '.join(ALL_PLANNERS)}")
+    names = (*ALL_PLANNERS, *SEARCH_ROBOTS)
+    if not isinstance(planners, list) or not planners or any(p not in names for p in planners):
+        raise ArgumentError(f"{where}: planners must be a list of {', '.join(names)}")
     regimes = []
     for i, r in enumerate(data.get("regimes", [{"name": "self"}])):
         label = f"{where}: regimes[{i}]"
@@ -189,7 +221,7 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
         label = f"{where}: maps[{i}]"
         if not isinstance(m, dict):
             raise ArgumentError(f"{label}: must be a table")
-        extra = sorted(set(m) - {"map", "random", "pairs", "scen", "limit", "label", "map_pair"})
+        extra = sorted(set(m) - {"map", "random", "pairs", "scen", "limit", "label", "map_pair", "obstacles"})
         if extra:
             raise ArgumentError(f"{label}: unknown key(s) {', '.join(extra)}")
         if ("map" in m) == ("random" in m):
@@ -201,6 +233,7 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
             or (limit is not None and (not isinstance(limit, int) or limit < 1))
         ):
             raise ArgumentError(f"{label}: pairs and limit must be integers >= 1")
+        obstacles = _obstacles(m.get("obstacles"), label)
         if "random" in m:
             rnd = m["random"]
             if not isinstance(rnd, dict) or "size" not in rnd:
@@ -208,17 +241,31 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
             _size(rnd["size"], label)
             density = float(rnd.get("density", 0.2))
             name = m.get("label", f"random-{rnd['size']}-{density:g}")
-            maps.append(MapSpec(name, None, rnd["size"], density, pairs))
+            maps.append(MapSpec(name, None, rnd["size"], density, pairs, obstacles=obstacles))
         else:
             spec = str(m["map"])
             name = m.get("label", spec.removeprefix("builtin:").rsplit("/", 1)[-1].rsplit(".", 1)[0])
             maps.append(
-                MapSpec(name, spec, None, 0.2, pairs, m.get("scen"), limit, bool(m.get("map_pair", False)))
+                MapSpec(
+                    name,
+                    spec,
+                    None,
+                    0.2,
+                    pairs,
+                    m.get("scen"),
+                    limit,
+                    bool(m.get("map_pair", False)),
+                    obstacles,
+                )
             )
     if not maps:
         raise ArgumentError(f"{where}: a suite needs at least one [[maps]] entry")
     if len({m.label for m in maps}) != len(maps):
         raise ArgumentError(f"{where}: map labels must differ (give label = ... to tell them apart)")
+    for p in planners:
+        if not any(p in m.planners([p]) for m in maps):
+            need = "a map with obstacles = {...}" if p in SEARCH_ROBOTS else "a map without obstacles"
+            raise ArgumentError(f"{where}: planner {p} needs {need}")
     return Suite(
         str(data.get("name", Path(where).stem)),
         str(data.get("description", "")),
@@ -230,11 +277,29 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
     )
 
 
-SHIPPED = ("smoke", "paper", "movingai")
+def _obstacles(value: object, label: str) -> ObstacleSpec | None:
+    """A map entry's ``obstacles = {...}`` table as an :class:`ObstacleSpec`."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ArgumentError(f"{label}: obstacles must be a table like {{ count = 8, period = 4 }}")
+    known = {f.name for f in dataclasses.fields(ObstacleSpec)}
+    extra = sorted(set(value) - known)
+    if extra:
+        raise ArgumentError(
+            f"{label}: obstacles: unknown key(s) {', '.join(extra)}; known: {', '.join(sorted(known))}"
+        )
+    try:
+        return ObstacleSpec(**value)
+    except ArgumentError as exc:
+        raise ArgumentError(f"{label}: obstacles: {exc}") from None
+
+
+SHIPPED = ("smoke", "paper", "movingai", "moving", "large")
 
 
 def load_suite(name_or_path: str) -> Suite:
-    """A shipped suite by name (``smoke``, ``paper``, ``movingai``) or a suite file."""
+    """A shipped suite by name (``smoke``, ``paper``, ``movingai``, ``moving``) or a suite file."""
     if name_or_path in SHIPPED:
         path = Path(str(resources.files("qnav") / "bench" / "suites" / f"{name_or_path}.toml"))
     else:
@@ -253,7 +318,10 @@ def load_suite(name_or_path: str) -> Suite:
 def job_key(spec: MapSpec, regime: Regime, seed: int) -> str:
     """A file-safe key of a job: its map, regime and seed, readable, plus a digest of the map's and
     regime's full settings, so that editing a suite never reuses a result made under the old ones."""
-    settings = json.dumps([dataclasses.asdict(spec), dataclasses.asdict(regime), seed], sort_keys=True)
+    fields = dataclasses.asdict(spec)
+    if spec.obstacles is None:  # absent, not null: the keys of suites without obstacles stay as they were
+        del fields["obstacles"]
+    settings = json.dumps([fields, dataclasses.asdict(regime), seed], sort_keys=True)
     safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in f"{spec.label}__{regime.name}__s{seed}")
     return f"{safe}-{hashlib.sha1(settings.encode()).hexdigest()[:8]}"
 
@@ -312,7 +380,8 @@ def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -
 
     grid = _test_map(spec, seed)
     pairs = _pairs(spec, grid, seed)
-    learned = [p for p in planners if p not in ("astar", "dijkstra")]
+    planners = spec.planners(planners)
+    learned = [p for p in planners if p not in ("astar", "dijkstra", *SEARCH_ROBOTS)]
     model, training = None, {}
     curves: dict[str, list[float]] = {}
     if learned:
@@ -332,6 +401,15 @@ def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -
             "cycles": len(pipeline.cycles),
         }
         curves = {k: t.stats[k].tolist() for k in ("success", "steps", "return")}
+    record = {
+        "status": "done",
+        "map": spec.label,
+        "regime": regime.name,
+        "seed": seed,
+        "training": training,
+    }
+    if spec.obstacles is not None:
+        return {**record, **_dynamic_rows(spec, regime, seed, planners, grid, pairs, model), "curves": curves}
     evaluation = evaluate(grid, [make_planner(p, model) for p in planners], pairs)
     rows = []
     for name in planners:
@@ -360,27 +438,88 @@ def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -
                     "collisions": res.collisions,
                     "seconds": res.seconds,
                     "reason": res.reason,
+                    # Only a re-planning planner has the column, so other suites' CSVs keep theirs.
+                    **({"replans": res.replans} if name in REPLANNING else {}),
                 }
             )
     paths = {name: [list(c) for c in evaluation.results[name][0].cells] for name in planners}
     return {
-        "status": "done",
-        "map": spec.label,
-        "regime": regime.name,
-        "seed": seed,
-        "training": training,
+        **record,
         "rows": rows,
         "curves": curves,
         "gallery": {"start": list(pairs[0][0]), "goal": list(pairs[0][1]), "paths": paths},
     }
 
 
+def _dynamic_rows(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str], grid, pairs, model):  # type: ignore[no-untyped-def]
+    """The rows, gallery and first run's poses of a map with moving obstacles."""
+    from qnav.evaluate.dynamic import evaluate_dynamic, schedule_seed
+
+    assert spec.obstacles is not None
+    evaluation = evaluate_dynamic(grid, planners, pairs, spec.obstacles, model=model, seed=seed)
+    rows = []
+    for name in planners:
+        for i, (res, (s, g, h)) in enumerate(zip(evaluation.results[name], pairs, strict=True)):
+            ref = res.astar_length if np.isfinite(res.astar_length) else None
+            rows.append(
+                {
+                    "map": spec.label,
+                    "regime": regime.name,
+                    "planner": name,
+                    "seed": seed,
+                    "pair": i,
+                    "start_x": s[0],
+                    "start_y": s[1],
+                    "goal_x": g[0],
+                    "goal_y": g[1],
+                    "heading": h,
+                    "success": int(res.success),
+                    "length": res.length if res.success else None,
+                    "astar_length": ref,
+                    "length_ratio": res.length_ratio,
+                    "turns": res.turns,
+                    "steps": res.steps,
+                    "collisions": res.collisions,
+                    "seconds": res.seconds,
+                    "reason": res.reason,
+                    "replans": res.replans,
+                    "waits": res.waits,
+                    "extra_length": res.extra_length,
+                }
+            )
+    first = {name: evaluation.results[name][0] for name in planners}
+    # The animation shows the pair with the longest static optimum: the most room for obstacles.
+    refs = [r.astar_length if np.isfinite(r.astar_length) else -1.0 for r in evaluation.results[planners[0]]]
+    k = int(np.argmax(refs))
+    shown = {name: evaluation.results[name][k] for name in planners}
+    return {
+        "rows": rows,
+        "gallery": {
+            "start": list(pairs[0][0]),
+            "goal": list(pairs[0][1]),
+            "paths": {name: [list(c) for c in r.cells] for name, r in first.items()},
+        },
+        "moving": {
+            "pair": k,
+            "start": list(pairs[k][0]),
+            "goal": list(pairs[k][1]),
+            "heading": pairs[k][2],
+            "schedule_seed": schedule_seed(seed, k),
+            "poses": {name: [list(p) for p in r.poses] for name, r in shown.items()},
+            "outcomes": {
+                name: r.reason.split(":")[0] if r.reason else "arrived" for name, r in shown.items()
+            },
+        },
+    }
+
+
 def _csv_text(rows: Sequence[dict[str, Any]]) -> str:
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=ROW_FIELDS, lineterminator="\n")
+    fields = ROW_FIELDS + (DYNAMIC_FIELDS if any("replans" in r for r in rows) else ())
+    writer = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     for r in rows:
-        writer.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in ROW_FIELDS})
+        writer.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in fields})
     return buf.getvalue()
 
 
@@ -538,7 +677,8 @@ def write_figures(
     suite: Suite, summary: dict[str, Any], records: Sequence[dict[str, Any]], out: Path
 ) -> None:
     """``summary.png`` (success and length ratio with intervals), ``gallery.png`` (each map's first
-    pair, every planner) and ``curves.png`` (learning curves across seeds)."""
+    pair, every planner) and ``curves.png`` (learning curves across seeds); with moving obstacles
+    also ``moving.gif`` (:func:`write_moving_gif`)."""
     from qnav.plot.maps import save_figure
     from qnav.plot.suite import plot_gallery, plot_seed_curves, plot_summary
 
@@ -552,6 +692,30 @@ def write_figures(
     ]
     save_figure(plot_gallery(items), out / "gallery.png", force=True)
     save_figure(plot_seed_curves(records), out / "curves.png", force=True)
+    moving = next(
+        (
+            r
+            for r in records
+            if r.get("status") == "done" and r["seed"] == first_seed and r.get("moving") and r["map"] in specs
+        ),
+        None,
+    )
+    if moving is not None:
+        write_moving_gif(specs[moving["map"]], moving, out / "moving.gif")
+
+
+def write_moving_gif(spec: MapSpec, record: dict[str, Any], path: Path) -> Path:
+    """``moving.gif``: one pair of a job among its moving obstacles (the one with the longest static
+    A* path), every robot side by side."""
+    from qnav.plot.dynamic import animate_dynamic
+
+    assert spec.obstacles is not None
+    grid = _test_map(spec, record["seed"])
+    m = record["moving"]
+    start, goal = tuple(m["start"]), tuple(m["goal"])
+    schedule = spec.obstacles.schedule(grid, start, goal, m["schedule_seed"])
+    runs = {k: [tuple(p) for p in v] for k, v in m["poses"].items()}
+    return animate_dynamic(schedule, runs, path, outcomes=m.get("outcomes"), force=True)
 
 
 def suite_keys(suite: Suite) -> list[str]:
@@ -597,8 +761,10 @@ _INTS = {
     "turns",
     "steps",
     "collisions",
+    "replans",
+    "waits",
 }
-_FLOATS = {"length", "astar_length", "length_ratio", "seconds"}
+_FLOATS = {"length", "astar_length", "length_ratio", "seconds", "extra_length"}
 
 
 def _parse(key: str, value: str) -> Any:

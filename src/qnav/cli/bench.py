@@ -25,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--suite",
         required=True,
         metavar="NAME|FILE",
-        help="a shipped suite (smoke, paper, movingai) or a suite .toml file",
+        help="a shipped suite (smoke, paper, movingai, moving) or a suite .toml file",
     )
     su.add_argument("--out", metavar="DIR", help="results folder (default bench-NAME); a re-run resumes it")
     su.add_argument(
@@ -171,9 +171,12 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
         print(json.dumps({**summary, "ran": run.ran, "skipped": run.skipped, "failed": run.failed}))
     else:
         print(format_summary(summary))
+        figures = "summary.png, gallery.png, curves.png" + (
+            ", moving.gif" if (out / "moving.gif").exists() else ""
+        )
         print(
             f"\n{len(run.ran)} jobs run, {len(run.skipped)} already finished, {len(run.failed)} failed; "
-            f"results in {out}/ (results.csv, summary.json, summary.png, gallery.png, curves.png)"
+            f"results in {out}/ (results.csv, summary.json, {figures})"
         )
     return 1 if run.failed else 0
 

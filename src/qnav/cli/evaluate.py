@@ -26,6 +26,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--planners", nargs="+", choices=ALL_PLANNERS, default=["hybrid", "qlearning", "ann", "astar"]
     )
+    p.add_argument(
+        "--spacing",
+        type=int,
+        default=8,
+        metavar="K",
+        help="global-local: cells between waypoints (default 8)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the pairs and start headings (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON keyed by planner")
     p.set_defaults(run=run)
@@ -51,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         pairs = [(s.start, s.goal, int(h)) for s, h in zip(lines, headings, strict=True)]
     else:
         pairs = random_pairs(grid, args.pairs, args.seed, model.config.learning.corner_cutting)
-    planners = [make_planner(name, model) for name in dict.fromkeys(args.planners)]
+    planners = [make_planner(name, model, spacing=args.spacing) for name in dict.fromkeys(args.planners)]
     bar = None
     if not args.json:
         from tqdm import tqdm

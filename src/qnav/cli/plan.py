@@ -21,7 +21,9 @@ from qnav.planners.registry import ALL_PLANNERS
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="plan a path from --start to --goal on --map")
     p.add_argument("--planner", choices=ALL_PLANNERS, default="astar", help="planner (default: astar)")
-    p.add_argument("--model", metavar="MODEL", help="trained model (.npz) for hybrid, qlearning and ann")
+    p.add_argument(
+        "--model", metavar="MODEL", help="trained model (.npz) for hybrid, qlearning, ann and global-local"
+    )
     add_map_options(p)
     add_endpoint_options(p, required=False)
     p.add_argument("--heading", default="e", help="start heading, 0-7 or e/ne/n/... (default e)")
@@ -31,8 +33,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="A*: allow diagonal steps past a blocked side cell (off: the MovingAI rule)",
     )
+    p.add_argument(
+        "--spacing",
+        type=int,
+        default=8,
+        metavar="K",
+        help="global-local: cells between waypoints (default 8)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="PNG", help="also draw the path to this picture")
+    p.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="also draw the path to this picture (global-local: with its A* route, waypoints and replans)",
+    )
     p.add_argument(
         "--export",
         metavar="FILE",
@@ -44,6 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from qnav.planners.global_local import GlobalLocalResult
     from qnav.planners.registry import make_planner
 
     heading = parse_heading(args.heading)
@@ -61,10 +75,19 @@ def run(args: argparse.Namespace) -> int:
         raise ArgumentError(f"--start and --goal are required: the map {grid.name} stores none")
     model = load_model_arg(args.model)
     planner = make_planner(
-        args.planner, model, connectivity=args.connectivity, corner_cutting=args.corner_cutting
+        args.planner,
+        model,
+        connectivity=args.connectivity,
+        corner_cutting=args.corner_cutting,
+        spacing=args.spacing,
     )
     result = planner.plan(grid, start, goal, heading)
-    if args.plot:
+    if args.plot and isinstance(result, GlobalLocalResult):
+        from qnav.plot.global_local import plot_global_local
+        from qnav.plot.maps import save_figure
+
+        save_figure(plot_global_local(grid, result, start, goal), args.plot, force=args.force)
+    elif args.plot:
         from qnav.plot.maps import plot_map, save_figure
 
         verdict = (
@@ -99,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
             f"{args.planner} on {grid.name}: {start} -> {goal}: length {result.length:.6f}, "
             f"{len(result.cells)} cells, {result.steps} steps, {result.turns} turns, "
             f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
+            + (f", {result.replans} replans" if isinstance(result, GlobalLocalResult) else "")
         )
     else:
         print(f"{args.planner} on {grid.name}: {start} -> {goal}: FAILED: {result.reason}")

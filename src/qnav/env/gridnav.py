@@ -19,6 +19,14 @@ so an agent trained here and the built-in learner see one problem.
   is a :class:`~qnav.world.Grid`, a path or ``builtin:NAME``; with neither start nor goal given, a
   joined pair is drawn from the environment's seeded generator (one given alone is kept and the
   other drawn from the cells joined to it), and a missing heading is drawn too.
+- Moving obstacles: ``GridNavEnv(obstacles=SCHEDULE)`` or ``reset(options={"obstacles":
+  SCHEDULE})`` (an :class:`~qnav.world.obstacles.ObstacleSchedule`; ``None`` removes it) applies
+  the schedule from then on: every reset restarts it at ``t = 0`` on the schedule's own map
+  (the default map when none is given), start and goal (a different start or goal is refused),
+  and after every step the obstacles move, so the observation's window, ``action_mask`` and
+  the next step's collision test see the current obstacles. A ``"map"`` option without
+  ``"obstacles"`` drops the schedule. The reward of a step is scored in the world the robot
+  acted in. Without a schedule nothing of the above changes.
 - Render modes ``rgb_array`` (an ``(H*scale, W*scale, 3)`` image) and ``ansi`` (text).
 """
 
@@ -31,6 +39,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from qnav.env.live import LiveMaps
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.learn.dynamics import allowed, sense, transition
 from qnav.learn.mapset import MapSet
@@ -40,6 +49,7 @@ from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
 from qnav.world.grid import Cell, Grid
 from qnav.world.load import load_map
+from qnav.world.obstacles import ObstacleSchedule
 
 HEADING_ARROWS = "→↗↑↖←↙↓↘"
 
@@ -51,11 +61,12 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
 
     def __init__(
         self,
-        map: Grid | str = "builtin:paper-20x20",
+        map: Grid | str | None = None,
         config: TrainConfig | None = None,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
         scale: int = 12,
+        obstacles: ObstacleSchedule | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ArgumentError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
@@ -65,7 +76,11 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._max_steps_arg = max_episode_steps
         self.observation_space = spaces.MultiDiscrete(np.array([2] * 26 + [6, 6], dtype=np.int64))
         self.action_space = spaces.Discrete(N_ACTIONS)
+        self._schedule = _check_schedule(obstacles)
+        if map is None:
+            map = obstacles.grid if obstacles is not None else "builtin:paper-20x20"
         self._set_map(map)
+        self._check_fits()
         self._pose = (0, 0, 0)
         self._goal: Cell = (0, 0)
         self._steps = 0
@@ -79,6 +94,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         grid = spec if isinstance(spec, Grid) else load_map(spec)
         self.grid = grid
         self._maps = MapSet.build([grid], self.config.learning.corner_cutting)
+        self._live = LiveMaps(self._maps)
         self._kind, self._dist_edges, self._angle_edges = self.config.state.arrays()
         self._reward = self.config.reward.array()
         self.max_episode_steps = self._max_steps_arg or self.config.learning.step_budget(grid)
@@ -111,7 +127,21 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         options = dict(options or {})
         if "map" in options:
             self._set_map(options["map"])
+            self._schedule = None
+        if "obstacles" in options:
+            self._schedule = _check_schedule(options["obstacles"])
+        self._check_fits()
         start, goal = options.get("start"), options.get("goal")
+        schedule = self._schedule
+        if schedule is not None:
+            for label, given, own in (("start", start, schedule.start), ("goal", goal, schedule.goal)):
+                if given is not None and tuple(int(v) for v in given) != own:
+                    raise ArgumentError(
+                        f"options[{label!r}] {tuple(given)} differs from the obstacle "
+                        f"schedule's {label} {own}"
+                    )
+            start, goal = schedule.start, schedule.goal
+        self._live = LiveMaps(self._maps, schedule, self.config.learning.corner_cutting)
         if start is None and goal is None:
             start, goal = self._random_pair()
         elif goal is None:  # the other end is drawn from the given one's region
@@ -131,11 +161,28 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._sense()
         return self._observation(), self._info(False, False)
 
+    def _check_fits(self) -> None:
+        if self._schedule is not None and self._schedule.map_digest != self.grid.digest():
+            raise ArgumentError(
+                f"obstacles: the schedule was made for the map {self._schedule.grid.name}, "
+                f"not {self.grid.name}"
+            )
+
+    @property
+    def obstacles(self) -> ObstacleSchedule | None:
+        """The moving-obstacle schedule in force, if any."""
+        return self._schedule
+
+    @property
+    def free(self) -> np.ndarray:
+        """The map as the robot meets it now (obstacles included), ``bool (H, W)``, read-only."""
+        return self._live.free
+
     # -- dynamics ----------------------------------------------------------------------------
     def _sense(self) -> None:
         x, y, h = self._pose
         self._key, self._rel, self._phi = sense(
-            self._maps.windows,
+            self._live.windows,
             0,
             self.grid.width,
             self.grid.height,
@@ -156,8 +203,8 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         x, y, h = self._pose
         gx, gy = self._goal
         x2, y2, h2, _moved, hit, reached, key2, rel2, phi2, r = transition(
-            self._maps.moves,
-            self._maps.windows,
+            self._live.moves,
+            self._live.windows,
             0,
             self.grid.width,
             self.grid.height,
@@ -177,6 +224,8 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._pose = (int(x2), int(y2), int(h2))
         self._key, self._rel, self._phi = key2, rel2, phi2
         self._steps += 1
+        if self._live.world is not None and self._live.advance(self._pose[:2]).size:
+            self._sense()  # the obstacles moved: sense the new world
         if (x2, y2) != self._trail[-1]:
             self._trail.append((int(x2), int(y2)))
         terminated = bool(reached or hit)
@@ -190,7 +239,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
             key = self._key
         else:
             key, _, _ = sense(
-                self._maps.windows,
+                self._live.windows,
                 0,
                 self.grid.width,
                 self.grid.height,
@@ -213,7 +262,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     def action_mask(self) -> np.ndarray:
         """The SCP's allowed actions at the current pose, ``int8`` of shape ``(7,)``."""
         x, y, h = self._pose
-        bits = int(allowed(self._maps.moves, 0, self.grid.width, x, y, h, self._rel, True))
+        bits = int(allowed(self._live.moves, 0, self.grid.width, x, y, h, self._rel, True))
         return np.array([(bits >> a) & 1 for a in range(N_ACTIONS)], dtype=np.int8)
 
     def _info(self, success: bool, collision: bool) -> dict[str, Any]:
@@ -237,6 +286,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
 
     def _render_text(self) -> str:
         chars = np.where(self.grid.free, ".", "#").astype("<U1")
+        chars[self.grid.free & ~self._live.free] = "o"
         for cx, cy in self._trail[:-1]:
             chars[cy, cx] = "+"
         chars[self._goal[1], self._goal[0]] = "G"
@@ -246,9 +296,16 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
 
     def _render_image(self) -> np.ndarray:
         img = np.where(self.grid.free[..., None], 255, 30).astype(np.uint8).repeat(3, axis=2)
+        img[self.grid.free & ~self._live.free] = (240, 150, 40)
         for cx, cy in self._trail:
             img[cy, cx] = (150, 190, 255)
         img[self._goal[1], self._goal[0]] = (40, 200, 60)
         x, y, _ = self._pose
         img[y, x] = (230, 40, 40)
         return img.repeat(self.scale, axis=0).repeat(self.scale, axis=1)
+
+
+def _check_schedule(obstacles: object) -> ObstacleSchedule | None:
+    if obstacles is not None and not isinstance(obstacles, ObstacleSchedule):
+        raise ArgumentError(f"obstacles must be an ObstacleSchedule or None, got {type(obstacles).__name__}")
+    return obstacles  # type: ignore[return-value]

@@ -149,7 +149,7 @@ def evaluate(
 def format_table(evaluation: Evaluation) -> str:
     """The summaries as a text table."""
     head = (
-        f"{'planner':10} {'success':>9} {'len/A* mean':>11} {'median':>7} {'turns':>7} {'steps':>7} "
+        f"{'planner':12} {'success':>9} {'len/A* mean':>11} {'median':>7} {'turns':>7} {'steps':>7} "
         f"{'collisions':>10} {'ms/plan':>8}  failures"
     )
     lines = [f"{evaluation.map}: {len(evaluation.pairs)} start/goal pairs", head]
@@ -160,7 +160,7 @@ def format_table(evaluation: Evaluation) -> str:
     for s in evaluation.summaries.values():
         fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "-"
         lines.append(
-            f"{s.planner:10} {s.successes:>4}/{s.pairs:<4} {num(s.length_ratio_mean, '.3f'):>11} "
+            f"{s.planner:12} {s.successes:>4}/{s.pairs:<4} {num(s.length_ratio_mean, '.3f'):>11} "
             f"{num(s.length_ratio_median, '.3f'):>7} {num(s.turns_mean, '.1f'):>7} "
             f"{num(s.steps_mean, '.1f'):>7} "
             f"{s.collisions:>10} {s.seconds_per_plan * 1000:>8.2f}  {fails}"

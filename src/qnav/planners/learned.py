@@ -55,6 +55,31 @@ class Sensed:
     rel: float
 
 
+@dataclass
+class Drive:
+    """One closed-loop drive toward a goal (:meth:`LearnedPlanner.drive`)."""
+
+    poses: list[tuple[int, int, int]]  # (x, y, heading) after every step, the start pose first
+    actions: list[int]  # the actions executed (moves and turns; no final ``stop``)
+    length: float = 0.0
+    turns: int = 0
+    fallbacks: int = 0
+    loops: int = 0
+    reason: str = ""  # why it stopped short of the goal; "" when it arrived
+
+    @property
+    def arrived(self) -> bool:
+        return not self.reason
+
+    def cells(self) -> list[Cell]:
+        """The cells it drove through, start first, each once per visit (turns add none)."""
+        cells = [self.poses[0][:2]]
+        for x, y, _ in self.poses[1:]:
+            if (x, y) != cells[-1]:
+                cells.append((x, y))
+        return cells
+
+
 class LearnedPlanner:
     """A closed-loop planner driven by a trained :class:`~qnav.learn.model.Model`.
 
@@ -150,27 +175,58 @@ class LearnedPlanner:
         t0 = time.perf_counter()
         start = grid.require_free(start, "start")
         goal = grid.require_free(goal, "goal")
+        budget = max_steps if max_steps is not None else self.steps_per_side * (grid.width + grid.height)
+        run = self.drive(grid, (start[0], start[1], int(heading) % 8), goal, budget)
+        success = run.arrived
+        actions = [*run.actions, int(Action.STOP)] if success else run.actions
+        return PlanResult(
+            planner=self.name,
+            success=success,
+            cells=run.cells(),
+            length=run.length if success else float("inf"),
+            seconds=time.perf_counter() - t0,
+            reason=run.reason,
+            poses=run.poses,
+            actions=actions,
+            turns=run.turns,
+            steps=len(run.actions),
+            collisions=0,
+            fallbacks=run.fallbacks,
+            loops=run.loops,
+        )
+
+    def drive(
+        self,
+        grid: Grid,
+        pose: tuple[int, int, int],
+        goal: Cell,
+        max_steps: int,
+        stall_budget: int | None = None,
+    ) -> Drive:
+        """Drive closed-loop from ``pose`` (x, y, heading) toward ``goal`` (both on free cells)
+        for at most ``max_steps`` actions: the stepping primitive of :meth:`plan` and of the
+        global-local planner, which drives to one waypoint after another.
+
+        The run ends on arrival, on a loop (see the module docstring), on the step budget, or,
+        with ``stall_budget``, when ``stall_budget`` steps in a row brought the robot no nearer
+        (Euclidean) to ``goal`` than it had been (reason ``stall``).
+        """
         cfg = self.model.config
         maps = self._mapset(grid)
         kind, de, ae = cfg.state.arrays()
         rp = cfg.reward.array()
         w, h_ = grid.width, grid.height
-        budget = max_steps if max_steps is not None else self.steps_per_side * (w + h_)
-        x, y, h = start[0], start[1], int(heading) % 8
-        gx, gy = goal
+        x, y, h = int(pose[0]), int(pose[1]), int(pose[2]) % 8
+        gx, gy = int(goal[0]), int(goal[1])
         key, rel, phi = sense(maps.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
-        poses = [(x, y, h)]
-        cells = [start]
-        actions: list[int] = []
+        run = Drive(poses=[(x, y, h)], actions=[])
         visits = Counter({(x, y, h): 1})
-        length, turns, fallbacks, loops = 0.0, 0, 0, 0
-        reason = ""
+        best, since_best = goal_distance(x, y, gx, gy), 0
         while True:
-            if (x, y) == goal:
-                actions.append(int(Action.STOP))
+            if (x, y) == (gx, gy):
                 break
-            if len(actions) >= budget:
-                reason = f"step budget: {budget} steps without reaching the goal"
+            if len(run.actions) >= max_steps:
+                run.reason = f"step budget: {max_steps} steps without reaching the goal"
                 break
             mask = int(allowed(maps.moves, 0, w, x, y, h, rel, True))
             paper_key = (
@@ -194,7 +250,7 @@ class LearnedPlanner:
             )
             sensed = Sensed(int(key), features(int(paper_key)), mask, float(rel))
             ranked, fell_back = self.ranking(sensed)
-            fallbacks += fell_back
+            run.fallbacks += fell_back
             choice, nxt = None, None
             for a in ranked:  # the best action that leads somewhere new
                 out = transition(
@@ -215,37 +271,26 @@ class LearnedPlanner:
                 ]
                 choice, nxt = min(outs, key=lambda ao: visits[(int(ao[1][0]), int(ao[1][1]), int(ao[1][2]))])
             if choice != ranked[0]:
-                loops += 1
+                run.loops += 1
             x2, y2, h2, moved, hit, _reached, key, rel, phi, _r = nxt
             if hit:  # the shield's promise; a failure here is a bug in qnav, not bad input
                 raise RuntimeError(f"the SCP shield let a collision through at {(x, y, h)}")
             x, y, h = int(x2), int(y2), int(h2)
-            actions.append(int(choice))
-            length += moved
-            turns += choice != 0
-            poses.append((x, y, h))
-            if (x, y) != cells[-1]:
-                cells.append((x, y))
+            run.actions.append(int(choice))
+            run.length += moved
+            run.turns += choice != 0
+            run.poses.append((x, y, h))
             visits[(x, y, h)] += 1
             if visits[(x, y, h)] > self.max_revisits:
-                reason = f"loop: pose {(x, y, Heading(h).name.lower())} entered {visits[(x, y, h)]} times"
+                run.reason = f"loop: pose {(x, y, Heading(h).name.lower())} entered {visits[(x, y, h)]} times"
                 break
-        success = not reason
-        return PlanResult(
-            planner=self.name,
-            success=success,
-            cells=cells,
-            length=length if success else float("inf"),
-            seconds=time.perf_counter() - t0,
-            reason=reason,
-            poses=poses,
-            actions=actions,
-            turns=turns,
-            steps=len(actions) - (1 if success else 0),
-            collisions=0,
-            fallbacks=fallbacks,
-            loops=loops,
-        )
+            if stall_budget is not None:
+                d = goal_distance(x, y, gx, gy)
+                best, since_best = (d, 0) if d < best - 1e-9 else (best, since_best + 1)
+                if since_best >= stall_budget and (x, y) != (gx, gy):
+                    run.reason = f"stall: {stall_budget} steps without getting nearer the goal"
+                    break
+        return run
 
 
 def _bits(mask: int) -> np.ndarray:

@@ -1,7 +1,8 @@
 """Every planner behind one interface: ``plan(grid, start, goal, heading=...) -> PlanResult``.
 
 ``astar`` and ``dijkstra`` need no model; ``hybrid``, ``qlearning`` and ``ann`` drive a trained
-model closed-loop (:mod:`qnav.planners.learned`).
+model closed-loop (:mod:`qnav.planners.learned`); ``global-local`` drives the hybrid's policy
+along A*'s waypoints (:mod:`qnav.planners.global_local`).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from qnav.errors import ArgumentError
 from qnav.learn.model import Model
 from qnav.planners.astar import AStar
 from qnav.planners.dijkstra import Dijkstra
+from qnav.planners.global_local import NAME as GLOBAL_LOCAL
+from qnav.planners.global_local import GlobalLocalPlanner
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
@@ -19,7 +22,7 @@ from qnav.robot.motion import path_turns
 from qnav.world.grid import Cell, Grid
 
 SEARCH_PLANNERS = ("astar", "dijkstra")
-ALL_PLANNERS = (*PLANNER_NAMES, *SEARCH_PLANNERS)
+ALL_PLANNERS = (*PLANNER_NAMES, GLOBAL_LOCAL, *SEARCH_PLANNERS)
 
 
 class Planner(Protocol):
@@ -56,13 +59,19 @@ class SearchPlanner:
 
 
 def make_planner(
-    name: str, model: Model | None = None, *, connectivity: int = 8, corner_cutting: bool = False
+    name: str,
+    model: Model | None = None,
+    *,
+    connectivity: int = 8,
+    corner_cutting: bool = False,
+    spacing: int = 8,
 ) -> Planner:
-    """The planner called ``name``; learned planners need ``model``."""
+    """The planner called ``name``; learned planners need ``model``; ``spacing`` is
+    ``global-local``'s cells between waypoints."""
     if name in SEARCH_PLANNERS:
         return SearchPlanner(name, connectivity, corner_cutting)
-    if name in PLANNER_NAMES:
+    if name in (*PLANNER_NAMES, GLOBAL_LOCAL):
         if model is None:
             raise ArgumentError(f"planner {name} needs a trained model (--model FILE.npz)")
-        return LearnedPlanner(model, name)
+        return GlobalLocalPlanner(model, spacing) if name == GLOBAL_LOCAL else LearnedPlanner(model, name)
     raise ArgumentError(f"planner {name!r} is not one of {', '.join(ALL_PLANNERS)}")

@@ -28,6 +28,7 @@ class PlanResult:
         collisions: moves into an obstacle (0 for every shielded planner).
         fallbacks: steps where the planner's own source knew nothing and a fallback chose.
         loops: steps where the preferred action led back to a visited pose and another was taken.
+        replans: fresh global paths asked for after the start (``global-local``), else 0.
     """
 
     planner: str
@@ -44,6 +45,7 @@ class PlanResult:
     collisions: int = 0
     fallbacks: int = 0
     loops: int = 0
+    replans: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dictionary (cells as ``[x, y]`` lists; ``inf`` length as ``None``)."""

@@ -1,0 +1,151 @@
+"""Suites with moving obstacles: parsing, job keys (unchanged for suites without obstacles), and a
+small real run with the three robots on the same schedules."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from qnav.bench.stats import format_summary
+from qnav.bench.suite import (
+    DYNAMIC_FIELDS,
+    ROW_FIELDS,
+    job_key,
+    load_suite,
+    parse_suite,
+    run_job,
+    run_suite,
+    suite_keys,
+)
+from qnav.errors import ArgumentError
+from qnav.world.obstacles import ObstacleSpec
+
+GIF = b"GIF89a"
+
+#: The keys before moving obstacles existed: adding them must not change a single one.
+SMOKE_KEYS = [
+    "empty-room__self__s0-8075084c",
+    "empty-room__self__s1-fd099eae",
+    "random-12x12-0.2__self__s0-88ee8b8e",
+    "random-12x12-0.2__self__s1-ef1c061d",
+    "empty-room__generated__s0-d6e3fc27",
+    "empty-room__generated__s1-7eecf480",
+    "random-12x12-0.2__generated__s0-d09d349b",
+    "random-12x12-0.2__generated__s1-28968ef1",
+]
+PAPER_KEYS = [
+    f"paper-20x20__self__s{i}-{d}"
+    for i, d in enumerate(["58ed19b1", "648bc393", "3841d32a", "02bb7803", "5bcc4d74"])
+]
+
+TINY = """
+name = "tiny-moving"
+seeds = [0]
+planners = ["hybrid", "astar-replan", "astar-once", "astar"]
+
+[[regimes]]
+name = "self"
+episodes = 200
+start_goal = "random"
+cycles = 1
+epochs = 10
+
+[[maps]]
+map = "builtin:paper-20x20"
+pairs = 3
+obstacles = { count = 5, period = 2, kind = "mixed", size = 2 }
+
+[[maps]]
+map = "builtin:empty-room"
+pairs = 2
+"""
+
+
+def test_the_keys_of_suites_without_obstacles_are_unchanged():
+    assert suite_keys(load_suite("smoke")) == SMOKE_KEYS
+    assert suite_keys(load_suite("paper")) == PAPER_KEYS
+    assert all(m.obstacles is None for m in load_suite("movingai").maps)
+
+
+def test_the_moving_suite_parses():
+    suite = load_suite("moving")
+    assert suite.name == "moving" and suite.planners == ("hybrid", "astar-replan", "astar-once")
+    assert [m.map for m in suite.maps] == ["builtin:random-32-32-10", "builtin:arena", "builtin:empty-32-32"]
+    assert all(isinstance(m.obstacles, ObstacleSpec) and m.obstacles.kind == "mixed" for m in suite.maps)
+    assert suite.maps[0].obstacles == ObstacleSpec(count=8, period=3, kind="mixed", size=2)
+    keys = suite_keys(suite)
+    assert len(set(keys)) == len(keys) == len(suite.maps) * len(suite.seeds)
+    import dataclasses
+
+    spec, regime, seed = suite.jobs()[0]
+    bare = dataclasses.replace(spec, obstacles=None)
+    busier = dataclasses.replace(spec, obstacles=dataclasses.replace(spec.obstacles, count=9))
+    assert len({job_key(spec, regime, seed), job_key(bare, regime, seed), job_key(busier, regime, seed)}) == 3
+    assert spec.planners(["hybrid", "astar", "astar-once"]) == ["hybrid", "astar-once"]
+    assert bare.planners(["hybrid", "astar", "astar-once"]) == ["hybrid", "astar"]
+
+
+BASE = 'planners = ["hybrid", "astar-replan"]\n[[maps]]\nmap = "builtin:empty-room"\n'
+
+
+@pytest.mark.parametrize(
+    ("text", "fault"),
+    [
+        (BASE + "obstacles = 3\n", "obstacles must be a table"),
+        (BASE + "obstacles = { count = 2, speed = 3 }\n", "unknown key.* speed"),
+        (BASE + 'obstacles = { kind = "swarm" }\n', "maps\\[0\\]: obstacles: kind 'swarm'"),
+        (BASE + "obstacles = { period = 0 }\n", "obstacles: period 0 must be >= 1"),
+        (BASE, "planner astar-replan needs a map with obstacles"),
+        (
+            'planners = ["astar"]\n[[maps]]\nmap = "builtin:empty-room"\nobstacles = { count = 2 }\n',
+            "planner astar needs a map without obstacles",
+        ),
+        ('planners = ["astar-sometimes"]\n[[maps]]\nmap = "builtin:empty-room"\n', "planners must be"),
+    ],
+)
+def test_bad_obstacle_entries(text: str, fault: str):
+    with pytest.raises(ArgumentError, match=fault):
+        parse_suite(text, "bad.toml")
+
+
+def test_a_static_job_has_no_moving_columns():
+    suite = parse_suite(TINY, "tiny.toml")
+    record = run_job(suite.maps[1], suite.regimes[0], 0, ["astar"])
+    assert "moving" not in record and all(set(r) == set(ROW_FIELDS) for r in record["rows"])
+
+
+def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tmp_path):
+    suite = parse_suite(TINY, str(tmp_path / "tiny.toml"))
+    out = tmp_path / "out"
+    run = run_suite(suite, out, backend="serial")
+    assert not run.failed and len(run.ran) == 2
+    with (out / "results.csv").open() as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+    assert tuple(reader.fieldnames) == ROW_FIELDS + DYNAMIC_FIELDS
+    by_map = {m: {r["planner"] for r in rows if r["map"] == m} for m in ("paper-20x20", "empty-room")}
+    assert by_map == {
+        "paper-20x20": {"hybrid", "astar-replan", "astar-once"},
+        "empty-room": {"hybrid", "astar"},
+    }
+    moving = [r for r in rows if r["map"] == "paper-20x20"]
+    assert len(moving) == 3 * 3 and all(r["replans"] != "" for r in moving)
+    assert all(int(r["collisions"]) == 0 for r in moving if r["planner"] != "astar-once")
+    for r in moving:
+        if r["success"] == "1":
+            assert float(r["extra_length"]) == pytest.approx(float(r["length"]) - float(r["astar_length"]))
+    assert all(r["replans"] == "" for r in rows if r["map"] == "empty-room")
+    static_csv = next(p for p in (out / "jobs").glob("empty-room*.csv"))
+    assert static_csv.read_text().splitlines()[0] == ",".join(ROW_FIELDS)  # as before
+    summary = json.loads((out / "summary.json").read_text())
+    entries = {(e["map"], e["planner"]): e for e in summary["entries"]}
+    assert entries[("paper-20x20", "astar-replan")]["moving"] is True
+    assert "replans_mean" in entries[("paper-20x20", "hybrid")]
+    assert "moving" not in entries[("empty-room", "astar")]
+    text = format_summary(summary)
+    assert "moving obstacles" in text and "astar-once" in text and "replans" in text
+    assert (out / "moving.gif").read_bytes()[:6] == GIF
+    again = run_suite(suite, out, backend="serial")  # resumes: nothing to redo
+    assert len(again.skipped) == 2 and not again.ran
