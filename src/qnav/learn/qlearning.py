@@ -24,6 +24,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numba
+import numba.core.cpu
 import numpy as np
 
 from qnav.errors import ArgumentError
@@ -207,7 +208,11 @@ def _untried(mask: int, visits: np.ndarray, row: int) -> bool:
 # around arrays handed to helpers inside the loop are atomic instructions it cannot prune in
 # branching code (numba issue #2350), and they took a third of the time of a step. The loop
 # allocates nothing, so it needs none: the network's scores go into buffers the caller gives.
-@numba.njit(cache=True, nogil=True, _nrt=False)
+# The switch is not public; should a numba release drop it, the loop runs (slower) with counts.
+_NO_REFCOUNTS = {"_nrt": False} if hasattr(numba.core.cpu.CPUTargetOptions, "_nrt") else {}
+
+
+@numba.njit(cache=True, nogil=True, **_NO_REFCOUNTS)
 def run_episodes(
     moves,
     windows,
