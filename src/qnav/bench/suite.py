@@ -81,6 +81,7 @@ import numpy as np
 from qnav.errors import ArgumentError
 from qnav.evaluate.dynamic import ALL_DYNAMIC, SEARCH_ROBOTS
 from qnav.fileio import atomic_write_bytes, read_text
+from qnav.world.grid import Cell
 from qnav.world.obstacles import ObstacleSpec
 
 ROW_FIELDS = (
@@ -417,37 +418,54 @@ def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -
             zip(evaluation.results[name], evaluation.reference, pairs, strict=True)
         ):
             ratio = res.length / ref.length if res.success and ref.success and ref.length > 0 else None
-            rows.append(
-                {
-                    "map": spec.label,
-                    "regime": regime.name,
-                    "planner": name,
-                    "seed": seed,
-                    "pair": i,
-                    "start_x": s[0],
-                    "start_y": s[1],
-                    "goal_x": g[0],
-                    "goal_y": g[1],
-                    "heading": h,
-                    "success": int(res.success),
-                    "length": res.length if res.success else None,
-                    "astar_length": ref.length if ref.success else None,
-                    "length_ratio": ratio,
-                    "turns": res.turns,
-                    "steps": res.steps,
-                    "collisions": res.collisions,
-                    "seconds": res.seconds,
-                    "reason": res.reason,
-                    # Only a re-planning planner has the column, so other suites' CSVs keep theirs.
-                    **({"replans": res.replans} if name in REPLANNING else {}),
-                }
-            )
+            astar = ref.length if ref.success else None
+            # Only a re-planning planner has the column, so other suites' CSVs keep theirs.
+            extra = {"replans": res.replans} if name in REPLANNING else {}
+            rows.append(_row(spec, regime, name, seed, i, (s, g, h), res, astar, ratio, **extra))
     paths = {name: [list(c) for c in evaluation.results[name][0].cells] for name in planners}
     return {
         **record,
         "rows": rows,
         "curves": curves,
         "gallery": {"start": list(pairs[0][0]), "goal": list(pairs[0][1]), "paths": paths},
+    }
+
+
+def _row(
+    spec: MapSpec,
+    regime: Regime,
+    planner: str,
+    seed: int,
+    pair: int,
+    query: tuple[Cell, Cell, int],
+    res: Any,
+    astar_length: float | None,
+    ratio: float | None,
+    **extra: Any,
+) -> dict[str, Any]:
+    """One row of results.csv: one plan (or one run among moving obstacles)."""
+    (sx, sy), (gx, gy), heading = query
+    return {
+        "map": spec.label,
+        "regime": regime.name,
+        "planner": planner,
+        "seed": seed,
+        "pair": pair,
+        "start_x": sx,
+        "start_y": sy,
+        "goal_x": gx,
+        "goal_y": gy,
+        "heading": heading,
+        "success": int(res.success),
+        "length": res.length if res.success else None,
+        "astar_length": astar_length,
+        "length_ratio": ratio,
+        "turns": res.turns,
+        "steps": res.steps,
+        "collisions": res.collisions,
+        "seconds": res.seconds,
+        "reason": res.reason,
+        **extra,
     }
 
 
@@ -461,32 +479,8 @@ def _dynamic_rows(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[s
     for name in planners:
         for i, (res, (s, g, h)) in enumerate(zip(evaluation.results[name], pairs, strict=True)):
             ref = res.astar_length if np.isfinite(res.astar_length) else None
-            rows.append(
-                {
-                    "map": spec.label,
-                    "regime": regime.name,
-                    "planner": name,
-                    "seed": seed,
-                    "pair": i,
-                    "start_x": s[0],
-                    "start_y": s[1],
-                    "goal_x": g[0],
-                    "goal_y": g[1],
-                    "heading": h,
-                    "success": int(res.success),
-                    "length": res.length if res.success else None,
-                    "astar_length": ref,
-                    "length_ratio": res.length_ratio,
-                    "turns": res.turns,
-                    "steps": res.steps,
-                    "collisions": res.collisions,
-                    "seconds": res.seconds,
-                    "reason": res.reason,
-                    "replans": res.replans,
-                    "waits": res.waits,
-                    "extra_length": res.extra_length,
-                }
-            )
+            extra = {"replans": res.replans, "waits": res.waits, "extra_length": res.extra_length}
+            rows.append(_row(spec, regime, name, seed, i, (s, g, h), res, ref, res.length_ratio, **extra))
     first = {name: evaluation.results[name][0] for name in planners}
     # The animation shows the pair with the longest static optimum: the most room for obstacles.
     refs = [r.astar_length if np.isfinite(r.astar_length) else -1.0 for r in evaluation.results[planners[0]]]

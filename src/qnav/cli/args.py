@@ -89,6 +89,17 @@ def load_map_arg(args: argparse.Namespace, spec: str | None = None) -> Grid:
     )
 
 
+def add_spacing_option(parser: argparse.ArgumentParser) -> None:
+    """``--spacing K``: the global-local planner's cells between waypoints."""
+    parser.add_argument(
+        "--spacing",
+        type=int,
+        default=8,
+        metavar="K",
+        help="global-local: cells between waypoints (default 8)",
+    )
+
+
 def add_endpoint_options(parser: argparse.ArgumentParser, required: bool) -> None:
     """``--start``, ``--goal`` and ``--world``."""
     parser.add_argument("--start", required=required, metavar="X,Y", help="start cell (column,row)")

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from qnav.cli.args import add_map_options, load_map_arg, load_model_arg
+from qnav.cli.args import add_map_options, add_spacing_option, load_map_arg, load_model_arg
 from qnav.errors import ArgumentError
 from qnav.planners.registry import ALL_PLANNERS
 
@@ -26,13 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--planners", nargs="+", choices=ALL_PLANNERS, default=["hybrid", "qlearning", "ann", "astar"]
     )
-    p.add_argument(
-        "--spacing",
-        type=int,
-        default=8,
-        metavar="K",
-        help="global-local: cells between waypoints (default 8)",
-    )
+    add_spacing_option(p)
     p.add_argument("--seed", type=int, default=0, help="seed of the pairs and start headings (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON keyed by planner")
     p.set_defaults(run=run)

@@ -8,6 +8,7 @@ import json
 from qnav.cli.args import (
     add_endpoint_options,
     add_map_options,
+    add_spacing_option,
     check_force,
     endpoints,
     load_map_arg,
@@ -33,13 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="A*: allow diagonal steps past a blocked side cell (off: the MovingAI rule)",
     )
-    p.add_argument(
-        "--spacing",
-        type=int,
-        default=8,
-        metavar="K",
-        help="global-local: cells between waypoints (default 8)",
-    )
+    add_spacing_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--plot",
