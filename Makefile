@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test lint bench clean
+.PHONY: install demo test lint bench clean clean-cache
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,5 +27,9 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/qnav bench astar
 
-clean:
+clean: clean-cache
 	rm -rf $(VENV) demo-out build *.egg-info src/*.egg-info .pytest_cache .hypothesis
+
+# numba's caches of compiled code (stale after an edit to a helper it inlined from another file)
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
