@@ -313,3 +313,16 @@ def test_greedy_policy_is_optimal_against_value_iteration(name, learning):
             assert result.table.q[row][tried].max() == pytest.approx(optimal, abs=1e-9)
     if learning is EXACT:
         assert result.converged
+
+
+def test_the_learning_rate_table_follows_the_loops_own_formula():
+    """Counts inside the table and past it get alpha from one formula, evaluated one way."""
+    from qnav.learn.qlearning import learning_rate
+
+    for cfg in (QLearningConfig(), QLearningConfig(alpha_power=0.6, alpha_scale=7.0)):
+        table = cfg.alpha_table(1 << 13)
+        for n in (0, 1, 49, 50, 4095, 4096, 5000, (1 << 13) - 1):
+            assert table[n] == learning_rate(n, 0, cfg.alpha_power, cfg.alpha_scale, cfg.alpha_constant)
+        assert np.all(np.diff(table) < 0) and table[0] == 1.0
+    constant = QLearningConfig(alpha="constant", alpha_constant=0.3).alpha_table(100)
+    assert np.all(constant == 0.3)

@@ -121,3 +121,16 @@ def test_deepcopy_is_independent_and_keeps_everything():
     twin.q[twin.row(17), 0] = 123.0
     insert(twin, 99)
     assert table.q[table.row(17), 0] != 123.0 and table.row(99) == -1 and len(table) == 3
+
+
+def test_pickling_keeps_every_state_and_the_record_layout():
+    import pickle
+
+    table = fill([5, 2**33, 7, 123456789])
+    again = pickle.loads(pickle.dumps(table))
+    k, q, n = table.export()
+    k2, q2, n2 = again.export()
+    assert k2.tobytes() == k.tobytes() and q2.tobytes() == q.tobytes() and n2.tobytes() == n.tobytes()
+    assert again.q_init == table.q_init and again.capacity >= table.capacity
+    # The compiled loop is compiled for the record layout: a round trip must not change it.
+    assert again.q.strides == table.q.strides and again.visits.strides == table.visits.strides

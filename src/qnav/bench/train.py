@@ -68,6 +68,7 @@ class Loop:
     name: str
     note: str
     run: Callable[[], tuple[int, float]]
+    close: Callable[[], None] | None = None
 
 
 def training_loop(map_spec: str, target_steps: int, seed: int = 0) -> Loop:
@@ -118,6 +119,7 @@ def gridnav_loop(steps: int, seed: int = 0) -> Loop:
         "qnav/GridNav-v0 (Python env)",
         "random actions, paper-20x20",
         lambda: _random_steps(env, steps, seed),
+        env.close,
     )
 
 
@@ -178,4 +180,6 @@ def bench_train(
             out.append(None)
             continue
         out.append(StepRate(loop.name, measured[0], measured[1], traced_peak_mb(loop.run), loop.note))
+        if loop.close is not None:
+            loop.close()
     return out

@@ -2,8 +2,9 @@
 
     Q(s,a) <- (1 - alpha_n) Q(s,a) + alpha_n [r + gamma max_a' Q(s',a')]
 
-``alpha_n`` falls with n, the number of earlier updates of (s, a): ``alpha_n = 1/(1+n)**power``
-(power in (0.5, 1] keeps the Robbins-Monro conditions); a constant alpha is an option. The max
+``alpha_n`` falls with n, the number of earlier updates of (s, a):
+``alpha_n = (1 + n/scale)**-power`` (power in (0.5, 1] keeps the Robbins-Monro conditions); a
+constant alpha is an option. The max
 runs over the actions the SCP allows in s' (the shielded action set, the one the robot really
 has there); with the SCP off, over all six moving actions.
 
@@ -12,8 +13,9 @@ An episode (the paper's "training cycle") runs from a start until the goal (succ
 limit is not a terminal state). Training stops when no Q entry changed by more than
 ``tolerance`` during ``patience`` consecutive episodes, or at ``episodes``.
 
-Everything per step runs in one compiled function with the state as an integer, the Q-table in
-flat arrays and the maps precomputed (:mod:`qnav.learn.mapset`): no Python work per step.
+Everything per step runs in one compiled function with the state as an integer, the Q-table as
+numpy arrays (:mod:`qnav.learn.table`) and the maps precomputed (:mod:`qnav.learn.mapset`): no
+Python work per step.
 """
 
 from __future__ import annotations
@@ -114,10 +116,14 @@ class QLearningConfig:
                 raise ArgumentError(f"Q-learning config: {message}")
 
     def alpha_table(self, size: int = 1 << 16) -> np.ndarray:
-        """alpha_n for n = 0 .. size-1 (the compiled loop looks these up)."""
-        if self.alpha == "constant":
-            return np.full(size, self.alpha_constant)
-        return (1.0 + np.arange(size) / self.alpha_scale) ** -self.alpha_power
+        """alpha_n for n = 0 .. size-1, which the compiled loop looks up (pow is slow). The
+        entries come from the loop's own :func:`learning_rate`, so a count in the table and one
+        past it follow one formula, evaluated the same way on every processor (numpy's
+        vectorised pow differs from the scalar one in the last bit)."""
+        return _learning_rates(size, *self._alpha_args())
+
+    def _alpha_args(self) -> tuple[int, float, float, float]:
+        return 1 if self.alpha == "constant" else 0, self.alpha_power, self.alpha_scale, self.alpha_constant
 
     def step_budget(self, grid: Grid) -> int:
         """The step budget of an episode on ``grid``."""
@@ -138,6 +144,20 @@ class TrainConfig:
 # -- the compiled loop -------------------------------------------------------------------------
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def learning_rate(n: int, mode: int, power: float, scale: float, constant: float) -> float:
+    """alpha_n after ``n`` earlier updates: ``(1 + n/scale)**-power``, or ``constant`` (mode 1)."""
+    return constant if mode == 1 else (1.0 + n / scale) ** -power
+
+
+@numba.njit(cache=True, nogil=True)
+def _learning_rates(size: int, mode: int, power: float, scale: float, constant: float) -> np.ndarray:
+    out = np.empty(size)
+    for n in range(size):
+        out[n] = learning_rate(n, mode, power, scale, constant)
+    return out
+
+
 #: For each 7-bit action mask: how many actions it allows, and the k-th allowed action.
 _MASK_COUNT = np.array([bin(m).count("1") for m in range(128)], dtype=np.int64)
 _MASK_NTH = np.array(
@@ -156,8 +176,7 @@ _MASK_FLOOR = np.array([[0.0 if m >> a & 1 else -np.inf for a in range(7)] for m
 @numba.njit(cache=True, nogil=True, inline="always")
 def _pick(mask: int, q: np.ndarray, row: int, epsilon: float, rng: np.uint64) -> tuple[int, np.uint64]:
     """``(action, next generator state)``: an allowed action, forced, random (chance ``epsilon``)
-    or greedy on ``q[row]`` (lowest index on ties). Takes the row index, not a row view: a view
-    costs a reference count."""
+    or greedy on ``q[row]`` (lowest index on ties)."""
     if mask == FORWARD_ONLY:
         return 0, rng
     explore = epsilon >= 1.0
@@ -336,7 +355,7 @@ def run_episodes(
                         w,
                         height,
                         rel,
-                        goal_distance(x, y, gx, gy),
+                        distance,
                         de,
                         ae,
                     )
@@ -377,7 +396,7 @@ def run_episodes(
             if n < alpha_table.size:  # pow() is slow; the common counts are looked up
                 alpha = alpha_table[n]
             else:
-                alpha = alpha_constant if alpha_mode == 1 else (1.0 + n / alpha_scale) ** -alpha_power
+                alpha = learning_rate(n, alpha_mode, alpha_power, alpha_scale, alpha_constant)
             old = q[row, a]
             new = old + alpha * (target - old)
             q[row, a] = new
@@ -550,6 +569,7 @@ def train(
     else:
         net_arrays = (np.zeros((1, 28)), np.zeros(1), np.zeros((7, 1)), np.zeros(7))
     net_buffers = np.zeros((3, max(28, net_arrays[0].shape[0], N_ACTIONS)))
+    alpha_table = cfg.alpha_table()
 
     def run(want: int) -> tuple[int, int]:
         return run_episodes(
@@ -574,7 +594,7 @@ def train(
             table.size,
             reward_params,
             cfg.gamma,
-            cfg.alpha_table(),
+            alpha_table,
             1 if cfg.alpha == "constant" else 0,
             cfg.alpha_power,
             cfg.alpha_scale,

@@ -25,8 +25,8 @@ def make_state(seed: int) -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def next_u64(state: np.uint64) -> tuple[np.uint64, np.uint64]:
-    """``(next state, 64 random bits)``. The state is a plain integer so a compiled loop keeps it
-    in a register: an array would cost a reference count per draw."""
+    """``(next state, 64 random bits)``. The state is a plain integer, so a compiled loop keeps it
+    in a register and stores it back once."""
     x = state
     x ^= x >> np.uint64(12)
     x ^= x << np.uint64(25)

@@ -1,9 +1,10 @@
 """The Q-table: an open-addressing hash from an integer state key to a row of 7 action values.
 
-Flat numpy arrays so the compiled training loop can read and grow-check it without Python:
+Numpy arrays, so the compiled training loop can read and grow-check it without Python:
 ``keys[cap]`` (``EMPTY`` where unused), ``q[cap, 7]`` and ``visits[cap, 7]`` (the paper's n,
-the number of updates of each state-action pair). Linear probing with a Fibonacci hash; the
-capacity is a power of two and the load is kept at or below one half.
+the number of updates of each state-action pair), views into one buffer of 128-byte records per
+slot. Linear probing with a Fibonacci hash; the capacity is a power of two and the load is kept
+at or below one half.
 """
 
 from __future__ import annotations
@@ -100,6 +101,10 @@ class QTable:
     def __len__(self) -> int:
         return int(self.size[0])
 
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        # Pickle (multiprocessing, Ray) the seen states only, and rebuild the record layout.
+        return _restore, (*self.export(), self.q_init, self.capacity)
+
     def __deepcopy__(self, memo: dict[int, object]) -> QTable:
         # Keep the record layout (a plain copy of the views would not, and the compiled loop
         # would be compiled again for the other layout).
@@ -162,3 +167,10 @@ class QTable:
         best = np.argmax(masked, axis=1)
         best[~np.isfinite(masked.max(axis=1))] = -1
         return keys, best
+
+
+def _restore(keys: np.ndarray, q: np.ndarray, visits: np.ndarray, q_init: float, capacity: int) -> QTable:
+    """The inverse of :meth:`QTable.__reduce__`."""
+    table = QTable.from_arrays(keys, q, visits, q_init)
+    table.reserve(capacity // 2 - len(table))
+    return table
