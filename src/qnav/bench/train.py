@@ -133,7 +133,10 @@ def minigrid_loop(steps: int, seed: int = 0) -> Loop | None:
     env = gym.make("MiniGrid-Empty-16x16-v0")
     _random_steps(env, 200, seed)
     return Loop(
-        "MiniGrid-Empty-16x16-v0", "random actions (the peer)", lambda: _random_steps(env, steps, seed)
+        "MiniGrid-Empty-16x16-v0",
+        "random actions (the peer)",
+        lambda: _random_steps(env, steps, seed),
+        env.close,
     )
 
 
