@@ -12,6 +12,7 @@ from qnav.bench.stats import format_summary
 from qnav.bench.suite import (
     DYNAMIC_FIELDS,
     ROW_FIELDS,
+    _csv_text,
     job_key,
     load_suite,
     parse_suite,
@@ -147,5 +148,28 @@ def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tm
     text = format_summary(summary)
     assert "moving obstacles" in text and "astar-once" in text and "replans" in text
     assert (out / "moving.gif").read_bytes()[:6] == GIF
+    record = json.loads(next((out / "jobs").glob("paper-20x20*.json")).read_text())
+    refs = {int(r["pair"]): float(r["astar_length"]) for r in moving}
+    assert record["moving"]["pair"] == max(refs, key=refs.get)  # the longest static A* path
+    assert record["moving"]["poses"].keys() == {"hybrid", "astar-replan", "astar-once"}
     again = run_suite(suite, out, backend="serial")  # resumes: nothing to redo
     assert len(again.skipped) == 2 and not again.ran
+
+
+def test_each_extra_column_is_written_only_when_some_row_has_it():
+    base = dict.fromkeys(ROW_FIELDS, 1)
+    static_gl = {**base, "planner": "global-local", "replans": 3}
+    moving = {**base, "replans": 0, "waits": 2, "extra_length": None}
+    header = {
+        name: _csv_text(rows).splitlines()[0].split(",")
+        for name, rows in {
+            "plain": [base],
+            "global-local": [base, static_gl],
+            "moving": [moving],
+            "both": [static_gl, moving],
+        }.items()
+    }
+    assert header["plain"] == list(ROW_FIELDS)
+    assert header["global-local"] == [*ROW_FIELDS, "replans"]  # no empty waits / extra_length
+    assert header["moving"] == header["both"] == [*ROW_FIELDS, *DYNAMIC_FIELDS]
+    assert _csv_text([moving]).splitlines()[1].endswith(",0,2,")  # None as an empty cell

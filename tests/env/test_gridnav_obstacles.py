@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env
 
 from qnav.env import ENV_ID, GridNavEnv
 from qnav.env.live import LiveMaps
-from qnav.errors import ArgumentError
+from qnav.errors import ArgumentError, InvalidPose
 from qnav.learn.mapset import MapSet
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.learn.scp import allowed_mask
@@ -177,3 +177,78 @@ def test_the_corner_rule_of_the_config_applies_to_obstacles():
         env = GridNavEnv(obstacles=schedule, config=TrainConfig(learning=QLearningConfig(corner_cutting=cc)))
         _, info = env.reset(seed=0, options={"heading": Heading.SOUTHEAST})
         assert info["action_mask"][Action.FORWARD] == expect
+
+
+def test_a_refused_reset_leaves_the_environment_as_it_was():
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=6, period=1)
+    env = GridNavEnv(RANDOM, obstacles=schedule)
+    first, _ = env.reset(seed=0)
+    with pytest.raises(ArgumentError, match="made for the map random-32-32-10, not empty-room"):
+        env.reset(options={"map": ROOM, "obstacles": schedule})
+    assert env.grid is RANDOM and env.obstacles is schedule
+    obs, info = env.reset(seed=0)  # a plain reset works again, on the old map and schedule
+    assert info["pose"][:2] == START and info["goal"] == GOAL and np.array_equal(obs, first)
+    for _ in range(5):
+        env.step(Action.LEFT45)
+    assert not np.array_equal(env.free, RANDOM.free)  # the schedule still runs
+    with pytest.raises(ArgumentError, match=r"options\['heading'\]"):
+        env.reset(options={"map": ROOM, "heading": "east"})
+    assert env.grid is RANDOM and env.obstacles is schedule
+    plain = GridNavEnv(ROOM)
+    plain.reset(seed=0)
+    wall = tuple(int(v) for v in np.argwhere(~RANDOM.free)[0][::-1])
+    with pytest.raises(InvalidPose, match="start"):
+        plain.reset(options={"map": RANDOM, "start": wall})  # a wall of the new map
+    assert plain.grid is ROOM and plain.max_episode_steps == GridNavEnv(ROOM).max_episode_steps
+    _, info = plain.reset(options={"start": (1, 1), "goal": (14, 14), "heading": 0})
+    assert info["pose"] == (1, 1, 0)
+
+
+def test_a_schedule_given_alone_runs_on_its_own_map():
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=6, period=1)
+    env = GridNavEnv(ROOM)
+    _, info = env.reset(seed=0, options={"obstacles": schedule})
+    assert env.grid is RANDOM and env.obstacles is schedule
+    assert info["pose"][:2] == START and info["goal"] == GOAL
+    assert env.max_episode_steps == GridNavEnv(RANDOM).max_episode_steps
+    assert np.array_equal(env.free, schedule.free_at(0))
+    env.reset(options={"obstacles": None})  # removed: the map stays
+    assert env.grid is RANDOM and env.obstacles is None
+
+
+@pytest.mark.parametrize(
+    ("options", "fault"),
+    [
+        ({"start": 5}, r"options\['start'\] 5 must be a cell \(x, y\) of two integers"),
+        ({"start": "1,1"}, r"options\['start'\] '1,1' must be a cell"),
+        ({"start": (1, 1, 1)}, r"options\['start'\] \(1, 1, 1\) must be a cell"),
+        ({"goal": (14.9, 14.2)}, r"options\['goal'\] \(14\.9, 14\.2\) must be a cell"),
+        ({"goal": (True, 3)}, r"options\['goal'\] \(True, 3\) must be a cell"),
+        ({"heading": "east"}, r"options\['heading'\] 'east' must be an integer heading"),
+        ({"heading": 1.5}, r"options\['heading'\] 1\.5 must be an integer heading"),
+        ({"obstacles": "lots"}, r"options\['obstacles'\] must be an ObstacleSchedule"),
+    ],
+)
+def test_bad_reset_options_are_one_line_argument_errors(options, fault):
+    env = GridNavEnv(ROOM)
+    with pytest.raises(ArgumentError, match=fault) as err:
+        env.reset(seed=0, options=options)
+    assert "\n" not in str(err.value)
+    _, info = env.reset(
+        seed=0, options={"start": np.array([1, 1]), "goal": (np.int64(14), 14), "heading": 10}
+    )
+    assert info["pose"] == (1, 1, 2) and info["goal"] == (14, 14)  # numpy ints are fine; heading mod 8
+
+
+def test_one_map_check_for_schedules_and_qnav_errors_in_live_maps():
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=3)
+    with pytest.raises(
+        ArgumentError, match="the schedule was made for the map random-32-32-10, not empty-room"
+    ):
+        LiveMaps(MapSet.build([ROOM]), schedule)
+    with pytest.raises(
+        ArgumentError, match="the schedule was made for the map random-32-32-10, not empty-room"
+    ):
+        GridNavEnv(ROOM, obstacles=schedule)
+    with pytest.raises(ArgumentError, match="a map set of one map"):
+        LiveMaps(MapSet.build([ROOM, RANDOM]))

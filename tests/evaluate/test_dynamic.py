@@ -24,10 +24,12 @@ from qnav.evaluate.dynamic import (
 from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
+from qnav.planners.astar import AStar
 from qnav.planners.learned import LearnedPlanner
 from qnav.planners.registry import SearchPlanner
+from qnav.plot.dynamic import OBSTACLE, ROBOT, TITLE_PX, frame_times, render_frames, replay_layouts
 from qnav.robot import Action
-from qnav.robot.motion import turn_actions
+from qnav.robot.motion import can_advance, turn_actions
 from qnav.world.load import load_map
 from qnav.world.obstacles import Obstacle, ObstacleSchedule, ObstacleSpec
 
@@ -50,14 +52,18 @@ def evaluation(model):
     return evaluate_dynamic(PAPER, DYNAMIC_PLANNERS, pairs, SPEC, model=model, seed=1)
 
 
-def test_shielded_planners_never_collide_and_the_blind_one_does(evaluation):
+def test_shielded_planners_never_collide_and_the_blind_one_does(model, evaluation):
     res = evaluation.results
     assert all(r.collisions == 0 for name in ("hybrid", "astar-replan") for r in res[name])
     assert sum(r.collisions for r in res["astar-once"]) >= 3  # the schedules are in the way
     assert all(r.success or r.reason.startswith("collision") for r in res["astar-once"])
     assert sum(r.success for r in res["astar-replan"]) >= 14
     assert sum(r.replans for r in res["astar-replan"]) >= 3
-    assert all(r.replans == 0 and r.waits == 0 for r in res["hybrid"])
+    # The hybrid reacts to what it senses: on some pairs it drives otherwise than on the static
+    # map, and it never drives into an obstacle doing so.
+    planner = LearnedPlanner(model, "hybrid")
+    static = [planner.plan(PAPER, s, g, h) for s, g, h in evaluation.pairs]
+    assert sum(r.cells != p.cells for r, p in zip(res["hybrid"], static, strict=True)) >= 3
 
 
 def test_results_are_consistent_runs(evaluation):
@@ -86,6 +92,36 @@ def test_every_planner_meets_the_same_schedule_and_runs_repeat(model, evaluation
         assert sched == SPEC.schedule(PAPER, *evaluation.pairs[i][:2], schedule_seed(1, i))
     other = evaluate_dynamic(PAPER, ["astar-once"], pairs, SPEC, seed=2)
     assert other.schedules != again.schedules
+    # The same obstacles for every robot: each run fits its pair's schedule replayed along its own
+    # poses (it never stands in an obstacle; the blind robot's crash is into one), and two robots'
+    # layouts agree tick by tick until an obstacle first waits for one of them, which is when the
+    # robot stands where the robot-free layout puts an obstacle.
+    compared = waited = 0
+    for i, sched in enumerate(evaluation.schedules):
+        runs = {name: evaluation.results[name][i] for name in DYNAMIC_PLANNERS}
+        layouts, first_wait = {}, {}
+        longest = max(len(r.poses) for r in runs.values())
+        robot_free = [sched.grid.free & ~sched.free_at(t) for t in range(longest)]
+        for name, r in runs.items():
+            crashed = r.reason.startswith("collision")
+            lay = layouts[name] = replay_layouts(sched, r.poses, collision=crashed)
+            assert all(not lay[t][y, x] for t, (x, y, _h) in enumerate(r.poses))
+            if crashed:
+                x, y, h = r.poses[-1]
+                assert not can_advance(sched.grid.free & ~lay[-1], x, y, h, False)
+            end = len(r.poses) - crashed  # a crash's last frame keeps the layout it drove into
+            wait = (t for t in range(1, end) if robot_free[t][r.poses[t][1], r.poses[t][0]])
+            first_wait[name] = next(wait, end)
+            if first_wait[name] < end:
+                assert not np.array_equal(lay[first_wait[name]], robot_free[first_wait[name]])
+                waited += 1
+        for a in DYNAMIC_PLANNERS:
+            for b in DYNAMIC_PLANNERS:
+                for t in range(min(first_wait[a], first_wait[b])):
+                    assert np.array_equal(layouts[a][t], layouts[b][t])
+                    assert np.array_equal(layouts[a][t], robot_free[t])
+                    compared += a < b and robot_free[t].any()
+    assert compared > 300 and waited >= 1
 
 
 def test_a_schedule_that_blocks_the_path_stops_astar_once_and_makes_astar_replan_replan(model):
@@ -103,6 +139,143 @@ def test_a_schedule_that_blocks_the_path_stops_astar_once_and_makes_astar_replan
     hybrid = run_dynamic("hybrid", schedule, 0, model=model)
     assert hybrid.collisions == 0
     assert not any(c[0] == 8 and 7 <= c[1] <= 9 for c in hybrid.cells)
+
+
+def test_astar_once_waits_for_a_first_plan_then_follows_it_blindly():
+    # A blink closes the corridor two cells ahead, inside the first window, for 4 steps; a second
+    # one, out of sight at the start, closes it further on from t = 8 to t = 38.
+    gate = Obstacle("blink", (15, 3), on=4, off=50)
+    later = Obstacle("blink", (20, 3), on=30, off=8, phase=30)
+    start, goal = (13, 3), (28, 5)
+    for obstacles in ((gate,), (gate, later)):
+        schedule = ObstacleSchedule(CORRIDOR, start, goal, obstacles, period=1)
+        replan = run_astar(schedule, heading=0, replan=True, wait_budget=40)
+        once = run_astar(schedule, heading=0, replan=False, wait_budget=40)
+        for run in (replan, once):  # both wait at the start until the gate opens
+            assert [p[:2] for p in run.poses[:5]] == [start] * 5 and run.waits >= 4
+            assert not run.reason.startswith("not connected")
+        assert replan.success and replan.collisions == 0
+        if len(obstacles) == 1:
+            assert once.success and once.waits == 4 and once.replans == 4 and once.cells == replan.cells
+        else:  # its first plan, followed blindly, runs into the second gate; replan waits for it
+            assert once.reason == "collision: forward from (19, 3) into (20, 3)" and once.waits == 4
+            assert replan.waits > 20
+    closed = ObstacleSchedule(CORRIDOR, start, goal, (Obstacle("blink", (15, 3), on=500, off=5),), period=1)
+    once = run_astar(closed, heading=0, replan=False)
+    assert once.reason == "blocked: no path for 9 steps in a row" and once.collisions == 0
+    walled = CORRIDOR.with_free(CORRIDOR.free & ~(np.arange(CORRIDOR.width) == 15)[None, :])
+    for replan in (True, False):
+        cut = run_astar(ObstacleSchedule(walled, start, goal), heading=0, replan=replan)
+        assert cut.reason.startswith("not connected") and cut.steps == 0
+
+
+def test_with_corner_cutting_no_robot_beats_the_static_reference():
+    config = TrainConfig(learning=QLearningConfig(episodes=2000, start_goal="random", corner_cutting=True))
+    hybrid = HybridConfig(max_cycles=2, network=NetworkConfig(epochs=40), ann_samples=2000)
+    cutting = run_pipeline(PAPER, config, hybrid, seed=0).model
+    pairs = random_pairs(PAPER, 16, seed=2)
+    shorter = [
+        i
+        for i, (s, g, _h) in enumerate(pairs)
+        if AStar(PAPER, corner_cutting=True).plan(s, g).length < AStar(PAPER).plan(s, g).length - 1e-9
+    ]
+    assert len(shorter) >= 4  # pairs on which cutting corners pays
+    ev = evaluate_dynamic(PAPER, DYNAMIC_PLANNERS, pairs, SPEC, model=cutting, seed=1)
+    for name, rs in ev.results.items():
+        for r, (s, g, _h) in zip(rs, pairs, strict=True):
+            assert r.astar_length == pytest.approx(AStar(PAPER, corner_cutting=True).plan(s, g).length)
+            if r.success:
+                assert r.extra_length >= -1e-9, (name, r.extra_length)
+    assert sum(ev.results["astar-replan"][i].success for i in shorter) >= 3
+    bare = ObstacleSchedule(PAPER, pairs[shorter[0]][0], pairs[shorter[0]][1])  # no obstacles
+    for replan in (True, False):
+        run = run_astar(bare, replan=replan, corner_cutting=True)
+        assert run.success and run.extra_length == pytest.approx(0.0)
+    with pytest.raises(ArgumentError, match="differs from the model's corner rule"):
+        evaluate_dynamic(PAPER, ["astar-replan"], pairs[:1], SPEC, model=cutting, corner_cutting=False)
+
+
+def test_every_robot_gets_the_same_step_budget(model, evaluation):
+    ev = evaluate_dynamic(
+        PAPER, DYNAMIC_PLANNERS, evaluation.pairs, SPEC, model=model, seed=1, steps_per_side=1
+    )
+    budget = PAPER.width + PAPER.height
+    for name in ("hybrid", "astar-replan"):
+        rs = ev.results[name]
+        assert all(r.steps <= budget for r in rs)
+        assert any(r.reason == f"step budget: {budget} steps without reaching the goal" for r in rs), name
+    run = run_dynamic("astar-replan", evaluation.schedules[0], steps_per_side=1, max_steps=None)
+    assert run.steps <= budget
+
+
+def test_a_loop_is_a_pose_entered_again_with_the_window_of_the_world_it_acted_in(model):
+    # A robot that only ever turns left 90 degrees, next to a blink that flips every 2 ticks: the
+    # run ends on the first (pose, window) entered max_revisits + 1 times, the window taken in
+    # the layout the robot acted in, as the search for a fresh action judges it.
+    class Spinner(LearnedPlanner):
+        def ranking(self, sensed):
+            return [int(Action.LEFT90)], False
+
+    blink = Obstacle("blink", (7, 5), on=2, off=2)
+    schedule = ObstacleSchedule(ROOM, (5, 5), (13, 13), (blink,), period=1)
+    spinner = Spinner(model, "hybrid")
+    run = run_learned(spinner, schedule, heading=0)
+    assert run.reason.startswith("loop") and run.collisions == 0
+    world = schedule.world()
+
+    def window_of(free, x, y):
+        return tuple(free[y + dy, x + dx] for dy in range(-2, 3) for dx in range(-2, 3))
+
+    seen = {}
+    expected = None
+    for t, (x, y, h) in enumerate(run.poses):
+        state = (x, y, h, window_of(world.free, x, y))  # the layout of time t - 1 (t = 0: its own)
+        seen[state] = seen.get(state, 0) + 1
+        if seen[state] > spinner.max_revisits:
+            expected = t
+            break
+        if t:  # the layout of time t, which the robot acts in next
+            world.step((x, y))
+    assert expected is not None and run.steps == expected
+
+
+def test_the_crash_frame_shows_the_layout_the_robot_drove_into():
+    # A blink on the straight path that is there only at t = 5, when the blind robot drives into it.
+    flash = Obstacle("blink", (8, 8), on=1, off=20, phase=16)
+    schedule = ObstacleSchedule(ROOM, (2, 8), (13, 8), (flash,), period=1)
+    once = run_astar(schedule, heading=0, replan=False)
+    assert once.reason == "collision: forward from (7, 8) into (8, 8)" and len(once.poses) == 7
+    layouts = replay_layouts(schedule, once.poses, collision=True)
+    assert len(layouts) == len(once.poses) and layouts[-1][8, 8] and layouts[-1] is layouts[-2]
+    assert not replay_layouts(schedule, once.poses)[-1][8, 8]  # a step later it is gone
+    s = 12
+    frames = render_frames(
+        schedule, {"astar-once": once.poses}, outcomes={"astar-once": "collision"}, scale=s
+    )
+    img = np.asarray(frames[-1])
+    top, left = 2 * (TITLE_PX + 2), 1
+    assert tuple(img[top + 8 * s + 1, left + 8 * s + s // 2]) == OBSTACLE  # the crash cell, beside the cross
+    assert tuple(img[top + 8 * s + s // 2, left + 7 * s + 1]) == ROBOT
+
+
+def test_a_long_run_ends_on_its_verdict_within_the_frame_cap():
+    flash = Obstacle("blink", (8, 8), on=1, off=20, phase=16)
+    schedule = ObstacleSchedule(ROOM, (2, 8), (13, 8), (flash,), period=1)
+    runs = {
+        "astar-replan": run_astar(schedule, heading=4, replan=True),
+        "astar-once": run_astar(schedule, replan=False),
+    }
+    poses = {k: r.poses for k, r in runs.items()}
+    outcomes = {"astar-replan": "arrived", "astar-once": "collision"}
+    assert len(poses["astar-replan"]) > 12
+    capped = render_frames(schedule, poses, outcomes=outcomes, max_frames=12)
+    full = render_frames(schedule, poses, outcomes=outcomes, max_frames=1000)
+    assert len(capped) == 12 and len(full) == len(poses["astar-replan"]) + 8
+    assert np.array_equal(np.asarray(capped[-1]), np.asarray(full[-1]))  # the same ending
+    assert frame_times([30], 20)[:1] == [0] and frame_times([30], 20)[-9:] == [29] * 9
+    assert len(frame_times([30], 20)) == 20 and frame_times([5], 400) == [0, 1, 2, 3, 4, *[4] * 8]
+    with pytest.raises(ArgumentError, match="max_frames"):
+        render_frames(schedule, poses, max_frames=3)
 
 
 def test_astar_replan_waits_when_no_path_exists_then_goes_on():

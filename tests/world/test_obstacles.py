@@ -161,7 +161,7 @@ def test_a_walk_stays_within_its_span():
 @pytest.mark.parametrize(
     ("kwargs", "fault"),
     [
-        ({"count": -1}, "count -1 must be >= 0"),
+        ({"count": -1}, "count -1 must be in 0..1000"),
         ({"period": 0}, "period 0 must be >= 1"),
         ({"kind": "swarm"}, "kind 'swarm' is not one of"),
         ({"size": 0}, "size 0 must be in 1..4"),
@@ -213,6 +213,10 @@ def test_property_no_obstacle_ever_covers_start_goal_robot_or_a_wall(
     case, seed, count, kind, size, period, placement
 ):
     grid, start, goal = case
+    if start == goal:  # a run needs somewhere to go
+        with pytest.raises(ArgumentError, match="must differ"):
+            ObstacleSchedule.generate(grid, start, goal, seed=seed, count=count)
+        return
     try:
         schedule = ObstacleSchedule.generate(
             grid,
@@ -226,10 +230,129 @@ def test_property_no_obstacle_ever_covers_start_goal_robot_or_a_wall(
             placement=placement,
         )
     except ArgumentError as exc:  # a map too crowded for an obstacle is refused, never mis-built
-        assert "no free cell can hold an obstacle" in str(exc)
+        msg = str(exc)
+        assert (
+            "no free cell can hold an obstacle" in msg or "free cells besides the start and the goal" in msg
+        )
+        assert count > 0
         return
     layouts, robot = _robot_run(schedule, 60, seed)
     for free, (x, y) in zip(layouts, robot, strict=True):
         assert free[start[1], start[0]] and free[goal[1], goal[0]]
         assert not (free & ~grid.free).any()
         assert free[y, x]
+
+
+def test_a_huge_count_is_refused_at_once_and_a_count_must_fit_the_map():
+    with pytest.raises(ArgumentError, match=r"count 99999999999 must be in 0\.\.1000"):
+        ObstacleSpec(count=99999999999)
+    free = ROOM.free_count - 2  # every free cell but the start and the goal: 194
+    with pytest.raises(
+        ArgumentError, match=rf"count {free + 1}: the map empty-room has only {free} free cells"
+    ) as err:
+        ObstacleSchedule.generate(ROOM, (1, 1), (14, 14), seed=0, count=free + 1)
+    assert "\n" not in str(err.value)
+    full = ObstacleSchedule.generate(ROOM, (1, 1), (14, 14), seed=0, count=free)
+    assert len(full.obstacles) == free
+
+
+def test_the_suite_refuses_a_huge_count_on_a_real_map():
+    from qnav.bench.suite import parse_suite
+
+    text = '[[maps]]\nmap = "builtin:empty-room"\nobstacles = { count = 99999999999 }\n'
+    with pytest.raises(ArgumentError, match=r"maps\[0\]: obstacles: count 99999999999 must be in 0\.\.1000"):
+        parse_suite(text, "huge.toml")
+
+
+@pytest.mark.parametrize(
+    ("make", "fault"),
+    [
+        (lambda: Obstacle("walk", "ab"), r"obstacle cell 'ab' must be a cell \(x, y\) of two integers"),
+        (lambda: Obstacle("walk", None), r"obstacle cell None must be a cell"),
+        (lambda: Obstacle("walk", (1.0, 2)), r"obstacle cell \(1\.0, 2\) must be a cell"),
+        (lambda: Obstacle("walk", (True, 2)), r"obstacle cell \(True, 2\) must be a cell"),
+        (lambda: Obstacle("walk", (1, 2, 3)), r"obstacle cell \(1, 2, 3\) must be a cell .* not 3 values"),
+        (lambda: Obstacle("walk", (3, 3), size=2), r"obstacle size 2 must be a pair \(width, height\)"),
+        (lambda: Obstacle("walk", (3, 3), size=(2, 5)), r"obstacle size \(height\) 5 must be in 1\.\.4"),
+        (lambda: Obstacle("blink", (3, 3), axis="xy"), r"obstacle axis 'xy' must be a pair \(dx, dy\)"),
+        (
+            lambda: Obstacle("walk", (3, 3), axis=(3, 3)),
+            r"obstacle axis \(3, 3\) must be \(0, 0\) for a walk",
+        ),
+        (lambda: Obstacle("blink", (3, 3), span=2), r"obstacle span 2 must be 0 for a blink"),
+        (lambda: Obstacle("walk", (3, 3), span=-1), r"obstacle span -1 must be >= 0"),
+        (
+            lambda: Obstacle("patrol", (3, 3), axis=(1, 0), span=0),
+            r"obstacle span 0 must be >= 1 for a patrol",
+        ),
+        (
+            lambda: Obstacle("patrol", (3, 3), axis=(1, 0), span=2, direction=1.0),
+            r"direction 1\.0 must be 1 or -1",
+        ),
+        (
+            lambda: Obstacle("patrol", (3, 3), axis=(1, 0), span=2, direction=True),
+            r"direction True must be 1 or -1",
+        ),
+        (
+            lambda: Obstacle("patrol", (3, 3), axis=(1, 0), span=2, direction=0),
+            r"direction 0 must be 1 or -1",
+        ),
+        (lambda: Obstacle(None, (3, 3)), r"obstacle kind None is not one of"),
+        (
+            lambda: ObstacleSchedule(ROOM, (1, 1), (5, 5), obstacles=None),
+            r"obstacles must be a sequence of Obstacle",
+        ),
+        (
+            lambda: ObstacleSchedule(ROOM, (1, 1), (5, 5), obstacles=("walk",)),
+            r"obstacles\[0\] must be an Obstacle",
+        ),
+        (lambda: ObstacleSchedule(ROOM, (1, 1), (1, 1)), r"start and goal \(1, 1\) must differ"),
+        (lambda: ObstacleSchedule(ROOM, "1,1", (5, 5)), r"start '1,1' must be a cell"),
+        (
+            lambda: ObstacleSchedule.generate("builtin:empty-room", (1, 1), (5, 5), seed=0),
+            r"grid must be a Grid .* got str 'builtin:empty-room'",
+        ),
+        (lambda: ObstacleSchedule.generate(ROOM, "1,1", (5, 5), seed=0), r"start '1,1' must be a cell"),
+        (
+            lambda: ObstacleSchedule.generate(ROOM, (1, 1, 1), (5, 5), seed=0),
+            r"start \(1, 1, 1\) must be a cell",
+        ),
+        (
+            lambda: ObstacleSchedule.generate(ROOM, (1, 1), (5.5, 5), seed=0),
+            r"goal \(5\.5, 5\) must be a cell",
+        ),
+        (
+            lambda: ObstacleSchedule.generate(ROOM, (1, 1), (1, 1), seed=0),
+            r"start and goal \(1, 1\) must differ",
+        ),
+    ],
+)
+def test_bad_obstacle_and_schedule_arguments_name_the_argument(make, fault):
+    with pytest.raises(ArgumentError, match=fault) as err:
+        make()
+    assert "\n" not in str(err.value)
+
+
+def test_numpy_cells_are_cells_and_a_patrol_of_span_one_stays_within_it():
+    o = Obstacle("patrol", np.array([3, 4]), size=(np.int64(1), 1), axis=(np.int32(0), 1), span=1)
+    assert o.cell == (3, 4) and type(o.cell[0]) is int and o.axis == (0, 1)
+    schedule = ObstacleSchedule(ROOM, np.array([1, 1]), (14, 14), (o,), period=1)
+    assert schedule.start == (1, 1)
+    world = schedule.world()
+    ys = []
+    for _ in range(12):
+        world.step(None)
+        ys.append(world.obstacle_cells()[0][0][1])
+    assert set(ys) == {3, 4, 5}  # one cell either side, never further
+
+
+def test_the_digest_and_the_replay_cache_are_not_constructor_arguments():
+    import dataclasses
+
+    names = {f.name for f in dataclasses.fields(ObstacleSchedule) if f.init}
+    assert names == {"grid", "start", "goal", "obstacles", "period", "seed"}
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=1, count=4)
+    schedule.free_at(30)  # fills the cache
+    again = dataclasses.replace(schedule)
+    assert again == schedule and again.map_digest == RANDOM.digest()
+    assert hash(again) == hash(schedule)

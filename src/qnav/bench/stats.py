@@ -15,9 +15,13 @@ from typing import Any
 
 import numpy as np
 
+from qnav.evaluate.dynamic import SEARCH_ROBOTS
+from qnav.planners.registry import SEARCH_PLANNERS
+
 BOOTSTRAP_RESAMPLES = 2000
-#: Planners that need no training (no training figures in their entries).
-_UNTRAINED = ("astar", "dijkstra", "astar-replan", "astar-once")
+#: Planners that need no training (no training figures in their entries): the search planners
+#: and the A* robots among moving obstacles, by their own modules' name lists.
+_UNTRAINED = (*SEARCH_PLANNERS, *SEARCH_ROBOTS)
 
 
 def bootstrap_interval(samples: Sequence[float], seed: int = 0, level: float = 0.95) -> tuple[float, float]:
@@ -78,18 +82,13 @@ def summarise(
             "training_states": _mean([t["states"] for t in tr]),
             "training_converged": sum(bool(t["converged"]) for t in tr) if tr else None,
         }
-        if any(r.get("replans") is not None for r in rs):
+        if any(r.get("replans") is not None for r in rs):  # a re-planning planner, or moving obstacles
             entry["replans_mean"] = _mean([r.get("replans") for r in rs])
         if any(r.get("waits") is not None for r in rs):  # a map with moving obstacles
             ok = [r for r in rs if r["success"]]
-            entry.update(
-                {
-                    "moving": True,
-                    "extra_length_mean": _mean([r.get("extra_length") for r in ok]),
-                    "replans_mean": _mean([r.get("replans") for r in rs]),
-                    "waits_mean": _mean([r.get("waits") for r in rs]),
-                }
-            )
+            entry["moving"] = True
+            entry["extra_length_mean"] = _mean([r.get("extra_length") for r in ok])
+            entry["waits_mean"] = _mean([r.get("waits") for r in rs])
         entries.append(entry)
     index = {(e["regime"], e["map"], e["planner"]): e for e in entries}
     gaps = []

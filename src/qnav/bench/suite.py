@@ -74,15 +74,18 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.dynamic import ALL_DYNAMIC, SEARCH_ROBOTS
 from qnav.fileio import atomic_write_bytes, read_text
-from qnav.world.grid import Cell
+from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSpec
+
+if TYPE_CHECKING:
+    from qnav.learn.model import Model
 
 ROW_FIELDS = (
     "map",
@@ -105,8 +108,9 @@ ROW_FIELDS = (
     "seconds",
     "reason",
 )
-#: Extra columns of the rows of maps with moving obstacles (written only when some row has them,
-#: so suites without obstacles keep their tables as they were).
+#: Extra columns of the rows of maps with moving obstacles. Each is written only when some row has
+#: it (a static ``global-local`` row has ``replans`` alone), so suites without obstacles keep their
+#: tables as they were.
 DYNAMIC_FIELDS = ("replans", "waits", "extra_length")
 #: Planners on static maps whose rows also count replans.
 REPLANNING = ("global-local",)
@@ -300,7 +304,8 @@ SHIPPED = ("smoke", "paper", "movingai", "moving", "large")
 
 
 def load_suite(name_or_path: str) -> Suite:
-    """A shipped suite by name (``smoke``, ``paper``, ``movingai``, ``moving``) or a suite file."""
+    """A shipped suite by name (``smoke``, ``paper``, ``movingai``, ``moving``, ``large``) or a
+    suite file."""
     if name_or_path in SHIPPED:
         path = Path(str(resources.files("qnav") / "bench" / "suites" / f"{name_or_path}.toml"))
     else:
@@ -410,7 +415,11 @@ def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -
         "training": training,
     }
     if spec.obstacles is not None:
-        return {**record, **_dynamic_rows(spec, regime, seed, planners, grid, pairs, model), "curves": curves}
+        return {
+            **record,
+            **_moving_job_parts(spec, regime, seed, planners, grid, pairs, model),
+            "curves": curves,
+        }
     evaluation = evaluate(grid, [make_planner(p, model) for p in planners], pairs)
     rows = []
     for name in planners:
@@ -469,8 +478,24 @@ def _row(
     }
 
 
-def _dynamic_rows(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str], grid, pairs, model):  # type: ignore[no-untyped-def]
-    """The rows, gallery and first run's poses of a map with moving obstacles."""
+def _moving_job_parts(
+    spec: MapSpec,
+    regime: Regime,
+    seed: int,
+    planners: Sequence[str],
+    grid: Grid,
+    pairs: Sequence[tuple[Cell, Cell, int]],
+    model: Model | None,
+) -> dict[str, Any]:
+    """Run ``planners`` on ``pairs`` among the moving obstacles of ``spec`` and return the parts of
+    the job record they make:
+
+    - ``rows``: one result row per planner and pair, with ``replans``, ``waits`` and
+      ``extra_length``;
+    - ``gallery``: every planner's cells on pair 0 (as static maps' records have it);
+    - ``moving``: the run the animation shows: the pair with the longest static A* path (the
+      most room for obstacles), its schedule seed, and every planner's poses and outcome.
+    """
     from qnav.evaluate.dynamic import evaluate_dynamic, schedule_seed
 
     assert spec.obstacles is not None
@@ -482,7 +507,6 @@ def _dynamic_rows(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[s
             extra = {"replans": res.replans, "waits": res.waits, "extra_length": res.extra_length}
             rows.append(_row(spec, regime, name, seed, i, (s, g, h), res, ref, res.length_ratio, **extra))
     first = {name: evaluation.results[name][0] for name in planners}
-    # The animation shows the pair with the longest static optimum: the most room for obstacles.
     refs = [r.astar_length if np.isfinite(r.astar_length) else -1.0 for r in evaluation.results[planners[0]]]
     k = int(np.argmax(refs))
     shown = {name: evaluation.results[name][k] for name in planners}
@@ -509,7 +533,8 @@ def _dynamic_rows(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[s
 
 def _csv_text(rows: Sequence[dict[str, Any]]) -> str:
     buf = io.StringIO()
-    fields = ROW_FIELDS + (DYNAMIC_FIELDS if any("replans" in r for r in rows) else ())
+    # Each extra column on its own: only the columns some row has.
+    fields = ROW_FIELDS + tuple(f for f in DYNAMIC_FIELDS if any(f in r for r in rows))
     writer = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     for r in rows:

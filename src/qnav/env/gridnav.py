@@ -18,15 +18,20 @@ so an agent trained here and the built-in learner see one problem.
 - ``reset(seed=..., options={"map": MAP, "start": (x, y), "goal": (x, y), "heading": h})``: MAP
   is a :class:`~qnav.world.Grid`, a path or ``builtin:NAME``; with neither start nor goal given, a
   joined pair is drawn from the environment's seeded generator (one given alone is kept and the
-  other drawn from the cells joined to it), and a missing heading is drawn too.
-- Moving obstacles: ``GridNavEnv(obstacles=SCHEDULE)`` or ``reset(options={"obstacles":
-  SCHEDULE})`` (an :class:`~qnav.world.obstacles.ObstacleSchedule`; ``None`` removes it) applies
-  the schedule from then on: every reset restarts it at ``t = 0`` on the schedule's own map
-  (the default map when none is given), start and goal (a different start or goal is refused),
-  and after every step the obstacles move, so the observation's window, ``action_mask`` and
-  the next step's collision test see the current obstacles. A ``"map"`` option without
-  ``"obstacles"`` drops the schedule. The reward of a step is scored in the world the robot
-  acted in. Without a schedule nothing of the above changes.
+  other drawn from the cells joined to it), and a missing heading is drawn too. A cell is two
+  integers (numpy ints too; floats, bools and strings are refused), a heading an integer taken
+  modulo 8. A refused reset (:class:`~qnav.errors.ArgumentError` or
+  :class:`~qnav.errors.InvalidPose`, naming the option) leaves the environment as it was.
+- Moving obstacles: ``GridNavEnv(obstacles=SCHEDULE)`` (the map defaults to the schedule's) or
+  ``reset(options={"obstacles": SCHEDULE})`` (an :class:`~qnav.world.obstacles.ObstacleSchedule`;
+  ``None`` removes it) applies the schedule from then on. Given without ``"map"``, the
+  environment moves to the schedule's own map; given with ``"map"`` (or with ``map=`` in the
+  constructor) that map must be the schedule's. Every reset restarts the schedule at ``t = 0``
+  from its start and goal (a different start or goal option is refused), and after every step
+  the obstacles move, so the observation's window, ``action_mask`` and the next step's collision
+  test see the current obstacles. A ``"map"`` option without ``"obstacles"`` drops the schedule.
+  The reward of a step is scored in the world the robot acted in. Without a schedule nothing of
+  the above changes.
 - Render modes ``rgb_array`` (an ``(H*scale, W*scale, 3)`` image) and ``ansi`` (text).
 """
 
@@ -47,7 +52,7 @@ from qnav.learn.qlearning import TrainConfig
 from qnav.learn.state import Encoder, features
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
-from qnav.world.grid import Cell, Grid
+from qnav.world.grid import Cell, Grid, as_cell
 from qnav.world.load import load_map
 from qnav.world.obstacles import ObstacleSchedule
 
@@ -76,11 +81,16 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._max_steps_arg = max_episode_steps
         self.observation_space = spaces.MultiDiscrete(np.array([2] * 26 + [6, 6], dtype=np.int64))
         self.action_space = spaces.Discrete(N_ACTIONS)
-        self._schedule = _check_schedule(obstacles)
+        schedule = _check_schedule(obstacles, "obstacles")
         if map is None:
-            map = obstacles.grid if obstacles is not None else "builtin:paper-20x20"
-        self._set_map(map)
-        self._check_fits()
+            map = schedule.grid if schedule is not None else "builtin:paper-20x20"
+        self._kind, self._dist_edges, self._angle_edges = self.config.state.arrays()
+        self._reward = self.config.reward.array()
+        grid, maps = self._load(map)
+        live = LiveMaps(maps, schedule, self.config.learning.corner_cutting)  # refuses a foreign schedule
+        self._use_map(grid, maps)
+        self._schedule = schedule
+        self._live = live
         self._pose = (0, 0, 0)
         self._goal: Cell = (0, 0)
         self._steps = 0
@@ -90,31 +100,32 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._key = np.int64(0)
 
     # -- set-up ------------------------------------------------------------------------------
-    def _set_map(self, spec: Grid | str) -> None:
+    def _load(self, spec: Grid | str) -> tuple[Grid, MapSet]:
+        """A map (a Grid, a path or ``builtin:NAME``) and its one-map set, touching nothing."""
         grid = spec if isinstance(spec, Grid) else load_map(spec)
+        return grid, MapSet.build([grid], self.config.learning.corner_cutting)
+
+    def _use_map(self, grid: Grid, maps: MapSet) -> None:
         self.grid = grid
-        self._maps = MapSet.build([grid], self.config.learning.corner_cutting)
-        self._live = LiveMaps(self._maps)
-        self._kind, self._dist_edges, self._angle_edges = self.config.state.arrays()
-        self._reward = self.config.reward.array()
+        self._maps = maps
         self.max_episode_steps = self._max_steps_arg or self.config.learning.step_budget(grid)
 
-    def _random_pair(self) -> tuple[Cell, Cell]:
-        m = self._maps
+    def _random_pair(self, maps: MapSet, width: int) -> tuple[Cell, Cell]:
+        m = maps
         i = int(self.np_random.integers(m.free_offset[0], m.free_offset[1]))
         j = i
         while j == i:
             j = int(self.np_random.integers(m.region_start[i], m.region_end[i]))
-        w = self.grid.width
+        w = width
         return (int(m.free[i] % w), int(m.free[i] // w)), (int(m.free[j] % w), int(m.free[j] // w))
 
-    def _partner(self, cell: Cell, label: str) -> Cell:
+    def _partner(self, maps: MapSet, grid: Grid, cell: Cell, label: str) -> Cell:
         """A random free cell joined to ``cell`` (the given start or goal), never ``cell`` itself."""
-        m = self._maps
-        w = self.grid.width
+        m = maps
+        w = grid.width
         found = np.flatnonzero(m.free == cell[1] * w + cell[0])
         if found.size == 0:
-            raise InvalidPose(f"{label} {cell} is joined to no other free cell of the map {self.grid.name}")
+            raise InvalidPose(f"{label} {cell} is joined to no other free cell of the map {grid.name}")
         i = j = int(found[0])
         while j == i:
             j = int(self.np_random.integers(m.region_start[i], m.region_end[i]))
@@ -125,48 +136,49 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         options = dict(options or {})
+        # Everything is checked into locals first; the environment changes only once all passed,
+        # so a refused reset leaves it as it was.
+        grid, maps, schedule = self.grid, self._maps, self._schedule
         if "map" in options:
-            self._set_map(options["map"])
-            self._schedule = None
+            grid, maps = self._load(options["map"])
+            schedule = None
         if "obstacles" in options:
-            self._schedule = _check_schedule(options["obstacles"])
-        self._check_fits()
-        start, goal = options.get("start"), options.get("goal")
-        schedule = self._schedule
+            schedule = _check_schedule(options["obstacles"], "options['obstacles']")
+            if schedule is not None and "map" not in options and schedule.map_digest != grid.digest():
+                grid, maps = self._load(schedule.grid)  # the schedule's own map
+        live = LiveMaps(maps, schedule, self.config.learning.corner_cutting)  # refuses a foreign schedule
+        start = _option_cell(options, "start")
+        goal = _option_cell(options, "goal")
+        heading = _option_heading(options)
         if schedule is not None:
             for label, given, own in (("start", start, schedule.start), ("goal", goal, schedule.goal)):
-                if given is not None and tuple(int(v) for v in given) != own:
+                if given is not None and given != own:
                     raise ArgumentError(
-                        f"options[{label!r}] {tuple(given)} differs from the obstacle "
-                        f"schedule's {label} {own}"
+                        f"options[{label!r}] {given} differs from the obstacle schedule's {label} {own}"
                     )
             start, goal = schedule.start, schedule.goal
-        self._live = LiveMaps(self._maps, schedule, self.config.learning.corner_cutting)
         if start is None and goal is None:
-            start, goal = self._random_pair()
+            start, goal = self._random_pair(maps, grid.width)
         elif goal is None:  # the other end is drawn from the given one's region
-            start = self.grid.require_free(start, "start")
-            goal = self._partner(start, "start")
+            start = grid.require_free(start, "start")
+            goal = self._partner(maps, grid, start, "start")
         elif start is None:
-            goal = self.grid.require_free(goal, "goal")
-            start = self._partner(goal, "goal")
-        start = self.grid.require_free(start, "start")
-        goal = self.grid.require_free(goal, "goal")
-        heading = options.get("heading")
-        heading = int(self.np_random.integers(N_HEADINGS)) if heading is None else int(heading) % N_HEADINGS
+            goal = grid.require_free(goal, "goal")
+            start = self._partner(maps, grid, goal, "goal")
+        start = grid.require_free(start, "start")
+        goal = grid.require_free(goal, "goal")
+        if heading is None:
+            heading = int(self.np_random.integers(N_HEADINGS))
+        if grid is not self.grid:
+            self._use_map(grid, maps)
+        self._schedule = schedule
+        self._live = live
         self._pose = (start[0], start[1], heading)
         self._goal = goal
         self._steps = 0
         self._trail = [start]
         self._sense()
         return self._observation(), self._info(False, False)
-
-    def _check_fits(self) -> None:
-        if self._schedule is not None and self._schedule.map_digest != self.grid.digest():
-            raise ArgumentError(
-                f"obstacles: the schedule was made for the map {self._schedule.grid.name}, "
-                f"not {self.grid.name}"
-            )
 
     @property
     def obstacles(self) -> ObstacleSchedule | None:
@@ -305,7 +317,25 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         return img.repeat(self.scale, axis=0).repeat(self.scale, axis=1)
 
 
-def _check_schedule(obstacles: object) -> ObstacleSchedule | None:
+def _check_schedule(obstacles: object, name: str) -> ObstacleSchedule | None:
     if obstacles is not None and not isinstance(obstacles, ObstacleSchedule):
-        raise ArgumentError(f"obstacles must be an ObstacleSchedule or None, got {type(obstacles).__name__}")
-    return obstacles  # type: ignore[return-value]
+        raise ArgumentError(f"{name} must be an ObstacleSchedule or None, got {type(obstacles).__name__}")
+    return obstacles
+
+
+def _option_cell(options: dict[str, Any], label: str) -> Cell | None:
+    """``options[label]`` as a well-formed cell (:func:`~qnav.world.grid.as_cell`), or ``None``."""
+    value = options.get(label)
+    return None if value is None else as_cell(value, f"options[{label!r}]")
+
+
+def _option_heading(options: dict[str, Any]) -> int | None:
+    """``options["heading"]``: an integer (a :class:`~qnav.robot.Heading` too), taken modulo 8."""
+    value = options.get("heading")
+    if value is None:
+        return None
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise ArgumentError(
+            f"options['heading'] {value!r} must be an integer heading 0..7 (0 east, 2 north; a Heading)"
+        )
+    return int(value) % N_HEADINGS

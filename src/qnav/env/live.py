@@ -15,11 +15,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from qnav.errors import ArgumentError
 from qnav.learn.mapset import MapSet
 from qnav.learn.state import WINDOW_RADIUS
 from qnav.robot.headings import N_HEADINGS
 from qnav.robot.motion import can_advance
-from qnav.world.grid import Cell
+from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule, ObstacleWorld
 
 
@@ -75,19 +76,29 @@ def patch_masks(
                 moves[base + y * w + x] = np.uint8(m)
 
 
+def check_fits(schedule: ObstacleSchedule, grid: Grid) -> None:
+    """Raise :class:`~qnav.errors.ArgumentError` unless ``schedule`` was made for ``grid`` (the
+    same occupancy): the one check of it, made wherever a schedule meets a map."""
+    if schedule.map_digest != grid.digest():
+        other = " (another occupancy of that name)" if schedule.grid.name == grid.name else ""
+        raise ArgumentError(
+            f"obstacles: the schedule was made for the map {schedule.grid.name}, not {grid.name}{other}"
+        )
+
+
 class LiveMaps:
     """A one-map :class:`MapSet`'s ``moves`` and ``windows`` under a schedule's obstacles.
 
     Without a schedule the arrays are the map set's own (nothing is copied and nothing changes).
     With one they are copies, patched to the obstacles at ``t = 0`` and after every
-    :meth:`advance`.
+    :meth:`advance`; a schedule made for another map is refused (:func:`check_fits`).
     """
 
     def __init__(
         self, maps: MapSet, schedule: ObstacleSchedule | None = None, corner_cutting: bool = False
     ) -> None:
         if len(maps) != 1:
-            raise ValueError("LiveMaps takes a map set of one map")
+            raise ArgumentError(f"LiveMaps takes a map set of one map, got {len(maps)}")
         self.grid = maps.grids[0]
         self.schedule = schedule
         self.corner_cutting = corner_cutting
@@ -95,13 +106,7 @@ class LiveMaps:
         if schedule is None:
             self.moves, self.windows = maps.moves, maps.windows
             return
-        if schedule.map_digest != self.grid.digest():
-            from qnav.errors import ArgumentError
-
-            raise ArgumentError(
-                f"obstacles: the schedule was made for another map than {self.grid.name} "
-                f"({schedule.grid.name})"
-            )
+        check_fits(schedule, self.grid)
         self.moves, self.windows = maps.moves.copy(), maps.windows.copy()
         self.world = schedule.world()
         initial = np.flatnonzero(self.world.occupied & self.grid.free).astype(np.int64)

@@ -10,19 +10,24 @@ the obstacles only through its 5x5 window.
   step it senses its window, the SCP shield masks the moves into what it senses, and it ranks
   the rest (:meth:`~qnav.planners.learned.LearnedPlanner.ranking`). Loops are a pose entered
   more than ``max_revisits`` times *with the same window* (a reactive robot that meets the same
-  situation again does the same thing; one that waits while obstacles pass does not loop).
+  situation again does the same thing; one that waits while obstacles pass does not loop). The
+  window of an entered pose is taken in the world the robot acted in (before the obstacles take
+  their step), both when a pose is counted and when the robot looks for an action leading
+  somewhere new.
 - ``astar-replan``: A* on what it knows (the static map plus the obstacles it has sensed; its
   window overwrites what it knew of those 25 cells every step). It follows its path; whenever
   the move to its next cell is blocked in what it senses (the cell, or a side cell of a diagonal
   step), it plans again from where it stands. When no path exists it forgets the obstacles
   outside its window and tries again, and failing that waits a step and retries, up to
   ``wait_budget`` waits in a row.
-- ``astar-once``: the plan made at the start (the same first plan as ``astar-replan``), followed
-  blindly; the first move into an obstacle is a collision and ends the run.
+- ``astar-once``: its first plan (the same first plan as ``astar-replan``), followed blindly;
+  the first move into an obstacle is a collision and ends the run. While it has no first plan
+  (an obstacle in its window closes every path) it waits and retries, as ``astar-replan`` does.
 
 Both A* robots turn as the learned robot does (one step per 45 or 90 degree turn, two for 135:
 :func:`~qnav.robot.motion.turn_actions`), so the step counts compare. Every run has the same
-step budget (``steps_per_side * (width + height)``, as the learned planners). Per run:
+step budget (``steps_per_side * (width + height)``, as the learned planners; 4 by default;
+:func:`evaluate_dynamic` gives every robot the same one). Per run:
 success, collisions, length (cells), its excess over the static A* optimum, replans (A*
 searches after the first: one per step on which it planned again), waits, steps, turns and
 the reason of a failure.
@@ -72,12 +77,18 @@ class DynamicResult:
         length: cells driven (1 straight, sqrt 2 diagonal), also for a failed run.
         astar_length: the static map's A* optimum from start to goal.
         extra_length: ``length - astar_length`` on success, else ``None``.
-        replans: steps on which the robot planned again (``astar-replan``), 0 for the others.
+        replans: A* searches after the first, one per step on which the robot planned again
+            (``astar-replan``: its next move blocked, or no path yet; ``astar-once``: only while
+            it waits for a first plan); 0 for the learned planners.
         waits: steps spent standing still (A* robots with no path).
         steps: actions executed (moves, turns and waits; the final stop not counted).
         turns: turn actions executed.
-        reason: why it failed (``""`` on success): ``collision``, ``loop``, ``step budget`` or
-            ``blocked``, a colon, then details.
+        reason: why it failed (``""`` on success): a tag, a colon, then details. The tags:
+            ``collision`` (a move into an obstacle: ``astar-once`` driving blind, or a breach of
+            the shield), ``loop`` (learned planners: a pose entered more than ``max_revisits``
+            times with the same window), ``step budget`` (not arrived within the budget),
+            ``blocked`` (A* robots: no path through what it knows for more than ``wait_budget``
+            steps in a row) and ``not connected`` (no path on the static map at all).
         poses: ``(x, y, heading)`` at every time step, start first: ``steps + 1`` of them (a
             collision's step leaves the pose as it was).
         cells: the cells driven, start first.
@@ -142,8 +153,22 @@ def _finish(res: DynamicResult, astar_length: float, reason: str, t0: float) -> 
     return res
 
 
-def _static_optimum(schedule: ObstacleSchedule) -> float:
-    return AStar(schedule.grid).plan(schedule.start, schedule.goal).length
+def _static_optimum(schedule: ObstacleSchedule, corner_cutting: bool = False) -> float:
+    """The static map's A* length from start to goal under the robots' corner rule."""
+    return AStar(schedule.grid, corner_cutting=corner_cutting).plan(schedule.start, schedule.goal).length
+
+
+def _corner_rule(model: Model | None, corner_cutting: bool | None) -> bool:
+    """The corner rule of a run: ``corner_cutting`` if given (it must agree with the model's), else
+    the model's, else none (the MovingAI rule)."""
+    own = None if model is None else bool(model.config.learning.corner_cutting)
+    if corner_cutting is None:
+        return bool(own)
+    if own is not None and bool(corner_cutting) != own:
+        raise ArgumentError(
+            f"corner_cutting={bool(corner_cutting)} differs from the model's corner rule ({own})"
+        )
+    return bool(corner_cutting)
 
 
 # -- the learned robot -------------------------------------------------------------------------
@@ -156,7 +181,9 @@ def run_learned(
     max_steps: int | None = None,
     astar_length: float | None = None,
 ) -> DynamicResult:
-    """Drive ``planner`` (hybrid, qlearning or ann) on ``schedule``, one action per step."""
+    """Drive ``planner`` (hybrid, qlearning or ann) on ``schedule``, one action per step (budget:
+    ``max_steps``, else the planner's ``steps_per_side`` budget); the reference ``astar_length``
+    defaults to the static A* under the model's corner rule."""
     t0 = time.perf_counter()
     grid = schedule.grid
     cfg = planner.model.config
@@ -169,7 +196,7 @@ def run_learned(
     budget = max_steps if max_steps is not None else default_budget(grid, planner.steps_per_side)
     (x, y), (gx, gy), h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
     res = DynamicResult(planner.name, False, poses=[(x, y, h)], cells=[(x, y)])
-    ref = _static_optimum(schedule) if astar_length is None else astar_length
+    ref = _static_optimum(schedule, cc) if astar_length is None else astar_length
     key, rel, phi = sense(live.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
     visits = Counter({(x, y, h, int(live.windows[y * w + x])): 1})
     while True:
@@ -206,12 +233,12 @@ def run_learned(
         x, y, h = int(x2), int(y2), int(h2)
         res.length += float(moved)
         res.turns += choice != Action.FORWARD
+        state = (x, y, h, int(live.windows[y * w + x]))  # the window seen() judged it by
         if live.advance((x, y)).size:  # the obstacles moved: sense the new world
             key, rel, phi = sense(live.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
         res.poses.append((x, y, h))
         if (x, y) != res.cells[-1]:
             res.cells.append((x, y))
-        state = (x, y, h, int(live.windows[y * w + x]))
         visits[state] += 1
         if visits[state] > planner.max_revisits:
             return _finish(
@@ -238,6 +265,11 @@ def turn_toward(heading: int, want: int) -> Action:
     )[d]
 
 
+def _heading(x: int, y: int, cell: Cell) -> int:
+    """The heading from ``(x, y)`` toward the neighbouring ``cell``."""
+    return int(heading_towards(cell[0] - x, cell[1] - y))
+
+
 def _sense_window(known: np.ndarray, world: np.ndarray, x: int, y: int) -> None:
     """Copy what the 5x5 window around ``(x, y)`` shows of ``world`` into ``known``."""
     r = WINDOW_RADIUS
@@ -255,28 +287,38 @@ def run_astar(
     wait_budget: int | None = None,
     astar_length: float | None = None,
     corner_cutting: bool = False,
+    steps_per_side: int = 4,
 ) -> DynamicResult:
     """An A* robot on ``schedule``: ``astar-replan`` (``replan=True``) or ``astar-once``.
 
+    ``max_steps``: the step budget (default :func:`default_budget` with ``steps_per_side``).
     ``wait_budget``: waits in a row allowed when no path exists (default: 4 ticks of obstacle
-    motion, at least 8 steps).
+    motion, at least 8 steps). ``astar_length``: the reference (default: the static A* under
+    ``corner_cutting``).
     """
     t0 = time.perf_counter()
     name = "astar-replan" if replan else "astar-once"
     grid = schedule.grid
-    budget = max_steps if max_steps is not None else default_budget(grid)
+    budget = max_steps if max_steps is not None else default_budget(grid, steps_per_side)
     patience = wait_budget if wait_budget is not None else max(8, 4 * schedule.period)
     world = schedule.world()
     (x, y), goal, h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
     res = DynamicResult(name, False, poses=[(x, y, h)], cells=[(x, y)])
-    ref = _static_optimum(schedule) if astar_length is None else astar_length
+    ref = _static_optimum(schedule, corner_cutting) if astar_length is None else astar_length
+    if not math.isfinite(ref):  # no waiting opens a path the walls close
+        return _finish(
+            res, ref, f"not connected: no path from {schedule.start} to {goal} on the map {grid.name}", t0
+        )
     known = grid.free.copy()
-    _sense_window(known, world.free, x, y)
+    searches = 0
 
     def search() -> list[Cell] | None:
         """A* from where the robot stands on what it knows; with no path, again on the static
         map plus its window only (what it remembered elsewhere may be gone)."""
-        nonlocal known
+        nonlocal known, searches
+        searches += 1
+        if searches > 1:  # the first search is the plan, not a replan
+            res.replans += 1
         for attempt in range(2):
             if attempt:
                 known = grid.free.copy()
@@ -286,37 +328,29 @@ def run_astar(
                 return plan.cells
         return None
 
-    path = search()
+    path: list[Cell] | None = None  # once it has one, astar-once keeps it for good
     i = 0  # the robot stands on path[i]
     waited = 0
-    while True:
-        if (x, y) == goal:
-            break
+    while (x, y) != goal:
         if res.steps >= budget:
             return _finish(res, ref, f"step budget: {budget} steps without reaching the goal", t0)
         _sense_window(known, world.free, x, y)
-        action = Action.STOP
-        if path is not None:
-            nx, ny = path[i + 1]
-            want = int(heading_towards(nx - x, ny - y))
-            if replan and not can_advance(world.free, x, y, want, corner_cutting):
-                path, i = search(), 0
-                res.replans += 1
-        elif replan:  # no path last time: try again
+        nxt = None if path is None else path[i + 1]
+        # No plan yet (or, re-planning, none last time), or a re-planner's next move is blocked.
+        if nxt is None or (replan and not can_advance(world.free, x, y, _heading(x, y, nxt), corner_cutting)):
             path, i = search(), 0
-            res.replans += 1
-        if path is not None:
-            nx, ny = path[i + 1]
-            want = int(heading_towards(nx - x, ny - y))
+            nxt = None if path is None else path[1]
+        action = Action.STOP
+        if nxt is not None:
+            nx, ny = nxt
+            want = _heading(x, y, nxt)
             action = Action.FORWARD if h == want else turn_toward(h, want)
-        elif not replan:  # astar-once with no first plan: nothing to follow
-            return _finish(res, ref, f"not connected: no path from {schedule.start} to {goal}", t0)
         res.steps += 1
         if action == Action.FORWARD:
             if not can_advance(world.free, x, y, h, corner_cutting):
                 res.collisions += 1
                 res.poses.append((x, y, h))  # the crash took its step; the robot stayed put
-                return _finish(res, ref, f"collision: forward from {(x, y)} into {path[i + 1]}", t0)
+                return _finish(res, ref, f"collision: forward from {(x, y)} into {(nx, ny)}", t0)
             res.length += DIAGONAL_COST if (nx != x and ny != y) else 1.0
             x, y, i = nx, ny, i + 1
             res.cells.append((x, y))
@@ -347,25 +381,31 @@ def run_dynamic(
     planner: LearnedPlanner | None = None,
     max_steps: int | None = None,
     astar_length: float | None = None,
+    corner_cutting: bool | None = None,
+    steps_per_side: int = 4,
 ) -> DynamicResult:
     """Run the planner called ``name`` (one of :data:`ALL_DYNAMIC`) on ``schedule``; learned
-    planners need ``model`` (or a ready ``planner``)."""
+    planners need ``model`` (or a ready ``planner``). The budget is ``max_steps``, else
+    ``steps_per_side * (width + height)`` for every kind of robot; the corner rule (of the A*
+    robots and of the reference) is ``corner_cutting``, else the model's, else none."""
     if name in SEARCH_ROBOTS:
-        cc = model.config.learning.corner_cutting if model is not None else False
         return run_astar(
             schedule,
             heading,
             replan=name == "astar-replan",
             max_steps=max_steps,
             astar_length=astar_length,
-            corner_cutting=cc,
+            corner_cutting=_corner_rule(model if planner is None else planner.model, corner_cutting),
+            steps_per_side=steps_per_side,
         )
     if name in PLANNER_NAMES:
         if planner is None:
             if model is None:
                 raise ArgumentError(f"planner {name} needs a trained model")
-            planner = LearnedPlanner(model, name)
-        return run_learned(planner, schedule, heading, max_steps, astar_length)
+            planner = LearnedPlanner(model, name, steps_per_side=steps_per_side)
+        _corner_rule(planner.model, corner_cutting)  # a contrary rule is refused
+        budget = max_steps if max_steps is not None else default_budget(schedule.grid, steps_per_side)
+        return run_learned(planner, schedule, heading, budget, astar_length)
     raise ArgumentError(f"planner {name!r} is not one of {', '.join(ALL_DYNAMIC)}")
 
 
@@ -418,19 +458,29 @@ def evaluate_dynamic(
     seed: int = 0,
     max_steps: int | None = None,
     progress: Callable[[int], None] | None = None,
+    corner_cutting: bool | None = None,
+    steps_per_side: int = 4,
 ) -> DynamicEvaluation:
     """Every planner on every pair, all of them on the same schedule per pair (drawn from
-    :func:`schedule_seed` of ``seed`` and the pair's index)."""
+    :func:`schedule_seed` of ``seed`` and the pair's index), with the same step budget
+    (``max_steps``, else ``steps_per_side * (width + height)``) and the same corner rule
+    (``corner_cutting``, else the model's, else none), which the static A* reference follows."""
     unknown = [p for p in planners if p not in ALL_DYNAMIC]
     if unknown:
         raise ArgumentError(f"planner(s) {', '.join(unknown)} cannot run among moving obstacles")
-    learned = {p: LearnedPlanner(model, p) for p in planners if p in PLANNER_NAMES and model is not None}
+    cc = _corner_rule(model, corner_cutting)
+    budget = max_steps if max_steps is not None else default_budget(grid, steps_per_side)
+    learned = {
+        p: LearnedPlanner(model, p, steps_per_side=steps_per_side)
+        for p in planners
+        if p in PLANNER_NAMES and model is not None
+    }
     schedules = []
     results: dict[str, list[DynamicResult]] = {p: [] for p in planners}
     for i, (s, g, h) in enumerate(pairs):
         schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i))
         schedules.append(schedule)
-        ref = _static_optimum(schedule)
+        ref = _static_optimum(schedule, cc)
         for p in planners:
             results[p].append(
                 run_dynamic(
@@ -439,8 +489,9 @@ def evaluate_dynamic(
                     h,
                     model=model,
                     planner=learned.get(p),
-                    max_steps=max_steps,
+                    max_steps=budget,
                     astar_length=ref,
+                    corner_cutting=cc,
                 )
             )
         if progress:

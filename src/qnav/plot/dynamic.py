@@ -35,15 +35,37 @@ TITLE_PX = 14
 GAP_PX = 8
 
 
-def replay_layouts(schedule: ObstacleSchedule, poses: Sequence[Pose]) -> list[np.ndarray]:
+def replay_layouts(
+    schedule: ObstacleSchedule, poses: Sequence[Pose], *, collision: bool = False
+) -> list[np.ndarray]:
     """The obstacle cells (``bool (H, W)``) at every pose of a run: the layout the robot met
-    at time ``t`` for ``poses[t]``."""
+    at time ``t`` for ``poses[t]``.
+
+    A run that ended in a collision (``collision=True``) did not step the world after the crash:
+    its last pose gets the layout the robot acted in when it drove into the obstacle (the one
+    before), so the crash frame shows what it hit.
+    """
     world = schedule.world()
     layouts = [world.occupied.copy()]
-    for x, y, _h in poses[1:]:
+    moves = poses[1:-1] if collision and len(poses) > 1 else poses[1:]
+    for x, y, _h in moves:
         world.step((int(x), int(y)))
         layouts.append(world.occupied.copy())
+    if collision and len(poses) > 1:
+        layouts.append(layouts[-1])
     return layouts
+
+
+def frame_times(lengths: Sequence[int], max_frames: int, pause: int = 8) -> list[int]:
+    """The time step each frame shows for runs of ``lengths`` poses: every step, then ``pause``
+    frames on the end; when that exceeds ``max_frames``, steps evenly spaced from 0 to the last
+    (always included), so the final frames show every run's end and verdict."""
+    last = max(lengths) - 1
+    if last + 1 + pause <= max_frames:
+        return [*range(last + 1), *[last] * pause]
+    shown = max(2, max_frames - pause)
+    steps = sorted({round(k * last / (shown - 1)) for k in range(shown)})
+    return [*steps, *[last] * (max_frames - len(steps))]
 
 
 def render_frames(
@@ -54,7 +76,9 @@ def render_frames(
     scale: int | None = None,
     max_frames: int = 400,
 ) -> list[Image.Image]:
-    """The frames of :func:`animate_dynamic` as images (one per time step, then a short pause)."""
+    """The frames of :func:`animate_dynamic` as images: one per time step (evenly spaced steps
+    when a run is longer than ``max_frames`` allows, :func:`frame_times`), then a short pause
+    on the end, where every panel shows its run's last pose and verdict."""
     if not runs:
         raise ArgumentError("animate_dynamic needs at least one run")
     grid = schedule.grid
@@ -64,20 +88,24 @@ def render_frames(
     poses = {n: [tuple(int(v) for v in p) for p in runs[n]] for n in names}
     if any(not p for p in poses.values()):
         raise ArgumentError("animate_dynamic: every run needs at least its start pose")
-    layouts = {n: replay_layouts(schedule, poses[n]) for n in names}
-    frames = min(max_frames, max(len(p) for p in poses.values()) + 8)  # + a pause on the end
+    if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 10:
+        raise ArgumentError(f"max_frames {max_frames!r} must be an integer >= 10")
+    verdicts = dict(outcomes or {})
+    layouts = {n: replay_layouts(schedule, poses[n], collision=verdicts.get(n) == "collision") for n in names}
+    times = frame_times([len(p) for p in poses.values()], max_frames)
     base = np.where(grid.free[..., None], np.uint8(FREE), np.uint8(WALL)).astype(np.uint8)
     font = ImageFont.load_default()
     pw, ph = w * s, h * s
     header = TITLE_PX + 2
     width = len(names) * pw + (len(names) - 1) * GAP_PX + 2  # + a frame round every panel
     trails = {n: np.zeros((h, w), dtype=bool) for n in names}
+    drawn = dict.fromkeys(names, 0)  # poses already on each trail
     out = []
     title = (
         f"{grid.name}: {len(schedule.obstacles)} moving obstacles (orange), "
         f"acting every {schedule.period} steps"
     )
-    for t in range(frames):
+    for t in times:
         canvas = Image.new("RGB", (width, ph + 2 * header + 1), (255, 255, 255))
         draw = ImageDraw.Draw(canvas)
         draw.text((2, 1), title, fill=(0, 0, 0), font=font)
@@ -85,7 +113,9 @@ def render_frames(
             run = poses[name]
             k = min(t, len(run) - 1)
             x, y, hd = run[k]
-            trails[name][y, x] = True
+            for px, py, _ in run[drawn[name] : k + 1]:  # every pose passed, also between frames
+                trails[name][py, px] = True
+            drawn[name] = max(drawn[name], k + 1)
             img = base.copy()
             img[trails[name]] = TRAIL
             img[schedule.start[1], schedule.start[0]] = START
@@ -102,7 +132,7 @@ def render_frames(
             draw.rectangle([left - 1, 2 * header - 1, left + pw, 2 * header + ph], outline=(150, 150, 150))
             canvas.paste(Image.fromarray(big), (left, 2 * header))
             ended = t >= len(run) - 1
-            verdict = (outcomes or {}).get(name, "ended") if ended else "driving"
+            verdict = verdicts.get(name, "ended") if ended else "driving"
             draw.text((left + 2, header + 1), f"{name}  t={k}  {verdict}", fill=(0, 0, 0), font=font)
             if ended and verdict == "collision":  # a cross on the cell it drove into
                 bx, by = left + (x + HEADING_DX[hd]) * s, 2 * header + (y + HEADING_DY[hd]) * s
@@ -129,8 +159,10 @@ def animate_dynamic(
     toward its heading, its trail blue, the start dark green and the goal green; ``scale``
     pixels a cell (default: about 320 pixels a panel). ``outcomes`` (name -> text such as
     ``"arrived"`` or ``"collision"``) shows in a panel's title once its run has ended, a
-    collision also as a red cross on the cell driven into; a run that ends early stays on its
-    last frame. Written atomically; refuses to overwrite unless ``force``."""
+    collision also as a red cross on the cell driven into (drawn over the layout the robot drove
+    into); a run that ends early stays on its last frame. At most ``max_frames`` frames: a
+    longer run is shown at evenly spaced steps, so the last frames always show how every run
+    ended. Written atomically; refuses to overwrite unless ``force``."""
     check_writable(path, force)
     frames = render_frames(schedule, runs, outcomes=outcomes, scale=scale, max_frames=max_frames)
     buf = io.BytesIO()

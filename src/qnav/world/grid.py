@@ -14,13 +14,33 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from qnav.errors import InvalidPose, MapFormatError
+from qnav.errors import ArgumentError, InvalidPose, MapFormatError
 
 Cell = tuple[int, int]
 """A grid cell as ``(x, y)`` = (column, row), ``(0, 0)`` top-left."""
 
 #: Refuse maps with more cells than this before allocating anything (about 268 M cells).
 MAX_CELLS = 1 << 28
+
+
+def as_cell(value: object, name: str = "cell") -> Cell:
+    """``value`` as a cell ``(x, y)`` of Python ints, or :class:`ArgumentError` naming ``name``.
+
+    A cell is a sequence of exactly two integers (Python or numpy ints); strings, bools, floats
+    (even whole ones: a truncated 14.9 would be another cell) and anything else are refused.
+    Only the form is checked, not whether the cell lies on a map (see :meth:`Grid.require_free`).
+    """
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or not hasattr(value, "__getitem__"):
+        raise ArgumentError(f"{name} {value!r} must be a cell (x, y) of two integers")
+    if len(value) != 2:  # type: ignore[arg-type]
+        raise ArgumentError(
+            f"{name} {value!r} must be a cell (x, y) of two integers, not {len(value)} values"
+        )  # type: ignore[arg-type]
+    x, y = value[0], value[1]  # type: ignore[index]
+    for v in (x, y):
+        if isinstance(v, bool | np.bool_) or not isinstance(v, int | np.integer):
+            raise ArgumentError(f"{name} {value!r} must be a cell (x, y) of two integers")
+    return (int(x), int(y))
 
 
 def check_size(height: int, width: int, where: str) -> None:

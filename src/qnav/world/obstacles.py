@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.world.grid import Cell, Grid
+from qnav.world.grid import Cell, Grid, as_cell
 
 #: The obstacle kinds, and the schedule kinds (``mixed`` draws one of the three per obstacle).
 OBSTACLE_KINDS = ("blink", "walk", "patrol")
@@ -42,12 +42,23 @@ SCHEDULE_KINDS = (*OBSTACLE_KINDS, "mixed")
 #: Where obstacles start: on the static A* path between start and goal (``path``), or anywhere.
 PLACEMENTS = ("path", "uniform")
 MAX_BLOCK = 4
+#: The most obstacles a spec may draw (a schedule steps every one of them on every tick).
+MAX_COUNT = 1000
 
 # Random-walk moves: east, north, west, south, stay (x right, y down).
 _WALK = ((1, 0), (0, -1), (-1, 0), (0, 1), (0, 0))
 _AXES = ((1, 0), (0, 1))
 #: Ticks whose random draws are made at once.
 _DRAW_BLOCK = 64
+
+
+def _pair(value: object, name: str, form: str) -> tuple[int, int]:
+    """``value`` as a pair of ints (see :func:`~qnav.world.grid.as_cell`), else
+    :class:`ArgumentError` naming ``name`` and the expected ``form``."""
+    try:
+        return as_cell(value, name)
+    except ArgumentError:
+        raise ArgumentError(f"{name} {value!r} must be a pair {form} of integers") from None
 
 
 def _int(value: object, name: str, low: int, high: int | None = None) -> int:
@@ -70,9 +81,11 @@ class Obstacle:
         cell: the top-left cell ``(x, y)`` of its block at ``t = 0``.
         size: ``(width, height)`` of the block in cells.
         axis: ``patrol``: the unit step ``(dx, dy)`` it moves along; ``(0, 0)`` otherwise.
-        span: ``patrol``: cells either side of ``cell`` it travels; ``walk``: how far (Chebyshev,
-            cells) it may stray from ``cell``; 0 for ``blink``.
-        direction: ``patrol``: +1 or -1, which way along ``axis`` it sets off.
+        span: ``patrol``: cells either side of ``cell`` it travels (>= 1); ``walk``: how far
+            (Chebyshev, cells) it may stray from ``cell`` (0: it stays put); 0 for ``blink``.
+        direction: ``patrol``: +1 or -1, which way along ``axis`` it sets off (ignored otherwise).
+
+    Every field is checked: a fault raises :class:`~qnav.errors.ArgumentError` naming it.
         on, off: ``blink``: ticks present and ticks absent per cycle.
         phase: ``blink``: ticks of the cycle already spent at ``t = 0`` (present while
             ``phase < on``).
@@ -89,21 +102,42 @@ class Obstacle:
     phase: int = 0
 
     def __post_init__(self) -> None:
-        if self.kind not in OBSTACLE_KINDS:
+        if not isinstance(self.kind, str) or self.kind not in OBSTACLE_KINDS:
             raise ArgumentError(f"obstacle kind {self.kind!r} is not one of {', '.join(OBSTACLE_KINDS)}")
-        object.__setattr__(self, "cell", (int(self.cell[0]), int(self.cell[1])))
-        w = _int(self.size[0], "obstacle size (width)", 1, MAX_BLOCK)
-        h = _int(self.size[1], "obstacle size (height)", 1, MAX_BLOCK)
+        object.__setattr__(self, "cell", as_cell(self.cell, "obstacle cell"))
+        w, h = _pair(self.size, "obstacle size", "(width, height)")
+        w = _int(w, "obstacle size (width)", 1, MAX_BLOCK)
+        h = _int(h, "obstacle size (height)", 1, MAX_BLOCK)
         object.__setattr__(self, "size", (w, h))
-        _int(self.span, "obstacle span", 0)
+        axis = _pair(self.axis, "obstacle axis", "(dx, dy)")
+        span = _int(self.span, "obstacle span", 0)
         _int(self.on, "obstacle on", 1)
         _int(self.off, "obstacle off", 1)
         _int(self.phase, "obstacle phase", 0, self.on + self.off - 1)
-        if self.direction not in (1, -1):
-            raise ArgumentError(f"obstacle direction {self.direction!r} must be 1 or -1")
-        if self.kind == "patrol" and (tuple(self.axis) not in ((1, 0), (0, 1), (-1, 0), (0, -1))):
-            raise ArgumentError(f"obstacle axis {self.axis!r} must be a unit step like (1, 0) for a patrol")
-        object.__setattr__(self, "axis", (int(self.axis[0]), int(self.axis[1])))
+        direction = self.direction
+        if (
+            isinstance(direction, bool)
+            or not isinstance(direction, int | np.integer)
+            or direction not in (1, -1)
+        ):
+            raise ArgumentError(f"obstacle direction {direction!r} must be 1 or -1")
+        direction = int(direction)
+        if self.kind == "patrol":
+            if axis not in ((1, 0), (0, 1), (-1, 0), (0, -1)):
+                raise ArgumentError(
+                    f"obstacle axis {self.axis!r} must be a unit step like (1, 0) for a patrol"
+                )
+            if span < 1:
+                raise ArgumentError(f"obstacle span {span} must be >= 1 for a patrol (cells either side)")
+        elif axis != (0, 0):
+            raise ArgumentError(
+                f"obstacle axis {self.axis!r} must be (0, 0) for a {self.kind} (only a patrol has one)"
+            )
+        if self.kind == "blink" and span:
+            raise ArgumentError(f"obstacle span {span} must be 0 for a blink (it does not move)")
+        object.__setattr__(self, "axis", axis)
+        object.__setattr__(self, "span", span)
+        object.__setattr__(self, "direction", direction)
 
     def cells_at(self, cell: Cell) -> list[Cell]:
         """The cells its block covers with its top-left at ``cell``."""
@@ -146,20 +180,27 @@ class ObstacleSchedule:
     obstacles: tuple[Obstacle, ...] = ()
     period: int = 4
     seed: int = 0
-    map_digest: str = field(default="", repr=False)
-    _cursor: list[ObstacleWorld] = field(default_factory=list, compare=False, repr=False)
+    #: The map's :meth:`~qnav.world.grid.Grid.digest`, set from ``grid`` (part of the value).
+    map_digest: str = field(init=False, default="", repr=False)
+    # A cache, not part of the value (no eq, repr or init): the world :meth:`free_at` replays,
+    # kept in a list so that the frozen dataclass can update it in place. Mutating it never
+    # changes what the schedule is or compares equal to.
+    _cursor: list[ObstacleWorld] = field(init=False, default_factory=list, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.grid, Grid):
-            raise ArgumentError(f"grid must be a Grid, got {type(self.grid).__name__}")
-        object.__setattr__(self, "start", self.grid.require_free(self.start, "start"))
-        object.__setattr__(self, "goal", self.grid.require_free(self.goal, "goal"))
+        start, goal = _ends(self.grid, self.start, self.goal)
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "goal", goal)
         _int(self.period, "period", 1)
         _int(self.seed, "seed", 0)
+        if isinstance(self.obstacles, str | bytes | Obstacle) or not hasattr(self.obstacles, "__iter__"):
+            raise ArgumentError(
+                f"obstacles must be a sequence of Obstacle values, got {type(self.obstacles).__name__}"
+            )
         obstacles = tuple(self.obstacles)
-        if not all(isinstance(o, Obstacle) for o in obstacles):
-            raise ArgumentError("obstacles must be Obstacle values")
         for i, o in enumerate(obstacles):
+            if not isinstance(o, Obstacle):
+                raise ArgumentError(f"obstacles[{i}] must be an Obstacle, got {type(o).__name__}")
             cells = o.cells_at(o.cell)
             if not all(self.grid.is_free(c) for c in cells):
                 raise ArgumentError(f"obstacles[{i}] at {o.cell} covers a wall or lies outside the map")
@@ -188,7 +229,8 @@ class ObstacleSchedule:
         ``placement = "path"`` starts every obstacle on the static A* path from ``start`` to
         ``goal`` (more than 2 cells from either end), where it is in the way; ``"uniform"`` (or a
         path too short for it) anywhere on the map's free cells. The same arguments give the same
-        schedule.
+        schedule. ``count`` is at most :data:`MAX_COUNT` and at most the map's free cells other
+        than start and goal; ``grid`` must be a :class:`~qnav.world.grid.Grid`.
         """
         spec = ObstacleSpec(count=count, period=period, kind=kind, size=size, placement=placement)
         return spec.schedule(grid, start, goal, seed)
@@ -240,7 +282,7 @@ class ObstacleSpec:
     placement: str = "path"
 
     def __post_init__(self) -> None:
-        _int(self.count, "count", 0)
+        _int(self.count, "count", 0, MAX_COUNT)
         _int(self.period, "period", 1)
         _int(self.size, "size", 1, MAX_BLOCK)
         if self.kind not in SCHEDULE_KINDS:
@@ -249,10 +291,20 @@ class ObstacleSpec:
             raise ArgumentError(f"placement {self.placement!r} is not one of {', '.join(PLACEMENTS)}")
 
     def schedule(self, grid: Grid, start: Cell, goal: Cell, seed: int) -> ObstacleSchedule:
-        """The schedule of this spec for one run, drawn from ``seed``."""
+        """The schedule of this spec for one run, drawn from ``seed``.
+
+        Refuses (:class:`~qnav.errors.ArgumentError`) a ``grid`` that is not a
+        :class:`~qnav.world.grid.Grid`, malformed cells, ``start == goal``, and a ``count`` larger
+        than the map's free cells other than start and goal.
+        """
         seed = _int(seed, "seed", 0)
-        start = grid.require_free(start, "start")
-        goal = grid.require_free(goal, "goal")
+        start, goal = _ends(grid, start, goal)
+        room = grid.free_count - 2
+        if self.count > room:
+            raise ArgumentError(
+                f"count {self.count}: the map {grid.name} has only {max(room, 0)} free cells "
+                "besides the start and the goal to hold obstacles"
+            )
         rng = np.random.default_rng([seed, 0])
         anchors = _anchors(grid, start, goal, self.placement)
         uniform = grid.free_cells()
@@ -287,6 +339,22 @@ class ObstacleSpec:
             "size": self.size,
             "placement": self.placement,
         }
+
+
+def _ends(grid: Grid, start: object, goal: object) -> tuple[Cell, Cell]:
+    """``start`` and ``goal`` as cells: ``grid`` a :class:`Grid` and the cells well formed and
+    different (else :class:`ArgumentError`), both free on ``grid`` (else
+    :class:`~qnav.errors.InvalidPose`)."""
+    if not isinstance(grid, Grid):
+        shown = f" {grid!r}" if isinstance(grid, str) else ""
+        raise ArgumentError(
+            f"grid must be a Grid (load one with qnav.world.load_map), got {type(grid).__name__}{shown}"
+        )
+    s = grid.require_free(as_cell(start, "start"), "start")
+    g = grid.require_free(as_cell(goal, "goal"), "goal")
+    if s == g:
+        raise ArgumentError(f"start and goal {s} must differ")
+    return s, g
 
 
 def _anchors(grid: Grid, start: Cell, goal: Cell, placement: str) -> np.ndarray:
@@ -450,6 +518,8 @@ class ObstacleWorld:
             else:  # patrol
                 if abs(self._offset[i] + self._direction[i]) > o.span:
                     self._direction[i] = -self._direction[i]
+                    if abs(self._offset[i] + self._direction[i]) > o.span:  # no room either way
+                        continue
                 step = self._direction[i]
                 nx, ny = x0 + step * o.axis[0], y0 + step * o.axis[1]
                 if not _fits(grid, (nx, ny), o.size, (None,)):  # a wall: turn back, go next tick
