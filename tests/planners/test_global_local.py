@@ -1,29 +1,38 @@
 """The global-local planner: A* waypoints driven by the hybrid policy. Mazes the hybrid alone
-cannot solve, legal paths, replans on a stall, the spacing option, determinism, bad arguments,
-the command line, the large suite and the picture."""
+cannot solve, legal paths, replans exactly where a drive stalls, the recovery from a repeated
+stall, the per-leg stall budget, the spacing option, pinned runs, bad arguments, the command
+line, the large suite and the picture."""
 
 from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from importlib import resources
 
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
 from qnav.bench.suite import MapSpec, Regime, parse_suite, run_job
 from qnav.cli.main import main
-from qnav.errors import ArgumentError
+from qnav.errors import ArgumentError, QnavError
 from qnav.evaluate.compare import random_pairs
 from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.model import Model, save_model
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
+from qnav.learn.scp import allowed_actions
 from qnav.planners.astar import astar
-from qnav.planners.global_local import GlobalLocalPlanner, GlobalLocalResult, route_waypoints
-from qnav.planners.learned import LearnedPlanner
+from qnav.planners.global_local import (
+    RECOVERY_ACTIONS_PER_CELL,
+    GlobalLocalPlanner,
+    GlobalLocalResult,
+    route_waypoints,
+)
+from qnav.planners.learned import Drive, LearnedPlanner, check_query
 from qnav.planners.registry import ALL_PLANNERS, make_planner
-from qnav.plot.global_local import plot_global_local
+from qnav.plot.global_local import plot_global_local, zoom_window
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import perfect_maze
@@ -31,8 +40,12 @@ from qnav.world.load import load_map
 
 PAPER = load_map("builtin:paper-20x20")
 MAZE = load_map("builtin:maze-32-32-2")  # MovingAI maze, corridors 2 wide
+FIELD = load_map("builtin:random-64-64-20")
 HALL = parse_ascii("\n".join(["." * 30] * 9), name="hall-30x9")
 STOP = int(Action.STOP)
+#: The reviewer's query: at spacing 1 the policy shuttled between two stall poses until the 50th
+#: replan ("replans: stalled again after 50 replans", every replan at (61,44) or (62,43)).
+SHUTTLE = ((61, 44), (51, 1), 3)
 
 
 def train(episodes: int = 2000, cycles: int = 2, epochs: int = 40, seed: int = 0) -> Model:
@@ -47,9 +60,46 @@ def model() -> Model:
     return train()
 
 
-def check_run(grid, start, goal, heading, r: GlobalLocalResult, planner: GlobalLocalPlanner) -> None:
+# -- the invariants of a run, leg by leg -----------------------------------------------------------
+
+
+@dataclass
+class Leg:
+    kind: str  # "policy" (the hybrid's drive) or "recovery" (the route follower)
+    pose: tuple[int, int, int]
+    waypoint: tuple[int, int]
+    stall_budget: int | None
+    drive: Drive
+
+
+class Spy:
+    """Records every leg a planner runs: each policy drive and each recovery, with its inputs."""
+
+    def __init__(self, planner: GlobalLocalPlanner) -> None:
+        self.legs: list[Leg] = []
+        drive, follow = planner.local.drive, planner._follow
+
+        def spy_drive(grid, pose, goal, max_steps, stall_budget=None):  # type: ignore[no-untyped-def]
+            out = drive(grid, pose, goal, max_steps, stall_budget)
+            self.legs.append(Leg("policy", tuple(pose), tuple(goal), stall_budget, out))
+            return out
+
+        def spy_follow(grid, pose, cells, max_steps):  # type: ignore[no-untyped-def]
+            out = follow(grid, pose, cells, max_steps)
+            self.legs.append(Leg("recovery", tuple(pose), tuple(cells[-1]), None, out))
+            return out
+
+        planner.local.drive = spy_drive  # type: ignore[method-assign]
+        planner._follow = spy_follow  # type: ignore[method-assign]
+
+
+def check_run(
+    grid, start, goal, heading, r: GlobalLocalResult, planner: GlobalLocalPlanner, legs=None
+) -> None:
     """Every invariant of a run: the poses replay under the move rule from the start, the path is
-    legal, the counts add up, the global side is consistent, success and failure as documented."""
+    legal, the counts add up, success and failure as documented; with the ``legs`` a
+    :class:`Spy` recorded, also the global side: where each replan happened and where it sent
+    the robot, each leg's stall budget, and that no failed drive was ever driven again."""
     assert isinstance(r, GlobalLocalResult) and r.planner == "global-local"
     assert r.collisions == 0
     assert validate_path(grid, r.cells) is None
@@ -73,24 +123,71 @@ def check_run(grid, start, goal, heading, r: GlobalLocalResult, planner: GlobalL
     assert r.route == astar(grid, start, goal).cells
     if len(r.route) > planner.spacing + 1:
         assert r.waypoints[0] == r.route[planner.spacing]
-    assert len(r.replan_cells) == r.replans <= planner.max_replans
-    assert all(c in r.cells for c in r.replan_cells)
+    assert r.replans <= planner.max_replans and 0 <= r.recovery_steps <= r.steps
     if r.success:
         assert r.reason == "" and r.cells[-1] == goal and r.actions[-1] == STOP
         assert r.length == pytest.approx(path_length(r.cells), abs=1e-9)
         assert r.length >= astar(grid, start, goal).length - 1e-9
-        assert r.waypoints[-1] == goal if r.waypoints else start == goal
+        assert r.waypoints or start == goal
     else:
         assert math.isinf(r.length) and STOP not in r.actions
-        assert r.reason.startswith(("replans", "step budget", "not connected")), r.reason
+        assert r.reason.startswith(("replans", "step budget", "not connected", "stuck")), r.reason
         assert r.to_dict()["length"] is None
+        if r.reason.startswith("replans"):
+            assert r.replans == planner.max_replans
+    if legs is None:
+        return
+    # The legs chain: each starts where the last ended, and together they are the run.
+    assert [leg.waypoint for leg in legs] == r.waypoints
+    assert [a for leg in legs for a in leg.drive.actions] == moves
+    at = r.poses[0]
+    for leg in legs:
+        assert leg.pose == at and leg.drive.poses[0] == at
+        at = leg.drive.poses[-1]
+    # Replans: exactly after the drives that stopped short (the last one ends the run instead),
+    # from where each stopped, toward a waypoint on the fresh A* route half the failed leg on.
+    # (A run ends on its last leg, unless it ends on a repeat with recovery off, before a leg;
+    # a leg that stalls on the goal on its way to a waypoint beyond it ends the run there.)
+    short = [j for j, leg in enumerate(legs) if not leg.drive.arrived]
+    last = -1 if r.reason.startswith("stuck: the drive") else len(legs) - 1
+    replanned = [j for j in short if j != last]
+    if r.success and legs:
+        assert legs[-1].drive.poses[-1][:2] == goal
+    assert len(replanned) == r.replans
+    assert r.replan_cells == [legs[j].drive.poses[-1][:2] for j in replanned]
+    route, failed = r.route, {}
+    for j, leg in enumerate(legs):
+        cells_to_go = route.index(leg.waypoint) - route.index(leg.pose[:2])
+        assert cells_to_go >= 1
+        if leg.kind == "policy":
+            # The stall budget of every leg: min(current spacing, route cells to the waypoint) + 4.
+            assert leg.stall_budget == (planner.stall_budget or cells_to_go + 4)
+            # Never a drive that already failed from this pose toward this waypoint.
+            assert leg.stall_budget > failed.get((leg.pose, leg.waypoint), 0)
+            if not leg.drive.arrived:
+                stalled = leg.drive.reason.startswith("stall")
+                failed[(leg.pose, leg.waypoint)] = leg.stall_budget if stalled else math.inf
+        else:
+            # A recovery only replaces a drive known to fail, and follows the route to its end.
+            assert (leg.pose, leg.waypoint) in failed and planner.recover
+            assert leg.drive.arrived or leg.drive.reason.startswith("step budget")
+            assert len(leg.drive.actions) <= RECOVERY_ACTIONS_PER_CELL * cells_to_go
+        if j in replanned and j + 1 < len(legs):
+            here = leg.drive.poses[-1][:2]
+            route = astar(grid, here, goal).cells
+            spacing = max(1, cells_to_go // 2)
+            assert legs[j + 1].waypoint == route[min(spacing, len(route) - 1)]
+    assert r.recoveries == sum(leg.kind == "recovery" for leg in legs) == len(r.recovery_cells)
+    assert r.recovery_cells == [leg.pose[:2] for leg in legs if leg.kind == "recovery"]
+    assert r.recovery_steps == sum(len(leg.drive.actions) for leg in legs if leg.kind == "recovery")
 
 
 def run_pairs(planner, grid, pairs):
     out = []
     for s, g, h in pairs:
+        spy = Spy(planner)
         r = planner.plan(grid, s, g, h)
-        check_run(grid, s, g, h, r, planner)
+        check_run(grid, s, g, h, r, planner, spy.legs)
         out.append(r)
     return out
 
@@ -102,10 +199,10 @@ def test_global_local_reaches_goals_in_a_maze_where_the_hybrid_fails(model):
     pairs = random_pairs(MAZE, 20, seed=0)
     hybrid = [LearnedPlanner(model, "hybrid").plan(MAZE, s, g, h) for s, g, h in pairs]
     ours = run_pairs(GlobalLocalPlanner(model), MAZE, pairs)
-    assert sum(r.success for r in hybrid) <= 10  # a 5x5 window does not find its way in a maze
-    assert sum(r.success for r in ours) >= 17
+    assert sum(r.success for r in hybrid) <= 6  # a 5x5 window does not find its way in a maze
+    assert sum(r.success for r in ours) >= 19
     rescued = [o.success for h, o in zip(hybrid, ours, strict=True) if not h.success]
-    assert len(rescued) >= 10 and sum(rescued) >= len(rescued) - 2
+    assert len(rescued) >= 14 and sum(rescued) >= len(rescued) - 1
     assert sum(r.replans for r in ours) > 0  # mazes make the policy stall, and it recovers
 
 
@@ -135,17 +232,40 @@ def test_start_on_goal_and_unreachable_goal(model):
     assert r.steps == 0 and math.isinf(r.length)
 
 
-# -- stalls and replans ----------------------------------------------------------------------------
+def test_the_query_checks_and_step_budget_are_the_learned_planners(model):
+    """Both closed-loop planners start with :func:`check_query`: the same refusals, the same
+    budget (global-local's never less than 4 steps per cell of its first route)."""
+    assert check_query(HALL, (0, 0), (5, 5), 4) == ((0, 0), (5, 5), 4 * (30 + 9))
+    assert check_query(HALL, (0, 0), (5, 5), 4, max_steps=7)[2] == 7
+    walled = parse_ascii("...\n.#.\n...", name="walled")
+    for planner in (LearnedPlanner(model, "hybrid"), GlobalLocalPlanner(model)):
+        for start, goal, word in (
+            ((1, 1), (0, 0), "start"),
+            ((0, 0), (1, 1), "goal"),
+            ((9, 0), (0, 0), "start"),
+        ):
+            with pytest.raises(QnavError) as exc:
+                planner.plan(walled, start, goal)
+            with pytest.raises(QnavError) as same:
+                check_query(walled, start, goal, 4)
+            assert str(exc.value) == str(same.value) and word in str(exc.value)
+    long_route = astar(MAZE, (1, 1), (31, 31))
+    r = GlobalLocalPlanner(model, steps_per_side=1).plan(MAZE, (1, 1), (31, 31))
+    assert r.success and r.steps <= max(1 * (32 + 32), math.ceil(4 * long_route.length))
+
+
+# -- stalls, replans and recovery ------------------------------------------------------------------
 
 
 def test_a_stall_is_replanned_from_where_the_robot_stands(model):
     """Facing away from the goal, no first step can bring the robot nearer, so with a stall
     budget of one step the first drive stalls: A* is asked again from where it stands, and the
-    next waypoint is half the spacing along that fresh route."""
+    next waypoint is half the leg along that fresh route."""
     start, goal = (3, 4), (26, 4)
     planner = GlobalLocalPlanner(model, spacing=8, stall_budget=1)
+    spy = Spy(planner)
     r = planner.plan(HALL, start, goal, Heading.WEST)
-    check_run(HALL, start, goal, 4, r, planner)
+    check_run(HALL, start, goal, 4, r, planner, spy.legs)
     assert r.success and r.replans >= 1
     assert r.waypoints[0] == (11, 4)
     first_stall = r.replan_cells[0]
@@ -155,12 +275,90 @@ def test_a_stall_is_replanned_from_where_the_robot_stands(model):
     assert all(y == 4 for _, y in r.waypoints)
     gaps = [b[0] - a[0] for a, b in zip(r.waypoints[1:-1], r.waypoints[2:-1], strict=False)]
     assert min(gaps) < 8 and gaps[-1] == 8
-    # With no replans allowed the same stall ends the run.
+    # With no replans allowed the same stall ends the run, and the reason says so.
     strict = GlobalLocalPlanner(model, spacing=8, stall_budget=1, max_replans=0)
     r0 = strict.plan(HALL, start, goal, Heading.WEST)
     check_run(HALL, start, goal, 4, r0, strict)
-    assert not r0.success and r0.reason.startswith("replans") and "stall" in r0.reason
+    assert not r0.success and r0.reason.startswith("replans") and "stall:" in r0.reason
+    assert "replanning is off (max_replans 0)" in r0.reason and "after 0 replans" not in r0.reason
     assert r0.replans == 0 and r0.steps == 1
+    one = GlobalLocalPlanner(model, spacing=8, stall_budget=1, max_replans=1)
+    r1 = one.plan(HALL, start, goal, Heading.WEST)
+    check_run(HALL, start, goal, 4, r1, one)
+    if not r1.success:
+        assert "again after 1 replans, the limit" in r1.reason
+
+
+def test_replans_happen_exactly_where_the_policy_stalls(model):
+    """In a 1-cell corridor the policy stalls at the corners; every replan is where a drive
+    stopped short, and the run still reaches the goal."""
+    maze = perfect_maze(8, 8, seed=1)
+    planner = GlobalLocalPlanner(model, spacing=3)
+    results = run_pairs(planner, maze, random_pairs(maze, 12, seed=4))
+    assert sum(r.success for r in results) >= 11 and sum(r.replans for r in results) >= 12
+
+
+def test_a_repeated_stall_is_driven_by_the_route_follower(model):
+    """The reviewer's shuttle: the same drive (same pose, same waypoint) stalls every time, so
+    replanning never got anywhere. Now the second attempt is the route follower's, and the run
+    succeeds after a handful of replans; with recovery off it stops at once as ``stuck``."""
+    start, goal, heading = SHUTTLE
+    planner = GlobalLocalPlanner(model, spacing=1)
+    spy = Spy(planner)
+    r = planner.plan(FIELD, start, goal, heading)
+    check_run(FIELD, start, goal, heading, r, planner, spy.legs)
+    assert r.success and r.replans == 8 and r.recoveries == 1 and r.recovery_cells == [(62, 43)]
+    assert r.recovery_steps == 2 and r.steps == 140 and r.length == pytest.approx(73.384776, abs=1e-6)
+    assert set(r.replan_cells[:7]) == {(61, 44), (62, 43)}  # the two cells it shuttled between
+    off = GlobalLocalPlanner(model, spacing=1, recover=False)
+    spy = Spy(off)
+    r = off.plan(FIELD, start, goal, heading)
+    check_run(FIELD, start, goal, heading, r, off, spy.legs)
+    assert not r.success and r.replans == 7 and r.recoveries == 0 and r.steps == 35
+    assert r.reason.startswith("stuck: the drive from (62, 43, northwest) toward waypoint (61, 43)")
+
+
+@pytest.mark.parametrize(("grid", "max_replans"), [(MAZE, 14), (FIELD, 6)], ids=["maze", "field"])
+def test_spacing_one_does_not_shuttle_until_the_replan_limit(model, grid, max_replans):
+    """At k = 1 halving cannot bring a waypoint nearer: before the recovery, runs that stalled
+    twice at the same pose used up all 50 replans (maze-32-32-2: 5 of 60 pairs)."""
+    planner = GlobalLocalPlanner(model, spacing=1)
+    results = run_pairs(planner, grid, random_pairs(grid, 30, seed=0))
+    assert all(r.success for r in results)
+    assert max(r.replans for r in results) <= max_replans
+
+
+def test_the_route_follower_takes_only_shielded_actions():
+    """The recovery on a constructed route: forward where it faces the next cell, forward where
+    the shield forces it (the cell 45 degrees off and the cell ahead free) and back, turns
+    that never leave the cell 45 degrees off with forward forced."""
+    planner = GlobalLocalPlanner.__new__(GlobalLocalPlanner)
+    planner._corner_cutting = False
+    route = [(3, 4), (4, 3), (5, 3), (6, 4)]
+    cases = {
+        # facing north: forward is forced to (3, 3) (the diagonal cell 45 degrees off), right90
+        # to face (4, 3), forward; forward to (5, 3); forced to (6, 3), right90, forward.
+        int(Heading.NORTH): [0, 4, 0, 0, 0, 4, 0],
+        # facing west, the cell 135 degrees off: right45 first (right90 would leave it 45
+        # degrees off with forward forced), right90, forward; then 45-degree bends, each a
+        # forced forward beside the cell and the turns back to it.
+        int(Heading.WEST): [2, 4, 0, 0, 2, 4, 0, 0, 3, 0],
+        int(Heading.NORTHEAST): [0, 0, 2, 4, 0, 0, 3, 0],
+        int(Heading.SOUTHWEST): [5, 0, 0, 2, 4, 0, 0, 3, 0],  # reverse first
+    }
+    for heading, expected in cases.items():
+        run = planner._follow(HALL, (3, 4, heading), route, 100)
+        assert run.arrived and run.poses[-1][:2] == (6, 4) and run.actions == expected, heading
+        # Every action is one the SCP allows toward the route cell the robot is heading for.
+        todo = list(route[1:])
+        for (x, y, h), a in zip(run.poses, run.actions, strict=False):
+            assert Action(a) in allowed_actions(HALL, Pose(x, y, Heading(h)), todo[0])
+            nxt = step(HALL, Pose(x, y, Heading(h)), Action(a)).pose
+            if (nxt.x, nxt.y) == todo[0]:
+                todo.pop(0)
+        assert todo == []
+    short = planner._follow(HALL, (3, 4, int(Heading.WEST)), route, 2)
+    assert short.reason.startswith("step budget") and len(short.actions) == 2
 
 
 def test_the_step_budget_ends_a_run(model):
@@ -177,6 +375,42 @@ def test_drive_stops_on_a_stall_and_otherwise_is_plan(model):
     free = local.drive(HALL, (3, 4, int(Heading.WEST)), (26, 4), 100)
     plan = local.plan(HALL, (3, 4), (26, 4), Heading.WEST, max_steps=100)
     assert free.actions + [STOP] * plan.success == plan.actions and free.poses == plan.poses
+
+
+# -- the stall budget ------------------------------------------------------------------------------
+
+
+def test_the_stall_budget_follows_the_leg(model):
+    planner = GlobalLocalPlanner(model, spacing=100000)
+    assert planner.leg_stall_budget(8, 8) == 12 and planner.leg_stall_budget(4, 8) == 8
+    assert planner.leg_stall_budget(100000, 23) == 27 and planner.leg_stall_budget(1, 1) == 5
+    assert GlobalLocalPlanner(model, stall_budget=3).leg_stall_budget(100000, 23) == 3
+
+
+def test_a_huge_spacing_still_notices_a_stall(model):
+    """With k = 100000 the only waypoint is the goal: the stall budget is the route's 23 cells
+    + 4, not k + 4 (with which this drive never counted as stalled and wandered on until it
+    happened on the goal), and the replan halves the leg (a waypoint half the fresh route on,
+    not the goal again)."""
+    start, goal, heading = (8, 26), (27, 20), 7
+    planner = GlobalLocalPlanner(model, spacing=100000, max_replans=0)
+    r = planner.plan(MAZE, start, goal, heading)
+    check_run(MAZE, start, goal, heading, r, planner)
+    assert len(r.route) - 1 == 23 and r.waypoints == [goal]
+    assert r.reason.endswith("(stall: 27 steps without getting nearer the goal)")
+    planner = GlobalLocalPlanner(model, spacing=100000)
+    spy = Spy(planner)
+    r = planner.plan(MAZE, start, goal, heading)
+    check_run(MAZE, start, goal, heading, r, planner, spy.legs)
+    assert r.success and r.replans >= 1
+    fresh = astar(MAZE, r.replan_cells[0], goal).cells
+    half = min(11, len(fresh) - 1)  # 23 // 2, or the goal if that is nearer
+    assert r.waypoints[1] == fresh[half] and spy.legs[1].stall_budget == half + 4
+    # Over 20 pairs a huge spacing replans wherever the policy stalls, and most runs succeed
+    # (with a budget of k + 4: 4 of the 20).
+    pairs = random_pairs(MAZE, 20, seed=0)
+    results = run_pairs(GlobalLocalPlanner(model, spacing=100000), MAZE, pairs)
+    assert sum(r.success for r in results) >= 14 and sum(r.replans for r in results) >= 40
 
 
 # -- the spacing option ----------------------------------------------------------------------------
@@ -197,32 +431,21 @@ def test_spacing_changes_the_waypoints(model):
     for k, r in runs.items():
         check_run(MAZE, s, g, h, r, GlobalLocalPlanner(model, spacing=k))
         assert r.success and r.waypoints[0] == r.route[k]
-    assert runs[1].waypoints == runs[1].route[1:] and runs[1].replans == 0  # A*'s route, cell by cell
+    assert runs[1].waypoints == runs[1].route[1:] and runs[1].replans == 0  # every route cell
     counts = [len(runs[k].waypoints) for k in (1, 2, 4, 8)]
     assert counts == sorted(counts, reverse=True) and counts[0] > 3 * counts[-1]
     assert make_planner("global-local", model, spacing=4).spacing == 4
 
 
-# -- determinism -----------------------------------------------------------------------------------
-
-
-def test_the_same_seed_gives_the_same_run(model):
-    pairs = random_pairs(MAZE, 6, seed=5)
-    a = [GlobalLocalPlanner(model).plan(MAZE, s, g, h) for s, g, h in pairs]
-    b = [GlobalLocalPlanner(model).plan(MAZE, s, g, h) for s, g, h in pairs]
-    small_a, small_b = train(300, 1, 10, seed=3), train(300, 1, 10, seed=3)
-    c = [GlobalLocalPlanner(small_a).plan(MAZE, s, g, h) for s, g, h in pairs]
-    d = [GlobalLocalPlanner(small_b).plan(MAZE, s, g, h) for s, g, h in pairs]
-    for x, y in (*zip(a, b, strict=True), *zip(c, d, strict=True)):
-        assert (x.actions, x.poses, x.waypoints, x.replan_cells, x.replans, x.reason) == (
-            y.actions,
-            y.poses,
-            y.waypoints,
-            y.replan_cells,
-            y.replans,
-            y.reason,
-        )
-    assert [x.actions for x in a] != [x.actions for x in c]  # a different model drives differently
+def test_spacing_one_does_not_replay_the_route(model):
+    """The module docstring's example: the shield forces forward within 45 degrees, so a
+    diagonal waypoint is reached by two straight steps, and k = 1 drives 135 cells, 134.0 long,
+    where A*'s route is 121 cells, 125.8 long."""
+    r = GlobalLocalPlanner(model, spacing=1).plan(MAZE, (1, 1), (31, 31), 0)
+    route = astar(MAZE, (1, 1), (31, 31))
+    assert r.success and r.replans == 0 and r.recoveries == 0 and r.cells != route.cells
+    assert (len(r.cells), round(r.length, 1)) == (135, 134.0)
+    assert (len(route.cells), round(route.length, 1)) == (121, 125.8)
 
 
 # -- bad arguments ---------------------------------------------------------------------------------
@@ -234,7 +457,12 @@ def test_the_same_seed_gives_the_same_run(model):
         ({"spacing": 0}, "spacing"),
         ({"spacing": -3}, "spacing"),
         ({"spacing": 2.5}, "spacing"),
+        ({"spacing": 4.0}, "spacing"),
+        ({"spacing": np.float64(4.0)}, "spacing"),
         ({"spacing": True}, "spacing"),
+        ({"spacing": np.bool_(True)}, "spacing"),
+        ({"spacing": "4"}, "spacing"),
+        ({"spacing": np.int64(0)}, "spacing"),
         ({"stall_budget": 0}, "stall_budget"),
         ({"max_replans": -1}, "max_replans"),
         ({"steps_per_side": 0}, "steps_per_side"),
@@ -246,11 +474,22 @@ def test_bad_arguments_raise_one_line_argument_errors(model, kwargs, word):
         GlobalLocalPlanner(model, **kwargs)
     message = str(exc.value)
     assert "\n" not in message and word in message and repr(next(iter(kwargs.values()))) in message
+    assert message.startswith("global-local: ")
+
+
+def test_numpy_integers_are_integers(model):
+    planner = GlobalLocalPlanner(
+        model, spacing=np.int64(4), max_replans=np.int32(0), stall_budget=np.uint8(9)
+    )
+    assert (planner.spacing, planner.max_replans, planner.stall_budget) == (4, 0, 9)
+    assert type(planner.spacing) is int and type(planner.max_replans) is int
 
 
 def test_global_local_needs_a_model_with_the_hybrids_network(model):
-    with pytest.raises(ArgumentError, match="network"):
+    with pytest.raises(ArgumentError, match=r"^global-local: .*network"):
         GlobalLocalPlanner(Model(model.table, model.config))
+    with pytest.raises(ArgumentError, match=r"planner global-local: the model m\.npz has no network"):
+        make_planner("global-local", Model(model.table, model.config), model_file="m.npz")
     with pytest.raises(ArgumentError, match="model"):
         make_planner("global-local", None)
     assert "global-local" in ALL_PLANNERS
@@ -268,11 +507,12 @@ def test_plan_and_evaluate_accept_global_local(model, tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and out["success"] is True and out["planner"] == "global-local"
     assert out["waypoints"][0] == out["route"][4] and out["replans"] == len(out["replan_cells"])
+    assert out["recoveries"] == len(out["recovery_cells"]) and out["recovery_steps"] >= 0
     assert validate_path(MAZE, [tuple(c) for c in out["path"]]) is None
     assert png.read_bytes().startswith(b"\x89PNG")
     code = main([str(a) for a in [*argv[:-2], "--spacing", "0"]])
     err = capsys.readouterr().err
-    assert code == 2 and len(err.splitlines()) == 1 and "spacing" in err
+    assert code == 2 and len(err.splitlines()) == 1 and "--spacing: 0 must be at least 1" in err
     evaluate = ["evaluate", "--model", str(path), "--map", "builtin:maze-32-32-2", "--pairs", "4"]
     code = main([*evaluate, "--planners", "hybrid", "global-local", "astar", "--json"])
     result = json.loads(capsys.readouterr().out)
@@ -286,14 +526,19 @@ def test_the_large_suite_parses_and_a_job_runs_global_local():
     assert suite.planners == ("hybrid", "global-local", "astar")
     maps = {m.map for m in suite.maps}
     assert {"builtin:maze512-32-9", "builtin:turtlebot3-world", "builtin:depot"} <= maps
-    spec = MapSpec("small-maze", "builtin:small-maze", pairs=3)
+    spec = MapSpec("small-maze", "builtin:small-maze", pairs=8)
     regime = Regime("tiny", episodes=200, cycles=1, epochs=10)
     record = run_job(spec, regime, 0, ["hybrid", "global-local", "astar"])
-    rows = [r for r in record["rows"] if r["planner"] == "global-local"]
-    assert len(rows) == 3 and all(r["collisions"] == 0 for r in rows)
-    for r in rows:
+    rows = {p: [r for r in record["rows"] if r["planner"] == p] for p in ("hybrid", "global-local")}
+    ours = rows["global-local"]
+    assert len(ours) == 8 and all(r["collisions"] == 0 for r in ours)
+    for r in ours:
         assert (r["length_ratio"] is None) == (not r["success"])
         assert r["success"] == 0 or r["length_ratio"] >= 1 - 1e-9
+    # Even a model trained for 200 episodes drives a maze along A*'s waypoints (measured: 8 of
+    # 8, where the hybrid alone solves 1), replanning on the way.
+    assert sum(r["success"] for r in ours) >= 7 > 2 >= sum(r["success"] for r in rows["hybrid"])
+    assert sum(r["replans"] for r in ours) >= 8
 
 
 def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
@@ -307,3 +552,23 @@ def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
     s, g, h = random_pairs(big, 1, seed=1)[0]
     fig = plot_global_local(big, GlobalLocalPlanner(model).plan(big, s, g, h), s, g)
     assert len(fig.axes) == 2  # the whole map and a zoom
+    start, goal, heading = SHUTTLE
+    r = GlobalLocalPlanner(model, spacing=1).plan(FIELD, start, goal, heading)
+    labels = plot_global_local(FIELD, r, start, goal).axes[0].get_legend_handles_labels()[1]
+    assert "recoveries (1)" in labels
+
+
+def test_the_zoom_stays_inside_the_map(model):
+    assert zoom_window(3, 4, 30) == (0, 8) and zoom_window(27, 4, 30) == (21, 29)
+    assert zoom_window(15, 4, 30) == (11, 19) and zoom_window(4, 24, 9) == (0, 8)
+    # A replan next to the map's edge (the first stall, one step from the start in row 4 of 9):
+    # the zoom panel shows cells of the map only, on both axes.
+    r = GlobalLocalPlanner(model, stall_budget=1).plan(HALL, (3, 4), (26, 4), Heading.WEST)
+    fig = plot_global_local(HALL, r, (3, 4), (26, 4), zoom=6)
+    zoomed = fig.axes[1]
+    assert zoomed.get_xlim() == (-0.5, 12.5) and zoomed.get_ylim() == (8.5, -0.5)
+    # maze512: a replan near the bottom edge no longer shows rows past the map's last.
+    big = load_map("builtin:maze512-32-9")
+    fake = GlobalLocalResult("global-local", False, [(113, 500)], replan_cells=[(113, 500)], replans=1)
+    zoomed = plot_global_local(big, fake, (113, 500), (22, 12)).axes[1]
+    assert zoomed.get_ylim() == (511.5, 462.5) and zoomed.get_xlim() == (88.5, 137.5)

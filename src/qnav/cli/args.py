@@ -96,8 +96,16 @@ def add_spacing_option(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=8,
         metavar="K",
-        help="global-local: cells between waypoints (default 8)",
+        help="global-local: cells between waypoints, at least 1 (default 8)",
     )
+
+
+def spacing_arg(args: argparse.Namespace) -> int:
+    """``--spacing``, refused below 1 whichever planner runs (a value no planner could use is a
+    mistake even where it goes unused)."""
+    if args.spacing < 1:
+        raise ArgumentError(f"--spacing: {args.spacing} must be at least 1")
+    return int(args.spacing)
 
 
 def add_endpoint_options(parser: argparse.ArgumentParser, required: bool) -> None:

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from qnav.cli.args import add_map_options, add_spacing_option, load_map_arg, load_model_arg
+from qnav.cli.args import add_map_options, add_spacing_option, load_map_arg, load_model_arg, spacing_arg
 from qnav.errors import ArgumentError
 from qnav.planners.registry import ALL_PLANNERS
 
@@ -39,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from qnav.planners.registry import make_planner
     from qnav.world.movingai import check_scen_fits, read_scen
 
+    spacing = spacing_arg(args)
     model = load_model_arg(args.model)
     grid = load_map_arg(args)
     if args.scen:
@@ -52,7 +53,10 @@ def run(args: argparse.Namespace) -> int:
         pairs = [(s.start, s.goal, int(h)) for s, h in zip(lines, headings, strict=True)]
     else:
         pairs = random_pairs(grid, args.pairs, args.seed, model.config.learning.corner_cutting)
-    planners = [make_planner(name, model, spacing=args.spacing) for name in dict.fromkeys(args.planners)]
+    planners = [
+        make_planner(name, model, spacing=spacing, model_file=args.model)
+        for name in dict.fromkeys(args.planners)
+    ]
     bar = None
     if not args.json:
         from tqdm import tqdm

@@ -14,9 +14,11 @@ from qnav.cli.args import (
     load_map_arg,
     load_model_arg,
     parse_heading,
+    spacing_arg,
 )
 from qnav.errors import ArgumentError
 from qnav.planners.registry import ALL_PLANNERS
+from qnav.planners.result import PlanResult
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -56,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from qnav.planners.registry import make_planner
 
     heading = parse_heading(args.heading)
+    spacing = spacing_arg(args)
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
     if args.export:
@@ -74,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
         model,
         connectivity=args.connectivity,
         corner_cutting=args.corner_cutting,
-        spacing=args.spacing,
+        spacing=spacing,
+        model_file=args.model,
     )
     result = planner.plan(grid, start, goal, heading)
     if args.plot and isinstance(result, GlobalLocalResult):
@@ -117,8 +121,20 @@ def run(args: argparse.Namespace) -> int:
             f"{args.planner} on {grid.name}: {start} -> {goal}: length {result.length:.6f}, "
             f"{len(result.cells)} cells, {result.steps} steps, {result.turns} turns, "
             f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
-            + (f", {result.replans} replans" if isinstance(result, GlobalLocalResult) else "")
+            + _global_counts(result)
         )
     else:
-        print(f"{args.planner} on {grid.name}: {start} -> {goal}: FAILED: {result.reason}")
+        print(
+            f"{args.planner} on {grid.name}: {start} -> {goal}: FAILED: {result.reason}"
+            + _global_counts(result)
+        )
     return 0 if result.success else 1
+
+
+def _global_counts(result: PlanResult) -> str:
+    """``global-local``'s replans and recoveries for the text line (success or not), else ""."""
+    from qnav.planners.global_local import GlobalLocalResult
+
+    if not isinstance(result, GlobalLocalResult):
+        return ""
+    return f"; {result.replans} replans, {result.recoveries} recoveries ({result.recovery_steps} steps)"

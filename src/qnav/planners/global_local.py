@@ -8,53 +8,109 @@ to the next, a goal a few cells away, which is what it was trained for.
 
 - **Waypoints**: every ``spacing``-th cell of the A* route after the start, then the goal.
   ``spacing`` (k, default 8) sets the two planners' shares: the nearer the waypoints, the more
-  the robot follows A* (k = 1 replays the route cell by cell); the farther, the more the policy
-  drives, and the likelier a wall between two waypoints traps it. At 8 a waypoint is within the
-  policy's nearest distance levels (under 12 cells, two levels past the 5x5 window), so the
-  policy still chooses the line, while a 32-wide maze corridor still takes four waypoints. In
-  mazes of 1-cell corridors a waypoint 8 cells on is mostly round a corner, and k = 2 to 4 does
-  better (17x17 and 25x25 perfect mazes: 20 of 20 pairs against 12 or 13 at k = 8, which spends
-  its step budget on stalls).
-- **No progress**: a drive toward a waypoint that for ``stall_budget`` steps in a row (moves and
-  turns) has not got nearer to it (Euclidean) than it already was, or that loops (a pose entered
-  more than 3 times, the hybrid's own rule), has stalled. Distance rather than position, because
-  circling a pillar moves the robot without bringing it any nearer. The default, k + 4, is room
-  for a half turn in place (4 turns, none of which brings it nearer) and a detour of about k
-  cells. On maze512-32-9 and the ROS maps (40 pairs each, a model trained on generated maps)
-  8 ran out of replans on 2 of the 160 pairs, 16 and 24 ran out of steps on 1 and 2 (the 10x10
-  map), 12 failed none.
+  the robot keeps to A*'s route; the farther, the more the policy drives, and the likelier a
+  wall between two waypoints traps it. Even k = 1 does not replay the route cell by cell: the
+  SCP shield allows only ``forward`` while the waypoint is within 45 degrees of the heading and
+  the cell ahead is free, so a diagonal waypoint next to the robot is often reached by two
+  straight steps (maze-32-32-2 from (1, 1) to (31, 31): 135 cells and 134.0 long at k = 1, A*
+  121 cells and 125.8). At 8 a waypoint is within the policy's nearest distance levels (under
+  12 cells, two levels past the 5x5 window), so the policy still chooses the line, while a
+  32-wide maze corridor still takes four waypoints. In mazes of 1-cell corridors a waypoint 8
+  cells on is mostly round a corner, and k = 1 to 3 does better (see the measurements below).
+- **No progress**: a drive toward a waypoint that for its stall budget of steps in a row (moves
+  and turns) has not got nearer to it (Euclidean) than it already was, or that loops (a pose
+  entered more than 3 times, the hybrid's own rule), has stalled. Distance rather than
+  position, because circling a pillar moves the robot without bringing it any nearer. The
+  budget is set for every leg: min(current spacing, route cells from the robot to the waypoint)
+  + 4, room for a half turn in place (4 turns, none of which brings it nearer) and a detour as
+  long as the leg. So it shrinks with the spacing after a replan, and a huge spacing still
+  notices a stall after about a route's length of steps, not after k steps. ``stall_budget``
+  fixes it instead.
 - **Replan**: on a stall the robot asks A* for a fresh route from where it stands and drives on
-  with waypoints k/2 apart, k/4 after another stall, down to every cell: a nearer goal is an
-  easier one for the policy. Once it reaches a waypoint nearer the goal (along A*) than every
-  waypoint it stalled on, the hard stretch is behind it and the spacing is k again. (Restoring k
-  at the first waypoint reached instead lets it stall on the same wall end forever.)
-- **Giving up**: after ``max_replans`` replans (reason ``replans``) or the step budget (reason
-  ``step budget``): as the hybrid's, ``steps_per_side`` times (width + height), but never less
-  than 4 steps per cell of the first route, since a maze route can be longer than that.
+  with waypoints half as far apart as the leg it stalled on (half the current spacing, or half
+  the route cells to that waypoint when fewer: a spacing of 100000 on a 60-cell route goes to
+  30, not 50000), down to every cell: a nearer goal is an easier one for the policy. Once it
+  reaches a waypoint nearer the goal (along A*) than every waypoint it stalled on, the hard
+  stretch is behind it and the spacing is k again. (Restoring k at the first waypoint reached
+  instead lets it stall on the same wall end forever.) A drive that stops short on the goal
+  itself, on its way to a waypoint past it, ends the run there: the robot has arrived.
+- **Recovery from a repeated stall**: the policy is deterministic, so a drive from the same pose
+  toward the same waypoint, with no larger stall budget, fails the same way again; replanning
+  from there gives the same route and the same waypoint (at k = 1 halving cannot even bring it
+  nearer), and the robot would shuttle between two stall poses until ``max_replans``. So every
+  failed drive is remembered by its start pose and waypoint, and the robot never drives one
+  again: as a robot whose learned controller failed twice at the same place falls back to a
+  classical one, a route follower takes over (a recovery). It follows the current A* route
+  cell by cell to that waypoint with the actions the SCP shield allows: turn to face the next
+  route cell, then forward; where the shield forces ``forward`` (next cell 45 degrees off the
+  heading, the cell ahead free) it takes that step and turns back to the route cell beside it.
+  At most 4 actions per route cell, all counted in the step budget. At the waypoint the policy
+  drives again, at the spacing it had. ``recoveries`` counts the takeovers, ``recovery_steps``
+  the actions they took and ``recovery_cells`` where they began; the path is the policy's
+  everywhere else. With ``recover=False`` a repeat ends the run instead (reason ``stuck``).
+- **Giving up**: after ``max_replans`` replans (reason ``replans``), on the step budget (reason
+  ``step budget``: as the hybrid's, ``steps_per_side`` times (width + height), but never less
+  than 4 steps per cell of the first route, since a maze route can be longer than that), or,
+  with ``recover=False``, on a repeated stall (reason ``stuck``).
 
-The path is the cells the robot drove (every move is the policy's, behind the shield), so it is a
-legal 8-neighbour path without corner cutting; A* only chooses the goals.
+Measured: pairs reached of 60 random pairs (total replans), with the test suite's model
+(Q-learning and the hybrid's network on the 20x20 paper map), and of 40 with a model trained on
+8 generated 32x32 fields (``qnav train --random-maps 8 --size 32x32 --episodes 20000 --hybrid
+--cycles 3``):
+
+    k                          1          2          3          8         50     100000
+    random-64-64-20     60 (114)    60 (88)   60 (140)   60 (156)   60 (106)   60 (100)
+    25x25 perfect maze   60 (27)     60 (8)   60 (633)   25 (578)   19 (366)   35 (269)
+    maze-32-32-2        60 (134)    60 (65)   60 (152)   60 (267)   44 (238)   45 (224)
+
+    k                          1          2          3          8         12         16
+    maze512-32-9              21         33         36         40         34         36
+    turtlebot3-world          40         40         40         40         40         40
+    depot                     40         40         40         40         40         40
+    ten-by-ten                37         37         38         37         37         37
+
+Before the recovery and the per-leg stall budget the first table read 58, 59, 59, 60, 59, 51 /
+60, 60, 60, 21, 6, 6 / 53, 59, 57, 58, 19, 10 (at k = 1 on maze-32-32-2, 432 replans; 5 runs
+used up all 50), and maze512-32-9 12, 22, 22, 40, 38, 40. The maze512 failures left
+are the replan limit, not loops: its routes are 1,000-2,600 cells long, and with no limit every
+spacing reaches all 40 (at k = 1 to 3 the old planner then still failed 14-27, replanning until
+the step budget: 23,012 replans at k = 1). The per-leg budget is what costs at k = 12 and 16
+there (38 and 40 with k + 4): a smaller budget stalls, and replans, more often.
+
+The path is the cells the robot drove (every move behind the shield, the policy's except the
+recovery steps), so it is a legal 8-neighbour path without corner cutting; A* chooses the goals
+and, in a recovery, the cells.
 """
 
 from __future__ import annotations
 
 import math
+import operator
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from qnav.errors import ArgumentError
 from qnav.learn.model import Model
+from qnav.learn.scp import allowed_mask
 from qnav.planners.astar import AStar
-from qnav.planners.learned import LearnedPlanner
+from qnav.planners.learned import Drive, LearnedPlanner, check_query
 from qnav.planners.result import PlanResult
 from qnav.robot.actions import Action
-from qnav.robot.headings import Heading
-from qnav.robot.motion import DIAGONAL_COST
+from qnav.robot.headings import HEADING_DX, HEADING_DY, Heading
+from qnav.robot.motion import DIAGONAL_COST, Pose, step_raw
 from qnav.world.grid import Cell, Grid
 
 NAME = "global-local"
+
+#: Actions a recovery may take to reach one route cell: a forward the shield forces past it,
+#: two turns back to it, forward.
+RECOVERY_ACTIONS_PER_CELL = 4
+
+Pose3 = tuple[int, int, int]
 
 
 @dataclass
@@ -63,17 +119,23 @@ class GlobalLocalResult(PlanResult):
 
     Attributes:
         route: the first A* route, start to goal.
-        waypoints: every waypoint the policy was sent to, in order (reached or not).
+        waypoints: every waypoint the robot was sent to, in order (reached or not).
         replan_cells: where the robot stood each time it asked A* for a fresh route.
+        recoveries: how often the route follower took over from the policy (a repeated stall).
+        recovery_steps: the actions the route follower executed (the rest are the policy's).
+        recovery_cells: where the robot stood each time the route follower took over.
     """
 
     route: list[Cell] = field(default_factory=list)
     waypoints: list[Cell] = field(default_factory=list)
     replan_cells: list[Cell] = field(default_factory=list)
+    recoveries: int = 0
+    recovery_steps: int = 0
+    recovery_cells: list[Cell] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         d = super().to_dict()
-        for key in ("route", "waypoints", "replan_cells"):
+        for key in ("route", "waypoints", "replan_cells", "recovery_cells"):
             d[key] = [list(c) for c in d[key]]
         return d
 
@@ -99,9 +161,28 @@ def _to_go(route: Sequence[Cell]) -> list[float]:
 
 
 def _positive_int(value: object, label: str, least: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < least:
-        raise ArgumentError(f"global-local: {label} must be an integer >= {least}, got {value!r}")
-    return value
+    """``value`` as an ``int`` if it is an integer (``int``, a numpy integer: anything
+    :func:`operator.index` takes, but not a bool) of at least ``least``."""
+    number: int | None = None
+    if not isinstance(value, bool | np.bool_):
+        try:
+            number = operator.index(value)  # type: ignore[arg-type]
+        except TypeError:
+            number = None
+    if number is None or number < least:
+        raise ArgumentError(f"{NAME}: {label} must be an integer >= {least}, got {value!r}")
+    return int(number)
+
+
+_TURN_TOWARD = {  # rotation still needed (45-degree steps, CCW positive) -> the recovery's turn
+    1: Action.LEFT45,
+    -1: Action.RIGHT45,
+    2: Action.LEFT90,
+    -2: Action.RIGHT90,
+    3: Action.LEFT45,  # to 90 degrees off, not 45, where the shield would force forward past it
+    -3: Action.RIGHT45,
+    4: Action.REVERSE,
+}
 
 
 class GlobalLocalPlanner:
@@ -111,10 +192,14 @@ class GlobalLocalPlanner:
         model: a trained model with the network trained on its Q-table (as the hybrid needs).
         spacing: cells of the A* route between waypoints (k).
         stall_budget: steps toward a waypoint without getting nearer before a replan; ``None``
-            gives spacing + 4.
+            (default) sets it for every leg to min(current spacing, route cells to the
+            waypoint) + 4.
         max_replans: replans allowed in one run before it fails (0: never replan).
         steps_per_side: the step budget is this times (width + height), at least 4 per route cell.
         max_revisits: the local drive's loop rule (see :mod:`qnav.planners.learned`).
+        recover: on a drive that would repeat one that already failed (same pose, same
+            waypoint), let the route follower take it to the waypoint (``True``) or end the run
+            with reason ``stuck`` (``False``).
     """
 
     name = NAME
@@ -127,14 +212,20 @@ class GlobalLocalPlanner:
         max_replans: int = 50,
         steps_per_side: int = 4,
         max_revisits: int = 3,
+        recover: bool = True,
     ) -> None:
         self.spacing = _positive_int(spacing, "spacing")
-        self.stall_budget = _positive_int(
-            self.spacing + 4 if stall_budget is None else stall_budget, "stall_budget"
-        )
+        self.stall_budget = None if stall_budget is None else _positive_int(stall_budget, "stall_budget")
         self.max_replans = _positive_int(max_replans, "max_replans", least=0)
         self.steps_per_side = _positive_int(steps_per_side, "steps_per_side")
-        self.local = LearnedPlanner(model, "hybrid", _positive_int(max_revisits, "max_revisits"))
+        revisits = _positive_int(max_revisits, "max_revisits")
+        if model.network is None:
+            raise ArgumentError(
+                f"{NAME}: this model has no network trained on its Q-table (the hybrid policy that "
+                "drives between waypoints); run the hybrid pipeline first"
+            )
+        self.recover = bool(recover)
+        self.local = LearnedPlanner(model, "hybrid", revisits, self.steps_per_side)
         self._corner_cutting = model.config.learning.corner_cutting
         self._astar: dict[str, AStar] = {}
 
@@ -143,6 +234,10 @@ class GlobalLocalPlanner:
         if key not in self._astar:  # one map at a time: A*'s work arrays are map-sized
             self._astar = {key: AStar(grid, 8, self._corner_cutting)}
         return self._astar[key]
+
+    def leg_stall_budget(self, spacing: int, cells: int) -> int:
+        """The stall budget of a leg of ``cells`` route cells at the current ``spacing``."""
+        return self.stall_budget if self.stall_budget is not None else min(spacing, cells) + 4
 
     def plan(
         self,
@@ -154,8 +249,7 @@ class GlobalLocalPlanner:
     ) -> GlobalLocalResult:
         """Drive from ``start`` (facing ``heading``) to ``goal`` along A*'s waypoints."""
         t0 = time.perf_counter()
-        start = grid.require_free(start, "start")
-        goal = grid.require_free(goal, "goal")
+        start, goal, budget = check_query(grid, start, goal, self.steps_per_side, max_steps)
         astar = self._search(grid)
         found = astar.plan(start, goal)
         pose = (start[0], start[1], int(heading) % 8)
@@ -165,18 +259,35 @@ class GlobalLocalPlanner:
         if not found.success:
             out.reason = found.reason
             return self._finish(out, t0)
-        budget = max_steps
-        if budget is None:
-            budget = max(self.steps_per_side * (grid.width + grid.height), math.ceil(4 * found.length))
+        if max_steps is None:
+            budget = max(budget, math.ceil(4 * found.length))
         route, to_go = found.cells, _to_go(found.cells)
-        todo = waypoint_indices(len(route), self.spacing)
-        stalls = 0  # replans since the robot last got past every waypoint it stalled on
+        at = 0  # the robot stands on route[at] at the start of every leg
+        spacing = self.spacing  # the current spacing: halved on a stall, k again past it
+        todo = waypoint_indices(len(route), spacing)
         stalled_at = math.inf  # the least distance to go of a waypoint it stalled on
+        failed: dict[tuple[Pose3, Cell], tuple[float, str]] = {}  # (pose, waypoint): budget, reason
         length = 0.0
         while (pose[0], pose[1]) != goal:
             i = todo[0]
-            out.waypoints.append(route[i])
-            leg = self.local.drive(grid, pose, route[i], budget - len(out.actions), self.stall_budget)
+            target = route[i]
+            stall_budget = self.leg_stall_budget(spacing, i - at)
+            before = failed.get((pose, target))
+            repeat = before is not None and stall_budget <= before[0]  # it would fail again
+            if repeat and not self.recover:
+                out.reason = (
+                    f"stuck: the drive from {_pose_text(pose)} toward waypoint {target} failed "
+                    f"before and would fail the same way ({before[1]})"
+                )
+                break
+            out.waypoints.append(target)
+            if repeat:
+                out.recoveries += 1
+                out.recovery_cells.append((pose[0], pose[1]))
+                leg = self._follow(grid, pose, route[at : i + 1], budget - len(out.actions))
+                out.recovery_steps += len(leg.actions)
+            else:
+                leg = self.local.drive(grid, pose, target, budget - len(out.actions), stall_budget)
             out.poses.extend(leg.poses[1:])
             out.cells.extend(leg.cells()[1:])
             out.actions.extend(leg.actions)
@@ -184,28 +295,44 @@ class GlobalLocalPlanner:
             out.turns += leg.turns
             out.fallbacks += leg.fallbacks
             out.loops += leg.loops
-            pose = leg.poses[-1]
+            leg_start, pose = pose, leg.poses[-1]
+            if (pose[0], pose[1]) == goal:  # there, even if it stalled there on its way on
+                break
             if leg.arrived:
                 todo.pop(0)
-                if stalls and to_go[i] < stalled_at - 1e-6:  # past the hard stretch: full spacing
-                    stalls, stalled_at = 0, math.inf
-                    todo = waypoint_indices(len(route), self.spacing, after=i)
+                at = i
+                if stalled_at < math.inf and to_go[i] < stalled_at - 1e-6:  # past the hard stretch
+                    stalled_at, spacing = math.inf, self.spacing
+                    todo = waypoint_indices(len(route), spacing, after=i)
                 continue
-            if leg.reason.startswith("step budget"):
-                out.reason = f"step budget: {budget} steps without reaching the goal"
+            if leg.reason.startswith(("step budget", "stuck")):
+                out.reason = (
+                    f"step budget: {budget} steps without reaching the goal"
+                    if leg.reason.startswith("step budget")
+                    else leg.reason
+                )
                 break
+            failed[(leg_start, target)] = (
+                # A loop ends the drive whatever its stall budget, so any budget would repeat it.
+                stall_budget if leg.reason.startswith("stall") else math.inf,
+                leg.reason,
+            )
             if out.replans >= self.max_replans:  # stalled or looped, and no replans left
-                out.reason = f"replans: stalled again after {out.replans} replans ({leg.reason})"
+                out.reason = (
+                    f"replans: stalled again after {out.replans} replans, the limit ({leg.reason})"
+                    if out.replans
+                    else f"replans: stalled, and replanning is off (max_replans 0) ({leg.reason})"
+                )
                 break
             out.replans += 1
-            stalls += 1
             stalled_at = min(stalled_at, to_go[i])
             here = (pose[0], pose[1])
             out.replan_cells.append(here)
             fresh = astar.plan(here, goal)  # joined: the robot moved by legal steps only
             out.expansions += fresh.expansions
-            route, to_go = fresh.cells, _to_go(fresh.cells)
-            todo = waypoint_indices(len(route), max(1, self.spacing >> stalls))
+            spacing = max(1, min(spacing, i - at) // 2)
+            route, to_go, at = fresh.cells, _to_go(fresh.cells), 0
+            todo = waypoint_indices(len(route), spacing)
         out.success = not out.reason
         if out.success:
             out.length = length
@@ -213,7 +340,59 @@ class GlobalLocalPlanner:
         out.steps = len(out.actions) - out.success
         return self._finish(out, t0)
 
+    def _follow(self, grid: Grid, pose: Pose3, cells: Sequence[Cell], max_steps: int) -> Drive:
+        """The recovery: from ``pose`` on ``cells[0]``, along the route ``cells`` to its last
+        cell, with the actions the SCP shield allows toward the next route cell (see the module
+        docstring); at most :data:`RECOVERY_ACTIONS_PER_CELL` actions per cell, else ``stuck``."""
+        x, y, h = pose
+        run = Drive(poses=[(x, y, h)], actions=[])
+        if (x, y) != tuple(cells[0]):
+            raise RuntimeError(f"the recovery must start on its route, not at {(x, y)}")
+        for tx, ty in cells[1:]:
+            used = 0
+            while (x, y) != (tx, ty):
+                if len(run.actions) >= max_steps:
+                    run.reason = f"step budget: {max_steps} steps without reaching the goal"
+                    return run
+                if used >= RECOVERY_ACTIONS_PER_CELL or max(abs(tx - x), abs(ty - y)) != 1:
+                    run.reason = (
+                        f"stuck: the route follower could not reach {(tx, ty)} from {_pose_text((x, y, h))}"
+                    )
+                    return run
+                mask = allowed_mask(grid, Pose(x, y, Heading(h)), (tx, ty), self._corner_cutting)
+                need = (_direction(tx - x, ty - y) - h) % 8
+                need = need - 8 if need > 4 else need  # -3..4
+                # Facing the cell, or 45 degrees off it with the cell ahead free: forward is all
+                # the shield allows (and, 45 degrees off, leaves the route cell beside the robot).
+                forced = abs(need) == 1 and mask[Action.FORWARD]
+                action = Action.FORWARD if need == 0 or forced else _TURN_TOWARD[need]
+                if not mask[action]:
+                    run.reason = f"stuck: the shield refuses {action.name.lower()} at {_pose_text((x, y, h))}"
+                    return run
+                x, y, h, moved, hit = step_raw(grid.free, x, y, h, int(action), self._corner_cutting)
+                if hit:  # the shield's promise; a failure here is a bug in qnav, not bad input
+                    raise RuntimeError(f"the SCP shield let a collision through at {(x, y, h)}")
+                x, y, h = int(x), int(y), int(h)
+                run.actions.append(int(action))
+                run.length += float(moved)
+                run.turns += action != Action.FORWARD
+                run.poses.append((x, y, h))
+                used += 1
+        return run
+
     @staticmethod
     def _finish(out: GlobalLocalResult, t0: float) -> GlobalLocalResult:
         out.seconds = time.perf_counter() - t0
         return out
+
+
+def _direction(dx: int, dy: int) -> int:
+    """The heading (0-7) of the step ``(dx, dy)`` to a neighbouring cell."""
+    for h in range(8):
+        if HEADING_DX[h] == dx and HEADING_DY[h] == dy:
+            return h
+    raise ValueError(f"({dx}, {dy}) is not a step to a neighbouring cell")
+
+
+def _pose_text(pose: Pose3) -> str:
+    return f"({pose[0]}, {pose[1]}, {Heading(pose[2] % 8).name.lower()})"

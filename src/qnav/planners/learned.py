@@ -173,9 +173,7 @@ class LearnedPlanner:
     ) -> PlanResult:
         """Drive from ``start`` (facing ``heading``) toward ``goal`` and report what happened."""
         t0 = time.perf_counter()
-        start = grid.require_free(start, "start")
-        goal = grid.require_free(goal, "goal")
-        budget = max_steps if max_steps is not None else self.steps_per_side * (grid.width + grid.height)
+        start, goal, budget = check_query(grid, start, goal, self.steps_per_side, max_steps)
         run = self.drive(grid, (start[0], start[1], int(heading) % 8), goal, budget)
         success = run.arrived
         actions = [*run.actions, int(Action.STOP)] if success else run.actions
@@ -291,6 +289,19 @@ class LearnedPlanner:
                     run.reason = f"stall: {stall_budget} steps without getting nearer the goal"
                     break
         return run
+
+
+def check_query(
+    grid: Grid, start: Cell, goal: Cell, steps_per_side: int, max_steps: int | None = None
+) -> tuple[Cell, Cell, int]:
+    """What every closed-loop run starts with (:meth:`LearnedPlanner.plan`, the global-local
+    planner): ``start`` and ``goal`` checked to be free cells of ``grid`` (an error names which
+    is not), and the step budget, ``max_steps`` if given, else ``steps_per_side`` times
+    (width + height)."""
+    start = grid.require_free(start, "start")
+    goal = grid.require_free(goal, "goal")
+    budget = max_steps if max_steps is not None else steps_per_side * (grid.width + grid.height)
+    return start, goal, budget
 
 
 def _bits(mask: int) -> np.ndarray:

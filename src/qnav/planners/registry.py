@@ -65,13 +65,30 @@ def make_planner(
     connectivity: int = 8,
     corner_cutting: bool = False,
     spacing: int = 8,
+    model_file: str | None = None,
 ) -> Planner:
-    """The planner called ``name``; learned planners need ``model``; ``spacing`` is
-    ``global-local``'s cells between waypoints."""
+    """The planner called ``name``; learned planners need ``model`` (``model_file``, where it was
+    read from, only names it in errors); ``spacing`` is ``global-local``'s cells between
+    waypoints."""
     if name in SEARCH_PLANNERS:
         return SearchPlanner(name, connectivity, corner_cutting)
     if name in (*PLANNER_NAMES, GLOBAL_LOCAL):
         if model is None:
             raise ArgumentError(f"planner {name} needs a trained model (--model FILE.npz)")
+        _check_networks(name, model, model_file)
         return GlobalLocalPlanner(model, spacing) if name == GLOBAL_LOCAL else LearnedPlanner(model, name)
     raise ArgumentError(f"planner {name!r} is not one of {', '.join(ALL_PLANNERS)}")
+
+
+def _check_networks(name: str, model: Model, model_file: str | None) -> None:
+    """Refuse, naming the planner and the model file, a model without the network ``name`` needs."""
+    which = f"the model {model_file}" if model_file else "this model"
+    if name in ("hybrid", GLOBAL_LOCAL) and model.network is None:
+        raise ArgumentError(
+            f"planner {name}: {which} has no network trained on its Q-table; "
+            "train it with the hybrid pipeline (qnav train --hybrid)"
+        )
+    if name == "ann" and model.ann is None:
+        raise ArgumentError(
+            f"planner ann: {which} has no ANN-only network; train it with the full pipeline (qnav demo)"
+        )

@@ -15,12 +15,21 @@ class PlanResult:
     Attributes:
         planner: the planner's name (``"astar"``, ...).
         success: True only if the path reaches the goal.
-        cells: the path as ``(x, y)`` cells from start to goal inclusive (empty on failure).
+        cells: the path as ``(x, y)`` cells from start to goal inclusive; on failure, the cells
+            driven (learned planners, ``global-local``) or none (search planners).
         length: path length in cells (1 per orthogonal step, sqrt(2) per diagonal); ``inf`` on failure.
         expansions: nodes taken off the open list (search planners), else 0.
         seconds: wall time of the query.
-        reason: why it failed (``""`` on success): a short tag (``not connected``, ``loop``,
-            ``step budget``), a colon, then the details; evaluations group failures by the tag.
+        reason: why it failed (``""`` on success): a short tag, a colon, then the details;
+            evaluations group failures by the tag. The tags: ``not connected`` (no path; search
+            planners and ``global-local``), ``loop`` (learned planners: a pose entered too often),
+            ``step budget`` (learned planners and ``global-local``), ``replans``
+            (``global-local``: a drive to a waypoint stopped short with no replan left; the
+            drive's own ``stall:`` or ``loop:`` reason follows in brackets) and ``stuck``
+            (``global-local``: with recovery off, a drive that already failed would be
+            repeated; with it on, the route follower could not go on, which the shield's
+            rules should never allow). ``stall`` is the tag of a single drive toward a waypoint
+            (:meth:`~qnav.planners.learned.LearnedPlanner.drive`), never of a whole run.
         poses: ``(x, y, heading)`` after every step, start first (learned planners; A* leaves it
             empty).
         actions: the :class:`~qnav.robot.Action` values executed, ending with ``stop`` on success.

@@ -1,4 +1,5 @@
-"""A global-local run drawn: the A* route, the path the policy drove, its waypoints and replans.
+"""A global-local run drawn: the A* route, the path the robot drove, its waypoints, replans and
+recoveries (where the route follower took over from the policy).
 
 On a large map the details vanish at full scale, so a second panel zooms in on the first replan
 (or, without replans, on the start).
@@ -35,7 +36,26 @@ def _draw_run(ax: Axes, grid: Grid, result: GlobalLocalResult, start: Cell, goal
             markeredgewidth=1.5,
             label=f"replans ({result.replans})",
         )
+    if result.recovery_cells:
+        rc = np.asarray(result.recovery_cells, dtype=float)
+        ax.plot(
+            rc[:, 0],
+            rc[:, 1],
+            "s",
+            color="tab:purple",
+            markerfacecolor="none",
+            markersize=6 if thin else 9,
+            markeredgewidth=1.5,
+            label=f"recoveries ({result.recoveries})",
+        )
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8)
+
+
+def zoom_window(centre: int, zoom: int, size: int) -> tuple[int, int]:
+    """The first and last cell on one axis of a ``2 * zoom + 1``-cell window around ``centre``,
+    slid to lie inside a map ``size`` cells long (the whole axis if it is shorter)."""
+    first = min(max(centre - zoom, 0), max(size - 1 - 2 * zoom, 0))
+    return first, min(first + 2 * zoom, size - 1)
 
 
 def plot_global_local(
@@ -48,8 +68,8 @@ def plot_global_local(
     zoom: int | None = None,
 ) -> Figure:
     """The run on the whole map, and, when ``zoom`` (a half-width in cells; default 24 on maps
-    wider or taller than 100 cells) is set, a panel of the ``2 * zoom`` cells around the first
-    replan (the start if there was none)."""
+    wider or taller than 100 cells) is set, a panel of the ``2 * zoom + 1`` cells around the
+    first replan (the start if there was none), slid to stay inside the map."""
     if zoom is None and max(grid.shape) > 100:
         zoom = 24
     panels = 2 if zoom else 1
@@ -60,15 +80,18 @@ def plot_global_local(
         else f"FAILED ({result.reason.split(':')[0]})"
     )
     head = title or f"global-local on {grid.name}"
-    summary = f"{verdict}, {len(result.waypoints)} waypoints, {result.replans} replans"
+    summary = f"{verdict}, {len(result.waypoints)} waypoints, {result.replans} replans" + (
+        f", {result.recoveries} recoveries" if result.recoveries else ""
+    )
     _draw_run(axes[0, 0], grid, result, start, goal)
     axes[0, 0].set_title(f"{head}\n{summary}", fontsize=9)
     if zoom:
         ax = axes[0, 1]
         _draw_run(ax, grid, result, start, goal)
         cx, cy = result.replan_cells[0] if result.replan_cells else start
-        ax.set_xlim(cx - zoom - 0.5, cx + zoom + 0.5)
-        ax.set_ylim(cy + zoom + 0.5, cy - zoom - 0.5)  # row 0 at the top
+        (x0, x1), (y0, y1) = zoom_window(cx, zoom, grid.width), zoom_window(cy, zoom, grid.height)
+        ax.set_xlim(x0 - 0.5, x1 + 0.5)
+        ax.set_ylim(y1 + 0.5, y0 - 0.5)  # row 0 at the top
         where = "the first replan" if result.replan_cells else "the start"
         ax.set_title(f"around {where} {(cx, cy)}", fontsize=9)
         ax.get_legend().remove()
