@@ -8,10 +8,7 @@ import math
 
 import pytest
 
-from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.model import load_model, save_model
-from qnav.learn.network import NetworkConfig
-from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.learned import LearnedPlanner
 from qnav.robot import path_length, validate_path
 from qnav.world.builtin import data_path
@@ -33,12 +30,9 @@ ROOM_SCEN = data_path("movingai/room-32-32-4-even-10.scen")
 
 
 @pytest.fixture(scope="module")
-def model_file(tmp_path_factory):
+def model_file(tmp_path_factory, paper_model):
     """A model with the table, the hybrid's network and the ANN-only network."""
-    config = TrainConfig(learning=QLearningConfig(episodes=2000, start_goal="random"))
-    hybrid = HybridConfig(max_cycles=2, network=NetworkConfig(epochs=40), ann_samples=2000)
-    model = run_pipeline(PAPER, config, hybrid, seed=0).model
-    return save_model(model, tmp_path_factory.mktemp("model") / "m.npz")
+    return save_model(paper_model, tmp_path_factory.mktemp("model") / "m.npz")
 
 
 @pytest.fixture(scope="module")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import statistics
@@ -12,9 +13,6 @@ import pytest
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import Evaluation, evaluate, format_table, random_pairs
-from qnav.learn.hybrid import HybridConfig, run_pipeline
-from qnav.learn.network import NetworkConfig
-from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.astar import AStar
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.registry import SearchPlanner
@@ -28,10 +26,8 @@ ROOMS = load_map("builtin:room-32-32-4")
 
 
 @pytest.fixture(scope="module")
-def model():
-    config = TrainConfig(learning=QLearningConfig(episodes=2000, start_goal="random"))
-    hybrid = HybridConfig(max_cycles=2, network=NetworkConfig(epochs=40), ann_samples=2000)
-    return run_pipeline(PAPER, config, hybrid, seed=0).model
+def model(paper_model):
+    return copy.deepcopy(paper_model)
 
 
 @pytest.fixture(scope="module")

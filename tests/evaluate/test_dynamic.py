@@ -3,6 +3,7 @@ waits are counted, and with no obstacles every robot does exactly what it does o
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -40,10 +41,8 @@ SPEC = ObstacleSpec(count=6, period=2, kind="mixed", size=2)
 
 
 @pytest.fixture(scope="module")
-def model():
-    config = TrainConfig(learning=QLearningConfig(episodes=2000, start_goal="random"))
-    hybrid = HybridConfig(max_cycles=2, network=NetworkConfig(epochs=40), ann_samples=2000)
-    return run_pipeline(PAPER, config, hybrid, seed=0).model
+def model(paper_model):
+    return copy.deepcopy(paper_model)
 
 
 @pytest.fixture(scope="module")

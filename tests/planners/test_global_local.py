@@ -5,6 +5,7 @@ line, the large suite and the picture."""
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from dataclasses import dataclass
@@ -55,9 +56,9 @@ def train(episodes: int = 2000, cycles: int = 2, epochs: int = 40, seed: int = 0
 
 
 @pytest.fixture(scope="module")
-def model() -> Model:
+def model(paper_model: Model) -> Model:
     """The model of the learned planners' tests: random starts and goals on the paper map."""
-    return train()
+    return copy.deepcopy(paper_model)
 
 
 # -- the invariants of a run, leg by leg -----------------------------------------------------------

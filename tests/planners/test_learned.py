@@ -4,6 +4,7 @@ loop and model files."""
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import Counter
 
@@ -15,11 +16,10 @@ from qnav.env import ENV_ID
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import random_pairs
 from qnav.learn.dynamics import sense
-from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.mapset import MapSet
 from qnav.learn.model import Model, load_model, save_model
-from qnav.learn.network import Network, NetworkConfig
-from qnav.learn.qlearning import QLearningConfig, TrainConfig
+from qnav.learn.network import Network
+from qnav.learn.qlearning import TrainConfig
 from qnav.learn.scp import allowed_actions
 from qnav.learn.table import QTable, find_or_insert
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
@@ -35,11 +35,9 @@ OPEN_ROOM = parse_ascii("\n".join(["." * 9] * 9), name="open-9x9")
 
 
 @pytest.fixture(scope="module")
-def model() -> Model:
+def model(paper_model: Model) -> Model:
     """A small model: random starts and goals on the paper map, two short hybrid cycles."""
-    config = TrainConfig(learning=QLearningConfig(episodes=2000, start_goal="random"))
-    hybrid = HybridConfig(max_cycles=2, network=NetworkConfig(epochs=40), ann_samples=2000)
-    return run_pipeline(PAPER, config, hybrid, seed=0).model
+    return copy.deepcopy(paper_model)
 
 
 def check_run(planner: LearnedPlanner, grid, start, goal, heading, result) -> None:
