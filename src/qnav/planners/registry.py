@@ -1,28 +1,28 @@
-"""Every planner behind one interface: ``plan(grid, start, goal, heading=...) -> PlanResult``.
+"""Every planner behind one interface, and the one registry of them.
 
-``astar`` and ``dijkstra`` need no model; ``hybrid``, ``qlearning`` and ``ann`` drive a trained
-model closed-loop (:mod:`qnav.planners.learned`); ``global-local`` drives the hybrid's policy
-along A*'s waypoints (:mod:`qnav.planners.global_local`).
+A planner answers ``plan(grid, start, goal, heading=...) -> PlanResult``. :data:`PLANNERS` maps
+each name to a :class:`PlannerSpec`: how to build it and what it needs (a trained model, which
+of the model's networks), and where it runs (on a static map, among moving obstacles). The CLI's
+choices, the suites, their statistics and the moving-obstacle evaluator all read it, so adding a
+planner is one module plus one entry here.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 from qnav.errors import ArgumentError
 from qnav.learn.model import Model
 from qnav.planners.astar import AStar
 from qnav.planners.dijkstra import Dijkstra
-from qnav.planners.global_local import NAME as GLOBAL_LOCAL
 from qnav.planners.global_local import GlobalLocalPlanner
-from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
+from qnav.planners.learned import LearnedPlanner
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
 from qnav.robot.motion import path_turns
 from qnav.world.grid import Cell, Grid
-
-SEARCH_PLANNERS = ("astar", "dijkstra")
-ALL_PLANNERS = (*PLANNER_NAMES, GLOBAL_LOCAL, *SEARCH_PLANNERS)
 
 
 class Planner(Protocol):
@@ -36,8 +36,8 @@ class SearchPlanner:
     with ``heading`` would need to follow the path."""
 
     def __init__(self, name: str = "astar", connectivity: int = 8, corner_cutting: bool = False) -> None:
-        if name not in SEARCH_PLANNERS:
-            raise ArgumentError(f"search planner {name!r} is not one of {', '.join(SEARCH_PLANNERS)}")
+        if name not in ("astar", "dijkstra"):
+            raise ArgumentError(f"search planner {name!r} is not one of astar, dijkstra")
         self.name = name
         self.connectivity = connectivity
         self.corner_cutting = corner_cutting
@@ -58,6 +58,91 @@ class SearchPlanner:
         return result
 
 
+#: What a factory is given: the planner's name, the model (or None) and the options
+#: ``connectivity``, ``corner_cutting`` and ``spacing``.
+Factory = Callable[..., Planner]
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """One registered planner.
+
+    Attributes:
+        name: what the CLI, suites and results call it.
+        factory: ``factory(name, model, **options) -> Planner``; ``None`` for a planner that
+            runs only among moving obstacles (its evaluator builds it).
+        needs_model: it drives a trained model (so a suite trains one per job).
+        networks: the model's networks it needs (``"network"``: the one fitted on the Q-table;
+            ``"ann"``: the ANN-only one).
+        static: it plans on a static map (``plan``).
+        dynamic: it can run among moving obstacles.
+        replans: its results count replans (a ``replans`` column).
+    """
+
+    name: str
+    factory: Factory | None
+    needs_model: bool = False
+    networks: tuple[str, ...] = ()
+    static: bool = True
+    dynamic: bool = False
+    replans: bool = False
+
+
+def _learned(name: str, model: Model, **_: Any) -> Planner:
+    return LearnedPlanner(model, name)
+
+
+def _global_local(name: str, model: Model, *, spacing: int = 8, **_: Any) -> Planner:
+    return GlobalLocalPlanner(model, spacing)
+
+
+def _search(name: str, model: Model | None, *, connectivity: int = 8, corner_cutting: bool = False, **_: Any):
+    return SearchPlanner(name, connectivity, corner_cutting)
+
+
+#: Every planner, in the order the CLI and tables list them.
+PLANNERS: dict[str, PlannerSpec] = {
+    spec.name: spec
+    for spec in (
+        PlannerSpec("hybrid", _learned, needs_model=True, networks=("network",), dynamic=True),
+        PlannerSpec("qlearning", _learned, needs_model=True, dynamic=True),
+        PlannerSpec("ann", _learned, needs_model=True, networks=("ann",), dynamic=True),
+        PlannerSpec("global-local", _global_local, needs_model=True, networks=("network",), replans=True),
+        PlannerSpec("astar", _search),
+        PlannerSpec("dijkstra", _search),
+        PlannerSpec("astar-replan", None, static=False, dynamic=True),
+        PlannerSpec("astar-once", None, static=False, dynamic=True),
+    )
+}
+
+
+def planner_names(
+    *, static: bool | None = None, dynamic: bool | None = None, needs_model: bool | None = None
+) -> tuple[str, ...]:
+    """The registered names, in registry order, that match every filter given."""
+    return tuple(
+        s.name
+        for s in PLANNERS.values()
+        if (static is None or s.static == static)
+        and (dynamic is None or s.dynamic == dynamic)
+        and (needs_model is None or s.needs_model == needs_model)
+    )
+
+
+def planner_spec(name: str) -> PlannerSpec:
+    """The spec of ``name``, else :class:`ArgumentError` listing the names."""
+    try:
+        return PLANNERS[name]
+    except KeyError:
+        raise ArgumentError(f"planner {name!r} is not one of {', '.join(PLANNERS)}") from None
+
+
+#: Names of the planners that plan on a static map (``qnav plan`` / ``evaluate`` choices).
+ALL_PLANNERS = planner_names(static=True)
+#: The search planners (no model).
+SEARCH_PLANNERS = tuple(n for n in ALL_PLANNERS if not PLANNERS[n].needs_model)
+
+
 def make_planner(
     name: str,
     model: Model | None = None,
@@ -70,25 +155,27 @@ def make_planner(
     """The planner called ``name``; learned planners need ``model`` (``model_file``, where it was
     read from, only names it in errors); ``spacing`` is ``global-local``'s cells between
     waypoints."""
-    if name in SEARCH_PLANNERS:
-        return SearchPlanner(name, connectivity, corner_cutting)
-    if name in (*PLANNER_NAMES, GLOBAL_LOCAL):
+    spec = planner_spec(name)
+    if spec.factory is None or not spec.static:
+        raise ArgumentError(f"planner {name} runs only among moving obstacles (a map with obstacles)")
+    if spec.needs_model:
         if model is None:
             raise ArgumentError(f"planner {name} needs a trained model (--model FILE.npz)")
-        _check_networks(name, model, model_file)
-        return GlobalLocalPlanner(model, spacing) if name == GLOBAL_LOCAL else LearnedPlanner(model, name)
-    raise ArgumentError(f"planner {name!r} is not one of {', '.join(ALL_PLANNERS)}")
+        _check_networks(spec, model, model_file)
+    return spec.factory(
+        name, model, connectivity=connectivity, corner_cutting=corner_cutting, spacing=spacing
+    )
 
 
-def _check_networks(name: str, model: Model, model_file: str | None) -> None:
+def _check_networks(spec: PlannerSpec, model: Model, model_file: str | None) -> None:
     """Refuse, naming the planner and the model file, a model without the network ``name`` needs."""
     which = f"the model {model_file}" if model_file else "this model"
-    if name in ("hybrid", GLOBAL_LOCAL) and model.network is None:
+    if "network" in spec.networks and model.network is None:
         raise ArgumentError(
-            f"planner {name}: {which} has no network trained on its Q-table; "
+            f"planner {spec.name}: {which} has no network trained on its Q-table; "
             "train it with the hybrid pipeline (qnav train --hybrid)"
         )
-    if name == "ann" and model.ann is None:
+    if "ann" in spec.networks and model.ann is None:
         raise ArgumentError(
             f"planner ann: {which} has no ANN-only network; train it with the full pipeline (qnav demo)"
         )
