@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test lint bench clean clean-cache
+.PHONY: install demo test test-fast lint bench clean clean-cache
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,9 +17,16 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/qnav demo --out demo-out
 
+# Every test run compiles into a fresh numba cache, removed after (a kept cache can hold code
+# compiled from a helper that has since been edited: numba does not notice edits to inlined helpers).
 test: $(STAMP)
 	$(VENV)/bin/ruff check src tests
-	$(PY) -m pytest -q
+	@cache=$$(mktemp -d "$${TMPDIR:-/tmp}/qnav-numba-XXXXXX") && trap 'rm -rf "$$cache"' EXIT && \
+	  echo "NUMBA_CACHE_DIR=$$cache $(PY) -m pytest -q" && NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q
+
+# The inner loop: everything but the tests marked slow (the demo, suites, Ray; see tests/conftest.py).
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests

@@ -10,7 +10,6 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from conftest import grids_with_pair
 from qnav.errors import ArgumentError
 from qnav.learn.dynamics import sense, transition
 from qnav.learn.mapset import MapSet
@@ -22,6 +21,8 @@ from qnav.robot import Action, Heading, Pose, heading_towards, step
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import random_field
 from qnav.world.grid import Grid
+
+from ..strategies import grids_with_pair
 
 ALL_FREE = np.uint32(2**24 - 1)
 SQRT2 = math.sqrt(2.0)

@@ -7,11 +7,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from conftest import grids_with_pair
 from qnav.learn.scp import allowed_actions, allowed_mask
 from qnav.robot import Action, Heading, Pose, step
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import random_field
+
+from ..strategies import grids_with_pair
 
 A = Action
 ROTATIONS = [A.LEFT45, A.RIGHT45, A.LEFT90, A.RIGHT90, A.REVERSE]

@@ -9,7 +9,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from conftest import grids_with_pair
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.evaluate.scenarios import run_scenarios
 from qnav.planners.astar import AStar, astar
@@ -19,6 +18,8 @@ from qnav.world import builtin_scen_path, load_map, read_scen
 from qnav.world.ascii import parse_ascii
 from qnav.world.grid import Grid
 from qnav.world.movingai import check_scen_fits
+
+from ..strategies import grids_with_pair
 
 SMALL_AND_MEDIUM = [
     "empty-16-16",

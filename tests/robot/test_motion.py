@@ -9,10 +9,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from conftest import grids
 from qnav.robot import Action, Heading, Motion, Pose, heading_towards, path_length, step, validate_path
 from qnav.world.ascii import parse_ascii
 from qnav.world.grid import Grid
+
+from ..strategies import grids
 
 OPEN = Grid(np.ones((5, 5), bool), name="open")
 

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from conftest import grids
 from qnav.errors import MapFormatError
 from qnav.world.ascii import format_ascii, parse_ascii, read_ascii, write_ascii
 from qnav.world.grid import Grid
+
+from ..strategies import grids
 
 
 def test_characters_start_and_goal() -> None:

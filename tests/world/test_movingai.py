@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from conftest import grids
 from qnav.errors import MapFormatError, QnavError, ScenarioError
 from qnav.world.builtin import data_path
 from qnav.world.grid import Grid
@@ -22,6 +21,8 @@ from qnav.world.movingai import (
     read_scen,
     write_map,
 )
+
+from ..strategies import grids
 
 ARENA = data_path("movingai/arena.map")
 

@@ -7,7 +7,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from conftest import grids_with_pair
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.planners.astar import AStar
 from qnav.world.load import load_map
@@ -17,6 +16,8 @@ from qnav.world.obstacles import (
     ObstacleSchedule,
     ObstacleSpec,
 )
+
+from ..strategies import grids_with_pair
 
 RANDOM = load_map("builtin:random-32-32-10")
 ROOM = load_map("builtin:empty-room")

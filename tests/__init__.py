@@ -1,0 +1,1 @@
+"""The qnav test suite: one package per folder, mirroring src/qnav."""
