@@ -21,6 +21,8 @@ from __future__ import annotations
 import dataclasses
 import os
 import tomllib
+import typing
+from collections.abc import Mapping
 from typing import Any
 
 from qnav.errors import ArgumentError, QnavError
@@ -116,3 +118,46 @@ def _checked(value: Any, annotation: str, label: str) -> Any:
 
 def _is_number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def validate_section(cls: type, values: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """The values of one TOML table for the dataclass ``cls``, converted (lists to tuples, ints to
+    floats for float fields); an unknown key or a value that does not fit its field's type
+    (by :func:`typing.get_type_hints`) raises :class:`ArgumentError` naming ``where`` and the key.
+
+    A minimal stand-in on the suite branch; the configuration schema's own version replaces it."""
+    hints = typing.get_type_hints(cls)
+    known = [f.name for f in dataclasses.fields(cls)]
+    bad = sorted(set(values) - set(known))
+    if bad:
+        raise ArgumentError(f"{where}: unknown key(s) {', '.join(bad)}; known: {', '.join(known)}")
+    return {key: _fits(value, hints[key], f"{where}: {key}") for key, value in values.items()}
+
+
+def _fits(value: Any, hint: Any, label: str) -> Any:
+    """``value`` converted to ``hint`` (a scalar type, ``X | None`` or ``tuple[X, ...]``)."""
+    args = typing.get_args(hint)
+    if type(None) in args:
+        if value is None:
+            return None
+        rest = [a for a in args if a is not type(None)]
+        return _fits(value, rest[0], label)
+    if typing.get_origin(hint) is tuple:
+        if not isinstance(value, list | tuple):
+            raise ArgumentError(f"{label} must be a list, got {value!r}")
+        return tuple(_fits(v, args[0], label) for v in value)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ArgumentError(f"{label} must be true or false, got {value!r}")
+        return value
+    if hint is int:
+        if not (isinstance(value, int) and not isinstance(value, bool)):
+            raise ArgumentError(f"{label} must be an integer, got {value!r}")
+        return value
+    if hint is float:
+        if not _is_number(value):
+            raise ArgumentError(f"{label} must be a number, got {value!r}")
+        return float(value)
+    if hint is str and not isinstance(value, str):
+        raise ArgumentError(f"{label} must be a string, got {value!r}")
+    return value
