@@ -15,13 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from qnav.evaluate.dynamic import SEARCH_ROBOTS
-from qnav.planners.registry import SEARCH_PLANNERS
+from qnav.planners.registry import planner_names
 
 BOOTSTRAP_RESAMPLES = 2000
-#: Planners that need no training (no training figures in their entries): the search planners
-#: and the A* robots among moving obstacles, by their own modules' name lists.
-_UNTRAINED = (*SEARCH_PLANNERS, *SEARCH_ROBOTS)
+#: Planners that need no trained model (no training figures in their entries, no generalisation
+#: gap), by the registry's ``needs_model`` flag.
+_UNTRAINED = planner_names(needs_model=False)
 
 
 def bootstrap_interval(samples: Sequence[float], seed: int = 0, level: float = 0.95) -> tuple[float, float]:
