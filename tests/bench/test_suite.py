@@ -13,6 +13,7 @@ from qnav.bench.stats import bootstrap_interval, summarise
 from qnav.bench.suite import ROW_FIELDS, job_key, load_suite, parse_suite, run_job, run_suite
 from qnav.cli.main import main
 from qnav.errors import ArgumentError
+from qnav.report.suite import draw_suite_figures
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -22,6 +23,9 @@ def smoke_run(tmp_path_factory):  # type: ignore[no-untyped-def]
     out = tmp_path_factory.mktemp("smoke")
     suite = load_suite("smoke")
     run = run_suite(suite, out)
+    assert not list(out.glob("*.png"))  # bench writes tables; the figures are drawn above it
+    figures = draw_suite_figures(run, out)
+    assert [p.name for p in figures] == ["summary.png", "gallery.png", "curves.png"]
     return suite, out, run
 
 

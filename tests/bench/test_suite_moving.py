@@ -12,7 +12,7 @@ from qnav.bench.stats import format_summary
 from qnav.bench.suite import (
     DYNAMIC_FIELDS,
     ROW_FIELDS,
-    _csv_text,
+    csv_text,
     job_key,
     load_suite,
     parse_suite,
@@ -21,6 +21,7 @@ from qnav.bench.suite import (
     suite_keys,
 )
 from qnav.errors import ArgumentError
+from qnav.report.suite import draw_suite_figures
 from qnav.world.obstacles import ObstacleSpec
 
 GIF = b"GIF89a"
@@ -147,6 +148,8 @@ def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tm
     assert "moving" not in entries[("empty-room", "astar")]
     text = format_summary(summary)
     assert "moving obstacles" in text and "astar-once" in text and "replans" in text
+    assert not (out / "moving.gif").exists()  # bench writes tables; the figures are drawn above it
+    assert draw_suite_figures(run)[-1] == out / "moving.gif"
     assert (out / "moving.gif").read_bytes()[:6] == GIF
     record = json.loads(next((out / "jobs").glob("paper-20x20*.json")).read_text())
     refs = {int(r["pair"]): float(r["astar_length"]) for r in moving}
@@ -161,7 +164,7 @@ def test_each_extra_column_is_written_only_when_some_row_has_it():
     static_gl = {**base, "planner": "global-local", "replans": 3}
     moving = {**base, "replans": 0, "waits": 2, "extra_length": None}
     header = {
-        name: _csv_text(rows).splitlines()[0].split(",")
+        name: csv_text(rows).splitlines()[0].split(",")
         for name, rows in {
             "plain": [base],
             "global-local": [base, static_gl],
@@ -172,4 +175,4 @@ def test_each_extra_column_is_written_only_when_some_row_has_it():
     assert header["plain"] == list(ROW_FIELDS)
     assert header["global-local"] == [*ROW_FIELDS, "replans"]  # no empty waits / extra_length
     assert header["moving"] == header["both"] == [*ROW_FIELDS, *DYNAMIC_FIELDS]
-    assert _csv_text([moving]).splitlines()[1].endswith(",0,2,")  # None as an empty cell
+    assert csv_text([moving]).splitlines()[1].endswith(",0,2,")  # None as an empty cell

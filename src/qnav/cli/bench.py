@@ -138,6 +138,7 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
 
     from qnav.bench.stats import format_summary
     from qnav.bench.suite import load_suite, run_suite
+    from qnav.report.suite import draw_suite_figures
 
     suite = load_suite(args.suite)
     out = Path(args.out or f"bench-{suite.name}")
@@ -166,17 +167,15 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
     run = run_suite(suite, out, progress, backend=args.backend, workers=args.workers, address=args.address)
     if bar is not None:
         bar.close()
+    figures = draw_suite_figures(run, out)
     summary = json.loads((out / "summary.json").read_text())
     if args.json:
         print(json.dumps({**summary, "ran": run.ran, "skipped": run.skipped, "failed": run.failed}))
     else:
         print(format_summary(summary))
-        figures = "summary.png, gallery.png, curves.png" + (
-            ", moving.gif" if (out / "moving.gif").exists() else ""
-        )
         print(
             f"\n{len(run.ran)} jobs run, {len(run.skipped)} already finished, {len(run.failed)} failed; "
-            f"results in {out}/ (results.csv, summary.json, {figures})"
+            f"results in {out}/ (results.csv, summary.json, {', '.join(p.name for p in figures)})"
         )
     return 1 if run.failed else 0
 

@@ -1,1 +1,2 @@
-"""Reports assembled from the library: the end-to-end demo (and, later, the reproduction report)."""
+"""Reports assembled from the library: the end-to-end demo, the reproduction report and the
+figures of a suite run."""

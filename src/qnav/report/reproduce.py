@@ -21,6 +21,7 @@ import numpy as np
 from qnav.bench.stats import bootstrap_interval
 from qnav.bench.suite import collect_rows, load_records, load_suite, run_suite
 from qnav.fileio import atomic_write_bytes
+from qnav.report.suite import draw_suite_figures
 
 COMMAND = "qnav bench reproduce --out {out}"
 
@@ -211,9 +212,10 @@ def render(claims_: list[Claim], out_label: str) -> str:
 
 
 def run_reproduce(out: Path, progress: Callable[[str], None] | None = None) -> tuple[list[Claim], Path]:
-    """Run the ``paper`` suite into ``out`` (resuming it) and write ``out/REPRODUCTION.md``."""
+    """Run the ``paper`` suite into ``out`` (resuming it), draw its figures and write
+    ``out/REPRODUCTION.md``."""
     suite = load_suite("paper")
-    run_suite(suite, out, progress)
+    draw_suite_figures(run_suite(suite, out, progress), out)
     found = claims(collect_rows(out, suite), load_records(out, suite))
     path = atomic_write_bytes(out / "REPRODUCTION.md", render(found, str(out)).encode(), force=True)
     (out / "claims.json").write_text(json.dumps([c.__dict__ for c in found], indent=2) + "\n")

@@ -1,0 +1,225 @@
+"""The suite file's schema: :class:`Suite`, :class:`Regime`, :class:`MapSpec`, parsed and validated.
+
+The TOML format is described in ``docs/suites.md``. Every table is checked against its dataclass
+(:func:`qnav.learn.config.validate_section`: unknown keys and values of the wrong type are one-line
+errors naming the table and the key); the planner names are the registry's
+(:data:`qnav.planners.registry.PLANNERS`), and which of them run on a map follows from their
+``static`` and ``dynamic`` flags.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from qnav.errors import ArgumentError
+from qnav.fileio import read_text
+from qnav.learn.config import validate_section
+from qnav.planners.registry import PLANNERS
+from qnav.world.obstacles import ObstacleSpec
+
+#: The suites shipped in ``qnav/bench/suites/NAME.toml``.
+SHIPPED = ("smoke", "paper", "movingai", "moving", "large")
+#: Regime kinds: train on the test map itself, or on generated maps only.
+REGIME_KINDS = ("self", "generated")
+START_GOALS = ("auto", "fixed", "random")
+#: The keys of a suite file's top level.
+TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps")
+DEFAULT_PLANNERS = ("hybrid", "qlearning", "ann", "astar")
+
+
+@dataclass(frozen=True)
+class Regime:
+    """How the model of a job is trained (one ``[[regimes]]`` table)."""
+
+    name: str
+    kind: str = "self"  # one of REGIME_KINDS
+    episodes: int = 5000  # Q-learning episode cap
+    start_goal: str = "random"  # one of START_GOALS
+    cycles: int = 5  # cap on hybrid cycles
+    epochs: int = 300  # network training epochs
+    maps: int = 8  # with kind "generated": how many random fields
+    size: str = "20x20"  # their size, "WxH"
+    density: float = 0.2  # their obstacle density, in [0, 1)
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """One test map of a suite and where its start/goal pairs come from."""
+
+    label: str
+    map: str | None = None
+    random_size: str | None = None
+    random_density: float = 0.2
+    pairs: int = 20
+    scen: str | None = None
+    limit: int | None = None
+    map_pair: bool = False
+    obstacles: ObstacleSpec | None = None
+
+    def planners(self, planners: Sequence[str]) -> list[str]:
+        """Those of ``planners`` that run on this map: with obstacles, the ones that can drive
+        among them; without, the ones that plan on a static map."""
+        if self.obstacles is None:
+            return [p for p in planners if PLANNERS[p].static]
+        return [p for p in planners if PLANNERS[p].dynamic]
+
+
+@dataclass(frozen=True)
+class MapEntry:
+    """The plain keys of one ``[[maps]]`` table, as written (a :class:`MapSpec` is what a job
+    reads). Its two sub-tables, ``random = {size, density}`` (:class:`RandomField`) and
+    ``obstacles = {...}`` (:class:`~qnav.world.obstacles.ObstacleSpec`), are checked on their own."""
+
+    map: str | None = None
+    pairs: int = 20
+    scen: str | None = None
+    limit: int | None = None
+    label: str | None = None
+    map_pair: bool = False
+
+
+@dataclass(frozen=True)
+class RandomField:
+    """A map entry's ``random = {size, density}``: a seeded random field per seed."""
+
+    size: str
+    density: float = 0.2
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A parsed suite file."""
+
+    name: str
+    description: str
+    seeds: tuple[int, ...]
+    planners: tuple[str, ...]
+    regimes: tuple[Regime, ...]
+    maps: tuple[MapSpec, ...]
+    source: str = ""
+
+    def jobs(self) -> list[tuple[MapSpec, Regime, int]]:
+        """Every (map, regime, seed) of the suite, in run order."""
+        return [(m, r, s) for r in self.regimes for m in self.maps for s in self.seeds]
+
+
+def parse_size(text: str, where: str) -> tuple[int, int]:
+    """``"WxH"`` as ``(W, H)``, both at least 4."""
+    try:
+        w, h = (int(v) for v in str(text).lower().split("x"))
+    except ValueError:
+        raise ArgumentError(f"{where}: size {text!r} is not WxH") from None
+    if w < 4 or h < 4:
+        raise ArgumentError(f"{where}: size {text!r} must be at least 4x4")
+    return w, h
+
+
+def parse_suite(text: str, where: str = "<suite>") -> Suite:
+    """Parse a suite's TOML text (the format: ``docs/suites.md``)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ArgumentError(f"{where}: not valid TOML: {exc}") from None
+    bad = sorted(set(data) - set(TOP_KEYS))
+    if bad:
+        raise ArgumentError(f"{where}: unknown key(s) {', '.join(bad)}; known: {', '.join(sorted(TOP_KEYS))}")
+    seeds = data.get("seeds", [0])
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and s >= 0 for s in seeds):
+        raise ArgumentError(f"{where}: seeds must be a non-empty list of integers >= 0")
+    planners = data.get("planners", list(DEFAULT_PLANNERS))
+    if not isinstance(planners, list) or not planners or any(p not in PLANNERS for p in planners):
+        raise ArgumentError(f"{where}: planners must be a list of {', '.join(PLANNERS)}")
+    tables = data.get("regimes", [{"name": "self"}])
+    regimes = [_regime(r, f"{where}: regimes[{i}]") for i, r in enumerate(tables)]
+    if len({r.name for r in regimes}) != len(regimes):
+        raise ArgumentError(f"{where}: regime names must differ")
+    maps = [_map(m, f"{where}: maps[{i}]") for i, m in enumerate(data.get("maps", []))]
+    if not maps:
+        raise ArgumentError(f"{where}: a suite needs at least one [[maps]] entry")
+    if len({m.label for m in maps}) != len(maps):
+        raise ArgumentError(f"{where}: map labels must differ (give label = ... to tell them apart)")
+    for p in planners:
+        if not any(p in m.planners([p]) for m in maps):
+            need = "a map without obstacles" if PLANNERS[p].static else "a map with obstacles = {...}"
+            raise ArgumentError(f"{where}: planner {p} needs {need}")
+    return Suite(
+        str(data.get("name", Path(where).stem)),
+        str(data.get("description", "")),
+        tuple(seeds),
+        tuple(dict.fromkeys(planners)),
+        tuple(regimes),
+        tuple(maps),
+        where,
+    )
+
+
+def _regime(table: object, label: str) -> Regime:
+    """One ``[[regimes]]`` table as a :class:`Regime`."""
+    if not isinstance(table, dict) or "name" not in table:
+        raise ArgumentError(f"{label}: needs a name")
+    regime = Regime(**validate_section(Regime, table, label))
+    if regime.kind not in REGIME_KINDS:
+        raise ArgumentError(f"{label}: kind must be 'self' or 'generated'")
+    if min(regime.episodes, regime.cycles, regime.maps, regime.epochs) < 1 or not 0 <= regime.density < 1:
+        raise ArgumentError(f"{label}: episodes, cycles, epochs, maps must be >= 1 and density in [0, 1)")
+    if regime.start_goal not in START_GOALS:
+        raise ArgumentError(f"{label}: start_goal must be auto, fixed or random")
+    parse_size(regime.size, label)
+    return regime
+
+
+def _map(table: object, label: str) -> MapSpec:
+    """One ``[[maps]]`` table as a :class:`MapSpec`."""
+    if not isinstance(table, dict):
+        raise ArgumentError(f"{label}: must be a table")
+    nested = {k: table[k] for k in ("random", "obstacles") if k in table}
+    entry = MapEntry(**validate_section(MapEntry, {k: v for k, v in table.items() if k not in nested}, label))
+    if (entry.map is None) == ("random" not in nested):
+        raise ArgumentError(f"{label}: give exactly one of map = ... or random = {{size, density}}")
+    if entry.pairs < 1 or (entry.limit is not None and entry.limit < 1):
+        raise ArgumentError(f"{label}: pairs and limit must be integers >= 1")
+    obstacles = _obstacles(nested.get("obstacles"), label)
+    if "random" in nested:
+        rnd = nested["random"]
+        if not isinstance(rnd, dict) or "size" not in rnd:
+            raise ArgumentError(f"{label}: random needs a size")
+        field = RandomField(**validate_section(RandomField, rnd, f"{label}: random"))
+        parse_size(field.size, label)
+        name = f"random-{field.size}-{field.density:g}" if entry.label is None else entry.label
+        return MapSpec(name, None, field.size, field.density, entry.pairs, obstacles=obstacles)
+    spec = str(entry.map)
+    stem = spec.removeprefix("builtin:").rsplit("/", 1)[-1].rsplit(".", 1)[0]
+    name = stem if entry.label is None else entry.label
+    return MapSpec(name, spec, None, 0.2, entry.pairs, entry.scen, entry.limit, entry.map_pair, obstacles)
+
+
+def _obstacles(value: Any, label: str) -> ObstacleSpec | None:
+    """A map entry's ``obstacles = {...}`` table as an :class:`ObstacleSpec`."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ArgumentError(f"{label}: obstacles must be a table like {{ count = 8, period = 4 }}")
+    values = validate_section(ObstacleSpec, value, f"{label}: obstacles")
+    try:
+        return ObstacleSpec(**values)
+    except ArgumentError as exc:
+        raise ArgumentError(f"{label}: obstacles: {exc}") from None
+
+
+def load_suite(name_or_path: str) -> Suite:
+    """A shipped suite by name (:data:`SHIPPED`) or a suite file."""
+    if name_or_path in SHIPPED:
+        path = Path(str(resources.files("qnav") / "bench" / "suites" / f"{name_or_path}.toml"))
+    else:
+        path = Path(name_or_path)
+        if not path.suffix:
+            raise ArgumentError(
+                f"--suite: {name_or_path!r} is neither a shipped suite ({', '.join(SHIPPED)}) "
+                "nor a .toml file"
+            )
+    return parse_suite(read_text(path, error=ArgumentError), str(path))
