@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 from matplotlib.figure import Figure
 
-from qnav.plot.maps import plt
+from qnav.plot.figure import new_figure
 
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
@@ -28,7 +28,8 @@ def plot_curves(
     n = len(stats["steps"])
     window = window or max(1, min(50, n // 20 or 1))
     episodes = np.arange(1, n + 1)
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6), sharex=True)
+    fig = new_figure((9, 6))
+    axes = fig.subplots(2, 2, sharex=True)
     panels = [
         (axes[0, 0], "steps", "steps per episode"),
         (axes[0, 1], "return", "return"),

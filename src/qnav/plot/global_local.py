@@ -12,7 +12,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from qnav.planners.global_local import GlobalLocalResult
-from qnav.plot.maps import draw_map, plt
+from qnav.plot.figure import new_figure
+from qnav.plot.maps import draw_map
 from qnav.world.grid import Cell, Grid
 
 
@@ -73,7 +74,8 @@ def plot_global_local(
     if zoom is None and max(grid.shape) > 100:
         zoom = 24
     panels = 2 if zoom else 1
-    fig, axes = plt.subplots(1, panels, figsize=(6.4 * panels, 5.4), squeeze=False)
+    fig = new_figure((6.4 * panels, 5.4))
+    axes = fig.subplots(1, panels, squeeze=False)
     verdict = (
         f"length {result.length:.1f}, {result.steps} steps"
         if result.success

@@ -1,22 +1,18 @@
-"""Draw a grid with its start, goal and any number of paths."""
+"""Draw a grid with its start, goal and any number of paths. (:func:`save_figure` lives in
+:mod:`qnav.plot.figure`; it is imported here too, where callers have always found it.)"""
 
 from __future__ import annotations
 
-import io
-import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only: qnav never needs a screen
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from qnav.fileio import atomic_write_bytes
+from qnav.plot.figure import new_figure, save_figure
 from qnav.world.grid import Cell, Grid
+
+__all__ = ["PATH_COLOURS", "draw_map", "plot_map", "save_figure"]
 
 PATH_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
@@ -72,17 +68,8 @@ def plot_map(
     """A new figure of ``grid`` with ``paths``; see :func:`draw_map`."""
     side = 6.0 if max(grid.shape) > 64 else 5.0
     aspect = grid.height / grid.width
-    fig, ax = plt.subplots(figsize=(side, max(2.5, side * aspect)))
+    fig = new_figure((side, max(2.5, side * aspect)))
+    ax = fig.subplots()
     draw_map(ax, grid, start=start, goal=goal, paths=paths, title=title)
     fig.tight_layout()
     return fig
-
-
-def save_figure(fig: Figure, path: str | os.PathLike[str], *, force: bool = False, dpi: int = 120) -> Path:
-    """Save ``fig`` as PNG (atomically; refuses to overwrite unless ``force``) and close it."""
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, format="png", dpi=dpi)
-    finally:
-        plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue(), force=force)

@@ -13,14 +13,16 @@ from PIL import Image
 
 from qnav.fileio import atomic_write_bytes
 from qnav.planners.result import PlanResult
-from qnav.plot.maps import draw_map, plt
+from qnav.plot.figure import new_figure
+from qnav.plot.maps import draw_map
 from qnav.world.grid import Cell, Grid
 
 
 def plot_side_by_side(grid: Grid, results: Mapping[str, PlanResult], start: Cell, goal: Cell) -> Figure:
     """One panel per planner with its path, length, turns and outcome in the title."""
     n = len(results)
-    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.9), squeeze=False)
+    fig = new_figure((3.6 * n, 3.9))
+    axes = fig.subplots(1, n, squeeze=False)
     for ax, (name, r) in zip(axes[0], results.items(), strict=True):
         draw_map(ax, grid, start=start, goal=goal, paths={name: r.cells})
         verdict = (

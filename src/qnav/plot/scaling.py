@@ -13,7 +13,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullLocator
 
 from qnav.bench.scaling import PLANNERS, Fit, ScalingResult, fit_loglog
-from qnav.plot.maps import PATH_COLOURS, plt, save_figure
+from qnav.plot.figure import new_figure, save_figure
+from qnav.plot.maps import PATH_COLOURS
 
 
 def _label(fit: Fit | None) -> str:
@@ -60,7 +61,8 @@ def plot_scaling(result: ScalingResult) -> Figure:
     peak memory, each against the map side."""
     sizes = result.sizes
     sides = [s.side for s in sizes]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
+    fig = new_figure((11, 8.5))
+    axes = fig.subplots(2, 2)
     (a_rate, a_eps), (a_plan, a_mem) = axes
 
     _series(

@@ -11,7 +11,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from qnav.plot.curves import moving_average
-from qnav.plot.maps import PATH_COLOURS, draw_map, plt
+from qnav.plot.figure import new_figure
+from qnav.plot.maps import PATH_COLOURS, draw_map
 from qnav.world.grid import Grid
 
 
@@ -22,9 +23,8 @@ def plot_summary(summary: dict[str, Any]) -> Figure:
     regimes = sorted({e["regime"] for e in entries}) or ["-"]
     maps = list(dict.fromkeys(e["map"] for e in entries))
     planners = list(dict.fromkeys(e["planner"] for e in entries))
-    fig, axes = plt.subplots(
-        len(regimes), 2, figsize=(max(8, 1.4 * len(maps) * 2), 3.2 * len(regimes)), squeeze=False
-    )
+    fig = new_figure((max(8, 1.4 * len(maps) * 2), 3.2 * len(regimes)))
+    axes = fig.subplots(len(regimes), 2, squeeze=False)
     width = 0.8 / max(1, len(planners))
     for row, regime in enumerate(regimes):
         for col, (key, ci_key, label) in enumerate(
@@ -73,7 +73,8 @@ def plot_gallery(items: Sequence[tuple[str, Grid, dict[str, Any]]]) -> Figure:
     n = max(1, len(items))
     cols = min(4, n)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.6 * rows), squeeze=False)
+    fig = new_figure((3.6 * cols, 3.6 * rows))
+    axes = fig.subplots(rows, cols, squeeze=False)
     for ax in axes.ravel()[n:]:
         ax.axis("off")
     for ax, (title, grid, rec) in zip(axes.ravel(), items, strict=False):
@@ -95,7 +96,8 @@ def plot_seed_curves(records: Sequence[dict[str, Any]], window: int = 50) -> Fig
             groups[f"{rec['map']} / {rec['regime']}"].append(
                 moving_average(np.asarray(curves["success"]), window)
             )
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = new_figure((7, 4))
+    ax = fig.subplots()
     for i, (label, runs) in enumerate(sorted(groups.items())):
         n = min(len(r) for r in runs)
         stack = np.stack([r[:n] for r in runs])
