@@ -9,6 +9,9 @@ from matplotlib.figure import Figure
 
 from qnav.plot.figure import new_figure
 
+#: The floor of the log-scale |dQ| panel (an episode that changed nothing would be log 0).
+DQ_FLOOR = 1e-12
+
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing mean over ``window`` episodes (shorter at the start), same length as ``values``."""
@@ -21,10 +24,45 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (c[idx] - c[lo]) / (idx - lo)
 
 
+def rolling_max(values: np.ndarray, window: int) -> np.ndarray:
+    """Trailing maximum over ``window`` episodes (shorter at the start), same length as
+    ``values``: ``out[i] = max(values[max(0, i - window + 1) : i + 1])``.
+
+    Linear time whatever the window (van Herk / Gil-Werman: per block of ``window`` values, a
+    running maximum from the block's start and one from its end; a window spans at most two
+    blocks), so a run of a million episodes costs milliseconds."""
+    values = np.asarray(values, dtype=float)
+    n = values.size
+    if n == 0 or window <= 1:
+        return values.copy()
+    blocks = -(-n // window)
+    padded = np.full(blocks * window, -np.inf)
+    padded[:n] = values
+    rows = padded.reshape(blocks, window)
+    from_start = np.maximum.accumulate(rows, axis=1).ravel()
+    from_end = np.maximum.accumulate(rows[:, ::-1], axis=1)[:, ::-1].ravel()
+    idx = np.arange(n)
+    first = idx - window + 1
+    out = from_start[:n].copy()
+    far = first >= 0  # a full window: the end of its first block and the start of its second
+    out[far] = np.maximum(from_end[first[far]], from_start[idx[far]])
+    # a window cut by the start of the run lies in block 0: the running maximum is exact
+    return out
+
+
+def dq_window(episodes: int) -> int:
+    """The rolling-maximum window of the |dQ| panel: 1% of the episodes, at least 10."""
+    return max(10, episodes // 100)
+
+
 def plot_curves(
     stats: Mapping[str, np.ndarray], title: str = "training", window: int | None = None
 ) -> Figure:
-    """Four panels over episodes: steps, return, success rate, and max |delta Q| with states."""
+    """Four panels over episodes: steps, return, success rate, and max |delta Q| with states.
+
+    The |dQ| panel (log scale) shows each episode's value faint and, over it, their rolling
+    maximum over :func:`dq_window` episodes: one value per episode over thousands of episodes
+    would read as a solid band."""
     n = len(stats["steps"])
     window = window or max(1, min(50, n // 20 or 1))
     episodes = np.arange(1, n + 1)
@@ -42,11 +80,17 @@ def plot_curves(
         ax.plot(episodes, moving_average(values, window), color="tab:blue")
         ax.set_ylabel(label)
     ax = axes[1, 1]
-    ax.semilogy(episodes, np.maximum(stats["max_dq"], 1e-12), color="tab:red", linewidth=0.7)
-    ax.set_ylabel("max |ΔQ| per episode", color="tab:red")
+    dq = np.maximum(np.asarray(stats["max_dq"], dtype=float), DQ_FLOOR)
+    dq_win = dq_window(n)
+    ax.set_yscale("log")
+    ax.plot(episodes, dq, color="tab:red", linewidth=0.5, alpha=0.2)
+    ax.plot(episodes, rolling_max(dq, dq_win), color="tab:red", linewidth=1.5)
+    ax.set_ylabel(f"max |ΔQ| ({dq_win}-episode max)", color="tab:red")
     twin = ax.twinx()
     twin.plot(episodes, np.cumsum(stats["new_states"]), color="tab:green")
     twin.set_ylabel("states seen", color="tab:green")
+    ax.set_zorder(twin.get_zorder() + 1)  # the |dQ| curve over the states curve, not under it
+    ax.patch.set_visible(False)
     for a in axes[1]:
         a.set_xlabel("episode")
     fig.suptitle(title, fontsize=10)
