@@ -12,14 +12,14 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from qnav.env import ENV_ID, GridNavEnv
-from qnav.env.live import LiveMaps
 from qnav.errors import ArgumentError, InvalidPose
-from qnav.learn.mapset import MapSet
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.learn.scp import allowed_mask
-from qnav.learn.state import window_masks
 from qnav.robot import Action, Heading, Pose
+from qnav.robot.live import LiveMaps
+from qnav.robot.maps import MapSet
 from qnav.robot.motion import can_advance, move_masks
+from qnav.robot.sensing import window_masks
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 from qnav.world.obstacles import Obstacle, ObstacleSchedule

@@ -16,9 +16,10 @@ from qnav.learn.hybrid import CycleRecord, HybridConfig, rule_dataset, run_pipel
 from qnav.learn.network import RULES, NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.scp import allowed_mask, seek_goal
-from qnav.learn.state import StateConfig, bearing, encode, features, features_batch, window_masks
+from qnav.learn.state import StateConfig, encode, features, features_batch
 from qnav.planners.learned import LearnedPlanner
 from qnav.robot import Heading, Pose
+from qnav.robot.sensing import bearing, window_masks
 from qnav.world.generators import random_field
 from qnav.world.load import load_map
 

@@ -8,10 +8,10 @@ import pytest
 
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.learn.dynamics import allowed, sense, transition
-from qnav.learn.mapset import MapSet
 from qnav.learn.qlearning import STAT_FIELDS, QLearningConfig, TrainConfig, train
 from qnav.learn.state import StateConfig
 from qnav.planners.astar import AStar
+from qnav.robot.maps import MapSet
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import random_field
 from qnav.world.grid import Grid
@@ -182,9 +182,9 @@ class ValueIteration:
     learner's own rules: the SCP's allowed actions, :func:`transition`'s reward and next pose."""
 
     def __init__(self, grid: Grid, goal: tuple[int, int], config: TrainConfig) -> None:
-        maps = MapSet.build([grid])
-        kind, dist_edges, angle_edges = config.state.arrays()
-        params, gamma = config.reward.array(), config.learning.gamma
+        view = MapSet.build([grid]).view()
+        rules = config.rules()
+        gamma = rules.gamma
         w, h = grid.width, grid.height
         n = w * h * 8
         self.succ = np.full((n, 7), -2, dtype=np.int64)  # -2 not allowed, -1 the goal
@@ -196,28 +196,14 @@ class ValueIteration:
                 continue
             for heading in range(8):
                 s = self.index(x, y, heading)
-                senses = (kind, dist_edges, angle_edges, params)
-                key, rel, phi = sense(maps.windows, 0, w, h, x, y, heading, *goal, *senses)
+                key, rel, phi = sense(view, rules, x, y, heading, *goal)
                 self.keys[s] = key
-                mask = allowed(maps.moves, 0, w, x, y, heading, rel, True)
+                mask = allowed(view, x, y, heading, rel, True)
                 for a in range(7):
                     if not (mask >> a) & 1:
                         continue
                     x2, y2, h2, _, hit, reached, _, _, _, r = transition(
-                        maps.moves,
-                        maps.windows,
-                        0,
-                        w,
-                        h,
-                        x,
-                        y,
-                        heading,
-                        a,
-                        *goal,
-                        phi,
-                        *senses[:3],
-                        params,
-                        gamma,
+                        view, rules, x, y, heading, a, *goal, phi
                     )
                     assert not hit  # the SCP never drives into a wall
                     self.succ[s, a] = -1 if reached else self.index(x2, y2, h2)

@@ -12,13 +12,13 @@ from hypothesis import strategies as st
 
 from conftest import grids_with_pair
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import sense, transition
-from qnav.learn.mapset import MapSet
+from qnav.learn.dynamics import make_rules, sense, transition
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.reward import RING_BITS, RewardConfig, potential, step_reward
 from qnav.learn.state import StateConfig
 from qnav.planners.astar import AStar
 from qnav.robot import Action, Heading, Pose, heading_towards, step
+from qnav.robot.maps import MapSet
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import random_field
 from qnav.world.grid import Grid
@@ -31,40 +31,19 @@ class Driver:
     """Steps a robot with :func:`qnav.learn.dynamics.transition`, the learner's own rules."""
 
     def __init__(self, grid: Grid, reward: RewardConfig, gamma: float = 1.0) -> None:
-        self.maps = MapSet.build([grid])
-        self.grid = grid
-        self.kind, self.dist_edges, self.angle_edges = StateConfig().arrays()
-        self.params = reward.array()
-        self.gamma = gamma
+        self.view = MapSet.build([grid]).view()
+        self.rules = make_rules(StateConfig(), reward, gamma)
 
     def phi(self, x: int, y: int, h: int, goal: tuple[int, int]) -> float:
-        g = self.grid
-        args = (self.kind, self.dist_edges, self.angle_edges, self.params)
-        return float(sense(self.maps.windows, 0, g.width, g.height, x, y, h, goal[0], goal[1], *args)[2])
+        return float(sense(self.view, self.rules, x, y, h, goal[0], goal[1])[2])
 
     def run(self, x: int, y: int, h: int, goal: tuple[int, int], actions) -> list[tuple]:
         """``(reward, moved, collided, reached)`` per action, stopping at a terminal step."""
-        g, out = self.grid, []
+        out = []
         phi = self.phi(x, y, h, goal)
         for a in actions:
             x, y, h, moved, hit, reached, _key, _rel, phi, r = transition(
-                self.maps.moves,
-                self.maps.windows,
-                0,
-                g.width,
-                g.height,
-                x,
-                y,
-                h,
-                int(a),
-                goal[0],
-                goal[1],
-                phi,
-                self.kind,
-                self.dist_edges,
-                self.angle_edges,
-                self.params,
-                self.gamma,
+                self.view, self.rules, x, y, h, int(a), goal[0], goal[1], phi
             )
             out.append((float(r), float(moved), bool(hit), bool(reached)))
             if hit or reached:

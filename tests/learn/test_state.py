@@ -14,14 +14,13 @@ from qnav.learn.state import (
     ROTATION_NAMES,
     Encoder,
     StateConfig,
-    bearing,
     describe,
     encode,
     features,
     features_batch,
-    window_masks,
 )
 from qnav.robot.headings import HEADING_DX, HEADING_DY
+from qnav.robot.sensing import bearing, window_masks
 from qnav.world.ascii import parse_ascii
 from qnav.world.grid import Grid
 

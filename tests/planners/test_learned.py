@@ -16,7 +16,6 @@ from qnav.env import ENV_ID
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import random_pairs
 from qnav.learn.dynamics import sense
-from qnav.learn.mapset import MapSet
 from qnav.learn.model import Model, load_model, save_model
 from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig
@@ -25,6 +24,7 @@ from qnav.learn.table import QTable, find_or_insert
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.registry import make_planner
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
+from qnav.robot.maps import MapSet
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import perfect_maze, random_field
 from qnav.world.load import load_map
@@ -188,14 +188,12 @@ def alternating_model(grid, start, goal) -> Model:
     the heading is even, right45 when odd (so the greedy robot turns back and forth), the other
     turns next, forward worst; every action tried. The networks are untrained."""
     config = TrainConfig()
-    maps = MapSet.build([grid], False)
-    kind, de, ae = config.state.arrays()
+    view = MapSet.build([grid], False).view()
+    rules = config.rules()
     table = QTable(1 << 8)
     wanted: dict[int, int] = {}
     for h in range(8):
-        key, _, _ = sense(
-            maps.windows, 0, grid.width, grid.height, *start, h, *goal, kind, de, ae, config.reward.array()
-        )
+        key, _, _ = sense(view, rules, *start, h, *goal)
         best = Action.LEFT45 if h % 2 == 0 else Action.RIGHT45
         assert wanted.setdefault(int(key), best) == best  # headings sharing a key agree
         row = find_or_insert(table.keys, table.size, np.int64(key))

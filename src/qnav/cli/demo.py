@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     if args.seed < 0 or args.episodes < 1 or args.pairs < 1 or args.cycles < 1:
         raise ArgumentError("--seed must be >= 0, --episodes, --pairs and --cycles >= 1")
     out = Path(args.out)
-    from qnav.learn.mapset import MapSet
+    from qnav.robot.maps import MapSet
 
     try:  # a bad or unusable --map fails before anything is written
         MapSet.build([load_map(args.map)])

@@ -1,6 +1,7 @@
 """``qnav/GridNav-v0``: the paper's navigation task as a Gymnasium environment.
 
-The rules are the compiled ones of :mod:`qnav.learn.dynamics`, the same the training loop runs,
+The rules are the compiled ones of :mod:`qnav.learn.dynamics` (on
+:mod:`qnav.robot.kinematics`), the same the training loop runs,
 so an agent trained here and the built-in learner see one problem.
 
 - Observation: the paper's 28 values (:mod:`qnav.learn.state`), ``MultiDiscrete([2]*26 + [6, 6])``
@@ -44,14 +45,15 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from qnav.env.live import LiveMaps
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.learn.dynamics import allowed, sense, transition
-from qnav.learn.mapset import MapSet
+from qnav.learn.encoders import features, network_key
 from qnav.learn.qlearning import TrainConfig
-from qnav.learn.state import Encoder, features
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
+from qnav.robot.live import LiveMaps
+from qnav.robot.maps import MapSet
+from qnav.robot.sensing import goal_distance
 from qnav.world.grid import Cell, Grid, as_cell
 from qnav.world.load import load_map
 from qnav.world.obstacles import ObstacleSchedule
@@ -84,8 +86,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         schedule = _check_schedule(obstacles, "obstacles")
         if map is None:
             map = schedule.grid if schedule is not None else "builtin:paper-20x20"
-        self._kind, self._dist_edges, self._angle_edges = self.config.state.arrays()
-        self._reward = self.config.reward.array()
+        self._rules = self.config.rules()
         grid, maps = self._load(map)
         live = LiveMaps(maps, schedule, self.config.learning.corner_cutting)  # refuses a foreign schedule
         self._use_map(grid, maps)
@@ -193,21 +194,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     # -- dynamics ----------------------------------------------------------------------------
     def _sense(self) -> None:
         x, y, h = self._pose
-        self._key, self._rel, self._phi = sense(
-            self._live.windows,
-            0,
-            self.grid.width,
-            self.grid.height,
-            x,
-            y,
-            h,
-            self._goal[0],
-            self._goal[1],
-            self._kind,
-            self._dist_edges,
-            self._angle_edges,
-            self._reward,
-        )
+        self._key, self._rel, self._phi = sense(self._live.view, self._rules, x, y, h, *self._goal)
 
     def step(self, action: np.int64 | int) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         if not self.action_space.contains(np.int64(action)):
@@ -215,23 +202,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         x, y, h = self._pose
         gx, gy = self._goal
         x2, y2, h2, _moved, hit, reached, key2, rel2, phi2, r = transition(
-            self._live.moves,
-            self._live.windows,
-            0,
-            self.grid.width,
-            self.grid.height,
-            x,
-            y,
-            h,
-            int(action),
-            gx,
-            gy,
-            self._phi,
-            self._kind,
-            self._dist_edges,
-            self._angle_edges,
-            self._reward,
-            self.config.learning.gamma,
+            self._live.view, self._rules, x, y, h, int(action), gx, gy, self._phi
         )
         self._pose = (int(x2), int(y2), int(h2))
         self._key, self._rel, self._phi = key2, rel2, phi2
@@ -247,24 +218,10 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     # -- views -------------------------------------------------------------------------------
     def _observation(self) -> np.ndarray:
         x, y, h = self._pose
-        if self._kind == Encoder.PAPER:
-            key = self._key
-        else:
-            key, _, _ = sense(
-                self._live.windows,
-                0,
-                self.grid.width,
-                self.grid.height,
-                x,
-                y,
-                h,
-                self._goal[0],
-                self._goal[1],
-                int(Encoder.PAPER),
-                self._dist_edges,
-                self._angle_edges,
-                self._reward,
-            )
+        gx, gy = self._goal
+        key = network_key(
+            self._rules, self._live.view, self._key, x, y, h, gx, gy, self._rel, goal_distance(x, y, gx, gy)
+        )
         return features(int(key)).astype(np.int64)
 
     def action_masks(self) -> np.ndarray:
@@ -274,7 +231,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     def action_mask(self) -> np.ndarray:
         """The SCP's allowed actions at the current pose, ``int8`` of shape ``(7,)``."""
         x, y, h = self._pose
-        bits = int(allowed(self._live.moves, 0, self.grid.width, x, y, h, self._rel, True))
+        bits = int(allowed(self._live.view, x, y, h, self._rel, True))
         return np.array([(bits >> a) & 1 for a in range(N_ACTIONS)], dtype=np.int8)
 
     def _info(self, success: bool, collision: bool) -> dict[str, Any]:

@@ -44,17 +44,18 @@ from typing import Any
 
 import numpy as np
 
-from qnav.env.live import LiveMaps
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import allowed, sense, transition
-from qnav.learn.mapset import MapSet
+from qnav.learn.dynamics import allowed, make_rules, sense, transition
+from qnav.learn.encoders import features, network_key
 from qnav.learn.model import Model
-from qnav.learn.state import WINDOW_RADIUS, encode_sensed, features, goal_distance
 from qnav.planners.astar import AStar
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner, Sensed
 from qnav.robot.actions import Action
 from qnav.robot.headings import N_HEADINGS, Heading, heading_towards
+from qnav.robot.live import LiveMaps
+from qnav.robot.maps import MapSet
 from qnav.robot.motion import DIAGONAL_COST, can_advance
+from qnav.robot.sensing import WINDOW_RADIUS, goal_distance
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule, ObstacleSpec
 
@@ -190,33 +191,24 @@ def run_learned(
     cc = cfg.learning.corner_cutting
     maps = MapSet.build([grid], cc)
     live = LiveMaps(maps, schedule, cc)
-    kind, de, ae = cfg.state.arrays()
-    rp = cfg.reward.array()
-    w, h_ = grid.width, grid.height
+    rules = make_rules(cfg.state, cfg.reward, 1.0)  # a drive scores with gamma 1
+    view = live.view
+    w = grid.width
     budget = max_steps if max_steps is not None else default_budget(grid, planner.steps_per_side)
     (x, y), (gx, gy), h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
     res = DynamicResult(planner.name, False, poses=[(x, y, h)], cells=[(x, y)])
     ref = _static_optimum(schedule, cc) if astar_length is None else astar_length
-    key, rel, phi = sense(live.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
+    key, rel, phi = sense(view, rules, x, y, h, gx, gy)
     visits = Counter({(x, y, h, int(live.windows[y * w + x])): 1})
     while True:
         if (x, y) == (gx, gy):
             return _finish(res, ref, "", t0)
         if res.steps >= budget:
             return _finish(res, ref, f"step budget: {budget} steps without reaching the goal", t0)
-        mask = int(allowed(live.moves, 0, w, x, y, h, rel, True))
-        window = live.windows[y * w + x]
-        paper_key = (
-            key
-            if kind == 0
-            else encode_sensed(0, window, x, y, h, gx, gy, w, h_, rel, goal_distance(x, y, gx, gy), de, ae)
-        )
+        mask = int(allowed(view, x, y, h, rel, True))
+        paper_key = network_key(rules, view, key, x, y, h, gx, gy, rel, goal_distance(x, y, gx, gy))
         ranked, _ = planner.ranking(Sensed(int(key), features(int(paper_key)), mask, float(rel)))
-        moves, windows = live.moves, live.windows
-        outs = [
-            (a, transition(moves, windows, 0, w, h_, x, y, h, a, gx, gy, phi, kind, de, ae, rp, 1.0))
-            for a in ranked
-        ]
+        outs = [(a, transition(view, rules, x, y, h, a, gx, gy, phi)) for a in ranked]
 
         def seen(out: tuple[Any, ...]) -> int:
             x2, y2 = int(out[0]), int(out[1])
@@ -235,7 +227,7 @@ def run_learned(
         res.turns += choice != Action.FORWARD
         state = (x, y, h, int(live.windows[y * w + x]))  # the window seen() judged it by
         if live.advance((x, y)).size:  # the obstacles moved: sense the new world
-            key, rel, phi = sense(live.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
+            key, rel, phi = sense(view, rules, x, y, h, gx, gy)
         res.poses.append((x, y, h))
         if (x, y) != res.cells[-1]:
             res.cells.append((x, y))

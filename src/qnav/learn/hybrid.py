@@ -24,13 +24,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.mapset import MapSet
+from qnav.learn.encoders import Encoder, features_batch, paper_key
 from qnav.learn.model import Model
 from qnav.learn.network import RULES, Agreement, Network, NetworkConfig, agreement, fit, split
 from qnav.learn.qlearning import TrainConfig, TrainResult, train
 from qnav.learn.scp import scp_mask, seek_goal
-from qnav.learn.state import Encoder, bearing, encode_sensed, features_batch, goal_distance
 from qnav.learn.table import QTable
+from qnav.robot.maps import MapSet
+from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
 
 _HEADING_BITS = np.int64(~(np.int64(7) << 32))
@@ -175,23 +176,7 @@ def rule_dataset(
         gx, gy = int(maps.free[j] % w), int(maps.free[j] // w)
         h = int(rng.integers(8))
         rel = bearing(x, y, h, gx, gy)
-        key = int(
-            encode_sensed(
-                0,
-                maps.windows[base + y * w + x],
-                x,
-                y,
-                h,
-                gx,
-                gy,
-                w,
-                int(maps.height[m]),
-                rel,
-                goal_distance(x, y, gx, gy),
-                de,
-                ae,
-            )
-        )
+        key = int(paper_key(maps.windows[base + y * w + x], rel, goal_distance(x, y, gx, gy), de, ae))
         if key in seen:
             continue
         ahead = bool((maps.moves[base + y * w + x] >> h) & 1)

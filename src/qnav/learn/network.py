@@ -1,4 +1,4 @@
-"""The paper's network (eq. 8-10; SPEC section 6): 28 inputs, a sigmoid hidden layer, 7 outputs
+"""The paper's network (eq. 8-10): 28 inputs, a sigmoid hidden layer, 7 outputs
 read winner-take-all, trained on the state-action pairs of the converged Q-table.
 
 Hidden size: eq. 8, n = sqrt(n_in + n_out) + A = sqrt(35) + 4 ~ 10 with A = 4, the default.
@@ -30,7 +30,7 @@ import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.state import N_FEATURES
+from qnav.learn.encoders import N_FEATURES, write_features
 from qnav.robot.actions import N_ACTIONS
 
 RULES = ("paper", "backprop")
@@ -289,7 +289,8 @@ def agreement(
 def scores_of_key(
     key: np.int64, w1: np.ndarray, b1: np.ndarray, w2: np.ndarray, b2: np.ndarray, paper_rule: bool
 ) -> np.ndarray:
-    """The network's 7 scores for one paper state key (compiled)."""
+    """The network's 7 scores for one paper state key (compiled; the paper key of a state under
+    any encoder is :func:`qnav.learn.encoders.network_key`)."""
     buffers = np.zeros((3, max(N_FEATURES, w1.shape[0], N_ACTIONS)))
     scores_into(key, w1, b1, w2, b2, paper_rule, buffers)
     return buffers[2, :N_ACTIONS].copy()
@@ -308,13 +309,7 @@ def scores_into(
     """:func:`scores_of_key` without allocating, for the training loop: ``buffers`` is float64
     ``(3, n)`` with n >= 28, hidden, 7; row 0 takes the input, row 1 the hidden layer and the
     scores land in ``buffers[2, :7]``."""
-    rot = (key >> 24) & 3
-    buffers[0, 0] = rot >> 1
-    buffers[0, 1] = rot & 1
-    for i in range(24):
-        buffers[0, 2 + i] = (key >> i) & 1
-    buffers[0, 26] = (key >> 26) & 7
-    buffers[0, 27] = (key >> 29) & 7
+    write_features(key, buffers, 0)
     hidden = w1.shape[0]
     for j in range(hidden):
         z = b1[j]

@@ -1,4 +1,4 @@
-"""The reward (paper eq. 5-6; SPEC section 4): a potential plus the costs of moving.
+"""The reward (paper eq. 5-6): a potential plus the costs of moving.
 
 The potential grows as the robot nears the goal, faces it and keeps clear of obstacles::
 
@@ -46,7 +46,7 @@ WEIGHTS = (
     "collision_penalty",
 )
 
-# The 8 cells around the robot in the window bit order (see qnav.learn.state).
+# The 8 cells around the robot in the window bit order (see qnav.robot.sensing).
 RING_BITS = np.uint32(sum(1 << i for i in (6, 7, 8, 11, 12, 15, 16, 17)))
 
 

@@ -1,4 +1,4 @@
-"""The supplied control policy (SCP, paper Section IV iii; SPEC section 3).
+"""The supplied control policy (SCP, paper Section IV iii).
 
 1. If the cell ahead cannot be entered (blocked, outside, or a diagonal that would cut a
    corner), only rotations are allowed.
@@ -16,9 +16,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from qnav.learn.state import bearing
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.motion import Pose, can_advance
+from qnav.robot.sensing import bearing
 from qnav.world.grid import Cell, Grid
 
 FORWARD_ONLY = np.uint8(1 << Action.FORWARD)

@@ -30,15 +30,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import allowed, sense, transition
-from qnav.learn.mapset import MapSet
+from qnav.learn.dynamics import allowed, make_rules, sense, transition
+from qnav.learn.encoders import features, network_key
 from qnav.learn.model import Model
 from qnav.learn.network import Network
 from qnav.learn.scp import seek_goal
-from qnav.learn.state import bearing, encode_sensed, features, goal_distance
 from qnav.planners.result import PlanResult
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import Heading
+from qnav.robot.maps import MapSet
+from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
 
 PLANNER_NAMES = ("hybrid", "qlearning", "ann")
@@ -211,12 +212,11 @@ class LearnedPlanner:
         """
         cfg = self.model.config
         maps = self._mapset(grid)
-        kind, de, ae = cfg.state.arrays()
-        rp = cfg.reward.array()
-        w, h_ = grid.width, grid.height
+        rules = make_rules(cfg.state, cfg.reward, 1.0)  # a drive scores with gamma 1
+        view = maps.view()
         x, y, h = int(pose[0]), int(pose[1]), int(pose[2]) % 8
         gx, gy = int(goal[0]), int(goal[1])
-        key, rel, phi = sense(maps.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
+        key, rel, phi = sense(view, rules, x, y, h, gx, gy)
         run = Drive(poses=[(x, y, h)], actions=[])
         visits = Counter({(x, y, h): 1})
         best, since_best = goal_distance(x, y, gx, gy), 0
@@ -226,34 +226,14 @@ class LearnedPlanner:
             if len(run.actions) >= max_steps:
                 run.reason = f"step budget: {max_steps} steps without reaching the goal"
                 break
-            mask = int(allowed(maps.moves, 0, w, x, y, h, rel, True))
-            paper_key = (
-                key
-                if kind == 0
-                else encode_sensed(
-                    0,
-                    maps.windows[y * w + x],
-                    x,
-                    y,
-                    h,
-                    gx,
-                    gy,
-                    w,
-                    h_,
-                    rel,
-                    goal_distance(x, y, gx, gy),
-                    de,
-                    ae,
-                )
-            )
+            mask = int(allowed(view, x, y, h, rel, True))
+            paper_key = network_key(rules, view, key, x, y, h, gx, gy, rel, goal_distance(x, y, gx, gy))
             sensed = Sensed(int(key), features(int(paper_key)), mask, float(rel))
             ranked, fell_back = self.ranking(sensed)
             run.fallbacks += fell_back
             choice, nxt = None, None
             for a in ranked:  # the best action that leads somewhere new
-                out = transition(
-                    maps.moves, maps.windows, 0, w, h_, x, y, h, a, gx, gy, phi, kind, de, ae, rp, 1.0
-                )
+                out = transition(view, rules, x, y, h, a, gx, gy, phi)
                 if visits[(int(out[0]), int(out[1]), int(out[2]))] == 0:
                     choice, nxt = a, out
                     break
@@ -261,9 +241,7 @@ class LearnedPlanner:
                 outs = [
                     (
                         a,
-                        transition(
-                            maps.moves, maps.windows, 0, w, h_, x, y, h, a, gx, gy, phi, kind, de, ae, rp, 1.0
-                        ),
+                        transition(view, rules, x, y, h, a, gx, gy, phi),
                     )
                     for a in ranked
                 ]

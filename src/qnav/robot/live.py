@@ -1,10 +1,10 @@
 """The per-cell arrays of one map kept in step with moving obstacles.
 
-The compiled rules (:mod:`qnav.learn.dynamics`) read a map through two precomputed arrays from
-:class:`~qnav.learn.mapset.MapSet`: ``moves`` (legal-forward bits per heading) and ``windows``
-(the 24 bits of the 5x5 window). When an obstacle covers or uncovers a cell, only the cells
-near it change: the window bit of that cell in the 24 cells around it (the 5x5 neighbourhood)
-and the move bits of the 3x3 cells around it (a diagonal step also needs both side cells).
+The compiled rules (:mod:`qnav.robot.kinematics`, :mod:`qnav.learn.dynamics`) read a map
+through two precomputed arrays from :class:`~qnav.robot.maps.MapSet`: ``moves`` (legal-forward bits per
+heading) and ``windows`` (the 24 bits of the 5x5 window). When an obstacle covers or uncovers a
+cell, only the cells near it change: the window bit of that cell in the 24 cells around it (the
+5x5 neighbourhood) and the move bits of the 3x3 cells around it (a diagonal step also needs both side cells).
 :func:`patch_masks` rewrites exactly those, so a step with obstacles costs a few hundred
 operations, not a pass over the map; :class:`LiveMaps` holds the arrays and the
 :class:`~qnav.world.obstacles.ObstacleWorld`.
@@ -16,10 +16,10 @@ import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.mapset import MapSet
-from qnav.learn.state import WINDOW_RADIUS
 from qnav.robot.headings import N_HEADINGS
+from qnav.robot.maps import MapSet, MapView
 from qnav.robot.motion import can_advance
+from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule, ObstacleWorld
 
@@ -37,7 +37,7 @@ def patch_masks(
     (``bool (H, W)``) after the cells ``changed`` (flat indices ``y * W + x``) changed.
 
     Afterwards they equal :func:`~qnav.robot.motion.move_masks` and
-    :func:`~qnav.learn.state.window_masks` of ``free``, given that they did before.
+    :func:`~qnav.robot.sensing.window_masks` of ``free``, given that they did before.
     """
     h, w = free.shape
     r = WINDOW_RADIUS
@@ -116,6 +116,11 @@ class LiveMaps:
     def time(self) -> int:
         """Robot steps since the start (0 without a schedule)."""
         return 0 if self.world is None else self.world.time
+
+    @property
+    def view(self) -> MapView:
+        """The arrays as they are now, as the compiled rules read them (a view, no copy)."""
+        return MapView(self.moves, self.windows, 0, self.grid.width, self.grid.height)
 
     @property
     def free(self) -> np.ndarray:

@@ -1,26 +1,42 @@
-"""Maps packed into flat arrays for the compiled training loop.
+"""Maps packed into flat arrays for the compiled move rules and the training loop.
 
 The state is local, so one Q-table can learn from many maps; the loop picks a map per episode.
 For each map this holds, per cell, the legal-forward bits (:func:`qnav.robot.motion.move_masks`)
-and the 24 window bits (:func:`qnav.learn.state.window_masks`), both computed once, and the
+and the 24 window bits (:func:`qnav.robot.sensing.window_masks`), both computed once, and the
 free cells grouped by connected region so that a random start and goal are always joined.
+
+The compiled rules (:mod:`qnav.robot.kinematics`, :mod:`qnav.learn.dynamics`) read one map
+through a :class:`MapView`: its two flat arrays and where the map sits in them.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy import ndimage
 
 from qnav.errors import ArgumentError
-from qnav.learn.state import window_masks
 from qnav.robot.motion import move_masks
+from qnav.robot.sensing import window_masks
 from qnav.world.grid import Grid
 
 _FOUR = ndimage.generate_binary_structure(2, 1)
 _EIGHT = ndimage.generate_binary_structure(2, 2)
+
+
+class MapView(NamedTuple):
+    """One map as the compiled rules read it: cell ``(x, y)`` is entry ``base + y * width + x``
+    of ``moves`` (``uint8``, bit ``h`` set when forward along heading ``h`` is legal) and of
+    ``windows`` (``uint32``, the 24 window bits). ``height`` is the map's row count."""
+
+    moves: np.ndarray
+    windows: np.ndarray
+    base: int
+    width: int
+    height: int
 
 
 @dataclass
@@ -87,3 +103,7 @@ class MapSet:
 
     def __len__(self) -> int:
         return len(self.grids)
+
+    def view(self, m: int = 0) -> MapView:
+        """Map ``m`` as a :class:`MapView` over this set's arrays (no copy)."""
+        return MapView(self.moves, self.windows, int(self.offset[m]), int(self.width[m]), int(self.height[m]))

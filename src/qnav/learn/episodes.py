@@ -1,0 +1,374 @@
+"""The compiled training loop: episodes of tabular Q-learning under the SCP (the update rule and
+the stopping rule are :mod:`qnav.learn.qlearning`'s docstring).
+
+Everything per step runs in one compiled function with the state as an integer, the Q-table as
+numpy arrays (:mod:`qnav.learn.table`) and the maps precomputed (:mod:`qnav.robot.maps`): no
+Python work per step. Its inputs come in five bundles (namedtuples of arrays and scalars):
+:class:`EpisodeMaps`, :class:`TableArrays`, :class:`Learning`, :class:`NetArrays` and
+:class:`EpisodeBuffers`; the loop unpacks them once, before its first step.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+from typing import NamedTuple
+
+import numba
+import numba.core.cpu
+import numpy as np
+
+from qnav.learn.dynamics import Rules, allowed, sense_toward, transition_toward
+from qnav.learn.encoders import network_key
+from qnav.learn.network import scores_into
+from qnav.learn.rng import rand_below, rand_unit
+from qnav.learn.scp import FORWARD_ONLY
+from qnav.learn.table import find_or_insert
+from qnav.robot.actions import N_ACTIONS, Action
+from qnav.robot.headings import N_HEADINGS
+from qnav.robot.maps import MapView
+from qnav.robot.sensing import goal_direction, goal_distance
+
+#: Per-episode statistics, the columns of ``EpisodeBuffers.ep_stats``.
+STAT_FIELDS = ("steps", "return", "success", "collision", "max_dq", "new_states", "length", "turns", "map")
+
+_FORWARD = int(Action.FORWARD)
+
+
+class Stop(IntEnum):
+    """Why :func:`run_episodes` returned."""
+
+    EPISODES = 0  #: it ran the episodes asked for
+    CONVERGED = 1  #: no Q value moved by more than the tolerance for ``patience`` episodes
+    TABLE_FULL = 2  #: the table could fill during the next episode: grow it and call again
+
+
+class EpisodeMaps(NamedTuple):
+    """The training maps (:class:`~qnav.robot.maps.MapSet`'s arrays) and each map's episode set-up.
+
+    ``fixed_start`` int64 ``(n_maps, 3)`` (x, y, heading or -1 for random) and ``fixed_goal``
+    ``(n_maps, 2)``; x < 0 draws a random joined start and goal every episode. ``max_steps``
+    int64 ``(n_maps,)``: the step budget of an episode.
+    """
+
+    moves: np.ndarray
+    windows: np.ndarray
+    offset: np.ndarray
+    width: np.ndarray
+    height: np.ndarray
+    free: np.ndarray
+    free_offset: np.ndarray
+    region_start: np.ndarray
+    region_end: np.ndarray
+    fixed_start: np.ndarray
+    fixed_goal: np.ndarray
+    max_steps: np.ndarray
+
+
+class TableArrays(NamedTuple):
+    """A :class:`~qnav.learn.table.QTable`'s arrays: ``keys``, ``q``, ``visits`` and ``size`` (``[1]``)."""
+
+    keys: np.ndarray
+    q: np.ndarray
+    visits: np.ndarray
+    size: np.ndarray
+
+
+class Learning(NamedTuple):
+    """The learning settings as the loop reads them.
+
+    ``rules``: the :class:`~qnav.learn.dynamics.Rules`; ``alpha_table`` float64: alpha_n for the
+    first counts n; ``alpha_mode`` 1 for a constant rate, else 0, with ``alpha_power``,
+    ``alpha_scale``, ``alpha_constant`` (see :func:`learning_rate`); then ``epsilon``,
+    ``use_scp``, ``tolerance`` and ``patience`` as in the config.
+    """
+
+    rules: Rules
+    alpha_table: np.ndarray
+    alpha_mode: int
+    alpha_power: float
+    alpha_scale: float
+    alpha_constant: float
+    epsilon: float
+    use_scp: bool
+    tolerance: float
+    patience: int
+
+
+class NetArrays(NamedTuple):
+    """The network that guides episodes in untried states (the hybrid cycle), if ``use_net``.
+
+    ``w1``, ``b1``, ``w2``, ``b2`` its weights; ``paper`` True when its scores are the paper
+    rule's prototype distances; ``buffers`` float64 ``(3, max(28, hidden, 7))``: the network's
+    input, hidden layer and scores.
+    """
+
+    use_net: bool
+    w1: np.ndarray
+    b1: np.ndarray
+    w2: np.ndarray
+    b2: np.ndarray
+    paper: bool
+    buffers: np.ndarray
+
+
+class EpisodeBuffers(NamedTuple):
+    """What the loop writes: ``calm`` (``[1]``, consecutive unchanged episodes so far), ``rng``
+    (``uint64 [1]``, the generator state), ``ep_stats`` float64 ``(n_episodes, 9)`` (columns
+    :data:`STAT_FIELDS`), ``ep_start`` int64 ``(n_episodes, 5)`` (x, y, heading, goal x, goal y),
+    ``trace`` float64 ``(cap, 6)`` (key, action, reward, next key, terminated, episode; cap 0:
+    off) and ``trace_len`` (``[1]``)."""
+
+    calm: np.ndarray
+    rng: np.ndarray
+    ep_stats: np.ndarray
+    ep_start: np.ndarray
+    trace: np.ndarray
+    trace_len: np.ndarray
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def learning_rate(n: int, mode: int, power: float, scale: float, constant: float) -> float:
+    """alpha_n after ``n`` earlier updates: ``(1 + n/scale)**-power``, or ``constant`` (mode 1)."""
+    return constant if mode == 1 else (1.0 + n / scale) ** -power
+
+
+@numba.njit(cache=True, nogil=True)
+def learning_rates(size: int, mode: int, power: float, scale: float, constant: float) -> np.ndarray:
+    out = np.empty(size)
+    for n in range(size):
+        out[n] = learning_rate(n, mode, power, scale, constant)
+    return out
+
+
+#: For each 7-bit action mask: how many actions it allows, and the k-th allowed action.
+_MASK_COUNT = np.array([bin(m).count("1") for m in range(128)], dtype=np.int64)
+_MASK_NTH = np.array(
+    [
+        [[a for a in range(7) if m >> a & 1][k] if k < bin(m).count("1") else -1 for k in range(7)]
+        for m in range(128)
+    ],
+    dtype=np.int64,
+)
+#: Added to a row of Q before a max over the allowed actions: 0 where mask ``m`` allows the
+#: action, -inf where not. A sum and a max instead of a test per action, which the processor
+#: would mispredict (the masks change from step to step).
+_MASK_FLOOR = np.array([[0.0 if m >> a & 1 else -np.inf for a in range(7)] for m in range(128)])
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _pick(mask: int, q: np.ndarray, row: int, epsilon: float, rng: np.uint64) -> tuple[int, np.uint64]:
+    """``(action, next generator state)``: an allowed action, forced, random (chance ``epsilon``)
+    or greedy on ``q[row]`` (lowest index on ties)."""
+    if mask == FORWARD_ONLY:
+        return _FORWARD, rng
+    explore = epsilon >= 1.0
+    if not explore:
+        rng, u = rand_unit(rng)
+        explore = u < epsilon
+    if explore:
+        rng, k = rand_below(rng, _MASK_COUNT[mask])
+        return _MASK_NTH[mask, k], rng
+    # A tournament, lower indices on the left so that ties go to them: three rounds of
+    # comparisons instead of a chain of seven, which sits on the step's critical path.
+    v0, a0 = _better(q[row, 0] + _MASK_FLOOR[mask, 0], 0, q[row, 1] + _MASK_FLOOR[mask, 1], 1)
+    v2, a2 = _better(q[row, 2] + _MASK_FLOOR[mask, 2], 2, q[row, 3] + _MASK_FLOOR[mask, 3], 3)
+    v4, a4 = _better(q[row, 4] + _MASK_FLOOR[mask, 4], 4, q[row, 5] + _MASK_FLOOR[mask, 5], 5)
+    v6, a6 = q[row, 6] + _MASK_FLOOR[mask, 6], 6
+    v0, a0 = _better(v0, a0, v2, a2)
+    v4, a4 = _better(v4, a4, v6, a6)
+    v0, a0 = _better(v0, a0, v4, a4)
+    return (a0 if v0 > -np.inf else -1), rng
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _better(v: float, a: int, w: float, b: int) -> tuple[float, int]:
+    """``(w, b)`` if ``w > v``, else ``(v, a)``: ties keep the left (lower) action."""
+    right = w > v
+    return (w if right else v), (b if right else a)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _best_allowed(mask: int, q: np.ndarray, row: int) -> float:
+    """max of ``q[row, a]`` over the actions ``a`` that ``mask`` allows."""
+    best = -np.inf
+    for a in range(N_ACTIONS):
+        best = max(best, q[row, a] + _MASK_FLOOR[mask, a])
+    return best
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _untried(mask: int, visits: np.ndarray, row: int) -> bool:
+    """True if none of the allowed actions was ever updated in state ``row``."""
+    for a in range(N_ACTIONS):
+        if (mask >> a) & 1 and visits[row, a] > 0:
+            return False
+    return True
+
+
+# Without numba's reference counting (``_nrt=False``, numba's own switch): the counts it puts
+# around arrays handed to helpers inside the loop are atomic instructions it cannot prune in
+# branching code (numba issue #2350), and they took a third of the time of a step. The loop
+# allocates nothing, so it needs none: the network's scores go into buffers the caller gives.
+# The switch is not public; should a numba release drop it, the loop runs (slower) with counts.
+_NO_REFCOUNTS = {"_nrt": False} if hasattr(numba.core.cpu.CPUTargetOptions, "_nrt") else {}
+
+
+@numba.njit(cache=True, nogil=True, **_NO_REFCOUNTS)
+def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[no-untyped-def]
+    """Run up to ``n_episodes`` (see the bundles: :class:`EpisodeMaps`, :class:`TableArrays`,
+    :class:`Learning`, :class:`NetArrays`, :class:`EpisodeBuffers`); returns ``(episodes run,
+    stop code)``, a :class:`Stop`. Stops early when the table could fill during the next episode
+    (:attr:`Stop.TABLE_FULL`: grow it and call again) or on convergence (:attr:`Stop.CONVERGED`)."""
+    # The bundles unpacked once: the loop below reads plain locals.
+    moves, windows, map_offset, map_width, map_height = (
+        maps.moves,
+        maps.windows,
+        maps.offset,
+        maps.width,
+        maps.height,
+    )
+    free, free_offset, region_start, region_end = (
+        maps.free,
+        maps.free_offset,
+        maps.region_start,
+        maps.region_end,
+    )
+    fixed_start, fixed_goal, max_steps = maps.fixed_start, maps.fixed_goal, maps.max_steps
+    keys, q, visits, size = table.keys, table.q, table.visits, table.size
+    rules = learning.rules
+    kind, distance_edges, angle_edges = rules.kind, rules.distance_edges, rules.angle_edges
+    reward_params, gamma = rules.reward_params, rules.gamma
+    alpha_table, alpha_mode = learning.alpha_table, learning.alpha_mode
+    alpha_power, alpha_scale, alpha_constant = (
+        learning.alpha_power,
+        learning.alpha_scale,
+        learning.alpha_constant,
+    )
+    epsilon, use_scp, tolerance, patience = (
+        learning.epsilon,
+        learning.use_scp,
+        learning.tolerance,
+        learning.patience,
+    )
+    use_net, net_w1, net_b1, net_w2, net_b2 = net.use_net, net.w1, net.b1, net.w2, net.b2
+    net_paper, net_buffers = net.paper, net.buffers
+    calm, rng, ep_stats, ep_start, trace, trace_len = (
+        out.calm,
+        out.rng,
+        out.ep_stats,
+        out.ep_start,
+        out.trace,
+        out.trace_len,
+    )
+    n_maps = map_offset.size
+    capacity = keys.size
+    # Tuples and a plain integer in the loop, not arrays: values the compiler keeps in registers.
+    de = (distance_edges[0], distance_edges[1], distance_edges[2], distance_edges[3], distance_edges[4])
+    ae = (angle_edges[0], angle_edges[1], angle_edges[2], angle_edges[3], angle_edges[4])
+    rp = (
+        reward_params[0],
+        reward_params[1],
+        reward_params[2],
+        reward_params[3],
+        reward_params[4],
+        reward_params[5],
+        reward_params[6],
+        reward_params[7],
+        reward_params[8],
+    )
+    fast = Rules(kind, de, ae, rp, gamma)
+    state = rng[0]
+    for ep in range(n_episodes):
+        m = 0
+        if n_maps > 1:
+            state, m = rand_below(state, n_maps)
+        budget = max_steps[m]
+        if 2 * (size[0] + budget + 1) > capacity:
+            rng[0] = state
+            return ep, Stop.TABLE_FULL
+        w = map_width[m]
+        base = map_offset[m]
+        height = map_height[m]
+        view = MapView(moves, windows, base, w, height)
+        # Start and goal: fixed, or random within one connected region.
+        if fixed_start[m, 0] >= 0:
+            x, y = fixed_start[m, 0], fixed_start[m, 1]
+            gx, gy = fixed_goal[m, 0], fixed_goal[m, 1]
+            h = fixed_start[m, 2]
+            if h < 0:
+                state, h = rand_below(state, N_HEADINGS)
+        else:
+            lo, hi = free_offset[m], free_offset[m + 1]
+            state, i = rand_below(state, hi - lo)
+            i += lo
+            j = i
+            while j == i:
+                state, j = rand_below(state, region_end[i] - region_start[i])
+                j += region_start[i]
+            x, y = free[i] % w, free[i] // w
+            gx, gy = free[j] % w, free[j] // w
+            state, h = rand_below(state, N_HEADINGS)
+        ep_start[ep, 0], ep_start[ep, 1], ep_start[ep, 2] = x, y, h
+        ep_start[ep, 3], ep_start[ep, 4] = gx, gy
+
+        states_before = size[0]
+        direction, distance = goal_direction(x, y, gx, gy), goal_distance(x, y, gx, gy)
+        key, rel, phi = sense_toward(view, fast, x, y, h, gx, gy, direction, distance)
+        row = find_or_insert(keys, size, key)
+        steps, ret, max_dq, length, turns = 0, 0.0, 0.0, 0.0, 0
+        success, collision = False, False
+        mask = allowed(view, x, y, h, rel, use_scp)
+        while steps < budget:
+            if use_net and _untried(mask, visits, row):
+                # The hybrid cycle: where the table knows nothing, the network chooses.
+                paper_key = network_key(fast, view, key, x, y, h, gx, gy, rel, distance)
+                scores_into(paper_key, net_w1, net_b1, net_w2, net_b2, net_paper, net_buffers)
+                a, state = _pick(mask, net_buffers, 2, epsilon, state)
+            else:
+                a, state = _pick(mask, q, row, epsilon, state)
+            x2, y2, h2, moved, hit, reached, key2, rel2, phi2, r, direction2, distance2 = transition_toward(
+                view, fast, x, y, h, a, gx, gy, phi, direction, distance
+            )
+            terminal = reached or hit
+            row2 = row if hit else find_or_insert(keys, size, key2)
+            mask2 = mask
+            if terminal:
+                target = r
+            else:
+                mask2 = allowed(view, x2, y2, h2, rel2, use_scp)
+                target = r + gamma * _best_allowed(mask2, q, row2)
+            n = visits[row, a]
+            if n < alpha_table.size:  # pow() is slow; the common counts are looked up
+                alpha = alpha_table[n]
+            else:
+                alpha = learning_rate(n, alpha_mode, alpha_power, alpha_scale, alpha_constant)
+            old = q[row, a]
+            new = old + alpha * (target - old)
+            q[row, a] = new
+            visits[row, a] = n + 1
+            dq = abs(new - old)
+            if dq > max_dq:
+                max_dq = dq
+            t = trace_len[0]
+            if t < trace.shape[0]:
+                trace[t, 0], trace[t, 1], trace[t, 2] = key, a, r
+                trace[t, 3], trace[t, 4], trace[t, 5] = key2, terminal, ep
+                trace_len[0] = t + 1
+            ret += r
+            steps += 1
+            length += moved
+            turns += a != _FORWARD
+            if terminal:
+                success, collision = reached, hit
+                break
+            x, y, h, rel, phi, key, row, mask = x2, y2, h2, rel2, phi2, key2, row2, mask2
+            direction, distance = direction2, distance2
+        ep_stats[ep, 0], ep_stats[ep, 1], ep_stats[ep, 2] = steps, ret, success
+        ep_stats[ep, 3], ep_stats[ep, 4], ep_stats[ep, 5] = collision, max_dq, size[0] - states_before
+        ep_stats[ep, 6], ep_stats[ep, 7], ep_stats[ep, 8] = length, turns, m
+        calm[0] = calm[0] + 1 if max_dq <= tolerance else 0
+        if calm[0] >= patience:
+            rng[0] = state
+            return ep + 1, Stop.CONVERGED
+    rng[0] = state
+    return n_episodes, Stop.EPISODES
