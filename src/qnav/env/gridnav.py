@@ -45,15 +45,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from qnav.env.kernels import sense_pose, step_pose
 from qnav.errors import ArgumentError, InvalidPose
-from qnav.learn.dynamics import allowed, sense, transition
-from qnav.learn.encoders import features, network_key
+from qnav.learn.encoders import N_FEATURES
 from qnav.learn.qlearning import TrainConfig
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
 from qnav.robot.live import LiveMaps
 from qnav.robot.maps import MapSet
-from qnav.robot.sensing import goal_distance
 from qnav.world.grid import Cell, Grid, as_cell
 from qnav.world.load import load_map
 from qnav.world.obstacles import ObstacleSchedule
@@ -92,6 +91,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._use_map(grid, maps)
         self._schedule = schedule
         self._live = live
+        self._view = live.view  # the live arrays, patched in place as obstacles move
         self._pose = (0, 0, 0)
         self._goal: Cell = (0, 0)
         self._steps = 0
@@ -99,6 +99,8 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._phi = 0.0
         self._rel = 0.0
         self._key = np.int64(0)
+        self._mask = 0
+        self._obs = np.zeros((1, N_FEATURES), dtype=np.int64)
 
     # -- set-up ------------------------------------------------------------------------------
     def _load(self, spec: Grid | str) -> tuple[Grid, MapSet]:
@@ -174,6 +176,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
             self._use_map(grid, maps)
         self._schedule = schedule
         self._live = live
+        self._view = live.view  # the live arrays, patched in place as obstacles move
         self._pose = (start[0], start[1], heading)
         self._goal = goal
         self._steps = 0
@@ -194,18 +197,21 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     # -- dynamics ----------------------------------------------------------------------------
     def _sense(self) -> None:
         x, y, h = self._pose
-        self._key, self._rel, self._phi = sense(self._live.view, self._rules, x, y, h, *self._goal)
+        self._key, self._rel, self._phi, mask = sense_pose(
+            self._view, self._rules, x, y, h, *self._goal, self._obs
+        )
+        self._mask = int(mask)
 
     def step(self, action: np.int64 | int) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         if not self.action_space.contains(np.int64(action)):
             raise ArgumentError(f"action {action!r} is not in Discrete({N_ACTIONS})")
         x, y, h = self._pose
         gx, gy = self._goal
-        x2, y2, h2, _moved, hit, reached, key2, rel2, phi2, r = transition(
-            self._live.view, self._rules, x, y, h, int(action), gx, gy, self._phi
+        x2, y2, h2, hit, reached, key2, rel2, phi2, r, mask = step_pose(
+            self._view, self._rules, x, y, h, int(action), gx, gy, self._phi, self._obs
         )
         self._pose = (int(x2), int(y2), int(h2))
-        self._key, self._rel, self._phi = key2, rel2, phi2
+        self._key, self._rel, self._phi, self._mask = key2, rel2, phi2, int(mask)
         self._steps += 1
         if self._live.world is not None and self._live.advance(self._pose[:2]).size:
             self._sense()  # the obstacles moved: sense the new world
@@ -217,12 +223,9 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
 
     # -- views -------------------------------------------------------------------------------
     def _observation(self) -> np.ndarray:
-        x, y, h = self._pose
-        gx, gy = self._goal
-        key = network_key(
-            self._rules, self._live.view, self._key, x, y, h, gx, gy, self._rel, goal_distance(x, y, gx, gy)
-        )
-        return features(int(key)).astype(np.int64)
+        """The paper's 28 values of the current state (what :func:`sense_pose` or
+        :func:`step_pose` wrote, the paper key of the state under any encoder)."""
+        return self._obs[0].copy()
 
     def action_masks(self) -> np.ndarray:
         """The SCP's mask as booleans, under the name sb3-contrib's MaskablePPO looks for."""
@@ -230,8 +233,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
 
     def action_mask(self) -> np.ndarray:
         """The SCP's allowed actions at the current pose, ``int8`` of shape ``(7,)``."""
-        x, y, h = self._pose
-        bits = int(allowed(self._live.view, x, y, h, self._rel, True))
+        bits = self._mask  # sensed with the state, in the world as it is now
         return np.array([(bits >> a) & 1 for a in range(N_ACTIONS)], dtype=np.int8)
 
     def _info(self, success: bool, collision: bool) -> dict[str, Any]:
