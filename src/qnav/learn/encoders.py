@@ -45,6 +45,18 @@ HEADING_SHIFT = 32
 PAPER_BITS = np.int64((1 << HEADING_SHIFT) - 1)
 
 
+class Rotation(IntEnum):
+    """The paper's two rotation bits as one code ``2 * bit0 + bit1``: the turn that faces the goal."""
+
+    BEHIND = 0  #: 180 degrees
+    RIGHT90 = 1
+    LEFT90 = 2
+    NONE = 3
+
+
+_BEHIND, _RIGHT90, _LEFT90, _NONE = (int(r) for r in Rotation)
+
+
 class Encoder(IntEnum):
     """Which state key the learner uses (the value is what the compiled code tests)."""
 
@@ -117,11 +129,11 @@ class Keying(NamedTuple):
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def rotation_code(rel: float) -> int:
-    """The paper's two bits as ``2 * bit0 + bit1``: 3 none, 1 right 90, 2 left 90, 0 for 180."""
+    """The :class:`Rotation` code of a goal ``rel`` degrees off the heading."""
     a = abs(rel)
     # none when |rel| <= 45; 180 when |rel| > 135; else left 90 (rel > 0) or right 90.
-    side = np.int64(2) if rel > 0.0 else np.int64(1)
-    return np.int64(3) if a <= 45.0 else (np.int64(0) if a > 135.0 else side)
+    side = np.int64(_LEFT90) if rel > 0.0 else np.int64(_RIGHT90)
+    return np.int64(_NONE) if a <= 45.0 else (np.int64(_BEHIND) if a > 135.0 else side)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

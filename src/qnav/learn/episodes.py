@@ -28,10 +28,48 @@ from qnav.robot.headings import N_HEADINGS
 from qnav.robot.maps import MapView
 from qnav.robot.sensing import goal_direction, goal_distance
 
-#: Per-episode statistics, the columns of ``EpisodeBuffers.ep_stats``.
-STAT_FIELDS = ("steps", "return", "success", "collision", "max_dq", "new_states", "length", "turns", "map")
+
+class Stat(IntEnum):
+    """The columns of ``EpisodeBuffers.ep_stats``: per-episode statistics."""
+
+    STEPS = 0
+    RETURN = 1
+    SUCCESS = 2
+    COLLISION = 3
+    MAX_DQ = 4
+    NEW_STATES = 5
+    LENGTH = 6
+    TURNS = 7
+    MAP = 8
+
+
+class Trace(IntEnum):
+    """The columns of ``EpisodeBuffers.trace``: one recorded transition."""
+
+    KEY = 0
+    ACTION = 1
+    REWARD = 2
+    NEXT_KEY = 3
+    TERMINATED = 4
+    EPISODE = 5
+
+
+class Start(IntEnum):
+    """The columns of ``EpisodeBuffers.ep_start``: where an episode began and its goal."""
+
+    X = 0
+    Y = 1
+    HEADING = 2
+    GOAL_X = 3
+    GOAL_Y = 4
+
+
+STAT_FIELDS = tuple(s.name.lower() for s in Stat)
 
 _FORWARD = int(Action.FORWARD)
+
+#: ``Learning.alpha_mode`` of a constant learning rate (else the falling one).
+ALPHA_CONSTANT = 1
 
 
 class Stop(IntEnum):
@@ -77,7 +115,7 @@ class Learning(NamedTuple):
     """The learning settings as the loop reads them.
 
     ``rules``: the :class:`~qnav.learn.dynamics.Rules`; ``alpha_table`` float64: alpha_n for the
-    first counts n; ``alpha_mode`` 1 for a constant rate, else 0, with ``alpha_power``,
+    first counts n; ``alpha_mode`` :data:`ALPHA_CONSTANT` for a constant rate, else 0, with ``alpha_power``,
     ``alpha_scale``, ``alpha_constant`` (see :func:`learning_rate`); then ``epsilon``,
     ``use_scp``, ``tolerance`` and ``patience`` as in the config.
     """
@@ -129,7 +167,7 @@ class EpisodeBuffers(NamedTuple):
 @numba.njit(cache=True, nogil=True, inline="always")
 def learning_rate(n: int, mode: int, power: float, scale: float, constant: float) -> float:
     """alpha_n after ``n`` earlier updates: ``(1 + n/scale)**-power``, or ``constant`` (mode 1)."""
-    return constant if mode == 1 else (1.0 + n / scale) ** -power
+    return constant if mode == ALPHA_CONSTANT else (1.0 + n / scale) ** -power
 
 
 @numba.njit(cache=True, nogil=True)
@@ -141,18 +179,22 @@ def learning_rates(size: int, mode: int, power: float, scale: float, constant: f
 
 
 #: For each 7-bit action mask: how many actions it allows, and the k-th allowed action.
-_MASK_COUNT = np.array([bin(m).count("1") for m in range(128)], dtype=np.int64)
+_MASKS = 1 << N_ACTIONS
+_MASK_COUNT = np.array([bin(m).count("1") for m in range(_MASKS)], dtype=np.int64)
 _MASK_NTH = np.array(
     [
-        [[a for a in range(7) if m >> a & 1][k] if k < bin(m).count("1") else -1 for k in range(7)]
-        for m in range(128)
+        [
+            [a for a in range(N_ACTIONS) if m >> a & 1][k] if k < bin(m).count("1") else -1
+            for k in range(N_ACTIONS)
+        ]
+        for m in range(_MASKS)
     ],
     dtype=np.int64,
 )
 #: Added to a row of Q before a max over the allowed actions: 0 where mask ``m`` allows the
 #: action, -inf where not. A sum and a max instead of a test per action, which the processor
 #: would mispredict (the masks change from step to step).
-_MASK_FLOOR = np.array([[0.0 if m >> a & 1 else -np.inf for a in range(7)] for m in range(128)])
+_MASK_FLOOR = np.array([[0.0 if m >> a & 1 else -np.inf for a in range(N_ACTIONS)] for m in range(_MASKS)])
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -308,8 +350,8 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
             x, y = free[i] % w, free[i] // w
             gx, gy = free[j] % w, free[j] // w
             state, h = rand_below(state, N_HEADINGS)
-        ep_start[ep, 0], ep_start[ep, 1], ep_start[ep, 2] = x, y, h
-        ep_start[ep, 3], ep_start[ep, 4] = gx, gy
+        ep_start[ep, Start.X], ep_start[ep, Start.Y], ep_start[ep, Start.HEADING] = x, y, h
+        ep_start[ep, Start.GOAL_X], ep_start[ep, Start.GOAL_Y] = gx, gy
 
         states_before = size[0]
         direction, distance = goal_direction(x, y, gx, gy), goal_distance(x, y, gx, gy)
@@ -351,8 +393,12 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
                 max_dq = dq
             t = trace_len[0]
             if t < trace.shape[0]:
-                trace[t, 0], trace[t, 1], trace[t, 2] = key, a, r
-                trace[t, 3], trace[t, 4], trace[t, 5] = key2, terminal, ep
+                trace[t, Trace.KEY], trace[t, Trace.ACTION], trace[t, Trace.REWARD] = key, a, r
+                trace[t, Trace.NEXT_KEY], trace[t, Trace.TERMINATED], trace[t, Trace.EPISODE] = (
+                    key2,
+                    terminal,
+                    ep,
+                )
                 trace_len[0] = t + 1
             ret += r
             steps += 1
@@ -363,9 +409,10 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
                 break
             x, y, h, rel, phi, key, row, mask = x2, y2, h2, rel2, phi2, key2, row2, mask2
             direction, distance = direction2, distance2
-        ep_stats[ep, 0], ep_stats[ep, 1], ep_stats[ep, 2] = steps, ret, success
-        ep_stats[ep, 3], ep_stats[ep, 4], ep_stats[ep, 5] = collision, max_dq, size[0] - states_before
-        ep_stats[ep, 6], ep_stats[ep, 7], ep_stats[ep, 8] = length, turns, m
+        ep_stats[ep, Stat.STEPS], ep_stats[ep, Stat.RETURN], ep_stats[ep, Stat.SUCCESS] = steps, ret, success
+        ep_stats[ep, Stat.COLLISION], ep_stats[ep, Stat.MAX_DQ] = collision, max_dq
+        ep_stats[ep, Stat.NEW_STATES] = size[0] - states_before
+        ep_stats[ep, Stat.LENGTH], ep_stats[ep, Stat.TURNS], ep_stats[ep, Stat.MAP] = length, turns, m
         calm[0] = calm[0] + 1 if max_dq <= tolerance else 0
         if calm[0] >= patience:
             rng[0] = state

@@ -29,13 +29,16 @@ import numpy as np
 from qnav.errors import ArgumentError
 from qnav.learn.dynamics import Rules, make_rules
 from qnav.learn.episodes import (
+    ALPHA_CONSTANT,
     STAT_FIELDS,
     EpisodeBuffers,
     EpisodeMaps,
     Learning,
     NetArrays,
+    Stat,
     Stop,
     TableArrays,
+    Trace,
     learning_rate,
     learning_rates,
     run_episodes,
@@ -138,7 +141,8 @@ class QLearningConfig:
         return learning_rates(size, *self._alpha_args())
 
     def _alpha_args(self) -> tuple[int, float, float, float]:
-        return 1 if self.alpha == "constant" else 0, self.alpha_power, self.alpha_scale, self.alpha_constant
+        mode = ALPHA_CONSTANT if self.alpha == "constant" else 0
+        return mode, self.alpha_power, self.alpha_scale, self.alpha_constant
 
     def step_budget(self, grid: Grid) -> int:
         """The step budget of an episode on ``grid``."""
@@ -347,7 +351,9 @@ def train(
         t_chunk = time.perf_counter()
         traced = int(trace_len[0])
         ran, code = run(want)
-        trace[traced : trace_len[0], 5] += done  # the compiled loop numbers this call's episodes from 0
+        trace[traced : trace_len[0], Trace.EPISODE] += (
+            done  # the compiled loop numbers this call's episodes from 0
+        )
         # Grow the chunks while they are short, so call overhead stays negligible.
         if time.perf_counter() - t_chunk < 0.05:
             chunk = min(chunk * 2, 1 << 16)
@@ -358,8 +364,8 @@ def train(
             progress(
                 done,
                 {
-                    "success": float(recent[:, 2].mean()),
-                    "steps": float(recent[:, 0].mean()),
+                    "success": float(recent[:, Stat.SUCCESS].mean()),
+                    "steps": float(recent[:, Stat.STEPS].mean()),
                     "states": float(len(table)),
                 },
             )

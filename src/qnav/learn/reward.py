@@ -26,24 +26,47 @@ on the paper map ended in a collision.)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
 
 import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
 
-SHAPINGS = ("potential", "difference", "none")
 
-#: The weights of :class:`RewardConfig`; their order is the compiled code's params[1:].
-WEIGHTS = (
-    "w_distance",
-    "w_bearing",
-    "w_clearance",
-    "move_cost",
-    "turn_cost",
-    "step_cost",
-    "goal_bonus",
-    "collision_penalty",
+class Shaping(IntEnum):
+    """How the potential enters the reward (see the module docstring)."""
+
+    POTENTIAL = 0
+    DIFFERENCE = 1
+    NONE = 2
+
+
+SHAPINGS = tuple(s.name.lower() for s in Shaping)
+
+
+class Param(IntEnum):
+    """Positions in the compiled code's parameter array (:meth:`RewardConfig.array`): the
+    shaping mode, then the weights."""
+
+    SHAPING = 0
+    W_DISTANCE = 1
+    W_BEARING = 2
+    W_CLEARANCE = 3
+    MOVE_COST = 4
+    TURN_COST = 5
+    STEP_COST = 6
+    GOAL_BONUS = 7
+    COLLISION_PENALTY = 8
+
+
+#: The weights of :class:`RewardConfig`, in :class:`Param` order after the shaping mode.
+WEIGHTS = tuple(p.name.lower() for p in Param if p is not Param.SHAPING)
+
+# The positions as plain ints: the training loop passes the parameters as a tuple, which numba
+# indexes by integer constants, not by enum members.
+_SHAPING, _W_DISTANCE, _W_BEARING, _W_CLEARANCE, _MOVE, _TURN, _STEP, _GOAL, _COLLISION = (
+    int(p) for p in Param
 )
 
 # The 8 cells around the robot in the window bit order (see qnav.robot.sensing).
@@ -89,7 +112,11 @@ def potential(params: np.ndarray, distance: float, rel_bearing: float, window: n
         (((v + (v >> np.uint64(4))) & np.uint64(0x0F0F0F0F)) * np.uint64(0x01010101) >> np.uint64(24))
         & np.uint64(0xFF)
     )
-    return -params[1] * distance - params[2] * abs(rel_bearing) / 180.0 - params[3] * (8 - free_ring) / 8.0
+    return (
+        -params[_W_DISTANCE] * distance
+        - params[_W_BEARING] * abs(rel_bearing) / 180.0
+        - params[_W_CLEARANCE] * (8 - free_ring) / 8.0
+    )
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -105,17 +132,17 @@ def step_reward(
 ) -> float:
     """The reward of one step (see the module docstring). ``phi_after`` is ignored at the end of
     an episode under ``potential`` shaping, where the potential is 0 by definition."""
-    mode = int(params[0])
+    mode = int(params[_SHAPING])
     terminal = reached or collided
-    if mode == 0:
+    if mode == Shaping.POTENTIAL:
         shaped = (0.0 if terminal else gamma * phi_after) - phi_before
-    elif mode == 1:
+    elif mode == Shaping.DIFFERENCE:
         shaped = phi_after - phi_before
     else:
         shaped = 0.0
     # Products with the flags, not branches (exact: the flags are 0 or 1).
-    r = shaped - params[4] * moved - params[6]
-    r -= params[5] * turned
-    r += params[7] * reached
-    r -= params[8] * collided
+    r = shaped - params[_MOVE] * moved - params[_STEP]
+    r -= params[_TURN] * turned
+    r += params[_GOAL] * reached
+    r -= params[_COLLISION] * collided
     return r

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from qnav.robot.actions import N_ACTIONS, Action
+from qnav.robot.actions import ACTION_ROTATION, N_ACTIONS, Action
 from qnav.robot.motion import Pose, can_advance
 from qnav.robot.sensing import bearing
 from qnav.world.grid import Cell, Grid
@@ -49,8 +49,12 @@ def allowed_actions(grid: Grid, pose: Pose, goal: Cell, corner_cutting: bool = F
     return [Action(a) for a in range(N_ACTIONS) if mask[a]]
 
 
-#: Heading change of the five turns, in 45-degree steps (left45, right45, left90, right90, reverse).
-_TURNS = np.array([1, -1, 2, -2, 4], dtype=np.int64)
+#: The five turns (left45, right45, left90, right90, reverse) and their heading changes, in
+#: 45-degree steps.
+_TURN_ACTIONS = (Action.LEFT45, Action.RIGHT45, Action.LEFT90, Action.RIGHT90, Action.REVERSE)
+_FIRST_TURN = int(_TURN_ACTIONS[0])
+_TURNS = np.array([ACTION_ROTATION[a] for a in _TURN_ACTIONS], dtype=np.int64)
+_FORWARD = int(Action.FORWARD)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -58,11 +62,11 @@ def seek_goal(mask: int, rel_bearing: float) -> int:
     """The SCP's own goal-seeking rule, the label source of the ANN-only planner (paper Fig. 2):
     forward when allowed and the goal is within 45 degrees; otherwise the allowed turn that
     leaves the goal closest to straight ahead (ties: the smaller turn, then the left one)."""
-    if mask & 1 and abs(rel_bearing) <= 45.0:
-        return 0
+    if mask & FORWARD_ONLY and abs(rel_bearing) <= 45.0:
+        return _FORWARD
     best_a, best_err = -1, np.inf
-    for i in range(5):
-        a = i + 1
+    for i in range(len(_TURNS)):
+        a = i + _FIRST_TURN
         if (mask >> a) & 1:
             err = rel_bearing - 45.0 * _TURNS[i]
             while err > 180.0:
@@ -72,5 +76,5 @@ def seek_goal(mask: int, rel_bearing: float) -> int:
             if abs(err) < best_err - 1e-9:
                 best_a, best_err = a, abs(err)
     if best_a < 0:
-        return 0 if mask & 1 else -1
+        return _FORWARD if mask & FORWARD_ONLY else -1
     return best_a

@@ -59,7 +59,7 @@ from qnav.robot.sensing import bearing, goal_distance
 
 LEVELS = 6
 
-#: Names of the rotation codes, indexed by ``2 * bit0 + bit1``.
+#: Names of the rotation codes, indexed by :class:`~qnav.learn.encoders.Rotation` (``2 * bit0 + bit1``).
 ROTATION_NAMES = ("180", "right90", "left90", "none")
 
 DEFAULT_DISTANCE_EDGES = (1.5, 3.0, 6.0, 12.0, 24.0)
