@@ -1,4 +1,4 @@
-"""The move rule of SPEC section 1: headings, turns, costs, corner cutting, collisions."""
+"""The move rule: headings, turns, costs, corner cutting, collisions."""
 
 from __future__ import annotations
 

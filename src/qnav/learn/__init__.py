@@ -1,4 +1,4 @@
-"""The paper's learner: state encoding, SCP, reward, tabular Q-learning (and later the network)."""
+"""The paper's learner: state encoders, SCP, reward, tabular Q-learning, the network and the hybrid cycle."""
 
 from __future__ import annotations
 

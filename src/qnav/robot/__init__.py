@@ -1,4 +1,5 @@
-"""The robot: a pose (cell + heading), the seven actions and the move rule (SPEC section 1)."""
+"""The robot: a pose (cell + heading), the seven actions, the move rule, what it senses, and the
+per-cell map arrays (static and live) that the compiled rules read."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The move rule (SPEC section 1), in one place for every planner, learner and environment.
+"""The move rule, in one place for every planner, learner and environment.
 
 ``forward`` moves one cell along the heading; orthogonal steps cost 1 and diagonal steps
 sqrt(2). A diagonal step is legal only if both orthogonal cells beside it are free (no corner
