@@ -166,12 +166,14 @@ class EpisodeBuffers(NamedTuple):
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def learning_rate(n: int, mode: int, power: float, scale: float, constant: float) -> float:
-    """alpha_n after ``n`` earlier updates: ``(1 + n/scale)**-power``, or ``constant`` (mode 1)."""
+    """alpha_n after ``n`` earlier updates: ``(1 + n/scale)**-power``, or ``constant`` (mode
+    :data:`ALPHA_CONSTANT`)."""
     return constant if mode == ALPHA_CONSTANT else (1.0 + n / scale) ** -power
 
 
 @numba.njit(cache=True, nogil=True)
 def learning_rates(size: int, mode: int, power: float, scale: float, constant: float) -> np.ndarray:
+    """:func:`learning_rate` of the counts 0 .. size-1, float64 ``(size,)``."""
     out = np.empty(size)
     for n in range(size):
         out[n] = learning_rate(n, mode, power, scale, constant)
