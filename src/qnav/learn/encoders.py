@@ -26,12 +26,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
+from qnav.robot.headings import N_HEADINGS
 from qnav.robot.sensing import WINDOW_CELLS
 
 N_FEATURES = 28
@@ -55,6 +56,9 @@ class Rotation(IntEnum):
 
 
 _BEHIND, _RIGHT90, _LEFT90, _NONE = (int(r) for r in Rotation)
+
+#: Names of the rotation codes, indexed by :class:`Rotation` (``2 * bit0 + bit1``).
+ROTATION_NAMES = ("180", "right90", "left90", "none")
 
 
 class Encoder(IntEnum):
@@ -93,26 +97,23 @@ class EncoderSpec:
     """What the Python side needs to know of an encoder.
 
     Attributes:
-        key_bits: how many low bits of the key are used (``None``: the key depends on the map size).
-        network_inputs: True when the network can read states of this encoder (through
-            :func:`network_key`); False when no 28-value form exists for its keys alone.
-        paper_mask: the bits of a key that are its paper key, when they are (else ``None``).
+        paper_mask: the bits of a key that are its paper key (its 28 values, :func:`features`),
+            or ``None`` when its keys alone have none (the network then reads
+            :func:`network_key`, computed from the pose).
         description: one line for help texts.
     """
 
-    key_bits: int | None
-    network_inputs: bool
     paper_mask: int | None
     description: str
 
 
 #: The registry: every encoder's entry.
 ENCODERS: dict[Encoder, EncoderSpec] = {
-    Encoder.PAPER: EncoderSpec(32, True, int(PAPER_BITS), "the paper's 28 values in 32 bits"),
+    Encoder.PAPER: EncoderSpec(int(PAPER_BITS), "the paper's 28 values in 32 bits"),
     Encoder.PAPER_HEADING: EncoderSpec(
-        35, True, int(PAPER_BITS), "the paper key plus the heading (which window cell is ahead)"
+        int(PAPER_BITS), "the paper key plus the heading (which window cell is ahead)"
     ),
-    Encoder.FULL: EncoderSpec(None, True, None, "cell + heading + goal: a fully observed state"),
+    Encoder.FULL: EncoderSpec(None, "cell + heading + goal: a fully observed state"),
 }
 
 
@@ -223,7 +224,7 @@ def write_features(key: np.int64, out: np.ndarray, row: int) -> None:
 
 
 def _check_has_features(encoder: str | int | Encoder) -> None:
-    if Encoder.parse(encoder) is Encoder.FULL:
+    if Encoder.parse(encoder).spec.paper_mask is None:
         raise ArgumentError("a full-state key has no 28-value form; decode it with describe()")
 
 
@@ -250,4 +251,41 @@ def features_batch(keys: np.ndarray, encoder: str | Encoder = "paper") -> np.nda
     out[:, 2:26] = (keys[:, None] >> np.arange(WINDOW_CELLS)) & 1
     out[:, 26] = (keys >> DIST_SHIFT) & 7
     out[:, 27] = (keys >> ANGLE_SHIFT) & 7
+    return out
+
+
+def describe(
+    key: int, encoder: str | Encoder = "paper", shape: tuple[int, int] | None = None
+) -> dict[str, Any]:
+    """Every field of a key by name, for debugging. ``shape`` (H, W) is needed for ``full`` keys.
+
+    The window is drawn as 5 strings, ``.`` free, ``#`` blocked, ``R`` the robot.
+    """
+    kind = Encoder.parse(encoder)
+    key = int(key)
+    if kind is Encoder.FULL:
+        if shape is None:
+            raise ArgumentError("describe() of a full-state key needs the map shape (H, W)")
+        height, width = shape
+        goal, cell = divmod(key // N_HEADINGS, height * width)
+        return {
+            "encoder": kind.label,
+            "cell": (cell % width, cell // width),
+            "heading": key % N_HEADINGS,
+            "goal": (goal % width, goal // width),
+        }
+    f = features(key, kind)
+    bits = [int(b) for b in f[2:26]]
+    bits.insert(12, -1)
+    rows = ["".join("R" if b < 0 else ("." if b else "#") for b in bits[5 * r : 5 * r + 5]) for r in range(5)]
+    out: dict[str, Any] = {
+        "encoder": kind.label,
+        "rotation": ROTATION_NAMES[2 * int(f[0]) + int(f[1])],
+        "rotation_bits": (int(f[0]), int(f[1])),
+        "window": rows,
+        "distance_level": int(f[26]),
+        "angle_level": int(f[27]),
+    }
+    if kind is Encoder.PAPER_HEADING:
+        out["heading"] = (key >> HEADING_SHIFT) & (N_HEADINGS - 1)
     return out

@@ -40,17 +40,17 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.learn.encoders import (
-    HEADING_SHIFT,
     N_FEATURES,
+    ROTATION_NAMES,
     Encoder,
     Keying,
+    describe,
     encode_sensed,
     features,
     features_batch,
@@ -58,9 +58,6 @@ from qnav.learn.encoders import (
 from qnav.robot.sensing import bearing, goal_distance
 
 LEVELS = 6
-
-#: Names of the rotation codes, indexed by :class:`~qnav.learn.encoders.Rotation` (``2 * bit0 + bit1``).
-ROTATION_NAMES = ("180", "right90", "left90", "none")
 
 DEFAULT_DISTANCE_EDGES = (1.5, 3.0, 6.0, 12.0, 24.0)
 DEFAULT_ANGLE_EDGES = (11.25, 33.75, 67.5, 112.5, 157.5)
@@ -138,40 +135,3 @@ def encode(
 
 
 # -- Python views of a key -------------------------------------------------------------------
-
-
-def describe(
-    key: int, encoder: str | Encoder = "paper", shape: tuple[int, int] | None = None
-) -> dict[str, Any]:
-    """Every field of a key by name, for debugging. ``shape`` (H, W) is needed for ``full`` keys.
-
-    The window is drawn as 5 strings, ``.`` free, ``#`` blocked, ``R`` the robot.
-    """
-    kind = Encoder.parse(encoder)
-    key = int(key)
-    if kind is Encoder.FULL:
-        if shape is None:
-            raise ArgumentError("describe() of a full-state key needs the map shape (H, W)")
-        height, width = shape
-        goal, cell = divmod(key // 8, height * width)
-        return {
-            "encoder": kind.label,
-            "cell": (cell % width, cell // width),
-            "heading": key % 8,
-            "goal": (goal % width, goal // width),
-        }
-    f = features(key, kind)
-    bits = [int(b) for b in f[2:26]]
-    bits.insert(12, -1)
-    rows = ["".join("R" if b < 0 else ("." if b else "#") for b in bits[5 * r : 5 * r + 5]) for r in range(5)]
-    out: dict[str, Any] = {
-        "encoder": kind.label,
-        "rotation": ROTATION_NAMES[2 * int(f[0]) + int(f[1])],
-        "rotation_bits": (int(f[0]), int(f[1])),
-        "window": rows,
-        "distance_level": int(f[26]),
-        "angle_level": int(f[27]),
-    }
-    if kind is Encoder.PAPER_HEADING:
-        out["heading"] = (key >> HEADING_SHIFT) & 7
-    return out
