@@ -16,11 +16,9 @@ from qnav.evaluate.dynamic import (
     DYNAMIC_PLANNERS,
     evaluate_dynamic,
     format_dynamic,
-    run_astar,
     run_dynamic,
     run_learned,
     schedule_seed,
-    turn_toward,
 )
 from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.network import NetworkConfig
@@ -28,6 +26,7 @@ from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.astar import AStar
 from qnav.planners.learned import LearnedPlanner
 from qnav.planners.registry import SearchPlanner
+from qnav.planners.replanning import run_astar, turn_toward
 from qnav.plot.dynamic import OBSTACLE, ROBOT, TITLE_PX, frame_times, render_frames, replay_layouts
 from qnav.robot import Action
 from qnav.robot.motion import can_advance, turn_actions

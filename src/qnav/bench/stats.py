@@ -15,8 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from qnav.evaluate.dynamic import SEARCH_ROBOTS
-from qnav.planners.registry import SEARCH_PLANNERS
+from qnav.planners.registry import SEARCH_PLANNERS, SEARCH_ROBOTS
 
 BOOTSTRAP_RESAMPLES = 2000
 #: Planners that need no training (no training figures in their entries): the search planners

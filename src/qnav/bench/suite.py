@@ -79,8 +79,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.evaluate.dynamic import ALL_DYNAMIC, SEARCH_ROBOTS
 from qnav.fileio import atomic_write_bytes, read_text
+from qnav.planners.registry import ALL_DYNAMIC, SEARCH_ROBOTS
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSpec
 

@@ -8,7 +8,7 @@ import sys
 
 from qnav.cli.args import add_map_options, add_spacing_option, load_map_arg, load_model_arg, spacing_arg
 from qnav.errors import ArgumentError
-from qnav.planners.registry import ALL_PLANNERS
+from qnav.planners.registry import planner_names
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,7 +24,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--limit", type=int, metavar="N", help="with --scen: only the first N lines")
     p.add_argument(
-        "--planners", nargs="+", choices=ALL_PLANNERS, default=["hybrid", "qlearning", "ann", "astar"]
+        "--planners",
+        nargs="+",
+        choices=planner_names(static=True),
+        default=["hybrid", "qlearning", "ann", "astar"],
     )
     add_spacing_option(p)
     p.add_argument("--seed", type=int, default=0, help="seed of the pairs and start headings (default 0)")

@@ -17,13 +17,15 @@ from qnav.cli.args import (
     spacing_arg,
 )
 from qnav.errors import ArgumentError
-from qnav.planners.registry import ALL_PLANNERS
+from qnav.planners.registry import planner_names
 from qnav.planners.result import PlanResult
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="plan a path from --start to --goal on --map")
-    p.add_argument("--planner", choices=ALL_PLANNERS, default="astar", help="planner (default: astar)")
+    p.add_argument(
+        "--planner", choices=planner_names(static=True), default="astar", help="planner (default: astar)"
+    )
     p.add_argument(
         "--model", metavar="MODEL", help="trained model (.npz) for hybrid, qlearning, ann and global-local"
     )

@@ -10,6 +10,7 @@ from pathlib import Path
 from qnav.cli.args import add_map_options, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
+from qnav.planners.registry import planner_names
 from qnav.world.builtin import BUILTINS, PREFIX, builtin_entry, builtin_scen_path
 from qnav.world.movingai import check_one_map, check_scen_fits, read_scen
 
@@ -22,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="scenario file, or builtin:NAME for a built-in map's own scenarios",
     )
     add_map_options(p, required=False)
-    p.add_argument("--planner", choices=("astar", "dijkstra"), default="astar")
+    p.add_argument("--planner", choices=planner_names(static=True, needs_model=False), default="astar")
     p.add_argument("--limit", type=int, metavar="N", help="run only the first N lines")
     p.add_argument("--last", action="store_true", help="with --limit: the last N lines instead")
     p.add_argument(

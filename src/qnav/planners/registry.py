@@ -19,16 +19,34 @@ from qnav.planners.astar import AStar
 from qnav.planners.dijkstra import Dijkstra
 from qnav.planners.global_local import GlobalLocalPlanner
 from qnav.planners.learned import LearnedPlanner
+from qnav.planners.replanning import AStarRobot
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
 from qnav.robot.motion import path_turns
 from qnav.world.grid import Cell, Grid
+from qnav.world.obstacles import ObstacleSchedule
 
 
 class Planner(Protocol):
     name: str
 
     def plan(self, grid: Grid, start: Cell, goal: Cell, heading: int = 0) -> PlanResult: ...
+
+
+class MovingPlanner(Protocol):
+    """A planner that runs without a model among moving obstacles (the A* robots); the learned
+    ones drive there through :meth:`~qnav.planners.learned.LearnedPlanner.drive_live`."""
+
+    name: str
+
+    def run(
+        self,
+        schedule: ObstacleSchedule,
+        heading: int = 0,
+        *,
+        max_steps: int | None = None,
+        astar_length: float | None = None,
+    ) -> PlanResult: ...
 
 
 class SearchPlanner:
@@ -59,8 +77,8 @@ class SearchPlanner:
 
 
 #: What a factory is given: the planner's name, the model (or None) and the options
-#: ``connectivity``, ``corner_cutting`` and ``spacing``.
-Factory = Callable[..., Planner]
+#: ``connectivity``, ``corner_cutting``, ``spacing`` and ``steps_per_side``.
+Factory = Callable[..., Planner | MovingPlanner]
 
 
 @dataclass(frozen=True)
@@ -69,8 +87,8 @@ class PlannerSpec:
 
     Attributes:
         name: what the CLI, suites and results call it.
-        factory: ``factory(name, model, **options) -> Planner``; ``None`` for a planner that
-            runs only among moving obstacles (its evaluator builds it).
+        factory: ``factory(name, model, **options) -> Planner`` (a :class:`MovingPlanner`
+            for one that runs only among moving obstacles).
         needs_model: it drives a trained model (so a suite trains one per job).
         networks: the model's networks it needs (``"network"``: the one fitted on the Q-table;
             ``"ann"``: the ANN-only one).
@@ -80,7 +98,7 @@ class PlannerSpec:
     """
 
     name: str
-    factory: Factory | None
+    factory: Factory
     needs_model: bool = False
     networks: tuple[str, ...] = ()
     static: bool = True
@@ -88,8 +106,8 @@ class PlannerSpec:
     replans: bool = False
 
 
-def _learned(name: str, model: Model, **_: Any) -> Planner:
-    return LearnedPlanner(model, name)
+def _learned(name: str, model: Model, *, steps_per_side: int = 4, **_: Any) -> LearnedPlanner:
+    return LearnedPlanner(model, name, steps_per_side=steps_per_side)
 
 
 def _global_local(name: str, model: Model, *, spacing: int = 8, **_: Any) -> Planner:
@@ -98,6 +116,12 @@ def _global_local(name: str, model: Model, *, spacing: int = 8, **_: Any) -> Pla
 
 def _search(name: str, model: Model | None, *, connectivity: int = 8, corner_cutting: bool = False, **_: Any):
     return SearchPlanner(name, connectivity, corner_cutting)
+
+
+def _robot(
+    name: str, model: Model | None, *, corner_cutting: bool = False, steps_per_side: int = 4, **_: Any
+) -> MovingPlanner:
+    return AStarRobot(name, corner_cutting, steps_per_side)
 
 
 #: Every planner, in the order the CLI and tables list them.
@@ -110,8 +134,8 @@ PLANNERS: dict[str, PlannerSpec] = {
         PlannerSpec("global-local", _global_local, needs_model=True, networks=("network",), replans=True),
         PlannerSpec("astar", _search),
         PlannerSpec("dijkstra", _search),
-        PlannerSpec("astar-replan", None, static=False, dynamic=True),
-        PlannerSpec("astar-once", None, static=False, dynamic=True),
+        PlannerSpec("astar-replan", _robot, static=False, dynamic=True),
+        PlannerSpec("astar-once", _robot, static=False, dynamic=True),
     )
 }
 
@@ -141,6 +165,10 @@ def planner_spec(name: str) -> PlannerSpec:
 ALL_PLANNERS = planner_names(static=True)
 #: The search planners (no model).
 SEARCH_PLANNERS = tuple(n for n in ALL_PLANNERS if not PLANNERS[n].needs_model)
+#: Names of the planners that run among moving obstacles.
+ALL_DYNAMIC = planner_names(dynamic=True)
+#: The robots among moving obstacles that need no model (the A* robots).
+SEARCH_ROBOTS = planner_names(dynamic=True, needs_model=False)
 
 
 def make_planner(
@@ -156,7 +184,7 @@ def make_planner(
     read from, only names it in errors); ``spacing`` is ``global-local``'s cells between
     waypoints."""
     spec = planner_spec(name)
-    if spec.factory is None or not spec.static:
+    if not spec.static:
         raise ArgumentError(f"planner {name} runs only among moving obstacles (a map with obstacles)")
     if spec.needs_model:
         if model is None:
@@ -165,6 +193,27 @@ def make_planner(
     return spec.factory(
         name, model, connectivity=connectivity, corner_cutting=corner_cutting, spacing=spacing
     )
+
+
+def make_moving_planner(
+    name: str,
+    model: Model | None = None,
+    *,
+    corner_cutting: bool = False,
+    steps_per_side: int = 4,
+    model_file: str | None = None,
+) -> LearnedPlanner | MovingPlanner:
+    """The planner called ``name`` for runs among moving obstacles (:mod:`qnav.evaluate.dynamic`):
+    a :class:`LearnedPlanner` (needs ``model``) or a :class:`MovingPlanner` following
+    ``corner_cutting``; ``steps_per_side`` sets the step budget of a run given none."""
+    spec = planner_spec(name)
+    if not spec.dynamic:
+        raise ArgumentError(f"planner {name} cannot run among moving obstacles")
+    if spec.needs_model:
+        if model is None:
+            raise ArgumentError(f"planner {name} needs a trained model")
+        _check_networks(spec, model, model_file)
+    return spec.factory(name, model, corner_cutting=corner_cutting, steps_per_side=steps_per_side)
 
 
 def _check_networks(spec: PlannerSpec, model: Model, model_file: str | None) -> None:

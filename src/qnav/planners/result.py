@@ -1,7 +1,9 @@
-"""What every planner returns: a :class:`PlanResult` value."""
+"""What every planner returns: a :class:`PlanResult` value, on a static map or among moving
+obstacles."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -10,34 +12,48 @@ from qnav.world.grid import Cell
 
 @dataclass
 class PlanResult:
-    """The outcome of one planning query.
+    """The outcome of one planning query, or of one run among moving obstacles.
 
     Attributes:
         planner: the planner's name (``"astar"``, ...).
-        success: True only if the path reaches the goal.
+        success: True only if the path reaches the goal (among obstacles: within the step budget
+            and without a collision).
         cells: the path as ``(x, y)`` cells from start to goal inclusive; on failure, the cells
-            driven (learned planners, ``global-local``) or none (search planners).
-        length: path length in cells (1 per orthogonal step, sqrt(2) per diagonal); ``inf`` on failure.
+            driven (learned planners, ``global-local``, every run among obstacles) or none
+            (search planners).
+        length: path length in cells (1 per orthogonal step, sqrt(2) per diagonal); ``inf`` on
+            failure, except among obstacles, where it is the length driven also on failure.
         expansions: nodes taken off the open list (search planners), else 0.
         seconds: wall time of the query.
         reason: why it failed (``""`` on success): a short tag, a colon, then the details;
             evaluations group failures by the tag. The tags: ``not connected`` (no path; search
-            planners and ``global-local``), ``loop`` (learned planners: a pose entered too often),
-            ``step budget`` (learned planners and ``global-local``), ``replans``
+            planners, ``global-local``, the A* robots), ``loop`` (learned planners: a pose
+            entered too often; among obstacles a pose with the same window), ``step budget``
+            (learned planners, ``global-local`` and every run among obstacles), ``replans``
             (``global-local``: a drive to a waypoint stopped short with no replan left; the
-            drive's own ``stall:`` or ``loop:`` reason follows in brackets) and ``stuck``
+            drive's own ``stall:`` or ``loop:`` reason follows in brackets), ``stuck``
             (``global-local``: with recovery off, a drive that already failed would be
             repeated; with it on, the route follower could not go on, which the shield's
-            rules should never allow). ``stall`` is the tag of a single drive toward a waypoint
-            (:meth:`~qnav.planners.learned.LearnedPlanner.drive`), never of a whole run.
-        poses: ``(x, y, heading)`` after every step, start first (learned planners; A* leaves it
-            empty).
-        actions: the :class:`~qnav.robot.Action` values executed, ending with ``stop`` on success.
-        turns: turn actions executed; steps: actions executed (moves and turns).
+            rules should never allow), ``collision`` (among obstacles: a move into one,
+            ``astar-once`` driving blind) and ``blocked`` (the A* robots: no path through what
+            they know for more steps in a row than they may wait). ``stall`` is the tag of a
+            single drive toward a waypoint (:meth:`~qnav.planners.learned.LearnedPlanner.drive`),
+            never of a whole run.
+        poses: ``(x, y, heading)`` after every step, start first (learned planners and every
+            run among obstacles: ``steps + 1`` of them there; a search leaves it empty).
+        actions: the :class:`~qnav.robot.Action` values executed, ending with ``stop`` on
+            success (static runs of the learned planners and ``global-local``).
+        turns: turn actions executed; steps: actions executed (moves, turns and waits).
         collisions: moves into an obstacle (0 for every shielded planner).
         fallbacks: steps where the planner's own source knew nothing and a fallback chose.
         loops: steps where the preferred action led back to a visited pose and another was taken.
-        replans: fresh global paths asked for after the start (``global-local``), else 0.
+        replans: fresh global paths asked for after the start (``global-local``; the A* robots:
+            one per step on which they planned again), else 0.
+        moving: a run among moving obstacles (:mod:`qnav.evaluate.dynamic`); only such runs
+            fill the three fields below, and :meth:`to_dict` gives their keys.
+        astar_length: the static map's A* optimum from start to goal (``inf``: none).
+        extra_length: ``length - astar_length`` on success, else ``None``.
+        waits: steps spent standing still (the A* robots with no path).
     """
 
     planner: str
@@ -55,10 +71,45 @@ class PlanResult:
     fallbacks: int = 0
     loops: int = 0
     replans: int = 0
+    moving: bool = False
+    astar_length: float = math.inf
+    extra_length: float | None = None
+    waits: int = 0
+
+    @property
+    def length_ratio(self) -> float | None:
+        """``length / astar_length`` on success with a finite, positive reference, else ``None``."""
+        if not self.success or not self.astar_length or not math.isfinite(self.astar_length):
+            return None
+        return self.length / self.astar_length
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dictionary (cells as ``[x, y]`` lists; ``inf`` length as ``None``)."""
+        """A JSON-ready dictionary (cells as ``[x, y]`` lists under ``path``). A static plan gives
+        every field but the moving-obstacle ones (``inf`` length as ``None``); a run among
+        obstacles gives its own set: success, collisions, lengths (``astar_length``, ``None``
+        when infinite; ``extra_length``; ``length_ratio``), replans, waits, steps, turns,
+        reason, poses, path and seconds."""
+        if self.moving:
+            return {
+                "planner": self.planner,
+                "success": self.success,
+                "collisions": self.collisions,
+                "length": self.length,
+                "astar_length": None if math.isinf(self.astar_length) else self.astar_length,
+                "extra_length": self.extra_length,
+                "length_ratio": self.length_ratio,
+                "replans": self.replans,
+                "waits": self.waits,
+                "steps": self.steps,
+                "turns": self.turns,
+                "reason": self.reason,
+                "poses": [list(p) for p in self.poses],
+                "path": [list(c) for c in self.cells],
+                "seconds": self.seconds,
+            }
         d = asdict(self)
+        for key in ("moving", "astar_length", "extra_length", "waits"):
+            del d[key]
         d["path"] = [list(c) for c in d.pop("cells")]
         d["poses"] = [list(p) for p in d["poses"]]
         if d["length"] == float("inf"):

@@ -1,0 +1,54 @@
+"""The planner registry: every planner once, with what it needs and where it runs; the A* robots
+among moving obstacles are planners beside the others."""
+
+from __future__ import annotations
+
+import pytest
+
+from qnav.errors import ArgumentError
+from qnav.planners.registry import (
+    ALL_DYNAMIC,
+    SEARCH_ROBOTS,
+    make_moving_planner,
+    make_planner,
+    planner_names,
+    planner_spec,
+)
+from qnav.planners.replanning import AStarRobot
+from qnav.world.load import load_map
+from qnav.world.obstacles import Obstacle, ObstacleSchedule
+
+
+def test_the_astar_robots_are_dynamic_planners_without_a_model():
+    assert planner_names(dynamic=True) == ("hybrid", "qlearning", "ann", "astar-replan", "astar-once")
+    assert planner_names(dynamic=True) == ALL_DYNAMIC
+    assert SEARCH_ROBOTS == ("astar-replan", "astar-once")
+    for name in SEARCH_ROBOTS:
+        spec = planner_spec(name)
+        assert spec.dynamic and not spec.static and not spec.needs_model
+        robot = make_moving_planner(name, corner_cutting=True, steps_per_side=2)
+        assert isinstance(robot, AStarRobot) and robot.name == name and robot.corner_cutting
+        assert robot.replan == (name == "astar-replan")
+        with pytest.raises(ArgumentError, match="only among moving obstacles"):
+            make_planner(name)
+    assert "astar-replan" not in planner_names(static=True)
+    assert planner_names(static=True, needs_model=False) == ("astar", "dijkstra")
+
+
+def test_moving_planners_need_what_their_spec_says():
+    with pytest.raises(ArgumentError, match="cannot run among moving obstacles"):
+        make_moving_planner("astar")
+    with pytest.raises(ArgumentError, match="needs a trained model"):
+        make_moving_planner("hybrid")
+    with pytest.raises(ArgumentError, match="is not one of"):
+        make_moving_planner("nope")
+
+
+def test_a_registered_robot_runs_a_schedule():
+    room = load_map("builtin:empty-room")
+    wall = Obstacle("blink", (8, 7), size=(1, 3), on=1000, off=1)
+    schedule = ObstacleSchedule(room, (2, 8), (13, 8), (wall,), period=1)
+    once = make_moving_planner("astar-once").run(schedule, 0)
+    replan = make_moving_planner("astar-replan").run(schedule, 0)
+    assert once.moving and once.reason.startswith("collision") and once.collisions == 1
+    assert replan.success and replan.replans == 1 and replan.to_dict()["extra_length"] > 0
