@@ -7,10 +7,10 @@ import pytest
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
-from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.model import Model
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
+from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 

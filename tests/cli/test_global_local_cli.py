@@ -8,10 +8,10 @@ import json
 
 import pytest
 
-from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.model import save_model
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
+from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.world.load import load_map
 
 QUERY = ["--map", "builtin:paper-20x20", "--start", "1,18", "--goal", "18,1"]

@@ -20,11 +20,11 @@ from qnav.evaluate.dynamic import (
     run_learned,
     schedule_seed,
 )
-from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.astar import AStar
 from qnav.planners.learned import LearnedPlanner
+from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import SearchPlanner
 from qnav.planners.replanning import run_astar, turn_toward
 from qnav.plot.dynamic import OBSTACLE, ROBOT, TITLE_PX, frame_times, render_frames, replay_layouts

@@ -12,12 +12,14 @@ import numpy as np
 import pytest
 
 from qnav.errors import ArgumentError
-from qnav.learn.hybrid import CycleRecord, HybridConfig, rule_dataset, run_pipeline, table_dataset
+from qnav.learn.hybrid import CycleRecord, HybridConfig, rule_dataset, table_dataset
+from qnav.learn.hybrid import run_pipeline as learn_pipeline
 from qnav.learn.network import RULES, NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.scp import allowed_mask, seek_goal
 from qnav.learn.state import StateConfig, bearing, encode, features, features_batch, window_masks
 from qnav.planners.learned import LearnedPlanner
+from qnav.planners.pipeline import hybrid_probe, run_pipeline
 from qnav.robot import Heading, Pose
 from qnav.world.generators import random_field
 from qnav.world.load import load_map
@@ -166,6 +168,36 @@ def check_stability(result, hybrid):
 
 def test_stability_logic_of_the_default_pipeline(pipeline):
     check_stability(pipeline, FAST)
+
+
+def test_the_probe_route_is_the_callers_and_decides_the_cycles(pipeline):
+    # The learning layer drives no planner: each cycle calls the probe it is given, once, with
+    # that cycle's model, on the first map between the probe's ends; the hybrid probe is what
+    # qnav.planners.pipeline passes, so the same seed gives the same cycles.
+    calls = []
+
+    def probe(model, grid, start, goal):
+        calls.append((model.network is not None, grid.name, start, goal))
+        return hybrid_probe(model, grid, start, goal)
+
+    again = learn_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=probe)
+    assert calls == [(True, PAPER.name, *pipeline.probe)] * len(pipeline.cycles)
+    assert again.cycles == pipeline.cycles and weights(again.model.network) == weights(pipeline.model.network)
+
+    class Never:  # a probe that never arrives: no cycle is calm, so all of them run
+        success, length, cells = False, math.inf, []
+
+    stuck = learn_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=lambda *_: Never())
+    assert len(stuck.cycles) == FAST.max_cycles and not any(c.route_success for c in stuck.cycles)
+
+
+def test_learning_imports_no_planner():
+    import subprocess
+    import sys
+
+    code = "import sys, qnav.learn.hybrid; print(any(m.startswith('qnav.planners') for m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
 
 
 def test_two_calm_cycles_end_the_cycles_early():

@@ -19,7 +19,6 @@ from qnav.bench.suite import MapSpec, Regime, parse_suite, run_job
 from qnav.cli.main import main
 from qnav.errors import ArgumentError, QnavError
 from qnav.evaluate.compare import random_pairs
-from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.model import Model, save_model
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
@@ -32,6 +31,7 @@ from qnav.planners.global_local import (
     route_waypoints,
 )
 from qnav.planners.learned import Drive, LearnedPlanner, check_query
+from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import ALL_PLANNERS, make_planner
 from qnav.plot.global_local import plot_global_local, zoom_window
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path

@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
 
     extra: dict[str, object] = {}
     if args.hybrid:
-        from qnav.learn.hybrid import HybridConfig, run_pipeline
+        from qnav.planners.pipeline import HybridConfig, run_pipeline
 
         if args.cycles < 1:
             raise ArgumentError(f"--cycles: {args.cycles} must be at least 1")

@@ -1,13 +1,15 @@
-"""The paper's whole pipeline (Sections IV-V; SPEC sections 6-7): Q-learning to convergence, the
-network trained on the converged table, then hybrid cycles.
+"""The paper's whole pipeline (Sections IV-V; the method in docs/method.md): Q-learning to
+convergence, the network trained on the converged table, then hybrid cycles.
 
 A cycle runs more episodes (paper: 15) guided by the network in states the table has not tried,
 keeps updating the Q-table, retrains the network on it, and plans the probe route with the hybrid
-planner. The cycles stop when, for ``stable_cycles`` (paper: 3) cycles in a row, the size of the
-state table, the Q-table and the shortest route stayed the same (the paper's words); or at
-``max_cycles``. "The Q-table stayed the same" is read as: no state was added and no state's
-greedy action a*(s) changed. (Every exploring episode nudges some Q-values, and a first update of
-a pair moves it by the whole TD error, so asking that no value moves at all never ends.)
+planner, which the caller passes in (``probe_route``: learning knows no planner;
+:func:`qnav.planners.pipeline.run_pipeline` passes the hybrid's drive). The cycles stop when,
+for ``stable_cycles`` (paper: 3) cycles in a row, the size of the state table, the Q-table and
+the shortest route stayed the same (the paper's words); or at ``max_cycles``. "The Q-table
+stayed the same" is read as: no state was added and no state's greedy action a*(s) changed.
+(Every exploring episode nudges some Q-values, and a first update of a pair moves it by the
+whole TD error, so asking that no value moves at all never ends.)
 
 Beside it, the ANN-only network of the paper's Fig. 2 is trained without Q-learning, on states of
 the same maps labelled by the SCP's goal-seeking rule.
@@ -20,6 +22,7 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -34,6 +37,18 @@ from qnav.learn.table import QTable
 from qnav.world.grid import Cell, Grid
 
 _HEADING_BITS = np.int64(~(np.int64(7) << 32))
+
+
+class Route(Protocol):
+    """What a probe route tells the cycles: whether it arrived, its length, its cells."""
+
+    success: bool
+    length: float
+    cells: list[Cell]
+
+
+#: ``probe_route(model, grid, start, goal)``: the route the hybrid planner drives with ``model``.
+ProbeRoute = Callable[[Model, Grid, Cell, Cell], Route]
 
 
 @dataclass(frozen=True)
@@ -226,13 +241,13 @@ def run_pipeline(
     hybrid: HybridConfig | None = None,
     seed: int = 0,
     *,
+    probe_route: ProbeRoute,
     start: Cell | None = None,
     goal: Cell | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> PipelineResult:
-    """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``."""
-    from qnav.planners.learned import LearnedPlanner
-
+    """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``;
+    each cycle drives ``probe_route`` on the first map from the probe start to its goal."""
     grids = [grids] if isinstance(grids, Grid) else list(grids)
     config = config or TrainConfig()
     hybrid = hybrid or HybridConfig()
@@ -281,7 +296,7 @@ def run_pipeline(
         # Warm start: the table changed a little, so a few epochs from the last weights suffice.
         net = fit(x[train_idx], y[train_idx], cycle_net_config, seed, net=net)
         model = Model(table, config, network=net, ann=ann)
-        route = LearnedPlanner(model, "hybrid").plan(grids[0], probe[0], probe[1])
+        route = probe_route(model, grids[0], probe[0], probe[1])
         max_dq = float(r.stats["max_dq"].max()) if r.episodes else 0.0
         same_route = (
             last_route is not None

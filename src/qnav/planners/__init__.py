@@ -1,4 +1,5 @@
-"""Planners: A* (the yardstick) and, later, the learned planners. One interface:
+"""Planners: A* (the yardstick), Dijkstra, the learned planners, global-local and the A* robots
+among moving obstacles, each behind the registry (:mod:`qnav.planners.registry`). One interface:
 ``plan(grid, start, goal) -> PlanResult``."""
 
 from __future__ import annotations
