@@ -17,10 +17,11 @@ from qnav.learn.hybrid import run_pipeline as learn_pipeline
 from qnav.learn.network import RULES, NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.scp import allowed_mask, seek_goal
-from qnav.learn.state import StateConfig, bearing, encode, features, features_batch, window_masks
+from qnav.learn.state import StateConfig, encode, features, features_batch
 from qnav.planners.learned import LearnedPlanner
 from qnav.planners.pipeline import hybrid_probe, run_pipeline
 from qnav.robot import Heading, Pose
+from qnav.robot.sensing import bearing, window_masks
 from qnav.world.generators import random_field
 from qnav.world.load import load_map
 

@@ -28,26 +28,18 @@ step on which it planned again), waits, steps, turns and the reason of a failure
 from __future__ import annotations
 
 import math
-import time
-from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from qnav.env.live import LiveMaps
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import allowed, sense, transition
-from qnav.learn.mapset import MapSet
 from qnav.learn.model import Model
-from qnav.learn.state import encode_sensed, features, goal_distance
-from qnav.planners.learned import LearnedPlanner, Sensed
+from qnav.planners.learned import LearnedPlanner
 from qnav.planners.registry import MovingPlanner, make_moving_planner, planner_names, planner_spec
-from qnav.planners.replanning import default_budget, finish_run, static_optimum
+from qnav.planners.replanning import default_budget, static_optimum
 from qnav.planners.result import PlanResult
-from qnav.robot.actions import Action
-from qnav.robot.headings import N_HEADINGS, Heading
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule, ObstacleSpec
 
@@ -70,81 +62,6 @@ def _corner_rule(model: Model | None, corner_cutting: bool | None) -> bool:
     return bool(corner_cutting)
 
 
-# -- the learned robot -------------------------------------------------------------------------
-
-
-def run_learned(
-    planner: LearnedPlanner,
-    schedule: ObstacleSchedule,
-    heading: int = 0,
-    max_steps: int | None = None,
-    astar_length: float | None = None,
-) -> PlanResult:
-    """Drive ``planner`` (hybrid, qlearning or ann) on ``schedule``, one action per step (budget:
-    ``max_steps``, else the planner's ``steps_per_side`` budget); the reference ``astar_length``
-    defaults to the static A* under the model's corner rule."""
-    t0 = time.perf_counter()
-    grid = schedule.grid
-    cfg = planner.model.config
-    cc = cfg.learning.corner_cutting
-    maps = MapSet.build([grid], cc)
-    live = LiveMaps(maps, schedule, cc)
-    kind, de, ae = cfg.state.arrays()
-    rp = cfg.reward.array()
-    w, h_ = grid.width, grid.height
-    budget = max_steps if max_steps is not None else default_budget(grid, planner.steps_per_side)
-    (x, y), (gx, gy), h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
-    res = PlanResult(planner.name, False, poses=[(x, y, h)], cells=[(x, y)], length=0.0, moving=True)
-    ref = static_optimum(schedule, cc) if astar_length is None else astar_length
-    key, rel, phi = sense(live.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
-    visits = Counter({(x, y, h, int(live.windows[y * w + x])): 1})
-    while True:
-        if (x, y) == (gx, gy):
-            return finish_run(res, ref, "", t0)
-        if res.steps >= budget:
-            return finish_run(res, ref, f"step budget: {budget} steps without reaching the goal", t0)
-        mask = int(allowed(live.moves, 0, w, x, y, h, rel, True))
-        window = live.windows[y * w + x]
-        paper_key = (
-            key
-            if kind == 0
-            else encode_sensed(0, window, x, y, h, gx, gy, w, h_, rel, goal_distance(x, y, gx, gy), de, ae)
-        )
-        ranked, _ = planner.ranking(Sensed(int(key), features(int(paper_key)), mask, float(rel)))
-        moves, windows = live.moves, live.windows
-        outs = [
-            (a, transition(moves, windows, 0, w, h_, x, y, h, a, gx, gy, phi, kind, de, ae, rp, 1.0))
-            for a in ranked
-        ]
-
-        def seen(out: tuple[Any, ...]) -> int:
-            x2, y2 = int(out[0]), int(out[1])
-            return visits[(x2, y2, int(out[2]), int(live.windows[y2 * w + x2]))]
-
-        fresh = [ao for ao in outs if seen(ao[1]) == 0]
-        choice, out = fresh[0] if fresh else min(outs, key=lambda ao: seen(ao[1]))
-        x2, y2, h2, moved, hit, _reached, key, rel, phi, _r = out
-        res.steps += 1
-        if hit:  # the shield's promise; counted (and the run ended) rather than hidden
-            res.collisions += 1
-            res.poses.append((x, y, h))  # the crash took its step; the robot stayed put
-            return finish_run(res, ref, f"collision: forward from {(x, y, Heading(h).name.lower())}", t0)
-        x, y, h = int(x2), int(y2), int(h2)
-        res.length += float(moved)
-        res.turns += choice != Action.FORWARD
-        state = (x, y, h, int(live.windows[y * w + x]))  # the window seen() judged it by
-        if live.advance((x, y)).size:  # the obstacles moved: sense the new world
-            key, rel, phi = sense(live.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
-        res.poses.append((x, y, h))
-        if (x, y) != res.cells[-1]:
-            res.cells.append((x, y))
-        visits[state] += 1
-        if visits[state] > planner.max_revisits:
-            return finish_run(
-                res, ref, f"loop: pose {(x, y, Heading(h).name.lower())} entered {visits[state]} times", t0
-            )
-
-
 # -- any planner, many pairs ---------------------------------------------------------------
 
 
@@ -154,7 +71,7 @@ def run_dynamic(
     heading: int = 0,
     *,
     model: Model | None = None,
-    planner: LearnedPlanner | MovingPlanner | None = None,
+    planner: MovingPlanner | None = None,
     max_steps: int | None = None,
     astar_length: float | None = None,
     corner_cutting: bool | None = None,
@@ -172,8 +89,6 @@ def run_dynamic(
     if planner is None:
         planner = make_moving_planner(name, model, corner_cutting=cc, steps_per_side=steps_per_side)
     budget = max_steps if max_steps is not None else default_budget(schedule.grid, steps_per_side)
-    if isinstance(planner, LearnedPlanner):
-        return run_learned(planner, schedule, heading, budget, astar_length)
     return planner.run(schedule, heading, max_steps=budget, astar_length=astar_length)
 
 
@@ -263,9 +178,7 @@ def evaluate_dynamic(
     return DynamicEvaluation(grid.name, list(pairs), schedules, results)
 
 
-def _robot(
-    name: str, model: Model | None, corner_cutting: bool, steps_per_side: int
-) -> LearnedPlanner | MovingPlanner | None:
+def _robot(name: str, model: Model | None, corner_cutting: bool, steps_per_side: int) -> MovingPlanner | None:
     """The planner ``name`` (a dynamic one) for a whole evaluation: ``None`` for a learned one
     without a model (its runs then refuse, naming it)."""
     if planner_spec(name).needs_model and model is None:

@@ -1,5 +1,5 @@
-"""The learned planners (SPEC section 8): ``qlearning``, ``ann`` and ``hybrid``, each driving
-the robot closed-loop from start to goal behind the SCP shield.
+"""The learned planners: ``qlearning``, ``ann`` and ``hybrid``, each driving the robot
+closed-loop from start to goal behind the SCP shield (the method: docs/method.md).
 
 Every step the robot senses its state, the planner ranks the actions the SCP allows (so no
 planner ever moves into an obstacle), and the best-ranked one is executed:
@@ -19,40 +19,47 @@ then takes its best-ranked action that leads to a pose not yet visited; if every
 leads back, the one leading to the least visited pose. A pose entered more than
 ``max_revisits`` times ends the run as a failure (reason ``loop``). A run that has not arrived
 within its step budget fails with reason ``step budget``. Neither is ever reported as success.
+Among moving obstacles (:meth:`LearnedPlanner.run`) a pose counts with the window seen there.
+
+All of it is one compiled drive (:mod:`qnav.planners.drive`); this module builds its inputs
+and turns what it did into results.
 """
 
 from __future__ import annotations
 
 import time
-from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import allowed, sense, transition
-from qnav.learn.mapset import MapSet
+from qnav.learn.dynamics import Rules, make_rules
+from qnav.learn.encoders import paper_key
 from qnav.learn.model import Model
 from qnav.learn.network import Network
-from qnav.learn.scp import seek_goal
-from qnav.learn.state import bearing, encode_sensed, features, goal_distance
+from qnav.planners.drive import (
+    ENTERED,
+    FALLBACKS,
+    LOOPS,
+    TURNS,
+    DriveRun,
+    Policy,
+    Source,
+    Status,
+    rank,
+)
+from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import PlanResult
 from qnav.robot.actions import N_ACTIONS, Action
-from qnav.robot.headings import Heading
+from qnav.robot.headings import N_HEADINGS, Heading
+from qnav.robot.live import LiveMaps
+from qnav.robot.maps import MapSet, MapView
+from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
+from qnav.world.obstacles import ObstacleSchedule
 
 PLANNER_NAMES = ("hybrid", "qlearning", "ann")
 MOVING_ACTIONS = N_ACTIONS - 1
-
-
-@dataclass
-class Sensed:
-    """What a planner is given at each step: the learner's key, the paper's 28 values, the mask."""
-
-    key: int
-    features: np.ndarray
-    mask: int
-    rel: float
 
 
 @dataclass
@@ -109,60 +116,71 @@ class LearnedPlanner:
         self.steps_per_side = steps_per_side
         self._maps: dict[str, MapSet] = {}
 
-    # -- one decision ----------------------------------------------------------------------------
-    def scores(self, sensed: Sensed) -> tuple[np.ndarray | None, bool]:
-        """Scores of the 7 actions (higher is better) and whether a fallback was needed.
-
-        ``None`` scores mean "use the goal-seeking rule".
-        """
+    # -- what the compiled drive reads -----------------------------------------------------------
+    def policy(self) -> Policy:
+        """The planner as the compiled drive reads it (the table's arrays as they are now)."""
         table = self.model.table
-        if self.name in ("qlearning", "hybrid"):
-            row = table.row(sensed.key)
-            if row >= 0:
-                tried = table.visits[row] > 0
-                allowed_tried = tried & _bits(sensed.mask)
-                if allowed_tried.any():
-                    return np.where(allowed_tried, table.q[row], -np.inf), False
-            if self.name == "qlearning":
-                return None, True
-            return self._net_scores(self.model.network, sensed), True
-        return self._net_scores(self.model.ann, sensed), False
+        source, net = {
+            "qlearning": (Source.TABLE_THEN_RULE, None),
+            "hybrid": (Source.TABLE_THEN_NETWORK, self.model.network),
+            "ann": (Source.NETWORK, self.model.ann),
+        }[self.name]
+        w1, b1, w2, b2, paper_rule = _weights(net)
+        return Policy(int(source), table.keys, table.q, table.visits, w1, b1, w2, b2, paper_rule)
 
-    @staticmethod
-    def _net_scores(net: Network | None, sensed: Sensed) -> np.ndarray | None:
-        if net is None:
-            return None
-        return net.scores(sensed.features[None, :].astype(np.float64))[0]
+    def rules(self) -> Rules:
+        """The model's rules; a drive scores nothing, so with gamma 1."""
+        cfg = self.model.config
+        return make_rules(cfg.state, cfg.reward, 1.0)
 
-    def ranking(self, sensed: Sensed) -> tuple[list[int], bool]:
-        """The allowed actions, best first, and whether a fallback chose."""
-        scores, fallback = self.scores(sensed)
-        allowed_actions = [a for a in range(MOVING_ACTIONS) if (sensed.mask >> a) & 1]
-        if scores is None:
-            first = int(seek_goal(sensed.mask, sensed.rel))
-            rest = [a for a in allowed_actions if a != first]
-            return [first, *rest], True
-        ranked = sorted(allowed_actions, key=lambda a: (-scores[a], a))
-        return ranked, fallback
-
-    def act(self, observation: np.ndarray, info: dict[str, object]) -> Action:
-        """The action for one step of closed-loop control in ``qnav/GridNav-v0``: ``observation``
-        is its 28 values, ``info`` its step info (``state_key`` and ``action_mask``)."""
-        mask_arr = np.asarray(info["action_mask"], dtype=np.int64)
-        mask = int(sum(int(m) << a for a, m in enumerate(mask_arr)))
-        if mask == 0:
-            return Action.STOP
-        sensed = Sensed(int(info["state_key"]), np.asarray(observation), mask, _bearing_from(info))
-        ranked, _ = self.ranking(sensed)
-        return Action(ranked[0])
-
-    # -- a whole run -----------------------------------------------------------------------------
     def _mapset(self, grid: Grid) -> MapSet:
         key = grid.digest()
         if key not in self._maps:
             self._maps[key] = MapSet.build([grid], self.model.config.learning.corner_cutting)
         return self._maps[key]
 
+    def _run(
+        self,
+        view: MapView,
+        pose: tuple[int, int, int],
+        goal: Cell,
+        max_steps: int,
+        stall_budget: int | None = None,
+    ) -> DriveRun:
+        hidden = 0 if self.model.network is None else self.model.network.hidden
+        if self.model.ann is not None:
+            hidden = max(hidden, self.model.ann.hidden)
+        return DriveRun(
+            self.policy(), self.rules(), view, pose, goal, max_steps, stall_budget, self.max_revisits, hidden
+        )
+
+    # -- one decision ----------------------------------------------------------------------------
+    def act(self, observation: np.ndarray, info: dict[str, object]) -> Action:
+        """The action for one step of closed-loop control in ``qnav/GridNav-v0``: ``observation``
+        is its 28 values, ``info`` its step info (``state_key``, ``action_mask``, ``pose``,
+        ``goal``). The drive's own ranking, without its memory of entered poses."""
+        mask_arr = np.asarray(info["action_mask"], dtype=np.int64)
+        mask = int(sum(int(m) << a for a, m in enumerate(mask_arr)))
+        if mask == 0:
+            return Action.STOP
+        x, y, h = (int(v) for v in info["pose"])  # type: ignore[attr-defined]
+        gx, gy = (int(v) for v in info["goal"])  # type: ignore[attr-defined]
+        rel = float(bearing(x, y, h, gx, gy))
+        obs = np.asarray(observation, dtype=np.int64)
+        window = int(sum(int(b) << i for i, b in enumerate(obs[2:26])))  # the observation's window
+        state = self.model.config.state
+        paper = paper_key(
+            window,
+            rel,
+            goal_distance(x, y, gx, gy),
+            np.asarray(state.distance_edges),
+            np.asarray(state.angle_edges),
+        )
+        run = self._run(MapView(np.zeros(1, np.uint8), np.zeros(1, np.uint32), 0, 1, 1), (0, 0, 0), (0, 0), 1)
+        n, _ = rank(self.policy(), np.int64(int(info["state_key"])), paper, rel, np.int64(mask), run.memory)  # type: ignore[call-overload]
+        return Action(int(run.memory.order[0])) if n else Action.STOP
+
+    # -- a whole run -----------------------------------------------------------------------------
     def plan(
         self,
         grid: Grid,
@@ -209,86 +227,94 @@ class LearnedPlanner:
         with ``stall_budget``, when ``stall_budget`` steps in a row brought the robot no nearer
         (Euclidean) to ``goal`` than it had been (reason ``stall``).
         """
-        cfg = self.model.config
-        maps = self._mapset(grid)
-        kind, de, ae = cfg.state.arrays()
-        rp = cfg.reward.array()
-        w, h_ = grid.width, grid.height
-        x, y, h = int(pose[0]), int(pose[1]), int(pose[2]) % 8
-        gx, gy = int(goal[0]), int(goal[1])
-        key, rel, phi = sense(maps.windows, 0, w, h_, x, y, h, gx, gy, kind, de, ae, rp)
-        run = Drive(poses=[(x, y, h)], actions=[])
-        visits = Counter({(x, y, h): 1})
-        best, since_best = goal_distance(x, y, gx, gy), 0
-        while True:
-            if (x, y) == (gx, gy):
-                break
-            if len(run.actions) >= max_steps:
-                run.reason = f"step budget: {max_steps} steps without reaching the goal"
-                break
-            mask = int(allowed(maps.moves, 0, w, x, y, h, rel, True))
-            paper_key = (
-                key
-                if kind == 0
-                else encode_sensed(
-                    0,
-                    maps.windows[y * w + x],
-                    x,
-                    y,
-                    h,
-                    gx,
-                    gy,
-                    w,
-                    h_,
-                    rel,
-                    goal_distance(x, y, gx, gy),
-                    de,
-                    ae,
-                )
-            )
-            sensed = Sensed(int(key), features(int(paper_key)), mask, float(rel))
-            ranked, fell_back = self.ranking(sensed)
-            run.fallbacks += fell_back
-            choice, nxt = None, None
-            for a in ranked:  # the best action that leads somewhere new
-                out = transition(
-                    maps.moves, maps.windows, 0, w, h_, x, y, h, a, gx, gy, phi, kind, de, ae, rp, 1.0
-                )
-                if visits[(int(out[0]), int(out[1]), int(out[2]))] == 0:
-                    choice, nxt = a, out
-                    break
-            if choice is None:  # every allowed action leads back: the least visited pose
-                outs = [
-                    (
-                        a,
-                        transition(
-                            maps.moves, maps.windows, 0, w, h_, x, y, h, a, gx, gy, phi, kind, de, ae, rp, 1.0
-                        ),
-                    )
-                    for a in ranked
-                ]
-                choice, nxt = min(outs, key=lambda ao: visits[(int(ao[1][0]), int(ao[1][1]), int(ao[1][2]))])
-            if choice != ranked[0]:
-                run.loops += 1
-            x2, y2, h2, moved, hit, _reached, key, rel, phi, _r = nxt
-            if hit:  # the shield's promise; a failure here is a bug in qnav, not bad input
-                raise RuntimeError(f"the SCP shield let a collision through at {(x, y, h)}")
-            x, y, h = int(x2), int(y2), int(h2)
-            run.actions.append(int(choice))
-            run.length += moved
-            run.turns += choice != 0
-            run.poses.append((x, y, h))
-            visits[(x, y, h)] += 1
-            if visits[(x, y, h)] > self.max_revisits:
-                run.reason = f"loop: pose {(x, y, Heading(h).name.lower())} entered {visits[(x, y, h)]} times"
-                break
-            if stall_budget is not None:
-                d = goal_distance(x, y, gx, gy)
-                best, since_best = (d, 0) if d < best - 1e-9 else (best, since_best + 1)
-                if since_best >= stall_budget and (x, y) != (gx, gy):
-                    run.reason = f"stall: {stall_budget} steps without getting nearer the goal"
-                    break
-        return run
+        run = self._run(self._mapset(grid).view(), pose, goal, max_steps, stall_budget)
+        status = run.step()
+        if status == Status.COLLISION:  # the shield's promise; a failure here is a bug in qnav
+            x, y, h = run.pose
+            raise RuntimeError(f"the SCP shield let a collision through at {(x, y, h)}")
+        return _drive_of(run, _reason(run, status, max_steps, stall_budget))
+
+    def run(
+        self,
+        schedule: ObstacleSchedule,
+        heading: int = 0,
+        *,
+        max_steps: int | None = None,
+        astar_length: float | None = None,
+    ) -> PlanResult:
+        """Drive on ``schedule`` among its moving obstacles, one action per time step (budget:
+        ``max_steps``, else the planner's ``steps_per_side`` budget); the reference
+        ``astar_length`` defaults to the static A* under the model's corner rule. The obstacles
+        take their step after each of the robot's (:meth:`~qnav.robot.live.LiveMaps.advance`)."""
+        t0 = time.perf_counter()
+        grid = schedule.grid
+        cc = self.model.config.learning.corner_cutting
+        live = LiveMaps(MapSet.build([grid], cc), schedule, cc)
+        budget = max_steps if max_steps is not None else self.steps_per_side * (grid.width + grid.height)
+        (x, y), goal, h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
+        ref = static_optimum(schedule, cc) if astar_length is None else astar_length
+        run = self._run(live.view, (x, y, h), goal, budget)
+        while run.step(1) == Status.RUNNING:
+            x, y, _ = run.pose
+            live.advance((x, y))
+        drive = _drive_of(run, _reason(run, run.status, budget, None))
+        res = PlanResult(
+            self.name,
+            False,
+            drive.cells(),
+            drive.length,
+            poses=drive.poses,
+            steps=len(drive.actions),
+            turns=drive.turns,
+            collisions=int(run.status == Status.COLLISION),
+            fallbacks=drive.fallbacks,
+            loops=drive.loops,
+            moving=True,
+        )
+        return finish_run(res, ref, drive.reason, t0)
+
+
+#: A one-cell world, for the memory of a single decision (:meth:`LearnedPlanner.act`).
+_NOWHERE = MapView(np.zeros(1, np.uint8), np.zeros(1, np.uint32), 0, 1, 1)
+
+
+def _weights(net: Network | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """A network's weights as the compiled drive reads them (zeros, never read, for none)."""
+    if net is None:
+        return np.zeros((1, 28)), np.zeros(1), np.zeros((N_ACTIONS, 1)), np.zeros(N_ACTIONS), True
+    as_f8 = np.ascontiguousarray
+    return (
+        as_f8(net.w1, dtype=np.float64),
+        as_f8(net.b1, dtype=np.float64),
+        as_f8(net.w2, dtype=np.float64),
+        as_f8(net.b2, dtype=np.float64),
+        net.rule == "paper",
+    )
+
+
+def _reason(run: DriveRun, status: Status, max_steps: int, stall_budget: int | None) -> str:
+    """Why a drive stopped short of its goal (``""``: it arrived)."""
+    x, y, h = run.pose
+    where = (x, y, Heading(h).name.lower())
+    return {
+        Status.ARRIVED: "",
+        Status.STEP_BUDGET: f"step budget: {max_steps} steps without reaching the goal",
+        Status.LOOP: f"loop: pose {where} entered {run.count(ENTERED)} times",
+        Status.STALL: f"stall: {stall_budget} steps without getting nearer the goal",
+        Status.COLLISION: f"collision: forward from {where}",
+    }[status]
+
+
+def _drive_of(run: DriveRun, reason: str) -> Drive:
+    return Drive(
+        poses=run.poses(),
+        actions=run.actions(),
+        length=run.length,
+        turns=run.count(TURNS),
+        fallbacks=run.count(FALLBACKS),
+        loops=run.count(LOOPS),
+        reason=reason,
+    )
 
 
 def check_query(
@@ -302,14 +328,3 @@ def check_query(
     goal = grid.require_free(goal, "goal")
     budget = max_steps if max_steps is not None else steps_per_side * (grid.width + grid.height)
     return start, goal, budget
-
-
-def _bits(mask: int) -> np.ndarray:
-    return np.array([(mask >> a) & 1 for a in range(N_ACTIONS)], dtype=bool)
-
-
-def _bearing_from(info: dict[str, object]) -> float:
-    """The bearing to the goal from an environment info dict (pose and goal)."""
-    x, y, h = info["pose"]  # type: ignore[misc]
-    gx, gy = info["goal"]  # type: ignore[misc]
-    return float(bearing(int(x), int(y), int(h), int(gx), int(gy)))

@@ -34,8 +34,9 @@ class Planner(Protocol):
 
 
 class MovingPlanner(Protocol):
-    """A planner that runs without a model among moving obstacles (the A* robots); the learned
-    ones drive there through :meth:`~qnav.planners.learned.LearnedPlanner.drive_live`."""
+    """A planner that runs among moving obstacles: the learned ones
+    (:meth:`~qnav.planners.learned.LearnedPlanner.run`) and the A* robots
+    (:class:`~qnav.planners.replanning.AStarRobot`)."""
 
     name: str
 
@@ -202,10 +203,10 @@ def make_moving_planner(
     corner_cutting: bool = False,
     steps_per_side: int = 4,
     model_file: str | None = None,
-) -> LearnedPlanner | MovingPlanner:
+) -> MovingPlanner:
     """The planner called ``name`` for runs among moving obstacles (:mod:`qnav.evaluate.dynamic`):
-    a :class:`LearnedPlanner` (needs ``model``) or a :class:`MovingPlanner` following
-    ``corner_cutting``; ``steps_per_side`` sets the step budget of a run given none."""
+    learned ones need ``model``; the A* robots follow ``corner_cutting``; ``steps_per_side``
+    sets the step budget of a run given none."""
     spec = planner_spec(name)
     if not spec.dynamic:
         raise ArgumentError(f"planner {name} cannot run among moving obstacles")

@@ -26,12 +26,12 @@ import time
 
 import numpy as np
 
-from qnav.learn.state import WINDOW_RADIUS
 from qnav.planners.astar import AStar
 from qnav.planners.result import PlanResult
 from qnav.robot.actions import Action
 from qnav.robot.headings import N_HEADINGS, heading_towards
 from qnav.robot.motion import DIAGONAL_COST, can_advance
+from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule
 
