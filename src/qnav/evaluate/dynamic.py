@@ -7,9 +7,9 @@ a turn of 45 or 90 degrees or a reverse, or a wait), then the obstacles take the
 (:class:`~qnav.world.obstacles.ObstacleWorld`; they never move onto the robot). A robot senses
 the obstacles only through its 5x5 window.
 
-- ``hybrid`` (and ``qlearning``, ``ann``): the learned planner closed-loop, the same drive as
-  :meth:`~qnav.planners.learned.LearnedPlanner.plan` but in the current world
-  (:meth:`~qnav.planners.learned.LearnedPlanner.drive_live`): each step it senses its window,
+- ``hybrid`` (and ``qlearning``, ``ann``): the learned planner closed-loop, the same compiled
+  drive as :meth:`~qnav.planners.learned.LearnedPlanner.plan` but in the current world
+  (:meth:`~qnav.planners.learned.LearnedPlanner.run`): each step it senses its window,
   the SCP shield masks the moves into what it senses, and it ranks the rest. Loops are a pose
   entered more than ``max_revisits`` times *with the same window* (a reactive robot that meets
   the same situation again does the same thing; one that waits while obstacles pass does not

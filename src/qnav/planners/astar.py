@@ -1,4 +1,4 @@
-"""A*: the optimal grid path under the move rule of SPEC section 1, the yardstick for length.
+"""A*: the optimal grid path under the move rule (:mod:`qnav.robot.motion`), the yardstick for length.
 
 8-connected octile moves (1 straight, sqrt(2) diagonal) without corner cutting by default, as
 the MovingAI benchmarks assume; 4-connected moves and corner cutting are options. The heuristic

@@ -21,7 +21,7 @@ SQRT2 = float(np.sqrt(2.0))
 def grid_graph(grid: Grid, connectivity: int = 8, corner_cutting: bool = False) -> csr_matrix:
     """The move graph of ``grid`` as a sparse matrix over cells ``y * width + x``.
 
-    Edges follow SPEC section 1: orthogonal weight 1, diagonal sqrt(2), a diagonal only when
+    Edges follow the move rule: orthogonal weight 1, diagonal sqrt(2), a diagonal only when
     both side cells are free unless ``corner_cutting``.
     """
     h, w = grid.shape

@@ -59,7 +59,6 @@ from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule
 
 PLANNER_NAMES = ("hybrid", "qlearning", "ann")
-MOVING_ACTIONS = N_ACTIONS - 1
 
 
 @dataclass
