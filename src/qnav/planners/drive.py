@@ -34,7 +34,7 @@ import numba
 import numpy as np
 
 from qnav.learn.dynamics import Rules, allowed, sense
-from qnav.learn.encoders import network_key
+from qnav.learn.encoders import N_FEATURES, network_key
 from qnav.learn.network import scores_into
 from qnav.learn.scp import seek_goal
 from qnav.learn.table import find
@@ -344,7 +344,6 @@ class DriveRun:
         max_steps: int,
         stall_budget: int | None,
         max_revisits: int,
-        hidden: int,
     ) -> None:
         self.policy, self.rules, self.view = policy, rules, view
         steps = max(int(max_steps), 0)
@@ -360,7 +359,7 @@ class DriveRun:
             np.zeros(cap, dtype=np.int64),
             np.zeros(N_ACTIONS, dtype=np.int64),
             np.zeros(N_ACTIONS, dtype=np.float64),
-            np.zeros((3, max(28, hidden, N_ACTIONS)), dtype=np.float64),
+            np.zeros((3, max(N_FEATURES, policy.w1.shape[0], N_ACTIONS)), dtype=np.float64),
         )
         x, y, h = (int(v) for v in pose)
         _start(self.memory, view, x, y, h % 8, self.limits.gx, self.limits.gy)

@@ -146,11 +146,8 @@ class LearnedPlanner:
         max_steps: int,
         stall_budget: int | None = None,
     ) -> DriveRun:
-        hidden = 0 if self.model.network is None else self.model.network.hidden
-        if self.model.ann is not None:
-            hidden = max(hidden, self.model.ann.hidden)
         return DriveRun(
-            self.policy(), self.rules(), view, pose, goal, max_steps, stall_budget, self.max_revisits, hidden
+            self.policy(), self.rules(), view, pose, goal, max_steps, stall_budget, self.max_revisits
         )
 
     # -- one decision ----------------------------------------------------------------------------
