@@ -33,10 +33,10 @@ if _OWN_NUMBA_CACHE is not None:
 import pytest  # noqa: E402  (after the cache is chosen: nothing above may import numba)
 from hypothesis import HealthCheck, settings  # noqa: E402
 
-from qnav.learn.hybrid import HybridConfig, run_pipeline  # noqa: E402
 from qnav.learn.model import Model  # noqa: E402
 from qnav.learn.network import NetworkConfig  # noqa: E402
 from qnav.learn.qlearning import QLearningConfig, TrainConfig  # noqa: E402
+from qnav.planners.pipeline import HybridConfig, run_pipeline  # noqa: E402
 from qnav.world.load import load_map  # noqa: E402
 
 TESTS = Path(__file__).resolve().parent

@@ -16,18 +16,16 @@ from qnav.evaluate.dynamic import (
     DYNAMIC_PLANNERS,
     evaluate_dynamic,
     format_dynamic,
-    run_astar,
     run_dynamic,
-    run_learned,
     schedule_seed,
-    turn_toward,
 )
-from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.astar import AStar
 from qnav.planners.learned import LearnedPlanner
+from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import SearchPlanner
+from qnav.planners.replanning import run_astar, turn_toward
 from qnav.plot.dynamic import OBSTACLE, ROBOT, TITLE_PX, frame_times, render_frames, replay_layouts
 from qnav.robot import Action
 from qnav.robot.motion import can_advance, turn_actions
@@ -208,18 +206,20 @@ def test_every_robot_gets_the_same_step_budget(model, evaluation):
 
 
 def test_a_loop_is_a_pose_entered_again_with_the_window_of_the_world_it_acted_in(model):
-    # A robot that only ever turns left 90 degrees, next to a blink that flips every 2 ticks: the
-    # run ends on the first (pose, window) entered max_revisits + 1 times, the window taken in
-    # the layout the robot acted in, as the search for a fresh action judges it.
-    class Spinner(LearnedPlanner):
-        def ranking(self, sensed):
-            return [int(Action.LEFT90)], False
-
+    # A robot walled in on its 8 neighbours can only turn, next to a blink (in its window's outer
+    # ring) that flips every 2 ticks: the run ends on the first (pose, window) entered
+    # max_revisits + 1 times, the window taken in the layout the robot acted in, as the search
+    # for a fresh action judges it.
+    free = ROOM.free.copy()
+    free[4:7, 4:7] = False
+    free[5, 5] = True
+    pocket = ROOM.with_free(free)
     blink = Obstacle("blink", (7, 5), on=2, off=2)
-    schedule = ObstacleSchedule(ROOM, (5, 5), (13, 13), (blink,), period=1)
-    spinner = Spinner(model, "hybrid")
-    run = run_learned(spinner, schedule, heading=0)
+    schedule = ObstacleSchedule(pocket, (5, 5), (13, 13), (blink,), period=1)
+    planner = LearnedPlanner(model, "hybrid")
+    run = planner.run(schedule, heading=0)
     assert run.reason.startswith("loop") and run.collisions == 0
+    assert all(p[:2] == (5, 5) for p in run.poses) and run.steps > 8  # turned, again and again
     world = schedule.world()
 
     def window_of(free, x, y):
@@ -230,12 +230,23 @@ def test_a_loop_is_a_pose_entered_again_with_the_window_of_the_world_it_acted_in
     for t, (x, y, h) in enumerate(run.poses):
         state = (x, y, h, window_of(world.free, x, y))  # the layout of time t - 1 (t = 0: its own)
         seen[state] = seen.get(state, 0) + 1
-        if seen[state] > spinner.max_revisits:
+        if seen[state] > planner.max_revisits:
             expected = t
             break
         if t:  # the layout of time t, which the robot acts in next
             world.step((x, y))
     assert expected is not None and run.steps == expected
+    # Counted in the layout after the obstacles' step instead, the run would have ended elsewhere.
+    world, seen, after = schedule.world(), {}, None
+    for t, (x, y, h) in enumerate(run.poses):
+        if t:
+            world.step((x, y))
+        state = (x, y, h, window_of(world.free, x, y))
+        seen[state] = seen.get(state, 0) + 1
+        if seen[state] > planner.max_revisits:
+            after = t
+            break
+    assert after != expected
 
 
 def test_the_crash_frame_shows_the_layout_the_robot_drove_into():
@@ -296,7 +307,7 @@ def test_without_obstacles_every_robot_does_what_it_does_on_the_static_map(model
     for s, g, h in random_pairs(PAPER, 8, seed=5):
         schedule = ObstacleSchedule(PAPER, s, g)
         static = planner.plan(PAPER, s, g, h)
-        dyn = run_learned(planner, schedule, h)
+        dyn = planner.run(schedule, h)
         assert dyn.success == static.success and dyn.cells == static.cells
         assert dyn.poses == static.poses and dyn.steps == static.steps and dyn.turns == static.turns
         ref = astar.plan(PAPER, s, g, h)

@@ -37,9 +37,9 @@ import numpy as np
 from qnav.bench.train import timed_then_traced
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import evaluate, random_pairs
-from qnav.learn.hybrid import HybridConfig, run_pipeline
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
+from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import make_planner
 from qnav.world.generators import random_field
 from qnav.world.grid import Grid

@@ -23,9 +23,9 @@ from typing import Any
 
 from qnav.evaluate.compare import Evaluation, evaluate, format_table, random_pairs
 from qnav.fileio import atomic_write_bytes
-from qnav.learn.hybrid import HybridConfig, PipelineResult, run_pipeline
 from qnav.learn.model import save_model
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
+from qnav.planners.pipeline import HybridConfig, PipelineResult, run_pipeline
 from qnav.planners.registry import make_planner
 from qnav.planners.result import PlanResult
 from qnav.world.grid import Grid

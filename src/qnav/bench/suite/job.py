@@ -73,9 +73,9 @@ def _training_maps(regime: Regime, grid: Grid, seed: int) -> list[Grid]:
 
 def _train(regime: Regime, grid: Grid, seed: int) -> tuple[Model, dict[str, Any], dict[str, list[float]]]:
     """The job's model, its training figures and its learning curves."""
-    from qnav.learn.hybrid import HybridConfig, run_pipeline
     from qnav.learn.network import NetworkConfig
     from qnav.learn.qlearning import QLearningConfig, TrainConfig
+    from qnav.planners.pipeline import HybridConfig, run_pipeline
 
     config = TrainConfig(learning=QLearningConfig(episodes=regime.episodes, start_goal=regime.start_goal))
     hybrid = HybridConfig(max_cycles=regime.cycles, network=NetworkConfig(epochs=regime.epochs))

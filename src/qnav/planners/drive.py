@@ -1,0 +1,398 @@
+"""The one closed-loop drive of the learned planners (``qlearning``, ``ann``, ``hybrid``),
+compiled, over a world that is static or live (moving obstacles).
+
+Every step the robot senses its state (:func:`~qnav.learn.dynamics.sense`), the SCP shield
+masks the actions (:func:`~qnav.learn.dynamics.allowed`), and the planner's source ranks the
+allowed ones, best first (:func:`rank`):
+
+- the Q-table row of the state, over the actions tried there (``qlearning``, ``hybrid``);
+- where the table has tried no allowed action: the network's scores of the state's paper key
+  (``hybrid``, a fallback) or the SCP's goal-seeking rule first, then the other allowed
+  actions in action order (``qlearning``, a fallback);
+- the ANN-only network's scores, always (``ann``).
+
+Scores rank high first, ties to the lower action. The robot takes its best-ranked action that
+leads to a pose (cell, heading, and the 5x5 window there) it has not entered yet; if every
+allowed action leads back, the one leading to the least entered pose (a ``loop`` step). A
+static world has one window per cell, so there the memory is per pose. The run ends on the
+goal, on the step budget, on a pose entered more than ``max_revisits`` times, or, with a stall
+budget, after that many steps in a row that brought it no nearer the goal (Euclidean).
+
+A live world is the same two arrays patched in place as obstacles move
+(:class:`~qnav.robot.live.LiveMaps`): the caller runs the drive one step at a time
+(:meth:`DriveRun.step` with ``n = 1``) and advances the obstacles between calls; the window of
+an entered pose is the one of the world the robot acted in. Every call to the shared rules goes
+through the small wrappers below (``_sense`` ... ``_scores``).
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from qnav.learn.dynamics import Rules, allowed, sense
+from qnav.learn.encoders import N_FEATURES, network_key
+from qnav.learn.network import scores_into
+from qnav.learn.scp import seek_goal
+from qnav.learn.table import find
+from qnav.robot.actions import N_ACTIONS, Action
+from qnav.robot.kinematics import step_geometry
+from qnav.robot.maps import MapView
+from qnav.robot.sensing import goal_direction, goal_distance
+
+#: The moving actions (``stop`` is the rule "stop at the goal", never ranked).
+MOVING_ACTIONS = N_ACTIONS - 1
+
+
+class Status(IntEnum):
+    """Where a drive stands after a call."""
+
+    RUNNING = 0  # the steps asked for were taken; the drive goes on
+    ARRIVED = 1
+    STEP_BUDGET = 2
+    LOOP = 3
+    STALL = 4
+    COLLISION = 5  # a move into an obstacle: the shield's promise broken
+
+
+class Source(IntEnum):
+    """What ranks a learned planner's actions."""
+
+    TABLE_THEN_RULE = 0  # qlearning
+    TABLE_THEN_NETWORK = 1  # hybrid
+    NETWORK = 2  # ann
+
+
+class Policy(NamedTuple):
+    """A learned planner as the compiled drive reads it: its :class:`Source`, the Q-table's
+    arrays (``keys`` int64 ``(cap,)``, ``q`` float64 and ``visits`` int64 ``(cap, 7)``) and the
+    network's weights (``w1`` ``(hidden, 28)``, ``b1``, ``w2`` ``(7, hidden)``, ``b2``; zeros
+    when the source reads none) with its read-out rule."""
+
+    source: int
+    keys: np.ndarray
+    q: np.ndarray
+    visits: np.ndarray
+    w1: np.ndarray
+    b1: np.ndarray
+    w2: np.ndarray
+    b2: np.ndarray
+    paper_rule: bool
+
+
+class Limits(NamedTuple):
+    """A drive's goal and endings: ``max_steps`` actions, ``stall_budget`` (-1: none),
+    ``max_revisits`` entries of one pose."""
+
+    gx: int
+    gy: int
+    max_steps: int
+    stall_budget: int
+    max_revisits: int
+
+
+# Slots of a run's integer state.
+X, Y, H, STEPS, TURNS, FALLBACKS, LOOPS, SINCE_BEST, ENTERED = range(9)
+# Slots of its float state.
+LENGTH, BEST = range(2)
+
+_EMPTY = np.int64(-1)
+_FIB = np.uint64(0x9E3779B97F4A7C15)
+
+
+class Memory(NamedTuple):
+    """A run's arrays: ``ints`` (the slots ``X`` .. ``ENTERED``), ``floats`` (``LENGTH``,
+    ``BEST``), ``poses`` int64 ``(max_steps + 1, 3)``, ``actions`` int64 ``(max_steps,)``, the
+    entered-pose table (``seen`` keys, ``-1`` empty, and ``counts``, a power-of-two capacity at
+    least twice the poses a run can enter), the ranking's ``order`` int64 ``(7,)`` and
+    ``scores`` float64 ``(7,)``, and ``buffers`` float64 ``(3, n)`` (the network's scratch)."""
+
+    ints: np.ndarray
+    floats: np.ndarray
+    poses: np.ndarray
+    actions: np.ndarray
+    seen: np.ndarray
+    counts: np.ndarray
+    order: np.ndarray
+    scores: np.ndarray
+    buffers: np.ndarray
+
+
+# -- the shared rules, each behind one wrapper ------------------------------------------------
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _sense(view, rules, x, y, h, gx, gy):  # type: ignore[no-untyped-def]
+    key, rel, _phi = sense(view, rules, x, y, h, gx, gy)
+    return key, rel
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _mask(view, x, y, h, rel):  # type: ignore[no-untyped-def]
+    return np.int64(allowed(view, x, y, h, rel, True))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _move(view, x, y, h, action, gx, gy):  # type: ignore[no-untyped-def]
+    x2, y2, h2, moved, hit, _d, _r = step_geometry(
+        view, x, y, h, action, gx, gy, goal_direction(x, y, gx, gy), goal_distance(x, y, gx, gy)
+    )
+    return np.int64(x2), np.int64(y2), np.int64(h2), moved, hit
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _paper_key(view, rules, key, x, y, h, gx, gy, rel):  # type: ignore[no-untyped-def]
+    return network_key(rules, view, key, x, y, h, gx, gy, rel, goal_distance(x, y, gx, gy))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _scores(policy, paper, buffers):  # type: ignore[no-untyped-def]
+    """The network's 7 scores of the paper key ``paper`` into ``buffers[2, :7]``."""
+    scores_into(paper, policy.w1, policy.b1, policy.w2, policy.b2, policy.paper_rule, buffers)
+
+
+# -- one decision ---------------------------------------------------------------------------
+
+_TABLE_THEN_RULE, _NETWORK = int(Source.TABLE_THEN_RULE), int(Source.NETWORK)
+
+
+@numba.njit(cache=True, nogil=True)
+def _sort_allowed(mask: np.int64, scores: np.ndarray, order: np.ndarray) -> np.int64:
+    """The allowed actions of ``mask`` into ``order``, highest score first, ties to the lower
+    action (an insertion sort of at most 6, fed in action order, so it is stable)."""
+    n = 0
+    for a in range(MOVING_ACTIONS):
+        if (mask >> a) & 1:
+            i = n
+            while i > 0 and scores[a] > scores[order[i - 1]]:
+                order[i] = order[i - 1]
+                i -= 1
+            order[i] = a
+            n += 1
+    return n
+
+
+@numba.njit(cache=True, nogil=True)
+def rank(policy, key, paper, rel, mask, mem):  # type: ignore[no-untyped-def]
+    """The actions allowed by ``mask`` in the state of table key ``key`` and paper key ``paper``
+    (bearing ``rel`` to the goal), best first, into ``mem.order``; returns how many and whether
+    a fallback chose (see the module docstring)."""
+    scores, order = mem.scores, mem.order
+    if policy.source != _NETWORK:
+        row = find(policy.keys, key)
+        if row >= 0:
+            known = False
+            for a in range(N_ACTIONS):
+                tried = policy.visits[row, a] > 0 and (mask >> a) & 1 == 1
+                scores[a] = policy.q[row, a] if tried else -np.inf
+                known |= tried
+            if known:
+                return _sort_allowed(mask, scores, order), False
+        if policy.source == _TABLE_THEN_RULE:
+            first = seek_goal(mask, rel)
+            order[0] = first
+            n = 1
+            for a in range(MOVING_ACTIONS):
+                if (mask >> a) & 1 and a != first:
+                    order[n] = a
+                    n += 1
+            return n, True
+    _scores(policy, paper, mem.buffers)
+    for a in range(N_ACTIONS):
+        scores[a] = mem.buffers[2, a]
+    return _sort_allowed(mask, scores, order), policy.source != _NETWORK
+
+
+# -- the entered poses ------------------------------------------------------------------------
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _pose_key(view, x, y, h):  # type: ignore[no-untyped-def]
+    cell = np.int64(y) * view.width + x
+    return ((cell * 8 + h) << 24) | np.int64(view.windows[view.base + cell])
+
+
+@numba.njit(cache=True, nogil=True)
+def _slot(seen: np.ndarray, k: np.int64) -> np.int64:
+    mask = np.int64(seen.size - 1)
+    i = np.int64((np.uint64(k) * _FIB) >> np.uint64(20)) & mask
+    while seen[i] != k and seen[i] != _EMPTY:
+        i = (i + 1) & mask
+    return i
+
+
+@numba.njit(cache=True, nogil=True)
+def _entered(mem, k: np.int64) -> np.int64:
+    """How often the pose ``k`` was entered."""
+    i = _slot(mem.seen, k)
+    return mem.counts[i] if mem.seen[i] == k else np.int64(0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _enter(mem, k: np.int64) -> np.int64:
+    """Count one more entry of the pose ``k``; returns its entries."""
+    i = _slot(mem.seen, k)
+    mem.seen[i] = k
+    mem.counts[i] += 1
+    return mem.counts[i]
+
+
+# -- the drive ------------------------------------------------------------------------------
+
+_RUNNING, _ARRIVED, _STEP_BUDGET = int(Status.RUNNING), int(Status.ARRIVED), int(Status.STEP_BUDGET)
+_LOOP, _STALL, _COLLISION = int(Status.LOOP), int(Status.STALL), int(Status.COLLISION)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _put(poses: np.ndarray, i: int, x: int, y: int, h: int) -> None:
+    poses[i, 0] = x
+    poses[i, 1] = y
+    poses[i, 2] = h
+
+
+@numba.njit(cache=True, nogil=True)
+def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-untyped-def]
+    """Up to ``n_steps`` steps of the drive whose state is ``mem``; returns a :class:`Status`."""
+    ints, floats = mem.ints, mem.floats
+    x, y, h = ints[X], ints[Y], ints[H]
+    gx, gy = limits.gx, limits.gy
+    status = _RUNNING
+    for _ in range(n_steps):
+        if x == gx and y == gy:
+            status = _ARRIVED
+            break
+        if ints[STEPS] >= limits.max_steps:
+            status = _STEP_BUDGET
+            break
+        key, rel = _sense(view, rules, x, y, h, gx, gy)
+        mask = _mask(view, x, y, h, rel)
+        paper = _paper_key(view, rules, key, x, y, h, gx, gy, rel)
+        n, fell_back = rank(policy, key, paper, rel, mask, mem)
+        ints[FALLBACKS] += fell_back
+        pick, fewest = 0, np.int64(1) << 62
+        for i in range(n):  # the best action that leads somewhere new, else the least entered
+            x2, y2, h2, _moved, _hit = _move(view, x, y, h, mem.order[i], gx, gy)
+            c = _entered(mem, _pose_key(view, x2, y2, h2))
+            if c < fewest:
+                pick, fewest = i, c
+            if c == 0:
+                break
+        action = mem.order[pick]
+        ints[LOOPS] += pick != 0
+        x2, y2, h2, moved, hit = _move(view, x, y, h, action, gx, gy)
+        mem.actions[ints[STEPS]] = action
+        ints[STEPS] += 1
+        s = ints[STEPS]
+        if hit:  # the pose stays; the crash took its step
+            _put(mem.poses, s, x, y, h)
+            status = _COLLISION
+            break
+        x, y, h = x2, y2, h2
+        _put(mem.poses, s, x, y, h)
+        floats[LENGTH] += moved
+        ints[TURNS] += action != Action.FORWARD
+        entered = _enter(mem, _pose_key(view, x, y, h))  # the window of the world acted in
+        if entered > limits.max_revisits:
+            ints[ENTERED] = entered
+            status = _LOOP
+            break
+        if limits.stall_budget >= 0:
+            d = goal_distance(x, y, gx, gy)
+            if d < floats[BEST] - 1e-9:
+                floats[BEST], ints[SINCE_BEST] = d, 0
+            else:
+                ints[SINCE_BEST] += 1
+            if ints[SINCE_BEST] >= limits.stall_budget and not (x == gx and y == gy):
+                status = _STALL
+                break
+    ints[X], ints[Y], ints[H] = x, y, h
+    return status
+
+
+@numba.njit(cache=True, nogil=True)
+def _start(mem, view, x: int, y: int, h: int, gx: int, gy: int) -> None:
+    mem.ints[:] = 0
+    mem.ints[X], mem.ints[Y], mem.ints[H] = x, y, h
+    mem.floats[LENGTH] = 0.0
+    mem.floats[BEST] = goal_distance(x, y, gx, gy)
+    _put(mem.poses, 0, x, y, h)
+    mem.seen[:] = _EMPTY
+    mem.counts[:] = 0
+    _enter(mem, _pose_key(view, x, y, h))
+
+
+class DriveRun:
+    """One drive: its :class:`Limits`, its :class:`Memory`, and the :class:`Status` it ended on.
+
+    Args:
+        policy, rules, view: the planner, the learning rules and the world (a
+            :class:`~qnav.robot.maps.MapView`; a live world's arrays change in place).
+        pose: the start ``(x, y, heading)``; goal: ``(x, y)``; both on free cells.
+        max_steps, stall_budget (``None``: none), max_revisits: the endings.
+    """
+
+    def __init__(
+        self,
+        policy: Policy,
+        rules: Rules,
+        view: MapView,
+        pose: tuple[int, int, int],
+        goal: tuple[int, int],
+        max_steps: int,
+        stall_budget: int | None,
+        max_revisits: int,
+    ) -> None:
+        self.policy, self.rules, self.view = policy, rules, view
+        steps = max(int(max_steps), 0)
+        stall = -1 if stall_budget is None else int(stall_budget)
+        self.limits = Limits(int(goal[0]), int(goal[1]), steps, stall, int(max_revisits))
+        cap = 1 << max(4, (2 * steps + 4).bit_length())
+        self.memory = Memory(
+            np.zeros(9, dtype=np.int64),
+            np.zeros(2, dtype=np.float64),
+            np.zeros((steps + 1, 3), dtype=np.int64),
+            np.zeros(max(steps, 1), dtype=np.int64),
+            np.empty(cap, dtype=np.int64),
+            np.zeros(cap, dtype=np.int64),
+            np.zeros(N_ACTIONS, dtype=np.int64),
+            np.zeros(N_ACTIONS, dtype=np.float64),
+            np.zeros((3, max(N_FEATURES, policy.w1.shape[0], N_ACTIONS)), dtype=np.float64),
+        )
+        x, y, h = (int(v) for v in pose)
+        _start(self.memory, view, x, y, h % 8, self.limits.gx, self.limits.gy)
+        self.status = Status.RUNNING
+
+    def step(self, n: int | None = None) -> Status:
+        """Drive on for ``n`` steps (``None``: to the end); returns the status."""
+        if self.status == Status.RUNNING:
+            n = self.limits.max_steps + 1 if n is None else n
+            self.status = Status(drive_steps(self.policy, self.rules, self.view, self.limits, self.memory, n))
+        return self.status
+
+    @property
+    def steps(self) -> int:
+        return int(self.memory.ints[STEPS])
+
+    @property
+    def pose(self) -> tuple[int, int, int]:
+        x, y, h = self.memory.ints[X : H + 1].tolist()
+        return (x, y, h)
+
+    def poses(self) -> list[tuple[int, int, int]]:
+        """``(x, y, heading)`` after every step, the start first."""
+        return [tuple(p) for p in self.memory.poses[: self.steps + 1].tolist()]
+
+    def actions(self) -> list[int]:
+        """The actions executed (no final ``stop``)."""
+        return self.memory.actions[: self.steps].tolist()
+
+    def count(self, slot: int) -> int:
+        """An integer of the run's state (``TURNS``, ``FALLBACKS``, ``LOOPS``, ``ENTERED``)."""
+        return int(self.memory.ints[slot])
+
+    @property
+    def length(self) -> float:
+        return float(self.memory.floats[LENGTH])
