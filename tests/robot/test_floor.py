@@ -11,7 +11,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import qnav.robot
-from conftest import grids
+from ..strategies import grids
 from qnav.robot import Action, Heading, Pose, step
 from qnav.robot.kinematics import STEP_LENGTH, ahead_free, step_geometry
 from qnav.robot.live import LiveMaps
