@@ -6,8 +6,7 @@ for the states the table never saw, and A* as the yardstick. See the README for 
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
+from qnav._version import __version__
 from qnav.errors import (
     ArgumentError,
     InvalidPose,

@@ -7,7 +7,7 @@ import re
 import sys
 from collections.abc import Sequence
 
-from qnav import __version__
+from qnav._version import __version__
 from qnav.errors import QnavError
 
 EXIT_USAGE = 2

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from qnav import __version__
+from qnav._version import __version__
 from qnav.errors import ModelFileError, QnavError
 from qnav.fileio import atomic_write_bytes, check_writable
 from qnav.learn.config import config_from_dict, config_to_dict
