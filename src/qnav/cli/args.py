@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.robot.headings import Heading
+from qnav.world.formats import cli_options
 from qnav.world.grid import Cell, Grid
 from qnav.world.load import load_map
 
@@ -48,45 +49,43 @@ def add_map_options(parser: argparse.ArgumentParser, required: bool = True) -> N
         metavar="MAP",
         help="map file (.map, .yaml, .txt, image) or builtin:NAME (see 'qnav maps')",
     )
+    add_loader_options(parser)
+
+
+def add_loader_options(parser: argparse.ArgumentParser) -> None:
+    """The "map loading" flags, one per CLI option of the map formats' registry
+    (:func:`qnav.world.formats.cli_options`): ``--swamp``, ``--water``, ``--unknown-free``, ..."""
     group = parser.add_argument_group("map loading")
-    group.add_argument(
-        "--swamp",
-        choices=("free", "blocked"),
-        default="free",
-        help="MovingAI 'S' (swamp) cells (default: free)",
-    )
-    group.add_argument(
-        "--water",
-        choices=("free", "blocked"),
-        default="blocked",
-        help="MovingAI 'W' (water) cells (default: blocked)",
-    )
-    group.add_argument(
-        "--unknown-free",
-        action="store_true",
-        help="ROS maps: treat unknown cells as free (default: blocked)",
-    )
-    group.add_argument(
-        "--threshold",
-        type=float,
-        default=0.5,
-        help="images: grey level in (0,1] at or above which a pixel is free",
-    )
-    group.add_argument("--negate", action="store_true", help="images: dark pixels are free")
+    for option in cli_options():
+        if option.words is not None:
+            yes, no = option.words
+            default = yes if option.default else no
+            group.add_argument(option.flag, choices=option.words, default=default, help=option.help)
+        elif isinstance(option.default, bool):
+            group.add_argument(option.flag, action="store_true", help=option.help)
+        else:
+            group.add_argument(option.flag, type=float, default=option.default, help=option.help)
+
+
+def loader_kwargs(args: argparse.Namespace) -> dict[str, object]:
+    """The map readers' keyword options from the flags of :func:`add_loader_options`, each
+    checked against its bounds (a one-line :class:`ArgumentError` naming the flag)."""
+    out: dict[str, object] = {}
+    for option in cli_options():
+        value = getattr(args, option.dest)
+        if option.words is not None:
+            value = value == option.words[0]
+        if option.bounds is not None:
+            low, high = option.bounds
+            if not low < value <= high:
+                raise ArgumentError(f"{option.flag}: {value} must be in ({low:g}, {high:g}]")
+        out[option.keyword] = value
+    return out
 
 
 def load_map_arg(args: argparse.Namespace, spec: str | None = None) -> Grid:
     """Load the map named by ``--map`` (or ``spec``) with the loader options in ``args``."""
-    if not 0.0 < args.threshold <= 1.0:
-        raise ArgumentError(f"--threshold: {args.threshold} must be in (0, 1]")
-    return load_map(
-        spec or args.map,
-        swamp_free=args.swamp == "free",
-        water_free=args.water == "free",
-        unknown_free=args.unknown_free,
-        threshold=args.threshold,
-        negate=args.negate,
-    )
+    return load_map(spec or args.map, **loader_kwargs(args))
 
 
 def add_spacing_option(parser: argparse.ArgumentParser) -> None:

@@ -12,6 +12,7 @@ from importlib import resources
 from pathlib import Path
 
 from qnav.errors import MapFormatError
+from qnav.world.formats import read_as
 from qnav.world.grid import Grid
 
 PREFIX = "builtin:"
@@ -22,7 +23,7 @@ class BuiltinMap:
     """One shipped map: its file (inside ``qnav/world/data``), kind and optional scenarios."""
 
     name: str
-    kind: str  # "ascii", "movingai" or "ros"
+    kind: str  # a kind of qnav.world.formats.FORMATS
     file: str
     description: str
     scen: str | None = None
@@ -83,10 +84,8 @@ def builtin_entry(name: str) -> BuiltinMap:
 
 def load_builtin(name: str, **options: object) -> Grid:
     """Load the built-in map ``name``; ``options`` go to the format's loader."""
-    from qnav.world.load import load_map_file
-
     entry = builtin_entry(name)
-    grid = load_map_file(data_path(entry.file), entry.kind, **options)
+    grid = read_as(entry.kind, data_path(entry.file), options)
     return _renamed(grid, entry.name)
 
 

@@ -1,0 +1,240 @@
+"""The map file formats, in one registry: ``kind -> reader, writer, suffixes, sniffing, options``.
+
+Every other module asks this registry: :mod:`qnav.world.load` picks a format by suffix, then by
+content; :mod:`qnav.world.builtin` reads the shipped maps through it; the CLI builds its
+"map loading" flags from the formats' :class:`LoaderOption` values. Adding a format is one module
+(a ``read_X(path, *, option=...) -> Grid`` function, and a writer if it has one) plus one entry in
+:data:`FORMATS`.
+
+Readers are named by module and function and imported on first use, so that importing
+``qnav.world`` does not pull in Pillow or PyYAML.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from qnav.errors import ArgumentError
+from qnav.world.grid import Grid
+
+#: How many leading bytes of a file the sniffers see.
+SNIFF_BYTES = 64
+
+
+@dataclass(frozen=True)
+class LoaderOption:
+    """One keyword option of a format's reader, and the CLI flag that sets it.
+
+    ``words`` makes a boolean a two-word choice (``--swamp free|blocked``: the first word means
+    ``True``); a boolean without words is a switch (``--negate``), which must default to false.
+    ``bounds`` ``(low, high)`` refuses a number outside ``(low, high]`` before any file is read.
+    ``flag`` ``None``: the option is for library callers only.
+    """
+
+    keyword: str
+    default: bool | float
+    help: str
+    flag: str | None = None
+    words: tuple[str, str] | None = None
+    bounds: tuple[float, float] | None = None
+
+    @property
+    def dest(self) -> str:
+        """The ``argparse`` attribute of the flag (``--unknown-free`` -> ``unknown_free``)."""
+        return (self.flag or "--" + self.keyword).removeprefix("--").replace("-", "_")
+
+
+@dataclass(frozen=True)
+class MapFormat:
+    """One map file format.
+
+    ``reader`` and ``writer`` are ``"module:function"`` names (``writer`` ``None``: qnav does not
+    write this format). ``suffixes`` are lower-case file extensions that choose this format;
+    ``sniff`` says, from a file's first :data:`SNIFF_BYTES` bytes, whether the file is of this
+    format (``None``: only by suffix, or as the fallback). ``options`` are the reader's keyword
+    options, in the order the CLI lists them.
+    """
+
+    kind: str
+    description: str
+    reader: str
+    suffixes: tuple[str, ...]
+    writer: str | None = None
+    sniff: Callable[[bytes], bool] | None = None
+    options: tuple[LoaderOption, ...] = ()
+
+    def read(self, path: str | os.PathLike[str], **options: object) -> Grid:
+        """Read the map at ``path`` with this format's reader and ``options``."""
+        return _resolve(self.reader)(path, **options)
+
+    def write(self, grid: Grid, path: str | os.PathLike[str], *, force: bool = False) -> object:
+        """Write ``grid`` to ``path`` in this format (what the writer returns: the path(s))."""
+        if self.writer is None:
+            raise ArgumentError(f"qnav does not write {self.kind} maps")
+        return _resolve(self.writer)(grid, path, force=force)
+
+    @property
+    def option_names(self) -> frozenset[str]:
+        return frozenset(o.keyword for o in self.options)
+
+
+def _resolve(name: str) -> Callable[..., object]:
+    module, _, function = name.partition(":")
+    return getattr(importlib.import_module(module), function)  # type: ignore[no-any-return]
+
+
+def _text(head: bytes) -> bytes:
+    """The head, lower-case, without a UTF-8 BOM (which says nothing of the kind)."""
+    return head.removeprefix(b"\xef\xbb\xbf").lower()
+
+
+def _is_movingai(head: bytes) -> bool:
+    return _text(head).startswith(b"type ")
+
+
+def _is_ros(head: bytes) -> bool:
+    text = _text(head)
+    return text.startswith(b"image:") or b"resolution:" in text
+
+
+def _is_image(head: bytes) -> bool:
+    return (
+        head[:2] in (b"P1", b"P2", b"P3", b"P4", b"P5", b"P6", b"BM")
+        or head.startswith((b"\x89PNG", b"GIF8", b"II*\x00", b"MM\x00*"))
+        or head[:3] == b"\xff\xd8\xff"
+    )
+
+
+def is_scen(head: bytes) -> bool:
+    """True for the head of a MovingAI ``.scen`` file (a scenario list, not a map)."""
+    return _text(head).startswith(b"version ")
+
+
+#: Extensions of scenario files, which are refused as maps with a pointer to ``qnav scen``.
+SCEN_SUFFIXES = (".scen",)
+
+#: The formats, in sniffing order (the first whose ``sniff`` accepts a file wins); the one
+#: without ``sniff`` or with the :data:`FALLBACK` kind takes what no other claims.
+FORMATS: dict[str, MapFormat] = {
+    f.kind: f
+    for f in (
+        MapFormat(
+            "movingai",
+            "MovingAI benchmark grid (.map)",
+            "qnav.world.movingai:read_map",
+            (".map",),
+            writer="qnav.world.movingai:write_map",
+            sniff=_is_movingai,
+            options=(
+                LoaderOption(
+                    "swamp_free",
+                    True,
+                    "MovingAI 'S' (swamp) cells (default: free)",
+                    flag="--swamp",
+                    words=("free", "blocked"),
+                ),
+                LoaderOption(
+                    "water_free",
+                    False,
+                    "MovingAI 'W' (water) cells (default: blocked)",
+                    flag="--water",
+                    words=("free", "blocked"),
+                ),
+            ),
+        ),
+        MapFormat(
+            "ros",
+            "ROS map_server map (.yaml beside its image)",
+            "qnav.world.ros:read_ros",
+            (".yaml", ".yml"),
+            writer="qnav.world.ros:write_ros",
+            sniff=_is_ros,
+            options=(
+                LoaderOption(
+                    "unknown_free",
+                    False,
+                    "ROS maps: treat unknown cells as free (default: blocked)",
+                    flag="--unknown-free",
+                ),
+                LoaderOption("strict", False, "ROS maps: compare with > and < as nav2 does, not >= and <="),
+            ),
+        ),
+        MapFormat(
+            "ascii",
+            "ASCII drawing ('.' free, '#' wall, S and G)",
+            "qnav.world.ascii:read_ascii",
+            (".txt", ".ascii", ".asc"),
+            writer="qnav.world.ascii:write_ascii",
+        ),
+        MapFormat(
+            "image",
+            "drawn picture: light pixels free",
+            "qnav.world.image:read_image",
+            (".png", ".pgm", ".pnm", ".ppm", ".bmp", ".jpg", ".jpeg", ".gif", ".tif", ".tiff"),
+            sniff=_is_image,
+            options=(
+                LoaderOption(
+                    "threshold",
+                    0.5,
+                    "images: grey level in (0,1] at or above which a pixel is free",
+                    flag="--threshold",
+                    bounds=(0.0, 1.0),
+                ),
+                LoaderOption("negate", False, "images: dark pixels are free", flag="--negate"),
+            ),
+        ),
+    )
+}
+
+#: The kind of a file that no suffix and no sniffer claims.
+FALLBACK = "ascii"
+
+
+def map_format(kind: str) -> MapFormat:
+    """The registered format ``kind``, else :class:`ArgumentError` listing the kinds."""
+    try:
+        return FORMATS[kind]
+    except KeyError:
+        raise ArgumentError(f"map kind {kind!r} is not one of {', '.join(FORMATS)}") from None
+
+
+def kind_of_suffix(suffix: str) -> str | None:
+    """The kind whose suffixes hold ``suffix`` (any case), or ``None``."""
+    suffix = suffix.lower()
+    return next((f.kind for f in FORMATS.values() if suffix in f.suffixes), None)
+
+
+def kind_of_head(head: bytes) -> str:
+    """The kind of a file from its first bytes: the first format whose sniffer accepts them."""
+    return next((f.kind for f in FORMATS.values() if f.sniff is not None and f.sniff(head)), FALLBACK)
+
+
+def map_suffixes() -> frozenset[str]:
+    """Every file extension a format claims (what a folder of maps is filtered by)."""
+    return frozenset(s for f in FORMATS.values() for s in f.suffixes)
+
+
+def loader_options() -> dict[str, set[str]]:
+    """The keyword options each map kind's reader accepts."""
+    return {kind: set(f.option_names) for kind, f in FORMATS.items()}
+
+
+def cli_options() -> list[LoaderOption]:
+    """The loader options that have a CLI flag, in the order the CLI lists them."""
+    return [o for f in FORMATS.values() for o in f.options if o.flag is not None]
+
+
+def read_as(kind: str, path: str | os.PathLike[str], options: Mapping[str, object]) -> Grid:
+    """Read ``path`` as a ``kind`` map. ``options`` may hold any format's options (each reader
+    gets its own); one that no format knows is an :class:`ArgumentError`."""
+    fmt = map_format(kind)
+    every = set().union(*loader_options().values())
+    unknown = sorted(set(options) - every)
+    if unknown:
+        raise ArgumentError(f"unknown map option(s) {', '.join(unknown)}; known: {', '.join(sorted(every))}")
+    mine = {k: v for k, v in options.items() if k in fmt.option_names}
+    return fmt.read(Path(path), **mine)

@@ -1,0 +1,134 @@
+"""The map formats' registry: what it holds, and that the readers and the CLI agree with it."""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from qnav.cli.args import add_loader_options, loader_kwargs
+from qnav.errors import ArgumentError
+from qnav.world.formats import (
+    FALLBACK,
+    FORMATS,
+    cli_options,
+    kind_of_head,
+    kind_of_suffix,
+    loader_options,
+    map_format,
+    map_suffixes,
+    read_as,
+)
+from qnav.world.grid import Grid
+from qnav.world.load import load_map_file, sniff_kind
+
+
+def test_the_registry_holds_the_four_formats_in_sniffing_order():
+    assert list(FORMATS) == ["movingai", "ros", "ascii", "image"]
+    assert FORMATS[FALLBACK].sniff is None
+    assert {k for k, f in FORMATS.items() if f.writer is None} == {"image"}
+
+
+def test_no_two_formats_claim_a_suffix():
+    claimed = [s for f in FORMATS.values() for s in f.suffixes]
+    assert len(claimed) == len(set(claimed)) == len(map_suffixes())
+    assert all(s == s.lower() and s.startswith(".") for s in claimed)
+
+
+@pytest.mark.parametrize("kind", list(FORMATS))
+def test_registered_options_are_the_readers_keyword_options(kind: str):
+    fmt = FORMATS[kind]
+    reader = inspect.signature(_reader(kind))
+    keywords = {p.name: p.default for p in reader.parameters.values() if p.kind is p.KEYWORD_ONLY}
+    assert keywords == {o.keyword: o.default for o in fmt.options}
+    assert loader_options()[kind] == set(keywords)
+
+
+def _reader(kind: str):
+    import importlib
+
+    module, _, name = FORMATS[kind].reader.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+@pytest.mark.parametrize(
+    ("suffix", "kind"),
+    [
+        (".map", "movingai"),
+        (".YAML", "ros"),
+        (".yml", "ros"),
+        (".txt", "ascii"),
+        (".PNG", "image"),
+        (".x", None),
+    ],
+)
+def test_suffixes_choose_a_kind(suffix: str, kind: str | None):
+    assert kind_of_suffix(suffix) == kind
+
+
+@pytest.mark.parametrize(
+    ("head", "kind"),
+    [
+        (b"type octile\nheight 2", "movingai"),
+        (b"\xef\xbb\xbfTYPE octile", "movingai"),
+        (b"image: m.pgm\nresolution: 0.05", "ros"),
+        (b"mode: trinary\nresolution: 1", "ros"),
+        (b"P5\n2 2\n255\n", "image"),
+        (b"\x89PNG\r\n", "image"),
+        (b"....\n.##.\n", "ascii"),
+    ],
+)
+def test_sniffers_in_registry_order(head: bytes, kind: str):
+    assert kind_of_head(head) == kind
+
+
+def test_a_file_without_suffix_is_sniffed(tmp_path: Path):
+    path = tmp_path / "noext"
+    path.write_text("type octile\nheight 1\nwidth 2\nmap\n.@\n")
+    assert sniff_kind(path) == "movingai"
+    assert load_map_file(path).free.tolist() == [[True, False]]
+
+
+@pytest.mark.parametrize("kind", [k for k, f in FORMATS.items() if f.writer is not None])
+def test_each_writer_round_trips_through_its_reader(tmp_path: Path, kind: str):
+    grid = Grid(np.array([[True, False, True], [True, True, False]]))
+    target = tmp_path / f"m{FORMATS[kind].suffixes[0]}"
+    FORMATS[kind].write(grid, target)
+    assert np.array_equal(read_as(kind, target, {}).free, grid.free)
+    assert np.array_equal(load_map_file(target).free, grid.free)
+
+
+def test_unknown_kind_option_and_writer_are_one_line_errors(tmp_path: Path):
+    with pytest.raises(ArgumentError, match="map kind 'svg' is not one of movingai, ros, ascii, image"):
+        map_format("svg")
+    with pytest.raises(ArgumentError, match="unknown map option"):
+        read_as("ascii", tmp_path / "m.txt", {"bogus": 1})
+    with pytest.raises(ArgumentError, match="does not write image maps"):
+        FORMATS["image"].write(Grid(np.ones((2, 2), bool)), tmp_path / "m.png")
+
+
+def test_cli_flags_come_from_the_registry():
+    parser = argparse.ArgumentParser()
+    add_loader_options(parser)
+    flags = {a.option_strings[0] for a in parser._actions if a.option_strings} - {"-h"}
+    assert (
+        flags
+        == {o.flag for o in cli_options()}
+        == {
+            "--swamp",
+            "--water",
+            "--unknown-free",
+            "--threshold",
+            "--negate",
+        }
+    )
+    defaults = loader_kwargs(parser.parse_args([]))
+    every = {o.keyword: o.default for f in FORMATS.values() for o in f.options if o.flag}
+    assert defaults == every
+    changed = loader_kwargs(parser.parse_args(["--swamp", "blocked", "--water", "free", "--negate"]))
+    assert changed["swamp_free"] is False and changed["water_free"] is True and changed["negate"] is True
+    with pytest.raises(ArgumentError, match=r"^--threshold: 0.0 must be in \(0, 1\]$"):
+        loader_kwargs(parser.parse_args(["--threshold", "0"]))
