@@ -18,6 +18,7 @@ from qnav.learn.mapset import MapSet
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.learn.scp import allowed_mask
 from qnav.learn.state import window_masks
+from qnav.planners.astar import AStar
 from qnav.robot import Action, Heading, Pose
 from qnav.robot.motion import can_advance, move_masks
 from qnav.world.grid import Grid
@@ -27,6 +28,7 @@ from qnav.world.obstacles import Obstacle, ObstacleSchedule
 RANDOM = load_map("builtin:random-32-32-10")
 ROOM = load_map("builtin:empty-room")
 START, GOAL = (2, 29), (30, 3)
+ROUTE = AStar(RANDOM).plan(START, GOAL).cells  # the static A* path the obstacles start on
 
 
 def _window(free: np.ndarray, x: int, y: int) -> list[int]:
@@ -44,7 +46,7 @@ def _window(free: np.ndarray, x: int, y: int) -> list[int]:
 @pytest.mark.parametrize("corner_cutting", [False, True])
 def test_patched_arrays_equal_a_full_recomputation(corner_cutting):
     schedule = ObstacleSchedule.generate(
-        RANDOM, START, GOAL, seed=2, count=16, period=1, size=3, placement="uniform"
+        RANDOM, START, GOAL, route=ROUTE, seed=2, count=16, period=1, size=3, placement="uniform"
     )
     live = LiveMaps(MapSet.build([RANDOM], corner_cutting), schedule, corner_cutting)
     changes = 0
@@ -84,7 +86,7 @@ def test_a_cell_that_becomes_blocked_ahead_removes_forward_from_the_mask():
 
 
 def test_window_mask_and_collisions_follow_the_obstacles_on_a_real_map():
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=4, count=12, period=1, size=2)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=4, count=12, period=1, size=2)
     env = GridNavEnv(RANDOM, obstacles=schedule)
     rng = np.random.default_rng(0)
     obs, info = env.reset(seed=1)
@@ -110,7 +112,7 @@ def test_window_mask_and_collisions_follow_the_obstacles_on_a_real_map():
 
 
 def test_the_env_checker_passes_with_obstacles():
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=8, period=2)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=0, count=8, period=2)
     env = gym.make(ENV_ID, obstacles=schedule, render_mode="rgb_array")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -135,12 +137,12 @@ def test_without_obstacles_or_with_none_everything_is_as_before():
     plain = trace(GridNavEnv(RANDOM), {})
     assert plain == trace(GridNavEnv(RANDOM, obstacles=empty), {})
     assert plain == trace(GridNavEnv(RANDOM, obstacles=empty), {"obstacles": None})
-    moving = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=10, period=1, size=2)
+    moving = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=0, count=10, period=1, size=2)
     assert plain != trace(GridNavEnv(RANDOM, obstacles=moving), {})
 
 
 def test_schedule_options_are_checked():
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=3)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=0, count=3)
     env = GridNavEnv(RANDOM)
     _, info = env.reset(seed=0, options={"obstacles": schedule})
     assert info["pose"][:2] == START and env.obstacles is schedule
@@ -180,7 +182,7 @@ def test_the_corner_rule_of_the_config_applies_to_obstacles():
 
 
 def test_a_refused_reset_leaves_the_environment_as_it_was():
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=6, period=1)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=0, count=6, period=1)
     env = GridNavEnv(RANDOM, obstacles=schedule)
     first, _ = env.reset(seed=0)
     with pytest.raises(ArgumentError, match="made for the map random-32-32-10, not empty-room"):
@@ -205,7 +207,7 @@ def test_a_refused_reset_leaves_the_environment_as_it_was():
 
 
 def test_a_schedule_given_alone_runs_on_its_own_map():
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=6, period=1)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=0, count=6, period=1)
     env = GridNavEnv(ROOM)
     _, info = env.reset(seed=0, options={"obstacles": schedule})
     assert env.grid is RANDOM and env.obstacles is schedule
@@ -241,7 +243,7 @@ def test_bad_reset_options_are_one_line_argument_errors(options, fault):
 
 
 def test_one_map_check_for_schedules_and_qnav_errors_in_live_maps():
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=3)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=0, count=3)
     with pytest.raises(
         ArgumentError, match="the schedule was made for the map random-32-32-10, not empty-room"
     ):

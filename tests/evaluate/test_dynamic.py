@@ -88,7 +88,8 @@ def test_every_planner_meets_the_same_schedule_and_runs_repeat(model, evaluation
         for a, b in zip(again.results[name], evaluation.results[name][:4], strict=True):
             assert a.poses == b.poses and a.reason == b.reason
     for i, sched in enumerate(evaluation.schedules):
-        assert sched == SPEC.schedule(PAPER, *evaluation.pairs[i][:2], schedule_seed(1, i))
+        s, g = evaluation.pairs[i][:2]
+        assert sched == SPEC.schedule(PAPER, s, g, schedule_seed(1, i), route=AStar(PAPER).plan(s, g).cells)
     other = evaluate_dynamic(PAPER, ["astar-once"], pairs, SPEC, seed=2)
     assert other.schedules != again.schedules
     # The same obstacles for every robot: each run fits its pair's schedule replayed along its own
@@ -323,7 +324,7 @@ def test_the_learned_planner_driving_the_env_never_collides(model):
     planner = LearnedPlanner(model, "hybrid")
     arrived = 0
     for i, (s, g, _h) in enumerate(random_pairs(PAPER, 6, seed=7)):
-        schedule = SPEC.schedule(PAPER, s, g, i)
+        schedule = SPEC.schedule(PAPER, s, g, i, route=AStar(PAPER).plan(s, g).cells)
         env = GridNavEnv(obstacles=schedule)
         obs, info = env.reset(seed=i)
         for _ in range(env.max_episode_steps):

@@ -21,6 +21,9 @@ from qnav.world.obstacles import (
 RANDOM = load_map("builtin:random-32-32-10")
 ROOM = load_map("builtin:empty-room")
 START, GOAL = (2, 29), (30, 3)
+#: The static A* paths the obstacles start on (the caller plans them: the world knows no planner).
+ROUTE = AStar(RANDOM).plan(START, GOAL).cells
+ROOM_ROUTE = AStar(ROOM).plan((1, 1), (14, 14)).cells
 
 
 def _layouts(schedule: ObstacleSchedule, steps: int) -> list[np.ndarray]:
@@ -53,9 +56,9 @@ def _robot_run(schedule: ObstacleSchedule, steps: int, seed: int):
 
 
 def test_the_same_seed_gives_the_same_schedule_and_layouts():
-    a = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=3, count=8, period=2, size=2)
-    b = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=3, count=8, period=2, size=2)
-    c = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=4, count=8, period=2, size=2)
+    a = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=3, count=8, period=2, size=2)
+    b = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=3, count=8, period=2, size=2)
+    c = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=4, count=8, period=2, size=2)
     assert a == b and a != c and len(a.obstacles) == 8
     la, lb, lc = _layouts(a, 120), _layouts(b, 120), _layouts(c, 120)
     assert all(np.array_equal(x, y) for x, y in zip(la, lb, strict=True))
@@ -63,7 +66,7 @@ def test_the_same_seed_gives_the_same_schedule_and_layouts():
 
 
 def test_obstacles_move_only_on_ticks_and_report_exactly_the_changed_cells():
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=1, count=10, period=3, size=2)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=1, count=10, period=3, size=2)
     world = schedule.world()
     moved_ticks = 0
     for t in range(1, 150):
@@ -81,7 +84,7 @@ def test_obstacles_move_only_on_ticks_and_report_exactly_the_changed_cells():
 def test_never_on_start_goal_or_robot_and_the_walls_never_change():
     for seed in range(6):
         schedule = ObstacleSchedule.generate(
-            RANDOM, START, GOAL, seed=seed, count=14, period=1, size=3, placement="uniform"
+            RANDOM, START, GOAL, route=ROUTE, seed=seed, count=14, period=1, size=3, placement="uniform"
         )
         layouts, robot = _robot_run(schedule, 300, seed)
         assert len(set(robot)) > 10  # the robot got about
@@ -95,21 +98,23 @@ def test_never_on_start_goal_or_robot_and_the_walls_never_change():
 
 def test_path_placement_starts_obstacles_on_the_static_path():
     path = set(AStar(RANDOM).plan(START, GOAL).cells)
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=10, size=1)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=0, count=10, size=1)
     assert all(o.cell in path for o in schedule.obstacles)
-    uniform = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=0, count=10, placement="uniform")
+    uniform = ObstacleSchedule.generate(
+        RANDOM, START, GOAL, route=ROUTE, seed=0, count=10, placement="uniform"
+    )
     assert not all(o.cell in path for o in uniform.obstacles)
 
 
 @pytest.mark.parametrize("kind", SCHEDULE_KINDS)
 def test_every_kind_generates_obstacles_of_that_kind(kind):
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=2, count=9, kind=kind)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=2, count=9, kind=kind)
     kinds = {o.kind for o in schedule.obstacles}
     assert kinds == {"blink", "walk", "patrol"} if kind == "mixed" else kinds == {kind}
 
 
 def test_free_at_replays_in_any_order():
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=5, count=8, period=2)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=5, count=8, period=2)
     fresh = _layouts(schedule, 60)
     for t in (40, 10, 60, 0, 33):
         assert np.array_equal(schedule.free_at(t), fresh[t])
@@ -174,13 +179,13 @@ def test_a_walk_stays_within_its_span():
 def test_bad_arguments_are_one_line_argument_errors(kwargs, fault):
     args = {"seed": 0, **kwargs}
     with pytest.raises(ArgumentError, match=fault) as err:
-        ObstacleSchedule.generate(RANDOM, START, GOAL, **args)
+        ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, **args)
     assert "\n" not in str(err.value)
 
 
 def test_bad_cells_are_refused():
     with pytest.raises(InvalidPose, match="start"):
-        ObstacleSchedule.generate(ROOM, (0, 0), (5, 5), seed=0)
+        ObstacleSchedule.generate(ROOM, (0, 0), (5, 5), seed=0, route=())
     with pytest.raises(ArgumentError, match=r"obstacles\[0\] .* covers the start or the goal"):
         ObstacleSchedule(ROOM, (1, 1), (5, 5), (Obstacle("walk", (1, 1)),))
     with pytest.raises(ArgumentError, match=r"obstacles\[0\] .* covers a wall"):
@@ -193,11 +198,11 @@ def test_bad_cells_are_refused():
 
 def test_the_spec_is_the_generator():
     spec = ObstacleSpec(count=5, period=2, kind="walk", size=2)
-    assert spec.schedule(RANDOM, START, GOAL, 7) == ObstacleSchedule.generate(
-        RANDOM, START, GOAL, seed=7, count=5, period=2, kind="walk", size=2
+    assert spec.schedule(RANDOM, START, GOAL, 7, route=ROUTE) == ObstacleSchedule.generate(
+        RANDOM, START, GOAL, route=ROUTE, seed=7, count=5, period=2, kind="walk", size=2
     )
     assert spec.to_dict()["kind"] == "walk"
-    assert ObstacleSpec(count=0).schedule(RANDOM, START, GOAL, 0).obstacles == ()
+    assert ObstacleSpec(count=0).schedule(RANDOM, START, GOAL, 0, route=ROUTE).obstacles == ()
 
 
 @given(
@@ -215,7 +220,7 @@ def test_property_no_obstacle_ever_covers_start_goal_robot_or_a_wall(
     grid, start, goal = case
     if start == goal:  # a run needs somewhere to go
         with pytest.raises(ArgumentError, match="must differ"):
-            ObstacleSchedule.generate(grid, start, goal, seed=seed, count=count)
+            ObstacleSchedule.generate(grid, start, goal, seed=seed, count=count, route=())
         return
     try:
         schedule = ObstacleSchedule.generate(
@@ -228,6 +233,7 @@ def test_property_no_obstacle_ever_covers_start_goal_robot_or_a_wall(
             kind=kind,
             size=size,
             placement=placement,
+            route=AStar(grid).plan(start, goal).cells,
         )
     except ArgumentError as exc:  # a map too crowded for an obstacle is refused, never mis-built
         msg = str(exc)
@@ -250,9 +256,9 @@ def test_a_huge_count_is_refused_at_once_and_a_count_must_fit_the_map():
     with pytest.raises(
         ArgumentError, match=rf"count {free + 1}: the map empty-room has only {free} free cells"
     ) as err:
-        ObstacleSchedule.generate(ROOM, (1, 1), (14, 14), seed=0, count=free + 1)
+        ObstacleSchedule.generate(ROOM, (1, 1), (14, 14), route=ROOM_ROUTE, seed=0, count=free + 1)
     assert "\n" not in str(err.value)
-    full = ObstacleSchedule.generate(ROOM, (1, 1), (14, 14), seed=0, count=free)
+    full = ObstacleSchedule.generate(ROOM, (1, 1), (14, 14), route=ROOM_ROUTE, seed=0, count=free)
     assert len(full.obstacles) == free
 
 
@@ -309,20 +315,23 @@ def test_the_suite_refuses_a_huge_count_on_a_real_map():
         (lambda: ObstacleSchedule(ROOM, (1, 1), (1, 1)), r"start and goal \(1, 1\) must differ"),
         (lambda: ObstacleSchedule(ROOM, "1,1", (5, 5)), r"start '1,1' must be a cell"),
         (
-            lambda: ObstacleSchedule.generate("builtin:empty-room", (1, 1), (5, 5), seed=0),
+            lambda: ObstacleSchedule.generate("builtin:empty-room", (1, 1), (5, 5), seed=0, route=()),
             r"grid must be a Grid .* got str 'builtin:empty-room'",
         ),
-        (lambda: ObstacleSchedule.generate(ROOM, "1,1", (5, 5), seed=0), r"start '1,1' must be a cell"),
         (
-            lambda: ObstacleSchedule.generate(ROOM, (1, 1, 1), (5, 5), seed=0),
+            lambda: ObstacleSchedule.generate(ROOM, "1,1", (5, 5), seed=0, route=()),
+            r"start '1,1' must be a cell",
+        ),
+        (
+            lambda: ObstacleSchedule.generate(ROOM, (1, 1, 1), (5, 5), seed=0, route=()),
             r"start \(1, 1, 1\) must be a cell",
         ),
         (
-            lambda: ObstacleSchedule.generate(ROOM, (1, 1), (5.5, 5), seed=0),
+            lambda: ObstacleSchedule.generate(ROOM, (1, 1), (5.5, 5), seed=0, route=()),
             r"goal \(5\.5, 5\) must be a cell",
         ),
         (
-            lambda: ObstacleSchedule.generate(ROOM, (1, 1), (1, 1), seed=0),
+            lambda: ObstacleSchedule.generate(ROOM, (1, 1), (1, 1), seed=0, route=()),
             r"start and goal \(1, 1\) must differ",
         ),
     ],
@@ -351,8 +360,30 @@ def test_the_digest_and_the_replay_cache_are_not_constructor_arguments():
 
     names = {f.name for f in dataclasses.fields(ObstacleSchedule) if f.init}
     assert names == {"grid", "start", "goal", "obstacles", "period", "seed"}
-    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, seed=1, count=4)
+    schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=1, count=4)
     schedule.free_at(30)  # fills the cache
     again = dataclasses.replace(schedule)
     assert again == schedule and again.map_digest == RANDOM.digest()
     assert hash(again) == hash(schedule)
+
+
+def test_path_placement_uses_the_route_it_is_given():
+    # A hand-made route along row 5 of the empty room: every obstacle starts on its inner cells.
+    route = [(x, 5) for x in range(1, 15)]
+    schedule = ObstacleSchedule.generate(ROOM, (1, 5), (14, 5), seed=0, count=6, route=route)
+    inner = {c for c in route if min(abs(c[0] - 1), abs(c[0] - 14)) > 2}
+    assert all(o.cell in inner for o in schedule.obstacles)
+    # No route (no path): uniform placement, as for a path too short to hold obstacles.
+    none = ObstacleSchedule.generate(ROOM, (1, 5), (14, 5), seed=0, count=6, route=())
+    assert none == ObstacleSchedule.generate(
+        ROOM, (1, 5), (14, 5), seed=0, count=6, placement="uniform", route=route
+    )
+
+
+def test_the_obstacle_modules_import_no_planner():
+    import subprocess
+    import sys
+
+    code = "import sys, qnav.world.obstacles; print(any(m.startswith('qnav.planners') for m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -726,13 +726,15 @@ def write_figures(
 def write_moving_gif(spec: MapSpec, record: dict[str, Any], path: Path) -> Path:
     """``moving.gif``: one pair of a job among its moving obstacles (the one with the longest static
     A* path), every robot side by side."""
+    from qnav.planners.astar import AStar
     from qnav.plot.dynamic import animate_dynamic
 
     assert spec.obstacles is not None
     grid = _test_map(spec, record["seed"])
     m = record["moving"]
     start, goal = tuple(m["start"]), tuple(m["goal"])
-    schedule = spec.obstacles.schedule(grid, start, goal, m["schedule_seed"])
+    route = AStar(grid).plan(start, goal).cells
+    schedule = spec.obstacles.schedule(grid, start, goal, m["schedule_seed"], route=route)
     runs = {k: [tuple(p) for p in v] for k, v in m["poses"].items()}
     return animate_dynamic(schedule, runs, path, outcomes=m.get("outcomes"), force=True)
 

@@ -478,7 +478,7 @@ def evaluate_dynamic(
     schedules = []
     results: dict[str, list[DynamicResult]] = {p: [] for p in planners}
     for i, (s, g, h) in enumerate(pairs):
-        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i))
+        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i), route=AStar(grid).plan(s, g).cells)
         schedules.append(schedule)
         ref = _static_optimum(schedule, cc)
         for p in planners:

@@ -28,6 +28,7 @@ robots on the same schedule meet the same obstacles until one of them makes an o
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,13 +36,24 @@ import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.world.grid import Cell, Grid, as_cell
+from qnav.world.obstacle import MAX_BLOCK, OBSTACLE_KINDS, Obstacle, checked_int
 
-#: The obstacle kinds, and the schedule kinds (``mixed`` draws one of the three per obstacle).
-OBSTACLE_KINDS = ("blink", "walk", "patrol")
+__all__ = [
+    "MAX_BLOCK",
+    "MAX_COUNT",
+    "OBSTACLE_KINDS",
+    "PLACEMENTS",
+    "SCHEDULE_KINDS",
+    "Obstacle",
+    "ObstacleSchedule",
+    "ObstacleSpec",
+    "ObstacleWorld",
+]
+
+#: The schedule kinds (``mixed`` draws one of the three obstacle kinds per obstacle).
 SCHEDULE_KINDS = (*OBSTACLE_KINDS, "mixed")
 #: Where obstacles start: on the static A* path between start and goal (``path``), or anywhere.
 PLACEMENTS = ("path", "uniform")
-MAX_BLOCK = 4
 #: The most obstacles a spec may draw (a schedule steps every one of them on every tick).
 MAX_COUNT = 1000
 
@@ -50,112 +62,6 @@ _WALK = ((1, 0), (0, -1), (-1, 0), (0, 1), (0, 0))
 _AXES = ((1, 0), (0, 1))
 #: Ticks whose random draws are made at once.
 _DRAW_BLOCK = 64
-
-
-def _pair(value: object, name: str, form: str) -> tuple[int, int]:
-    """``value`` as a pair of ints (see :func:`~qnav.world.grid.as_cell`), else
-    :class:`ArgumentError` naming ``name`` and the expected ``form``."""
-    try:
-        return as_cell(value, name)
-    except ArgumentError:
-        raise ArgumentError(f"{name} {value!r} must be a pair {form} of integers") from None
-
-
-def _int(value: object, name: str, low: int, high: int | None = None) -> int:
-    """``value`` as an int in ``[low, high]``, else :class:`ArgumentError` naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise ArgumentError(f"{name} {value!r} must be an integer")
-    v = int(value)
-    if v < low or (high is not None and v > high):
-        bound = f">= {low}" if high is None else f"in {low}..{high}"
-        raise ArgumentError(f"{name} {v} must be {bound}")
-    return v
-
-
-@dataclass(frozen=True)
-class Obstacle:
-    """One dynamic obstacle at ``t = 0``.
-
-    Attributes:
-        kind: ``"blink"``, ``"walk"`` or ``"patrol"``.
-        cell: the top-left cell ``(x, y)`` of its block at ``t = 0``.
-        size: ``(width, height)`` of the block in cells.
-        axis: ``patrol``: the unit step ``(dx, dy)`` it moves along; ``(0, 0)`` otherwise.
-        span: ``patrol``: cells either side of ``cell`` it travels (>= 1); ``walk``: how far
-            (Chebyshev, cells) it may stray from ``cell`` (0: it stays put); 0 for ``blink``.
-        direction: ``patrol``: +1 or -1, which way along ``axis`` it sets off (ignored otherwise).
-
-    Every field is checked: a fault raises :class:`~qnav.errors.ArgumentError` naming it.
-        on, off: ``blink``: ticks present and ticks absent per cycle.
-        phase: ``blink``: ticks of the cycle already spent at ``t = 0`` (present while
-            ``phase < on``).
-    """
-
-    kind: str
-    cell: Cell
-    size: tuple[int, int] = (1, 1)
-    axis: tuple[int, int] = (0, 0)
-    span: int = 0
-    direction: int = 1
-    on: int = 1
-    off: int = 1
-    phase: int = 0
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.kind, str) or self.kind not in OBSTACLE_KINDS:
-            raise ArgumentError(f"obstacle kind {self.kind!r} is not one of {', '.join(OBSTACLE_KINDS)}")
-        object.__setattr__(self, "cell", as_cell(self.cell, "obstacle cell"))
-        w, h = _pair(self.size, "obstacle size", "(width, height)")
-        w = _int(w, "obstacle size (width)", 1, MAX_BLOCK)
-        h = _int(h, "obstacle size (height)", 1, MAX_BLOCK)
-        object.__setattr__(self, "size", (w, h))
-        axis = _pair(self.axis, "obstacle axis", "(dx, dy)")
-        span = _int(self.span, "obstacle span", 0)
-        _int(self.on, "obstacle on", 1)
-        _int(self.off, "obstacle off", 1)
-        _int(self.phase, "obstacle phase", 0, self.on + self.off - 1)
-        direction = self.direction
-        if (
-            isinstance(direction, bool)
-            or not isinstance(direction, int | np.integer)
-            or direction not in (1, -1)
-        ):
-            raise ArgumentError(f"obstacle direction {direction!r} must be 1 or -1")
-        direction = int(direction)
-        if self.kind == "patrol":
-            if axis not in ((1, 0), (0, 1), (-1, 0), (0, -1)):
-                raise ArgumentError(
-                    f"obstacle axis {self.axis!r} must be a unit step like (1, 0) for a patrol"
-                )
-            if span < 1:
-                raise ArgumentError(f"obstacle span {span} must be >= 1 for a patrol (cells either side)")
-        elif axis != (0, 0):
-            raise ArgumentError(
-                f"obstacle axis {self.axis!r} must be (0, 0) for a {self.kind} (only a patrol has one)"
-            )
-        if self.kind == "blink" and span:
-            raise ArgumentError(f"obstacle span {span} must be 0 for a blink (it does not move)")
-        object.__setattr__(self, "axis", axis)
-        object.__setattr__(self, "span", span)
-        object.__setattr__(self, "direction", direction)
-
-    def cells_at(self, cell: Cell) -> list[Cell]:
-        """The cells its block covers with its top-left at ``cell``."""
-        x0, y0 = cell
-        return [(x0 + i, y0 + j) for j in range(self.size[1]) for i in range(self.size[0])]
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "kind": self.kind,
-            "cell": list(self.cell),
-            "size": list(self.size),
-            "axis": list(self.axis),
-            "span": self.span,
-            "direction": self.direction,
-            "on": self.on,
-            "off": self.off,
-            "phase": self.phase,
-        }
 
 
 @dataclass(frozen=True)
@@ -191,8 +97,8 @@ class ObstacleSchedule:
         start, goal = _ends(self.grid, self.start, self.goal)
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goal", goal)
-        _int(self.period, "period", 1)
-        _int(self.seed, "seed", 0)
+        checked_int(self.period, "period", 1)
+        checked_int(self.seed, "seed", 0)
         if isinstance(self.obstacles, str | bytes | Obstacle) or not hasattr(self.obstacles, "__iter__"):
             raise ArgumentError(
                 f"obstacles must be a sequence of Obstacle values, got {type(self.obstacles).__name__}"
@@ -222,18 +128,20 @@ class ObstacleSchedule:
         kind: str = "mixed",
         size: int = 1,
         placement: str = "path",
+        route: Sequence[Cell],
     ) -> ObstacleSchedule:
         """A seeded schedule of ``count`` obstacles of ``kind`` (``blink``, ``walk``, ``patrol`` or
         ``mixed``), blocks of 1 to ``size`` cells a side, acting every ``period`` steps.
 
-        ``placement = "path"`` starts every obstacle on the static A* path from ``start`` to
-        ``goal`` (more than 2 cells from either end), where it is in the way; ``"uniform"`` (or a
-        path too short for it) anywhere on the map's free cells. The same arguments give the same
-        schedule. ``count`` is at most :data:`MAX_COUNT` and at most the map's free cells other
-        than start and goal; ``grid`` must be a :class:`~qnav.world.grid.Grid`.
+        ``placement = "path"`` starts every obstacle on ``route``, the static A* path's cells from
+        ``start`` to ``goal`` (more than 2 cells from either end), where it is in the way;
+        ``"uniform"`` (or a route too short for it) anywhere on the map's free cells. The same
+        arguments give the same schedule. ``count`` is at most :data:`MAX_COUNT` and at most the
+        map's free cells other than start and goal; ``grid`` must be a
+        :class:`~qnav.world.grid.Grid`.
         """
         spec = ObstacleSpec(count=count, period=period, kind=kind, size=size, placement=placement)
-        return spec.schedule(grid, start, goal, seed)
+        return spec.schedule(grid, start, goal, seed, route=route)
 
     # -- time ----------------------------------------------------------------------------------
     def world(self) -> ObstacleWorld:
@@ -247,7 +155,7 @@ class ObstacleSchedule:
         Replays ``t / period`` ticks from the last call's time (from 0 when ``t`` is earlier), so
         calls in increasing ``t`` cost one tick each.
         """
-        t = _int(t, "t", 0)
+        t = checked_int(t, "t", 0)
         if not self._cursor or self._cursor[0].time > t:
             self._cursor[:] = [self.world()]
         w = self._cursor[0]
@@ -282,22 +190,28 @@ class ObstacleSpec:
     placement: str = "path"
 
     def __post_init__(self) -> None:
-        _int(self.count, "count", 0, MAX_COUNT)
-        _int(self.period, "period", 1)
-        _int(self.size, "size", 1, MAX_BLOCK)
+        checked_int(self.count, "count", 0, MAX_COUNT)
+        checked_int(self.period, "period", 1)
+        checked_int(self.size, "size", 1, MAX_BLOCK)
         if self.kind not in SCHEDULE_KINDS:
             raise ArgumentError(f"kind {self.kind!r} is not one of {', '.join(SCHEDULE_KINDS)}")
         if self.placement not in PLACEMENTS:
             raise ArgumentError(f"placement {self.placement!r} is not one of {', '.join(PLACEMENTS)}")
 
-    def schedule(self, grid: Grid, start: Cell, goal: Cell, seed: int) -> ObstacleSchedule:
+    def schedule(
+        self, grid: Grid, start: Cell, goal: Cell, seed: int, *, route: Sequence[Cell]
+    ) -> ObstacleSchedule:
         """The schedule of this spec for one run, drawn from ``seed``.
+
+        ``route`` is the static A* path's cells from ``start`` to ``goal`` (the caller plans it:
+        the world knows no planner), which ``placement = "path"`` starts the obstacles on; it is
+        unused for ``"uniform"``, and an empty route (no path) falls back to uniform placement.
 
         Refuses (:class:`~qnav.errors.ArgumentError`) a ``grid`` that is not a
         :class:`~qnav.world.grid.Grid`, malformed cells, ``start == goal``, and a ``count`` larger
         than the map's free cells other than start and goal.
         """
-        seed = _int(seed, "seed", 0)
+        seed = checked_int(seed, "seed", 0)
         start, goal = _ends(grid, start, goal)
         room = grid.free_count - 2
         if self.count > room:
@@ -306,7 +220,7 @@ class ObstacleSpec:
                 "besides the start and the goal to hold obstacles"
             )
         rng = np.random.default_rng([seed, 0])
-        anchors = _anchors(grid, start, goal, self.placement)
+        anchors = _anchors(grid, start, goal, self.placement, route)
         uniform = grid.free_cells()
         obstacles = []
         for _ in range(self.count):
@@ -357,15 +271,12 @@ def _ends(grid: Grid, start: object, goal: object) -> tuple[Cell, Cell]:
     return s, g
 
 
-def _anchors(grid: Grid, start: Cell, goal: Cell, placement: str) -> np.ndarray:
-    """Cells ``(n, 2)`` that obstacles start on: the static A* path's inner cells, or all free."""
+def _anchors(grid: Grid, start: Cell, goal: Cell, placement: str, route: Sequence[Cell]) -> np.ndarray:
+    """Cells ``(n, 2)`` that obstacles start on: the route's inner cells, or all free."""
     if placement == "path":
-        from qnav.planners.astar import AStar
-
-        path = AStar(grid).plan(start, goal)
         inner = [
             c
-            for c in path.cells
+            for c in route
             if max(abs(c[0] - start[0]), abs(c[1] - start[1])) > 2
             and max(abs(c[0] - goal[0]), abs(c[1] - goal[1])) > 2
         ]
