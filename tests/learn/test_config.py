@@ -1,16 +1,29 @@
-"""Training configurations in TOML files and plain dictionaries."""
+"""Training configurations in TOML files and plain dictionaries, checked by a schema."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from qnav.errors import ArgumentError
-from qnav.learn.config import config_from_dict, config_to_dict, load_config
+from qnav.learn.config import (
+    SECTIONS,
+    RunConfig,
+    config_from_dict,
+    config_to_dict,
+    load_config,
+    load_run_config,
+    run_config_from_dict,
+    validate_section,
+)
+from qnav.learn.hybrid_config import HybridConfig
+from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.learn.reward import RewardConfig
 from qnav.learn.state import StateConfig
@@ -61,7 +74,7 @@ def test_sections_are_optional_and_a_base_is_kept(tmp_path: Path):
 @pytest.mark.parametrize(
     ("text", "words"),
     [
-        ("[network]\nhidden = 3\n", ["unknown section", "network"]),
+        ("[networks]\nhidden = 3\n", ["unknown section", "networks", "known: state, reward"]),
         ("[learning]\nepisode = 3\n", ["[learning]", "unknown key", "episode"]),
         ("[reward]\nturn = 0.5\n", ["[reward]", "turn"]),
         ('[learning]\nepisodes = "many"\n', ["[learning] episodes", "integer"]),
@@ -80,6 +93,18 @@ def test_sections_are_optional_and_a_base_is_kept(tmp_path: Path):
         ("[state]\nangle_edges = [10, 20, 30, 40, 200]\n", ["angle_edges"]),
         ("[reward]\nmove_cost = -1\n", ["move_cost"]),
         ("[learning\nepisodes = 3\n", ["not valid TOML"]),
+        # [network] and [hybrid]: unknown keys, wrong types, wrong values.
+        ("[network]\nlayers = 2\n", ["[network]", "unknown key", "layers"]),
+        ('[network]\nhidden = "ten"\n', ["[network] hidden", "integer"]),
+        ("[network]\nlearning_rate = false\n", ["[network] learning_rate", "number"]),
+        ("[network]\nrule = 1\n", ["[network] rule", "string"]),
+        ("[network]\nholdout = 1.5\n", ["network config", "holdout"]),
+        ("[hybrid]\ncycles = 3\n", ["[hybrid]", "unknown key", "cycles"]),
+        ("[hybrid]\nnetwork = 3\n", ["[hybrid]", "unknown key", "network"]),
+        ("[hybrid]\nmax_cycles = 2.5\n", ["[hybrid] max_cycles", "integer"]),
+        ('[hybrid]\ncycle_epsilon = "none"\n', ["[hybrid] cycle_epsilon", "number"]),
+        ("[hybrid]\ncycle_epsilon = 2\n", ["hybrid config", "cycle_epsilon"]),
+        ("hybrid = [1]\n", ["[hybrid]", "table"]),
     ],
 )
 def test_bad_files_name_the_fault(tmp_path: Path, text: str, words: list[str]):
@@ -149,3 +174,76 @@ def test_dict_round_trip_of_any_config(encoder, shaping, turn_cost, episodes, ga
         ),
     )
     assert config_from_dict(json.loads(json.dumps(config_to_dict(config)))) == config
+
+
+def test_network_and_hybrid_tables(tmp_path: Path):
+    path = write(
+        tmp_path,
+        """
+[learning]
+episodes = 50
+
+[network]
+rule = "backprop"
+hidden = 12
+learning_rate = 1
+
+[hybrid]
+max_cycles = 4
+cycle_epsilon = 0
+""",
+    )
+    run = load_run_config(path)
+    assert run.train.learning == QLearningConfig(episodes=50)
+    assert run.hybrid == HybridConfig(
+        network=NetworkConfig(rule="backprop", hidden=12, learning_rate=1.0), max_cycles=4
+    )
+    assert isinstance(run.hybrid.network.learning_rate, float) and isinstance(run.hybrid.cycle_epsilon, float)
+    # The Q-learning tables alone, as before.
+    assert load_config(path) == run.train
+
+
+def test_absent_tables_keep_the_base():
+    base = RunConfig(hybrid=HybridConfig(max_cycles=7, network=NetworkConfig(epochs=9)))
+    run = run_config_from_dict({"network": {"hidden": 4}}, base=base)
+    assert run.hybrid == HybridConfig(max_cycles=7, network=NetworkConfig(epochs=9, hidden=4))
+    assert run_config_from_dict({}) == RunConfig()
+
+
+def test_run_config_round_trip():
+    run = RunConfig(
+        CUSTOM, HybridConfig(network=NetworkConfig(rule="backprop", learning_rate=0.3), ann_samples=100)
+    )
+    data = config_to_dict(run)
+    assert list(data) == list(SECTIONS)
+    assert "network" not in data["hybrid"]
+    assert run_config_from_dict(json.loads(json.dumps(data))) == run
+
+
+def test_validate_section_converts_and_names_the_key():
+    out = validate_section(StateConfig, {"distance_edges": [1, 2, 4, 8, 16]}, "f.toml: [state]")
+    assert out == {"distance_edges": (1.0, 2.0, 4.0, 8.0, 16.0)}
+    assert validate_section(NetworkConfig, {"learning_rate": None}, "w") == {"learning_rate": None}
+    assert validate_section(NetworkConfig, {"kohonen_rate": 1}, "w")["kohonen_rate"] == 1.0
+    with pytest.raises(ArgumentError, match=r"^f\.toml: \[x\] epochs must be an integer, got True$"):
+        validate_section(NetworkConfig, {"epochs": True}, "f.toml: [x]")
+    with pytest.raises(ArgumentError, match=r"^w has unknown key\(s\) bogus; known: rule, hidden"):
+        validate_section(NetworkConfig, {"bogus": 1}, "w")
+    with pytest.raises(ArgumentError, match=r"^w must be a table$"):
+        validate_section(NetworkConfig, [1], "w")  # type: ignore[arg-type]
+
+
+@dataclass
+class Sample:
+    """A table with the types the training configs do not use (yet), for the schema alone."""
+
+    mode: Literal["a", "b"] = "a"
+    sizes: tuple[int, ...] = ()
+
+
+def test_validate_section_reads_literal_and_int_tuples():
+    assert validate_section(Sample, {"mode": "b", "sizes": [1, 2]}, "w") == {"mode": "b", "sizes": (1, 2)}
+    with pytest.raises(ArgumentError, match=r"w mode must be one of 'a', 'b', got 'c'"):
+        validate_section(Sample, {"mode": "c"}, "w")
+    with pytest.raises(ArgumentError, match=r"w sizes must be a list of integers"):
+        validate_section(Sample, {"sizes": [1.5]}, "w")

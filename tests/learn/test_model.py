@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import re
@@ -11,7 +12,9 @@ import numpy as np
 import pytest
 
 from qnav.errors import ModelFileError
+from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.model import FORMAT, FORMAT_VERSION, Model, load_model, save_model
+from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, TrainResult, train
 from qnav.learn.reward import RewardConfig
 from qnav.learn.state import StateConfig
@@ -39,6 +42,7 @@ def test_round_trip(trained: TrainResult, saved: Path):
     for a, b in zip(model.table.export(), trained.table.export(), strict=True):
         assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
     assert model.config == CONFIG
+    assert model.hybrid == HybridConfig()  # trained by Q-learning alone: the defaults
     assert model.table.q_init == 0.5
     grid = load_map("builtin:paper-20x20")
     assert model.meta["maps"] == [
@@ -93,6 +97,22 @@ def test_no_overwrite_without_force(trained: TrainResult, saved: Path):
     save_model(Model.from_training(small), saved, force=True)
     assert load_model(saved).meta["states"] == small.states != trained.states
     assert [p.name for p in saved.parent.iterdir()] == ["m.npz"]  # no temporary file left behind
+
+
+def test_the_hybrid_configuration_round_trips_and_old_files_read_with_defaults(
+    trained: TrainResult, tmp_path: Path
+):
+    hybrid = HybridConfig(max_cycles=3, network=NetworkConfig(rule="backprop", hidden=6))
+    path = save_model(dataclasses.replace(Model.from_training(trained), hybrid=hybrid), tmp_path / "h.npz")
+    model = load_model(path)
+    assert model.hybrid == hybrid and model.config == CONFIG
+    with np.load(path, allow_pickle=False) as archive:
+        meta = json.loads(str(archive["metadata"]))
+    assert meta["config"]["network"]["hidden"] == 6 and meta["config"]["hybrid"]["max_cycles"] == 3
+    # A file written before [network] and [hybrid] were saved: the defaults.
+    old = {k: v for k, v in meta["config"].items() if k in ("state", "reward", "learning")}
+    again = load_model(_rewrite(path, tmp_path / "old.npz", config=old))
+    assert again.hybrid == HybridConfig() and again.config == CONFIG
 
 
 def _rewrite(path: Path, target: Path, **changes: object) -> Path:

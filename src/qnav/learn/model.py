@@ -1,9 +1,11 @@
-"""Model files: a trained Q-table (and, later, its network) with what made it.
+"""Model files: a trained Q-table and its networks, with what made them.
 
 One ``.npz`` archive read with ``allow_pickle=False``: numeric arrays (``q_keys``, ``q_values``,
 ``q_visits``, and any extra arrays such as network weights) plus ``metadata``, a JSON text
-holding the format name and version, the qnav version, the full configuration, the seed, the
-training maps (name, source, SHA-256 of the occupancy) and the training figures.
+holding the format name and version, the qnav version, the full configuration (all five
+tables of :mod:`qnav.learn.config`; a file without ``[network]`` or ``[hybrid]`` reads with
+their defaults), the seed, the training maps (name, source, SHA-256 of the occupancy) and the
+training figures.
 
 Writes are atomic and never replace an existing file unless ``force``. A truncated, foreign or
 newer-format file is a one-line :class:`~qnav.errors.ModelFileError`.
@@ -25,7 +27,8 @@ import numpy as np
 from qnav._version import __version__
 from qnav.errors import ModelFileError, QnavError
 from qnav.fileio import atomic_write_bytes, check_writable
-from qnav.learn.config import config_from_dict, config_to_dict
+from qnav.learn.config import RunConfig, config_to_dict, run_config_from_dict
+from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig, TrainResult
 from qnav.learn.table import QTable
@@ -46,7 +49,8 @@ class Model:
 
     ``network`` is trained on the converged table (the hybrid planner's); ``ann`` on the SCP's
     goal-seeking rule without Q-learning (the ANN-only planner's). ``arrays`` holds any other
-    named arrays saved beside them.
+    named arrays saved beside them. ``hybrid`` is the network stage's and hybrid cycles'
+    configuration (the defaults for a model trained by Q-learning alone).
     """
 
     table: QTable
@@ -55,6 +59,7 @@ class Model:
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     network: Network | None = None
     ann: Network | None = None
+    hybrid: HybridConfig = field(default_factory=HybridConfig)
 
     @classmethod
     def from_training(cls, result: TrainResult) -> Model:
@@ -72,7 +77,7 @@ def save_model(model: Model, path: str | os.PathLike[str], *, force: bool = Fals
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "qnav_version": __version__,
-        "config": config_to_dict(model.config),
+        "config": config_to_dict(RunConfig(model.config, model.hybrid)),
         "q_init": model.table.q_init,
         "states": len(keys),
     }
@@ -132,7 +137,7 @@ def load_model(path: str | os.PathLike[str]) -> Model:
             f"({FORMAT_VERSION}); upgrade qnav"
         )
     try:
-        config = config_from_dict(meta["config"], f"{p}: config")
+        settings = run_config_from_dict(meta["config"], f"{p}: config")
     except (KeyError, QnavError) as exc:
         raise ModelFileError(f"{p}: bad configuration inside: {exc}") from None
     keys, q, visits = (arrays.pop(n) for n in _TABLE_ARRAYS)
@@ -152,4 +157,4 @@ def load_model(path: str | os.PathLike[str]) -> Model:
             raise ModelFileError(f"{p}: {label} network weights are missing or malformed ({exc})") from None
         for suffix in ("w1", "b1", "w2", "b2"):
             arrays.pop(prefix + suffix)
-    return Model(table, config, meta, arrays, nets["network"], nets["ann"])
+    return Model(table, settings.train, meta, arrays, nets["network"], nets["ann"], settings.hybrid)
