@@ -2,6 +2,10 @@
 
 Q-learning over a 28-value local state under a supplied control policy (SCP), a small network
 for the states the table never saw, and A* as the yardstick. See the README for the tour.
+
+Importing the package loads only the errors and the world (maps); the Gymnasium environment
+``qnav/GridNav-v0`` is registered by ``import qnav.env`` (or ``gymnasium.make("qnav.env:qnav/GridNav-v0")``,
+which imports it), so that reading a map pulls in neither Gymnasium nor the compiled training loop.
 """
 
 from __future__ import annotations
@@ -28,5 +32,3 @@ __all__ = [
     "__version__",
     "load_map",
 ]
-
-import qnav.env  # noqa: F401  (registers the Gymnasium environment qnav/GridNav-v0)

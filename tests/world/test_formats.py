@@ -132,3 +132,17 @@ def test_cli_flags_come_from_the_registry():
     assert changed["swamp_free"] is False and changed["water_free"] is True and changed["negate"] is True
     with pytest.raises(ArgumentError, match=r"^--threshold: 0.0 must be in \(0, 1\]$"):
         loader_kwargs(parser.parse_args(["--threshold", "0"]))
+
+
+def test_importing_the_world_pulls_in_no_heavy_dependency():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, qnav.world, qnav.world.formats, qnav.world.obstacles\n"
+        "heavy = ('PIL', 'yaml', 'numba', 'gymnasium', 'matplotlib',\n"
+        "         'qnav.env', 'qnav.learn', 'qnav.planners')\n"
+        "print(sorted(m for m in sys.modules if m.startswith(heavy)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
