@@ -146,3 +146,11 @@ def test_importing_the_world_pulls_in_no_heavy_dependency():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_every_builtin_map_is_of_a_registered_kind_and_suffix():
+    from qnav.world.builtin import BUILTINS
+
+    for entry in BUILTINS.values():
+        assert entry.kind in FORMATS
+        assert kind_of_suffix(Path(entry.file).suffix) == entry.kind

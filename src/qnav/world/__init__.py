@@ -1,16 +1,21 @@
-"""The world: occupancy grids, their file formats, built-in maps and generators."""
+"""The world: occupancy grids, their file formats (one registry, :mod:`qnav.world.formats`),
+built-in maps, generators and moving obstacles."""
 
 from __future__ import annotations
 
 from qnav.world.builtin import builtin_entry, builtin_names, builtin_scen_path, load_builtin
+from qnav.world.formats import FORMATS, LoaderOption, MapFormat
 from qnav.world.generators import perfect_maze, random_field
 from qnav.world.grid import Cell, Grid
 from qnav.world.load import load_map, load_map_file
 from qnav.world.movingai import ScenarioLine, read_map, read_scen, write_map
 
 __all__ = [
+    "FORMATS",
     "Cell",
     "Grid",
+    "LoaderOption",
+    "MapFormat",
     "ScenarioLine",
     "builtin_entry",
     "builtin_names",
