@@ -387,3 +387,10 @@ def test_the_obstacle_modules_import_no_planner():
     code = "import sys, qnav.world.obstacles; print(any(m.startswith('qnav.planners') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_path_placement_without_a_route_is_refused_and_uniform_needs_none():
+    with pytest.raises(ArgumentError, match=r"placement 'path' needs route="):
+        ObstacleSpec(count=3).schedule(RANDOM, START, GOAL, 0)
+    uniform = ObstacleSpec(count=3, placement="uniform")
+    assert uniform.schedule(RANDOM, START, GOAL, 0) == uniform.schedule(RANDOM, START, GOAL, 0, route=ROUTE)

@@ -128,7 +128,7 @@ class ObstacleSchedule:
         kind: str = "mixed",
         size: int = 1,
         placement: str = "path",
-        route: Sequence[Cell],
+        route: Sequence[Cell] | None = None,
     ) -> ObstacleSchedule:
         """A seeded schedule of ``count`` obstacles of ``kind`` (``blink``, ``walk``, ``patrol`` or
         ``mixed``), blocks of 1 to ``size`` cells a side, acting every ``period`` steps.
@@ -199,13 +199,14 @@ class ObstacleSpec:
             raise ArgumentError(f"placement {self.placement!r} is not one of {', '.join(PLACEMENTS)}")
 
     def schedule(
-        self, grid: Grid, start: Cell, goal: Cell, seed: int, *, route: Sequence[Cell]
+        self, grid: Grid, start: Cell, goal: Cell, seed: int, *, route: Sequence[Cell] | None = None
     ) -> ObstacleSchedule:
         """The schedule of this spec for one run, drawn from ``seed``.
 
         ``route`` is the static A* path's cells from ``start`` to ``goal`` (the caller plans it:
         the world knows no planner), which ``placement = "path"`` starts the obstacles on; it is
-        unused for ``"uniform"``, and an empty route (no path) falls back to uniform placement.
+        unused for ``"uniform"`` (and may be left out), and an empty route (no path) falls back to
+        uniform placement. ``"path"`` without a route is refused rather than silently uniform.
 
         Refuses (:class:`~qnav.errors.ArgumentError`) a ``grid`` that is not a
         :class:`~qnav.world.grid.Grid`, malformed cells, ``start == goal``, and a ``count`` larger
@@ -218,6 +219,10 @@ class ObstacleSpec:
             raise ArgumentError(
                 f"count {self.count}: the map {grid.name} has only {max(room, 0)} free cells "
                 "besides the start and the goal to hold obstacles"
+            )
+        if route is None and self.placement == "path":
+            raise ArgumentError(
+                "placement 'path' needs route= (the static A* path's cells from start to goal)"
             )
         rng = np.random.default_rng([seed, 0])
         anchors = _anchors(grid, start, goal, self.placement, route)
@@ -271,12 +276,12 @@ def _ends(grid: Grid, start: object, goal: object) -> tuple[Cell, Cell]:
     return s, g
 
 
-def _anchors(grid: Grid, start: Cell, goal: Cell, placement: str, route: Sequence[Cell]) -> np.ndarray:
+def _anchors(grid: Grid, start: Cell, goal: Cell, placement: str, route: Sequence[Cell] | None) -> np.ndarray:
     """Cells ``(n, 2)`` that obstacles start on: the route's inner cells, or all free."""
     if placement == "path":
         inner = [
             c
-            for c in route
+            for c in route or ()
             if max(abs(c[0] - start[0]), abs(c[1] - start[1])) > 2
             and max(abs(c[0] - goal[0]), abs(c[1] - goal[1])) > 2
         ]
