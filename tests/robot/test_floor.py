@@ -11,7 +11,6 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import qnav.robot
-from ..strategies import grids
 from qnav.robot import Action, Heading, Pose, step
 from qnav.robot.kinematics import STEP_LENGTH, ahead_free, step_geometry
 from qnav.robot.live import LiveMaps
@@ -19,6 +18,8 @@ from qnav.robot.maps import MapSet, MapView
 from qnav.robot.motion import can_advance, move_masks
 from qnav.robot.sensing import goal_direction, goal_distance, window_masks
 from qnav.world.generators import random_field
+
+from ..strategies import grids
 
 ROBOT = Path(qnav.robot.__file__).parent
 # What the robot floor may import: the floors below it and the numeric libraries.

@@ -36,6 +36,7 @@ import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.learn.model import Model
+from qnav.planners.astar import AStar
 from qnav.planners.learned import LearnedPlanner
 from qnav.planners.registry import MovingPlanner, make_moving_planner, planner_names, planner_spec
 from qnav.planners.replanning import default_budget, static_optimum
@@ -157,7 +158,7 @@ def evaluate_dynamic(
     schedules = []
     results: dict[str, list[PlanResult]] = {p: [] for p in planners}
     for i, (s, g, h) in enumerate(pairs):
-        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i))
+        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i), route=AStar(grid).plan(s, g).cells)
         schedules.append(schedule)
         ref = static_optimum(schedule, cc)
         for p in planners:
