@@ -19,6 +19,7 @@ from qnav.evaluate.dynamic import evaluate_dynamic
 from qnav.learn.dynamics import allowed, sense
 from qnav.learn.encoders import features, network_key
 from qnav.learn.scp import seek_goal
+from qnav.planners.astar import AStar
 from qnav.planners.drive import Status
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.robot.kinematics import step_geometry
@@ -129,7 +130,7 @@ def test_the_compiled_drive_equals_the_reference_among_moving_obstacles(model, k
     cc = model.config.learning.corner_cutting
     differ = 0
     for i, (s, g, h) in enumerate(random_pairs(PAPER, 10, seed=4)):
-        schedule = SPEC.schedule(PAPER, s, g, 100 + i)
+        schedule = SPEC.schedule(PAPER, s, g, 100 + i, route=AStar(PAPER).plan(s, g).cells)
         budget = 4 * (PAPER.width + PAPER.height)
         live = LiveMaps(MapSet.build([PAPER], cc), schedule, cc)
         poses, actions, tag, *_ = reference_drive(
