@@ -1,39 +1,164 @@
-"""Statistics of a suite's result rows: per regime, map and planner, with bootstrap intervals.
+"""Statistics of a suite's result rows: per regime, map and planner, with 95% intervals over seeds.
 
-The length ratio to A* is averaged over a planner's successful plans; its 95% interval comes
-from a seeded bootstrap over seeds (each seed's mean ratio is one sample), so it says how much
-the figure moves from one training run to the next. With one seed the interval is that seed's
-value twice.
+The length ratio to A* is averaged over a planner's successful plans, and the success rate over
+all its plans, first per seed: each seed's figure is one sample, so an interval says how much the
+figure moves from one training run to the next. :func:`mean_interval` is the one place that
+decides how an interval is made from those samples:
+
+- 2 to ``BOOTSTRAP_MIN - 1`` samples (a suite's usual 2-5 seeds): Student's t-interval of the
+  mean, ``mean +- t.ppf((1 + level) / 2, n - 1) * s / sqrt(n)`` (``scipy.stats.t``). A bootstrap
+  resamples only the few values it has, so with five seeds its interval is too narrow;
+- ``BOOTSTRAP_MIN`` samples or more: ``scipy.stats.bootstrap`` of the mean, seeded, by BCa
+  (bias-corrected and accelerated): it corrects the percentile interval for the skew and bias of
+  the resampled means, which bounded figures such as success rates near 1 have; where BCa is
+  undefined (a degenerate jackknife) the percentile interval is used and the method says so;
+- one sample: the value itself, method ``"single"`` (no spread is measured, and a verdict
+  treats it as unknown); no sample: NaN, method ``"none"``.
+
+Every interval carries its ``n`` and its method, and the table prints ``n`` beside it.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections import defaultdict
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy import stats as sps
 
 from qnav.planners.registry import planner_names
 
+LEVEL = 0.95
+#: From this many samples on, intervals come from the bootstrap; below, from Student's t.
+BOOTSTRAP_MIN = 20
 BOOTSTRAP_RESAMPLES = 2000
 #: Planners that need no trained model (no training figures in their entries, no generalisation
 #: gap), by the registry's ``needs_model`` flag.
 _UNTRAINED = planner_names(needs_model=False)
 
 
-def bootstrap_interval(samples: Sequence[float], seed: int = 0, level: float = 0.95) -> tuple[float, float]:
-    """The ``level`` percentile interval of the mean of ``samples`` by bootstrap resampling."""
-    x = np.asarray([s for s in samples if s is not None and math.isfinite(s)], dtype=float)
+@dataclass(frozen=True)
+class Interval:
+    """A mean and its ``level`` confidence interval ``[lo, hi]`` from ``n`` samples.
+
+    ``method`` is ``"t"``, ``"bootstrap-bca"``, ``"bootstrap-percentile"``, ``"single"`` or
+    ``"none"`` (see the module docstring).
+    """
+
+    mean: float
+    lo: float
+    hi: float
+    n: int
+    method: str
+    level: float = LEVEL
+
+    @property
+    def known(self) -> bool:
+        """True when the interval measures a spread: two samples or more, finite ends."""
+        return self.n >= 2 and math.isfinite(self.lo) and math.isfinite(self.hi)
+
+    def pair(self) -> tuple[float, float]:
+        return (self.lo, self.hi)
+
+    def text(self, fmt: str, unit: str = "") -> str:
+        """``"1.64 (95% t-interval 1.58-1.69, n=5)"``; a single sample says ``n=1``."""
+        if self.n == 0:
+            return "-"
+        if self.n == 1:
+            return f"{self.mean:{fmt}}{unit} (n=1, no interval)"
+        name = "t-interval" if self.method == "t" else self.method.replace("-", " ")
+        return (
+            f"{self.mean:{fmt}}{unit} ({100 * self.level:.0f}% {name} "
+            f"{self.lo:{fmt}}-{self.hi:{fmt}}, n={self.n})"
+        )
+
+
+def _finite(samples: Sequence[float | None]) -> np.ndarray:
+    return np.asarray([s for s in samples if s is not None and math.isfinite(s)], dtype=float)
+
+
+def t_interval(samples: Sequence[float | None], level: float = LEVEL) -> Interval:
+    """Student's t-interval of the mean of the finite ``samples`` (at least two)."""
+    x = _finite(samples)
+    if x.size < 2:
+        raise ValueError(f"a t-interval needs at least 2 samples, got {x.size}")
+    mean = float(x.mean())
+    half = float(sps.t.ppf((1 + level) / 2, x.size - 1)) * float(x.std(ddof=1)) / math.sqrt(x.size)
+    return Interval(mean, mean - half, mean + half, int(x.size), "t", level)
+
+
+def bootstrap_mean_interval(samples: Sequence[float | None], seed: int = 0, level: float = LEVEL) -> Interval:
+    """``scipy.stats.bootstrap`` interval of the mean of the finite ``samples``: BCa, else the
+    percentile interval where BCa is undefined; seeded, ``BOOTSTRAP_RESAMPLES`` resamples."""
+    x = _finite(samples)
+    if x.size < 2:
+        raise ValueError(f"a bootstrap interval needs at least 2 samples, got {x.size}")
+    mean = float(x.mean())
+    if np.ptp(x) == 0:  # every resample has the same mean
+        return Interval(mean, mean, mean, int(x.size), "bootstrap-bca", level)
+    for method in ("BCa", "percentile"):
+        with warnings.catch_warnings():  # scipy warns where BCa degenerates; we fall back instead
+            warnings.simplefilter("ignore")
+            res = sps.bootstrap(
+                (x,),
+                np.mean,
+                n_resamples=BOOTSTRAP_RESAMPLES,
+                confidence_level=level,
+                method=method,
+                rng=np.random.default_rng(seed),
+            )
+        lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
+        if math.isfinite(lo) and math.isfinite(hi):
+            return Interval(mean, lo, hi, int(x.size), f"bootstrap-{method.lower()}", level)
+    return Interval(mean, math.nan, math.nan, int(x.size), "bootstrap-percentile", level)
+
+
+def mean_interval(
+    samples: Sequence[float | None],
+    seed: int = 0,
+    level: float = LEVEL,
+    bounds: tuple[float, float] | None = None,
+) -> Interval:
+    """The interval of the mean of the finite ``samples``, by the rule of the module docstring:
+    Student's t below ``BOOTSTRAP_MIN`` samples, the seeded BCa bootstrap from there on.
+    ``bounds`` clips the ends to a quantity's range (a success rate's [0, 1])."""
+    x = _finite(samples)
+    if x.size == 0:
+        return Interval(math.nan, math.nan, math.nan, 0, "none", level)
+    if x.size == 1:
+        v = float(x[0])
+        return Interval(v, v, v, 1, "single", level)
+    iv = t_interval(x, level) if x.size < BOOTSTRAP_MIN else bootstrap_mean_interval(x, seed, level)
+    if bounds is not None:
+        iv = Interval(iv.mean, max(iv.lo, bounds[0]), min(iv.hi, bounds[1]), iv.n, iv.method, level)
+    return iv
+
+
+def bootstrap_interval(samples: Sequence[float], seed: int = 0, level: float = LEVEL) -> tuple[float, float]:
+    """The ``(lo, hi)`` bootstrap interval of the mean of ``samples`` whatever their number
+    (:func:`bootstrap_mean_interval`); one sample gives that value twice, none NaN twice."""
+    x = _finite(samples)
     if x.size == 0:
         return (math.nan, math.nan)
     if x.size == 1:
         return (float(x[0]), float(x[0]))
-    rng = np.random.default_rng(seed)
-    means = x[rng.integers(0, x.size, size=(BOOTSTRAP_RESAMPLES, x.size))].mean(axis=1)
-    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
-    return (float(lo), float(hi))
+    return bootstrap_mean_interval(x, seed, level).pair()
+
+
+def compare_intervals(a: Interval, b: Interval) -> int:
+    """``1`` when ``a`` lies wholly above ``b``, ``-1`` wholly below, ``0`` when they overlap (or
+    touch) or either is unknown (fewer than two samples)."""
+    if not (a.known and b.known):
+        return 0
+    if a.lo > b.hi:
+        return 1
+    if a.hi < b.lo:
+        return -1
+    return 0
 
 
 def _mean(values: Sequence[float | None]) -> float | None:
@@ -62,6 +187,8 @@ def summarise(
         seed_success = [float(np.mean([r["success"] for r in v])) for v in by_seed.values()]
         ratios = [r["length_ratio"] for r in rs if r["success"] and r["length_ratio"] is not None]
         tr = training.get((regime, map_name), []) if planner not in _UNTRAINED else []
+        success_iv = mean_interval(seed_success, bounds=(0.0, 1.0))
+        ratio_iv = mean_interval(seed_ratio)
         entry = {
             "regime": regime,
             "map": map_name,
@@ -69,10 +196,12 @@ def summarise(
             "plans": len(rs),
             "seeds": len(by_seed),
             "success_rate": float(np.mean([r["success"] for r in rs])),
-            "success_ci": bootstrap_interval(seed_success),
+            "success_ci": success_iv.pair(),
             "length_ratio_mean": float(np.mean(ratios)) if ratios else None,
             "length_ratio_median": float(np.median(ratios)) if ratios else None,
-            "length_ratio_ci": bootstrap_interval([s for s in seed_ratio if s is not None]),
+            "length_ratio_ci": ratio_iv.pair(),
+            "length_ratio_ci_n": ratio_iv.n,  # seeds with a successful plan
+            "ci_method": ratio_iv.method,
             "turns_mean": _mean([r["turns"] for r in rs if r["success"]]),
             "steps_mean": _mean([r["steps"] for r in rs if r["success"]]),
             "collisions": int(sum(r["collisions"] for r in rs)),
@@ -136,20 +265,27 @@ def format_summary(summary: dict[str, Any]) -> str:
     if static or not moving:
         lines.append(
             f"{'regime':10} {'map':24} {'planner':12} {'plans':>5} {'success':>7} {'len/A*':>7} "
-            f"{'95% CI':>15} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} {'ms/plan':>8} "
+            f"{'95% CI':>15} {'n':>2} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} {'ms/plan':>8} "
             f"{'train ep':>8} {'states':>7}" + (f" {'replans':>7}" if replanning else "")
         )
     for e in static:
         lo, hi = e["length_ratio_ci"]
         ci = "-" if e["length_ratio_mean"] is None else f"[{num(lo, '.3f')}, {num(hi, '.3f')}]"
+        n = e.get("length_ratio_ci_n", e["seeds"])
         lines.append(
             f"{e['regime']:10} {e['map'][:24]:24} {e['planner']:12} {e['plans']:>5} "
             f"{100 * e['success_rate']:>6.1f}% "
-            f"{num(e['length_ratio_mean'], '.3f'):>7} {ci:>15} {num(e['length_ratio_median'], '.3f'):>7} "
+            f"{num(e['length_ratio_mean'], '.3f'):>7} {ci:>15} {n:>2} "
+            f"{num(e['length_ratio_median'], '.3f'):>7} "
             f"{num(e['turns_mean'], '.1f'):>6} {num(e['steps_mean'], '.1f'):>6} {e['collisions']:>4} "
             f"{1000 * e['seconds_per_plan']:>8.2f} {num(e['training_episodes'], '.0f'):>8} "
             f"{num(e['training_states'], '.0f'):>7}"
             + (f" {num(e.get('replans_mean'), '.2f'):>7}" if replanning else "")
+        )
+    if static:
+        lines.append(
+            f"(95% CI: of the mean length ratio over n seeds' means; Student's t below {BOOTSTRAP_MIN} "
+            "seeds, a seeded BCa bootstrap from there on)"
         )
     if moving:
         lines += [
