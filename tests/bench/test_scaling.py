@@ -126,3 +126,26 @@ def test_cli_refuses_bad_arguments(
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     assert word in err
     assert not (tmp_path / "s.png").exists()
+
+
+def test_fit_is_linregress_with_the_slope_standard_error() -> None:
+    x = np.array([16, 32, 64, 128, 256, 512], dtype=float)
+    noise = np.exp(np.random.default_rng(5).normal(0.0, 0.1, size=x.size))
+    y = 2.0 * x**1.3 * noise
+    f = fit_loglog("q", "side", x, y)
+    lx, ly = np.log(x), np.log(y)
+    slope, intercept = np.polyfit(lx, ly, 1)
+    residual = ly - (slope * lx + intercept)
+    stderr = math.sqrt(float((residual**2).sum()) / (x.size - 2) / float(((lx - lx.mean()) ** 2).sum()))
+    assert f.slope == pytest.approx(slope) and f.intercept == pytest.approx(intercept)
+    assert f.slope_stderr == pytest.approx(stderr) and 0 < f.slope_stderr < 0.1
+    assert abs(f.slope - 1.3) < 3 * f.slope_stderr  # the true exponent within three errors
+    assert math.isfinite(f.intercept_stderr) and 0.9 < f.r2 < 1.0
+    by_cells = fit_loglog("q", "cells", x**2, y)
+    assert by_cells.slope_stderr == pytest.approx(f.slope_stderr / 2)
+    exact = fit_loglog("q", "side", x, 3.0 * x**1.5)
+    assert exact.slope_stderr == pytest.approx(0.0, abs=1e-12)
+    two = fit_loglog("q", "side", [16, 32], [1.0, 4.0])
+    assert two.slope == pytest.approx(2.0) and math.isnan(two.slope_stderr)  # no residual to measure
+    flat = fit_loglog("q", "side", x, np.full(x.size, 7.0))
+    assert flat.slope == 0.0 and flat.r2 == 1.0 and flat.slope_stderr == 0.0

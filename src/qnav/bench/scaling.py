@@ -20,8 +20,10 @@ free cells are joined), measured in one run:
   The learned planners' times include their failures (a loop or the step budget), so their
   success rates are reported beside them.
 
-Each quantity's growth exponent is fitted by least squares on log-log against the side and
-against the number of cells (side squared: the slope halves, R-squared is the same).
+Each quantity's growth exponent is fitted by least squares on log-log (``scipy.stats.linregress``)
+against the side and against the number of cells (side squared: the slope and its standard error
+halve, R-squared is the same). The slope's standard error comes with it; it needs three points or
+more (two points fit exactly and leave no residual to estimate it: NaN).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import stats as sps
 
 from qnav.bench.train import timed_then_traced
 from qnav.errors import ArgumentError
@@ -107,7 +110,11 @@ class SizeResult:
 
 @dataclass
 class Fit:
-    """A least-squares line through log(value) against log(side) or log(cells): value ~ x**slope."""
+    """A least-squares line through log(value) against log(side) or log(cells): value ~ x**slope.
+
+    ``slope_stderr`` and ``intercept_stderr`` are ``scipy.stats.linregress``'s standard errors
+    (NaN with two points).
+    """
 
     quantity: str
     against: str  # "side" or "cells"
@@ -116,6 +123,8 @@ class Fit:
     r2: float
     points: int
     note: str = ""
+    slope_stderr: float = math.nan
+    intercept_stderr: float = math.nan
 
     def predict(self, x: np.ndarray | float) -> np.ndarray:
         return np.exp(self.intercept) * np.asarray(x, dtype=float) ** self.slope
@@ -170,18 +179,30 @@ def scaling_map(side: int, seed: int = 0) -> Grid:
 
 
 def fit_loglog(quantity: str, against: str, x: Sequence[float], y: Sequence[float]) -> Fit:
-    """``log y = slope * log x + intercept`` by least squares over the finite positive points."""
+    """``log y = slope * log x + intercept`` by ``scipy.stats.linregress`` over the finite positive
+    points, with the slope's and intercept's standard errors."""
     xs, ys = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     ok = np.isfinite(xs) & np.isfinite(ys) & (xs > 0) & (ys > 0)
     lx, ly = np.log(xs[ok]), np.log(ys[ok])
     n = int(ok.sum())
     if n < 2 or np.ptp(lx) == 0:
         return Fit(quantity, against, math.nan, math.nan, math.nan, n, "fewer than two usable points")
-    slope, intercept = np.polyfit(lx, ly, 1)
-    residual = ly - (slope * lx + intercept)
-    total = float(((ly - ly.mean()) ** 2).sum())
-    r2 = 1.0 - float((residual**2).sum()) / total if total > 0 else 1.0
-    return Fit(quantity, against, float(slope), float(intercept), r2, n)
+    if np.ptp(ly) == 0:  # a flat line fits exactly (linregress leaves r undefined)
+        exact = 0.0 if n > 2 else math.nan
+        return Fit(quantity, against, 0.0, float(ly[0]), 1.0, n, "", exact, exact)
+    res = sps.linregress(lx, ly)
+    unknown = n == 2  # an exact fit through two points: no residual left to estimate the error
+    return Fit(
+        quantity,
+        against,
+        float(res.slope),
+        float(res.intercept),
+        float(res.rvalue) ** 2,
+        n,
+        "",
+        math.nan if unknown else float(res.stderr),
+        math.nan if unknown else float(res.intercept_stderr),
+    )
 
 
 def _rate_run(grid: Grid, steps: int, seed: int) -> tuple[int, float, float, int, float]:
