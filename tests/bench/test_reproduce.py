@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from qnav.report.reproduce import claims, render
+from qnav.bench.stats import Interval
+from qnav.report.reproduce import OVERLAP, at_least, claims, near, own_claims, render, versus
 
 
 def _rows(seeds, lengths):  # type: ignore[no-untyped-def]
@@ -50,12 +51,13 @@ def test_claims_report_what_was_measured_and_say_where_the_paper_is_not_reached(
         seeds, {"hybrid": (12.0, 13.0), "ann": (15.0, 14.0), "qlearning": (14.0, 16.0), "astar": (10.0, 10.0)}
     )
     found = {c.paper: c for c in claims(rows, _records(seeds))}
-    assert found["83"].reached.startswith("no") and "2000" in found["83"].qnav
-    assert found["1021"].reached.startswith("no") and "1300" in found["1021"].qnav
-    assert found["77%"].reached == "no" and "36.0" in found["77%"].qnav
-    assert found["shorter"].reached == "yes" and "shorter in 3 of 3 seeds" in found["shorter"].qnav
+    assert found["83"].reached.startswith("no [") and "2000" in found["83"].qnav
+    assert found["1021"].reached.startswith("no [") and "1300" in found["1021"].qnav
+    assert found["77%"].reached.startswith("paper rule no [") and "36.0" in found["77%"].qnav
+    assert found["shorter"].reached.startswith("yes: ") and "shorter in 3 of 3 seeds" in found["shorter"].qnav
     assert found["0"].reached == "yes"
-    assert found["better"].reached == "yes"
+    assert found["better"].reached.startswith("yes: ")
+    assert "n=3" in found["better"].qnav and "n=3 and 3" in found["better"].reached
 
 
 def test_verdicts_turn_when_the_measurements_do():
@@ -64,10 +66,10 @@ def test_verdicts_turn_when_the_measurements_do():
         seeds, {"hybrid": (16.0, 15.0), "ann": (15.0, 14.0), "qlearning": (14.0, 12.0), "astar": (10.0, 10.0)}
     )
     found = {c.paper: c for c in claims(rows, _records(seeds, episodes=90, states=1000, collisions=3))}
-    assert found["83"].reached == "yes" and found["1021"].reached == "yes"  # within 20%
+    assert found["83"].reached.startswith("yes [") and found["1021"].reached.startswith("yes [")
     assert found["0"].reached == "no" and "6 collisions in 2 runs" in found["0"].qnav
-    assert found["shorter"].reached == "no"
-    assert found["better"].reached == "no"
+    assert found["shorter"].reached.startswith("no: ")
+    assert found["better"].reached.startswith("no: ")
     text = render(list(found.values()), "OUT")
     assert text.startswith("# Reproducing") and "`qnav bench reproduce --out OUT`" in text
     assert text.count("\n| ") == 1 + len(found)  # the header, then one row per claim
@@ -81,3 +83,91 @@ def test_the_shipped_report_is_in_the_repository_and_current_in_form():
     for figure in ("83", "1021", "77%"):
         assert f"| {figure} |" in text
     assert "Where qnav does not reach the paper" in text
+
+
+def _spread_rows(hybrid_ratios, q_ratios):  # type: ignore[no-untyped-def]
+    """One successful pair per planner and seed, with the given length ratios."""
+    rows = []
+    for s, (h, q) in enumerate(zip(hybrid_ratios, q_ratios, strict=True)):
+        for planner, ratio in (("hybrid", h), ("qlearning", q), ("ann", 2.0), ("astar", 1.0)):
+            rows.append(
+                {
+                    "planner": planner,
+                    "seed": s,
+                    "pair": 0,
+                    "success": 1,
+                    "length": 10 * ratio,
+                    "length_ratio": ratio,
+                }
+            )
+    return rows
+
+
+def test_better_with_overlapping_intervals_is_not_yes_and_with_separated_ones_is():
+    # hybrid shorter on average, but one seed reverses it: the t-intervals overlap
+    overlap = _spread_rows([1.60, 1.55, 1.75, 1.58, 1.62], [1.74, 1.70, 1.62, 1.85, 1.79])
+    better = {c.paper: c for c in claims(overlap, _records(range(5)))}["better"]
+    assert better.reached.startswith(OVERLAP) and not better.reached.startswith("yes")
+    assert "n=5 and 5" in better.reached and "t-interval" in better.qnav
+    apart = _spread_rows([1.60, 1.55, 1.62, 1.58, 1.61], [1.84, 1.80, 1.82, 1.85, 1.79])
+    assert {c.paper: c for c in claims(apart, _records(range(5)))}["better"].reached.startswith("yes: ")
+    worse = _spread_rows([1.84, 1.80, 1.82, 1.85, 1.79], [1.60, 1.55, 1.62, 1.58, 1.61])
+    assert {c.paper: c for c in claims(worse, _records(range(5)))}["better"].reached.startswith("no: ")
+
+
+def test_verdict_helpers_need_separation():
+    a, b = Interval(1.6, 1.5, 1.7, 5, "t"), Interval(1.8, 1.75, 1.85, 5, "t")
+    assert versus(a, b, ".2f", lower_is_better=True).startswith("yes [1.50-1.70 vs 1.75-1.85, n=5 and 5]")
+    assert versus(a, b, ".2f").startswith("no [")
+    assert versus(a, Interval(1.65, 1.55, 1.75, 5, "t"), ".2f").startswith(OVERLAP)
+    assert versus(Interval(1.0, 1.0, 1.0, 1, "single"), b, ".2f").startswith("not shown (fewer than 2 seeds)")
+    assert near(Interval(90, 85, 95, 5, "t"), 83, ".0f").startswith("yes [")
+    assert near(Interval(2000, 1600, 3000, 5, "t"), 83, ".0f").startswith("no [")
+    assert near(Interval(95, 70, 120, 5, "t"), 83, ".0f").startswith("not shown")
+    assert at_least(Interval(80, 78, 82, 5, "t"), 77, ".1f").startswith("yes [")
+    assert at_least(Interval(76, 70, 82, 5, "t"), 77, ".1f").startswith("not shown")
+    assert at_least(Interval(36, 33, 39, 5, "t"), 77, ".1f").startswith("no [")
+
+
+def test_own_claims_state_the_measured_epsilon_factor_and_the_majority_baseline():
+    runs = [
+        {
+            "seed": s,
+            "epsilon": 0.2,
+            "episodes": e,
+            "converged": True,
+            "paper_epsilon": 1.0,
+            "paper_episodes": p,
+            "paper_converged": True,
+            "paper_cap": 100_000,
+            "majority_share": m,
+        }
+        for s, (e, p, m) in enumerate([(2000, 16000, 0.36), (2500, 18000, 0.37), (1800, 15000, 0.38)])
+    ]
+    eps, net = own_claims(runs, _records(range(3)))
+    assert eps.reached.startswith("yes [") and "epsilon 0.2" in eps.claim
+    factor = (16000 / 2000 + 18000 / 2500 + 15000 / 1800) / 3
+    assert f"{factor:.1f}x (95% t-interval" in eps.qnav
+    # the paper rule's 36% against the commonest action's 37%: not shown; backprop's 52%: yes
+    assert net.reached.startswith("paper rule not shown (intervals overlap)") or net.reached.startswith(
+        "paper rule no"
+    )
+    assert "backprop yes [" in net.reached
+    text = render(
+        claims(
+            _rows(
+                [0, 1, 2],
+                {
+                    "hybrid": (12.0, 13.0),
+                    "ann": (15.0, 14.0),
+                    "qlearning": (14.0, 16.0),
+                    "astar": (10.0, 10.0),
+                },
+            ),
+            _records(range(3)),
+        ),
+        "OUT",
+        [eps, net],
+    )
+    assert "| qnav claims |" in text and "aliasing" not in text and "heading" not in text
+    assert f"{factor:.1f}x" in text
