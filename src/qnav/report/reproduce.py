@@ -104,10 +104,11 @@ def _word(verdict: str) -> str:
 
 
 def _both(query: str, pairs: str) -> str:
-    """One verdict from the paper's query and the random pairs."""
-    if _word(query) == _word(pairs) and _word(query) in ("yes", "no"):
-        return f"{_word(query)}: on the paper's query {query}; over the random pairs {pairs}"
-    return f"partly: on the paper's query {query}; over the random pairs {pairs}"
+    """One verdict from the paper's query and the random pairs: ``yes`` when both are, ``partly``
+    when one is, ``no`` when one is ``no`` and the other not ``yes``, else not shown."""
+    words = {_word(query), _word(pairs)}
+    word = "yes" if words == {"yes"} else "partly" if "yes" in words else "no" if "no" in words else OVERLAP
+    return f"{word}: on the paper's query {query}; over the random pairs {pairs}"
 
 
 def _better(success: int, length: int) -> str:
