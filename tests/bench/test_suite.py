@@ -11,11 +11,14 @@ import pytest
 
 from qnav.bench.stats import bootstrap_interval, summarise
 from qnav.bench.suite import ROW_FIELDS, job_key, load_suite, parse_suite, run_job, run_suite
+from qnav.bench.suite.rows import DECISION_FIELDS
 from qnav.cli.main import main
 from qnav.errors import ArgumentError
 from qnav.report.suite import draw_suite_figures
 
 PNG = b"\x89PNG\r\n\x1a\n"
+#: The columns the learned planners' rows add (no route follower in the smoke suite).
+LEARNED_FIELDS = tuple(f for f in DECISION_FIELDS if f != "decided_route")
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +49,7 @@ def test_smoke_suite_writes_a_tidy_table_summary_and_figures(smoke_run):
     assert not run.failed and len(run.ran) == len(suite.jobs()) == 8
     with (out / "results.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert tuple(rows[0]) == ROW_FIELDS
+    assert tuple(rows[0]) == ROW_FIELDS + LEARNED_FIELDS  # who decided the learned planners' steps
     pairs_per_job = {m.label: m.pairs for m in suite.maps}
     expected = sum(pairs_per_job[m.label] * len(suite.planners) for m, _, _ in suite.jobs())
     assert len(rows) == expected

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 
 import pytest
 
@@ -20,11 +21,14 @@ from qnav.bench.suite import (
     run_suite,
     suite_keys,
 )
+from qnav.bench.suite.rows import DECISION_FIELDS
 from qnav.errors import ArgumentError
 from qnav.report.suite import draw_suite_figures
 from qnav.world.obstacles import ObstacleSpec
 
 GIF = b"GIF89a"
+#: The columns a learned planner's rows add (who decided its steps; no route follower here).
+LEARNED_FIELDS = tuple(f for f in DECISION_FIELDS if f != "decided_route")
 
 #: The keys before moving obstacles existed: adding them must not change a single one.
 SMOKE_KEYS = [
@@ -126,7 +130,7 @@ def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tm
     with (out / "results.csv").open() as fh:
         reader = csv.DictReader(fh)
         rows = list(reader)
-    assert tuple(reader.fieldnames) == ROW_FIELDS + DYNAMIC_FIELDS
+    assert tuple(reader.fieldnames) == ROW_FIELDS + DYNAMIC_FIELDS + LEARNED_FIELDS
     by_map = {m: {r["planner"] for r in rows if r["map"] == m} for m in ("paper-20x20", "empty-room")}
     assert by_map == {
         "paper-20x20": {"hybrid", "astar-replan", "astar-once"},
@@ -140,14 +144,17 @@ def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tm
             assert float(r["extra_length"]) == pytest.approx(float(r["length"]) - float(r["astar_length"]))
     assert all(r["replans"] == "" for r in rows if r["map"] == "empty-room")
     static_csv = next(p for p in (out / "jobs").glob("empty-room*.csv"))
-    assert static_csv.read_text().splitlines()[0] == ",".join(ROW_FIELDS)  # as before
+    assert static_csv.read_text().splitlines()[0] == ",".join(ROW_FIELDS + LEARNED_FIELDS)  # as before
     summary = json.loads((out / "summary.json").read_text())
     entries = {(e["map"], e["planner"]): e for e in summary["entries"]}
     assert entries[("paper-20x20", "astar-replan")]["moving"] is True
     assert "replans_mean" in entries[("paper-20x20", "hybrid")]
     assert "moving" not in entries[("empty-room", "astar")]
+    hybrid = entries[("paper-20x20", "hybrid")]
+    assert math.isclose(sum(hybrid["decisions"].values()), 1.0) and "shield_vetoes" in hybrid
+    assert "decisions" not in entries[("paper-20x20", "astar-replan")]
     text = format_summary(summary)
-    assert "moving obstacles" in text and "astar-once" in text and "replans" in text
+    assert "moving obstacles" in text and "astar-once" in text and "replans" in text and "vetoes" in text
     assert not (out / "moving.gif").exists()  # bench writes tables; the figures are drawn above it
     assert draw_suite_figures(run)[-1] == out / "moving.gif"
     assert (out / "moving.gif").read_bytes()[:6] == GIF

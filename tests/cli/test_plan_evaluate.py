@@ -60,6 +60,8 @@ def test_plan_with_a_learned_planner_json(qnav, model_file, planner):
     result = _json(run)
     for field in PLAN_FIELDS:
         assert field in result, field
+    assert sum(result["decision_steps"].values()) == result["steps"]
+    assert result["shield_vetoes"]["count"] <= result["steps"]
     assert result["planner"] == planner and result["map"] == "paper-20x20"
     assert result["start"] == [1, 18] and result["goal"] == [18, 1] and result["heading"] == 0
     assert result["collisions"] == 0 and result["expansions"] == 0 and result["seconds"] >= 0
@@ -162,6 +164,16 @@ def test_evaluate_json_is_keyed_by_planner(qnav, model_file):
             assert s["length_ratio_mean"] >= 1 - 1e-9 and s["length_ratio_median"] >= 1 - 1e-9
     astar = d["planners"]["astar"]
     assert astar["success_rate"] == 1.0 and astar["length_ratio_mean"] == 1.0
+    # Who decided every learned planner's steps, and how often its shield refused its first choice.
+    for name in ("hybrid", "qlearning", "ann"):
+        s = d["planners"][name]
+        assert set(s["decisions"]) == {"table", "network", "rule", "escape"}
+        assert math.isclose(sum(s["decisions"].values()), 1.0)
+        assert s["shield_vetoes"]["count"] >= 0 and 0.0 <= s["shield_vetoes"]["share"] <= 1.0
+    ann = d["planners"]["ann"]["decisions"]
+    assert math.isclose(ann["network"] + ann["escape"], 1.0)  # its network ranks every step
+    assert d["planners"]["hybrid"]["decisions"]["network"] > 0  # the model never saw this map
+    assert "decisions" not in astar and "shield_vetoes" not in astar
     # The same seed draws the same pairs: the same figures again.
     again = _json(
         qnav("evaluate", "--model", model_file, "--map", "builtin:room-32-32-4", "--pairs", "10", "--json")

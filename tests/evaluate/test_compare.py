@@ -191,3 +191,24 @@ def test_to_dict_is_json(learned_evaluation):
         for key in ("length_ratio_mean", "length_ratio_median", "turns_mean", "steps_mean"):
             assert p[key] is None or (isinstance(p[key], float) and math.isfinite(p[key]))
         assert p["collisions"] == 0
+
+
+def test_who_decided_is_pooled_over_every_pair_for_each_learned_planner(learned_evaluation):
+    ev = learned_evaluation
+    for name in PLANNER_NAMES:
+        s, results = ev.summaries[name], ev.results[name]
+        d = s.to_dict()
+        assert math.isclose(sum(d["decisions"].values()), 1.0), name
+        steps = sum(r.steps for r in results)  # solved or not
+        assert sum(d["decision_steps"].values()) == steps
+        assert d["shield_vetoes"]["count"] == sum(r.decisions.vetoes for r in results)
+        assert d["shield_vetoes"]["share"] == pytest.approx(d["shield_vetoes"]["count"] / steps)
+        assert d["decision_steps"]["escape"] == sum(r.loops for r in results)
+    assert "decisions" not in ev.summaries["astar"].to_dict()
+    head, *rows = format_table(ev).splitlines()[1:]
+    assert head.split()[8:14] == ["vetoes", "table", "net", "rule", "escape", "route"]
+    astar = next(r for r in rows if r.startswith("astar"))
+    assert astar.split()[7:13] == ["-"] * 6
+    hybrid = ev.summaries["hybrid"].to_dict()
+    line = next(r for r in rows if r.startswith("hybrid"))
+    assert f"{100 * hybrid['shield_vetoes']['share']:.1f}%" == line.split()[7]

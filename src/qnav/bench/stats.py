@@ -3,7 +3,8 @@
 The length ratio to A* is averaged over a planner's successful plans; its 95% interval comes
 from a seeded bootstrap over seeds (each seed's mean ratio is one sample), so it says how much
 the figure moves from one training run to the next. With one seed the interval is that seed's
-value twice.
+value twice. Who decided a learned planner's steps (``decisions``, shares) and the shield's vetoes
+(``shield_vetoes``: count and share) are pooled over the steps of all its plans, solved or not.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from qnav.planners.registry import planner_names
+from qnav.planners.result import Decisions
 
 BOOTSTRAP_RESAMPLES = 2000
 #: Planners that need no trained model (no training figures in their entries, no generalisation
@@ -39,6 +41,23 @@ def bootstrap_interval(samples: Sequence[float], seed: int = 0, level: float = 0
 def _mean(values: Sequence[float | None]) -> float | None:
     v = [x for x in values if x is not None]
     return float(np.mean(v)) if v else None
+
+
+def _pooled_decisions(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Who decided the steps of ``rows`` and the shield's vetoes, pooled over all their steps
+    (:meth:`~qnav.planners.result.Decisions.to_dict`)."""
+    route = [r.get("decided_route") for r in rows if r.get("decided_route") is not None]
+    total = Decisions(
+        *(int(sum(r.get(f"decided_{k}") or 0 for r in rows)) for k in ("table", "network", "rule", "escape")),
+        route=int(sum(route)) if route else None,
+        vetoes=int(sum(r.get("shield_vetoes") or 0 for r in rows)),
+    )
+    return total.to_dict()
+
+
+def _veto_cell(e: dict[str, Any]) -> str:
+    share = e.get("shield_vetoes", {}).get("share")
+    return "-" if share is None else f"{100 * share:.1f}%"
 
 
 def summarise(
@@ -83,6 +102,8 @@ def summarise(
         }
         if any(r.get("replans") is not None for r in rs):  # a re-planning planner, or moving obstacles
             entry["replans_mean"] = _mean([r.get("replans") for r in rs])
+        if any(r.get("decided_table") is not None for r in rs):  # a learned planner
+            entry.update(_pooled_decisions(rs))
         if any(r.get("waits") is not None for r in rs):  # a map with moving obstacles
             ok = [r for r in rs if r["success"]]
             entry["moving"] = True
@@ -133,10 +154,13 @@ def format_summary(summary: dict[str, Any]) -> str:
     moving = [e for e in summary["entries"] if e.get("moving")]
     # A replans column only when a re-planning planner ran (other suites print as before).
     replanning = any("replans_mean" in e for e in static)
+    vetoes = any("shield_vetoes" in e for e in summary["entries"])  # a learned planner ran
     if static or not moving:
         lines.append(
             f"{'regime':10} {'map':24} {'planner':12} {'plans':>5} {'success':>7} {'len/A*':>7} "
-            f"{'95% CI':>15} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} {'ms/plan':>8} "
+            f"{'95% CI':>15} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} "
+            + (f"{'vetoes':>6} " if vetoes else "")
+            + f"{'ms/plan':>8} "
             f"{'train ep':>8} {'states':>7}" + (f" {'replans':>7}" if replanning else "")
         )
     for e in static:
@@ -147,7 +171,8 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"{100 * e['success_rate']:>6.1f}% "
             f"{num(e['length_ratio_mean'], '.3f'):>7} {ci:>15} {num(e['length_ratio_median'], '.3f'):>7} "
             f"{num(e['turns_mean'], '.1f'):>6} {num(e['steps_mean'], '.1f'):>6} {e['collisions']:>4} "
-            f"{1000 * e['seconds_per_plan']:>8.2f} {num(e['training_episodes'], '.0f'):>8} "
+            + (f"{_veto_cell(e):>6} " if vetoes else "")
+            + f"{1000 * e['seconds_per_plan']:>8.2f} {num(e['training_episodes'], '.0f'):>8} "
             f"{num(e['training_states'], '.0f'):>7}"
             + (f" {num(e.get('replans_mean'), '.2f'):>7}" if replanning else "")
         )
@@ -157,13 +182,15 @@ def format_summary(summary: dict[str, Any]) -> str:
             "moving obstacles (the same schedules for every planner; extra length = length - static "
             "A*, over successes):",
             f"{'regime':10} {'map':24} {'planner':12} {'runs':>5} {'success':>7} {'coll':>5} "
-            f"{'extra len':>9} {'len/A*':>7} {'replans':>7} {'waits':>6} {'steps':>6} {'ms/run':>7}",
+            + (f"{'vetoes':>6} " if vetoes else "")
+            + f"{'extra len':>9} {'len/A*':>7} {'replans':>7} {'waits':>6} {'steps':>6} {'ms/run':>7}",
         ]
         for e in moving:
             lines.append(
                 f"{e['regime']:10} {e['map'][:24]:24} {e['planner']:12} {e['plans']:>5} "
                 f"{100 * e['success_rate']:>6.1f}% {e['collisions']:>5} "
-                f"{num(e['extra_length_mean'], '.2f'):>9} {num(e['length_ratio_mean'], '.3f'):>7} "
+                + (f"{_veto_cell(e):>6} " if vetoes else "")
+                + f"{num(e['extra_length_mean'], '.2f'):>9} {num(e['length_ratio_mean'], '.3f'):>7} "
                 f"{num(e['replans_mean'], '.2f'):>7} {num(e['waits_mean'], '.2f'):>6} "
                 f"{num(e['steps_mean'], '.1f'):>6} {1000 * e['seconds_per_plan']:>7.2f}"
             )

@@ -124,11 +124,13 @@ def run(args: argparse.Namespace) -> int:
             f"{len(result.cells)} cells, {result.steps} steps, {result.turns} turns, "
             f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
             + _global_counts(result)
+            + _decided(result)
         )
     else:
         print(
             f"{args.planner} on {grid.name}: {start} -> {goal}: FAILED: {result.reason}"
             + _global_counts(result)
+            + _decided(result)
         )
     return 0 if result.success else 1
 
@@ -140,3 +142,13 @@ def _global_counts(result: PlanResult) -> str:
     if not isinstance(result, GlobalLocalResult):
         return ""
     return f"; {result.replans} replans, {result.recoveries} recoveries ({result.recovery_steps} steps)"
+
+
+def _decided(result: PlanResult) -> str:
+    """Who decided the steps and the shield's vetoes for the text line (learned planners and
+    ``global-local``), else ""."""
+    d = result.decisions
+    if d is None or not d.steps:
+        return ""
+    shares = ", ".join(f"{k} {100 * v:.1f}%" for k, v in d.shares().items() if v is not None)
+    return f"; decided: {shares}; shield vetoes {d.vetoes} ({100 * (d.veto_share() or 0):.1f}%)"

@@ -1,7 +1,9 @@
 """Every planner on every start/goal pair, measured against A* on the same pair.
 
 Per planner: success rate, mean and median ratio of path length to A*'s (over the pairs the
-planner solved), turns, steps, collisions and time per plan, and why the failures failed.
+planner solved), turns, steps, collisions and time per plan, and why the failures failed; for
+the learned planners (and ``global-local``) also who decided the steps and the shield's vetoes,
+pooled over every pair's steps, solved or not (:class:`~qnav.planners.result.Decisions`).
 Pairs come from a ``.scen`` file or are drawn (joined, seeded); each pair also gets a seeded
 start heading, the same for every planner.
 """
@@ -19,7 +21,7 @@ from scipy import ndimage
 
 from qnav.errors import ArgumentError
 from qnav.planners.registry import Planner, SearchPlanner
-from qnav.planners.result import PlanResult
+from qnav.planners.result import Decisions, PlanResult
 from qnav.world.grid import Cell, Grid
 
 Pair = tuple[Cell, Cell, int]  # start, goal, start heading
@@ -63,6 +65,7 @@ class PlannerSummary:
     collisions: int = 0
     seconds_per_plan: float = 0.0
     failures: dict[str, int] = field(default_factory=dict)
+    decisions: Decisions | None = None  # summed over every pair (None: a planner without any)
 
     @property
     def success_rate(self) -> float:
@@ -81,6 +84,7 @@ class PlannerSummary:
             "collisions": self.collisions,
             "seconds_per_plan": self.seconds_per_plan,
             "failures": self.failures,
+            **({} if self.decisions is None else self.decisions.to_dict()),
         }
 
 
@@ -109,6 +113,8 @@ def _summarise(name: str, results: Sequence[PlanResult], reference: Sequence[Pla
     for r, ref in zip(results, reference, strict=True):
         s.collisions += r.collisions
         s.seconds_per_plan += r.seconds / max(1, len(results))
+        if r.decisions is not None:
+            s.decisions = r.decisions if s.decisions is None else s.decisions + r.decisions
         if r.success:
             s.successes += 1
             if ref.success and ref.length > 0:
@@ -146,11 +152,30 @@ def evaluate(
     return Evaluation(grid.name, list(pairs), results, reference, summaries)
 
 
+def decision_columns(d: Decisions | None) -> str:
+    """The shield's veto rate and who decided (shares of the steps) as table cells: ``vetoes``,
+    ``table``, ``net``, ``rule``, ``escape``, ``route`` (``-`` where a planner has none)."""
+
+    def pct(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.1f}%"
+
+    shares = {} if d is None else d.shares()
+    cells = [pct(None if d is None else d.veto_share())]
+    cells += [pct(shares.get(k)) for k in ("table", "network", "rule", "escape", "route")]
+    return " ".join(f"{c:>6}" for c in cells)
+
+
+#: The header of :func:`decision_columns`.
+DECISION_HEADER = " ".join(f"{h:>6}" for h in ("vetoes", "table", "net", "rule", "escape", "route"))
+
+
 def format_table(evaluation: Evaluation) -> str:
-    """The summaries as a text table."""
+    """The summaries as a text table: beside the collisions (0 for every shielded planner, the
+    shield's guarantee) the share of steps whose first choice the shield refused, then who
+    decided the steps."""
     head = (
         f"{'planner':12} {'success':>9} {'len/A* mean':>11} {'median':>7} {'turns':>7} {'steps':>7} "
-        f"{'collisions':>10} {'ms/plan':>8}  failures"
+        f"{'collisions':>10} {DECISION_HEADER} {'ms/plan':>8}  failures"
     )
     lines = [f"{evaluation.map}: {len(evaluation.pairs)} start/goal pairs", head]
 
@@ -163,6 +188,6 @@ def format_table(evaluation: Evaluation) -> str:
             f"{s.planner:12} {s.successes:>4}/{s.pairs:<4} {num(s.length_ratio_mean, '.3f'):>11} "
             f"{num(s.length_ratio_median, '.3f'):>7} {num(s.turns_mean, '.1f'):>7} "
             f"{num(s.steps_mean, '.1f'):>7} "
-            f"{s.collisions:>10} {s.seconds_per_plan * 1000:>8.2f}  {fails}"
+            f"{s.collisions:>10} {decision_columns(s.decisions)} {s.seconds_per_plan * 1000:>8.2f}  {fails}"
         )
     return "\n".join(lines)

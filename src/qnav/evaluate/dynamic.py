@@ -109,7 +109,9 @@ class DynamicEvaluation:
 
     def summary(self) -> dict[str, dict[str, Any]]:
         """Per planner: runs, success rate, collisions, mean extra length and length ratio (over
-        successes), mean replans, waits and steps."""
+        successes), mean replans, waits and steps; for a learned planner also who decided the
+        steps and the shield's vetoes, over every run's steps
+        (:meth:`~qnav.planners.result.Decisions.to_dict`)."""
         out = {}
         for name, rs in self.results.items():
             ok = [r for r in rs if r.success]
@@ -123,6 +125,9 @@ class DynamicEvaluation:
                 "waits_mean": _mean([r.waits for r in rs]),
                 "steps_mean": _mean([r.steps for r in ok]),
             }
+            decided = [r.decisions for r in rs if r.decisions is not None]
+            if decided:
+                out[name].update(sum(decided[1:], decided[0]).to_dict())
         return out
 
 
@@ -187,19 +192,24 @@ def _robot(name: str, model: Model | None, corner_cutting: bool, steps_per_side:
 
 
 def format_dynamic(evaluation: DynamicEvaluation) -> str:
-    """The per-planner summary as a text table."""
+    """The per-planner summary as a text table (beside the collisions, the share of a learned
+    planner's steps whose first choice its shield refused)."""
+
+    def pct(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.1f}%"
 
     def num(v: float | None, fmt: str) -> str:
         return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
 
     lines = [
         f"{evaluation.map}: {len(evaluation.pairs)} runs among moving obstacles",
-        f"{'planner':13} {'success':>8} {'collisions':>10} {'extra len':>9} {'len/A*':>7} "
+        f"{'planner':13} {'success':>8} {'collisions':>10} {'vetoes':>6} {'extra len':>9} {'len/A*':>7} "
         f"{'replans':>7} {'waits':>6} {'steps':>6}",
     ]
     for name, s in evaluation.summary().items():
         lines.append(
             f"{name:13} {100 * s['success_rate']:>7.1f}% {s['collisions']:>10} "
+            f"{pct(s.get('shield_vetoes', {}).get('share')):>6} "
             f"{num(s['extra_length_mean'], '.2f'):>9} {num(s['length_ratio_mean'], '.3f'):>7} "
             f"{num(s['replans_mean'], '.2f'):>7} {num(s['waits_mean'], '.2f'):>6} "
             f"{num(s['steps_mean'], '.1f'):>6}"

@@ -18,6 +18,12 @@ static world has one window per cell, so there the memory is per pose. The run e
 goal, on the step budget, on a pose entered more than ``max_revisits`` times, or, with a stall
 budget, after that many steps in a row that brought it no nearer the goal (Euclidean).
 
+Who decided each step is counted as it is taken (:class:`Decider`): the step's ranking came from
+the table, the network or the goal-seeking rule, and its first action was taken; or the loop
+breaker took another action than the ranking's first (an escape, whoever ranked). Each step is
+counted once, so the four counts sum to the steps. A shield veto is a step whose first choice
+before the mask (the same ranking with every moving action allowed) the SCP mask refused.
+
 A live world is the same two arrays patched in place as obstacles move
 (:class:`~qnav.robot.live.LiveMaps`): the caller runs the drive one step at a time
 (:meth:`DriveRun.step` with ``n = 1``) and advances the obstacles between calls; the window of
@@ -66,6 +72,15 @@ class Source(IntEnum):
     NETWORK = 2  # ann
 
 
+class Decider(IntEnum):
+    """Who ranked the actions of a step (:func:`rank`); the loop breaker's own choice is counted
+    apart, as ``ESCAPES``."""
+
+    TABLE = 0  # the Q-table row, over the allowed actions tried in the state
+    NETWORK = 1  # the network's scores (the hybrid's fallback; the ann planner always)
+    RULE = 2  # the SCP's goal-seeking rule (qlearning's fallback)
+
+
 class Policy(NamedTuple):
     """A learned planner as the compiled drive reads it: its :class:`Source`, the Q-table's
     arrays (``keys`` int64 ``(cap,)``, ``q`` float64 and ``visits`` int64 ``(cap, 7)``) and the
@@ -94,8 +109,12 @@ class Limits(NamedTuple):
     max_revisits: int
 
 
-# Slots of a run's integer state.
+# Slots of a run's integer state. ``BY_TABLE + d`` counts the steps whose ranking's first action
+# was taken and :class:`Decider` ``d`` ranked; ``LOOPS`` the steps the loop breaker took another
+# (the escapes); ``VETOES`` the steps whose first choice before the mask the shield refused.
 X, Y, H, STEPS, TURNS, FALLBACKS, LOOPS, SINCE_BEST, ENTERED = range(9)
+BY_TABLE, BY_NETWORK, BY_RULE, VETOES = range(9, 13)
+N_SLOTS = 13
 # Slots of its float state.
 LENGTH, BEST = range(2)
 
@@ -104,7 +123,7 @@ _FIB = np.uint64(0x9E3779B97F4A7C15)
 
 
 class Memory(NamedTuple):
-    """A run's arrays: ``ints`` (the slots ``X`` .. ``ENTERED``), ``floats`` (``LENGTH``,
+    """A run's arrays: ``ints`` (the slots ``X`` .. ``VETOES``), ``floats`` (``LENGTH``,
     ``BEST``), ``poses`` int64 ``(max_steps + 1, 3)``, ``actions`` int64 ``(max_steps,)``, the
     entered-pose table (``seen`` keys, ``-1`` empty, and ``counts``, a power-of-two capacity at
     least twice the poses a run can enter), the ranking's ``order`` int64 ``(7,)`` and
@@ -157,6 +176,8 @@ def _scores(policy, paper, buffers):  # type: ignore[no-untyped-def]
 # -- one decision ---------------------------------------------------------------------------
 
 _TABLE_THEN_RULE, _NETWORK = int(Source.TABLE_THEN_RULE), int(Source.NETWORK)
+_TABLE, _BY_NET, _RULE = int(Decider.TABLE), int(Decider.NETWORK), int(Decider.RULE)
+_ALL_MOVING = np.int64((1 << MOVING_ACTIONS) - 1)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -175,35 +196,57 @@ def _sort_allowed(mask: np.int64, scores: np.ndarray, order: np.ndarray) -> np.i
     return n
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _best_moving(scores: np.ndarray) -> np.int64:
+    """The moving action of highest score (ties to the lower action); -1 if all are -inf."""
+    best, first = -np.inf, np.int64(-1)
+    for a in range(MOVING_ACTIONS):
+        if scores[a] > best:
+            best, first = scores[a], np.int64(a)
+    return first
+
+
 @numba.njit(cache=True, nogil=True)
 def rank(policy, key, paper, rel, mask, mem):  # type: ignore[no-untyped-def]
     """The actions allowed by ``mask`` in the state of table key ``key`` and paper key ``paper``
-    (bearing ``rel`` to the goal), best first, into ``mem.order``; returns how many and whether
-    a fallback chose (see the module docstring)."""
+    (bearing ``rel`` to the goal), best first, into ``mem.order``; returns how many, the
+    :class:`Decider` that ranked them, and the policy's first choice before the mask: the same
+    ranking with every moving action allowed (the table's best tried moving action where it has
+    tried one, else the network's best, else the goal-seeking rule's choice with nothing masked;
+    see the module docstring). No scores are computed twice: the network runs once a step."""
     scores, order = mem.scores, mem.order
+    first = np.int64(-1)
     if policy.source != _NETWORK:
         row = find(policy.keys, key)
         if row >= 0:
             known = False
+            best = -np.inf
             for a in range(N_ACTIONS):
-                tried = policy.visits[row, a] > 0 and (mask >> a) & 1 == 1
+                ever = policy.visits[row, a] > 0
+                if ever and a < MOVING_ACTIONS and policy.q[row, a] > best:
+                    best, first = policy.q[row, a], np.int64(a)
+                tried = ever and (mask >> a) & 1 == 1
                 scores[a] = policy.q[row, a] if tried else -np.inf
                 known |= tried
             if known:
-                return _sort_allowed(mask, scores, order), False
+                return _sort_allowed(mask, scores, order), _TABLE, first
         if policy.source == _TABLE_THEN_RULE:
-            first = seek_goal(mask, rel)
-            order[0] = first
+            chosen = seek_goal(mask, rel)
+            order[0] = chosen
             n = 1
             for a in range(MOVING_ACTIONS):
-                if (mask >> a) & 1 and a != first:
+                if (mask >> a) & 1 and a != chosen:
                     order[n] = a
                     n += 1
-            return n, True
+            if first < 0:
+                first = np.int64(seek_goal(_ALL_MOVING, rel))
+            return n, _RULE, first
     _scores(policy, paper, mem.buffers)
     for a in range(N_ACTIONS):
         scores[a] = mem.buffers[2, a]
-    return _sort_allowed(mask, scores, order), policy.source != _NETWORK
+    if first < 0:
+        first = _best_moving(scores)
+    return _sort_allowed(mask, scores, order), _BY_NET, first
 
 
 # -- the entered poses ------------------------------------------------------------------------
@@ -270,8 +313,10 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
         key, rel = _sense(view, rules, x, y, h, gx, gy)
         mask = _mask(view, x, y, h, rel)
         paper = _paper_key(view, rules, key, x, y, h, gx, gy, rel)
-        n, fell_back = rank(policy, key, paper, rel, mask, mem)
-        ints[FALLBACKS] += fell_back
+        n, decider, first = rank(policy, key, paper, rel, mask, mem)
+        ints[FALLBACKS] += decider != _TABLE and policy.source != _NETWORK
+        if first >= 0 and (mask >> first) & 1 == 0:  # the shield refused the first choice
+            ints[VETOES] += 1
         pick, fewest = 0, np.int64(1) << 62
         for i in range(n):  # the best action that leads somewhere new, else the least entered
             x2, y2, h2, _moved, _hit = _move(view, x, y, h, mem.order[i], gx, gy)
@@ -281,7 +326,10 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
             if c == 0:
                 break
         action = mem.order[pick]
-        ints[LOOPS] += pick != 0
+        if pick != 0:  # an escape, whoever ranked
+            ints[LOOPS] += 1
+        else:
+            ints[BY_TABLE + decider] += 1
         x2, y2, h2, moved, hit = _move(view, x, y, h, action, gx, gy)
         mem.actions[ints[STEPS]] = action
         ints[STEPS] += 1
@@ -351,7 +399,7 @@ class DriveRun:
         self.limits = Limits(int(goal[0]), int(goal[1]), steps, stall, int(max_revisits))
         cap = 1 << max(4, (2 * steps + 4).bit_length())
         self.memory = Memory(
-            np.zeros(9, dtype=np.int64),
+            np.zeros(N_SLOTS, dtype=np.int64),
             np.zeros(2, dtype=np.float64),
             np.zeros((steps + 1, 3), dtype=np.int64),
             np.zeros(max(steps, 1), dtype=np.int64),
@@ -390,7 +438,8 @@ class DriveRun:
         return self.memory.actions[: self.steps].tolist()
 
     def count(self, slot: int) -> int:
-        """An integer of the run's state (``TURNS``, ``FALLBACKS``, ``LOOPS``, ``ENTERED``)."""
+        """An integer of the run's state (``TURNS``, ``FALLBACKS``, ``LOOPS``, ``ENTERED``,
+        ``BY_TABLE``, ``BY_NETWORK``, ``BY_RULE``, ``VETOES``)."""
         return int(self.memory.ints[slot])
 
     @property

@@ -46,7 +46,8 @@ to the next, a goal a few cells away, which is what it was trained for.
   heading, the cell ahead free) it takes that step and turns back to the route cell beside it.
   At most 4 actions per route cell, all counted in the step budget. At the waypoint the policy
   drives again, at the spacing it had. ``recoveries`` counts the takeovers, ``recovery_steps``
-  the actions they took and ``recovery_cells`` where they began; the path is the policy's
+  the actions they took (the ``route`` share of ``decisions``; the rest are the hybrid's) and
+  ``recovery_cells`` where they began; the path is the policy's
   everywhere else. With ``recover=False`` a repeat ends the run instead (reason ``stuck``).
 - **Giving up**: after ``max_replans`` replans (reason ``replans``), on the step budget (reason
   ``step budget``: as the hybrid's, ``steps_per_side`` times (width + height), but never less
@@ -98,7 +99,7 @@ from qnav.learn.model import Model
 from qnav.learn.scp import allowed_mask
 from qnav.planners.astar import AStar
 from qnav.planners.learned import Drive, LearnedPlanner, check_query
-from qnav.planners.result import PlanResult
+from qnav.planners.result import Decisions, PlanResult
 from qnav.robot.actions import Action
 from qnav.robot.headings import HEADING_DX, HEADING_DY, Heading
 from qnav.robot.motion import DIAGONAL_COST, Pose, step_raw
@@ -254,7 +255,13 @@ class GlobalLocalPlanner:
         found = astar.plan(start, goal)
         pose = (start[0], start[1], int(heading) % 8)
         out = GlobalLocalResult(
-            self.name, False, [start], poses=[pose], expansions=found.expansions, route=found.cells
+            self.name,
+            False,
+            [start],
+            poses=[pose],
+            expansions=found.expansions,
+            route=found.cells,
+            decisions=Decisions(route=0),
         )
         if not found.success:
             out.reason = found.reason
@@ -286,6 +293,7 @@ class GlobalLocalPlanner:
                 out.recovery_cells.append((pose[0], pose[1]))
                 leg = self._follow(grid, pose, route[at : i + 1], budget - len(out.actions))
                 out.recovery_steps += len(leg.actions)
+                leg.decisions = Decisions(route=len(leg.actions))
             else:
                 leg = self.local.drive(grid, pose, target, budget - len(out.actions), stall_budget)
             out.poses.extend(leg.poses[1:])
@@ -295,6 +303,7 @@ class GlobalLocalPlanner:
             out.turns += leg.turns
             out.fallbacks += leg.fallbacks
             out.loops += leg.loops
+            out.decisions = (out.decisions or Decisions(route=0)) + leg.decisions
             leg_start, pose = pose, leg.poses[-1]
             if (pose[0], pose[1]) == goal:  # there, even if it stalled there on its way on
                 break

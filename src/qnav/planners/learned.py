@@ -11,8 +11,10 @@ planner ever moves into an obstacle), and the best-ranked one is executed:
 
 Where the Q-table knows nothing (it has tried no allowed action in that state) the hybrid asks
 its network and ``qlearning`` falls back to the SCP's goal-seeking rule; ``fallbacks`` counts
-those steps. A failed run keeps the cells it drove in ``cells`` (to draw), with an infinite
-``length``.
+those steps. ``decisions`` says who decided each step (table, network, rule, or the loop
+breaker's escape) and how often the shield refused the policy's first choice
+(:class:`~qnav.planners.result.Decisions`). A failed run keeps the cells it drove in ``cells``
+(to draw), with an infinite ``length``.
 
 Loops: a pose (cell and heading) visited before means the robot is going round. The planner
 then takes its best-ranked action that leads to a pose not yet visited; if every allowed action
@@ -28,7 +30,7 @@ and turns what it did into results.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -38,10 +40,14 @@ from qnav.learn.encoders import paper_key
 from qnav.learn.model import Model
 from qnav.learn.network import Network
 from qnav.planners.drive import (
+    BY_NETWORK,
+    BY_RULE,
+    BY_TABLE,
     ENTERED,
     FALLBACKS,
     LOOPS,
     TURNS,
+    VETOES,
     DriveRun,
     Policy,
     Source,
@@ -49,7 +55,7 @@ from qnav.planners.drive import (
     rank,
 )
 from qnav.planners.replanning import finish_run, static_optimum
-from qnav.planners.result import PlanResult
+from qnav.planners.result import Decisions, PlanResult
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS, Heading
 from qnav.robot.live import LiveMaps
@@ -72,6 +78,7 @@ class Drive:
     fallbacks: int = 0
     loops: int = 0
     reason: str = ""  # why it stopped short of the goal; "" when it arrived
+    decisions: Decisions = field(default_factory=Decisions)  # who decided each step
 
     @property
     def arrived(self) -> bool:
@@ -173,7 +180,8 @@ class LearnedPlanner:
             np.asarray(state.angle_edges),
         )
         run = self._run(MapView(np.zeros(1, np.uint8), np.zeros(1, np.uint32), 0, 1, 1), (0, 0, 0), (0, 0), 1)
-        n, _ = rank(self.policy(), np.int64(int(info["state_key"])), paper, rel, np.int64(mask), run.memory)  # type: ignore[call-overload]
+        key = np.int64(int(info["state_key"]))  # type: ignore[call-overload]
+        n, _, _ = rank(self.policy(), key, paper, rel, np.int64(mask), run.memory)
         return Action(int(run.memory.order[0])) if n else Action.STOP
 
     # -- a whole run -----------------------------------------------------------------------------
@@ -205,6 +213,7 @@ class LearnedPlanner:
             collisions=0,
             fallbacks=run.fallbacks,
             loops=run.loops,
+            decisions=run.decisions,
         )
 
     def drive(
@@ -266,6 +275,7 @@ class LearnedPlanner:
             fallbacks=drive.fallbacks,
             loops=drive.loops,
             moving=True,
+            decisions=drive.decisions,
         )
         return finish_run(res, ref, drive.reason, t0)
 
@@ -310,6 +320,13 @@ def _drive_of(run: DriveRun, reason: str) -> Drive:
         fallbacks=run.count(FALLBACKS),
         loops=run.count(LOOPS),
         reason=reason,
+        decisions=Decisions(
+            table=run.count(BY_TABLE),
+            network=run.count(BY_NETWORK),
+            rule=run.count(BY_RULE),
+            escape=run.count(LOOPS),
+            vetoes=run.count(VETOES),
+        ),
     )
 
 

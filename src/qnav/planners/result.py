@@ -11,6 +11,67 @@ from qnav.world.grid import Cell
 
 
 @dataclass
+class Decisions:
+    """Who decided each executed step of a learned planner's run, in steps, and the shield's
+    vetoes (the definitions: :mod:`qnav.planners.drive` and docs/method.md).
+
+    Every executed step counts once: ``escape`` when the loop breaker took another action than
+    the ranking's first (whoever ranked), else ``table`` (the Q-table's greedy choice among the
+    allowed actions), ``network`` (the network ranked: the table knew nothing of the state, or
+    the ``ann`` planner) or ``rule`` (the SCP's goal-seeking fallback of ``qlearning``); ``route``
+    (``global-local`` only, else ``None``) the steps of its route follower (the recoveries),
+    which are not the policy's. So the counts sum to the run's steps. ``vetoes``: steps whose
+    first choice, the policy's best moving action before the SCP mask, the mask refused (never a
+    route follower's step).
+    """
+
+    table: int = 0
+    network: int = 0
+    rule: int = 0
+    escape: int = 0
+    route: int | None = None
+    vetoes: int = 0
+
+    @property
+    def steps(self) -> int:
+        return self.table + self.network + self.rule + self.escape + (self.route or 0)
+
+    def counts(self) -> dict[str, int]:
+        """The step counts by decider (``route`` only where the planner has a route follower)."""
+        out = {"table": self.table, "network": self.network, "rule": self.rule, "escape": self.escape}
+        return out if self.route is None else out | {"route": self.route}
+
+    def shares(self) -> dict[str, float | None]:
+        """The counts as shares of the steps (summing to 1; ``None`` for a run of no steps)."""
+        n = self.steps
+        return {k: (v / n if n else None) for k, v in self.counts().items()}
+
+    def veto_share(self) -> float | None:
+        """``vetoes`` as a share of the steps (``None`` for no steps)."""
+        return self.vetoes / self.steps if self.steps else None
+
+    def __add__(self, other: Decisions) -> Decisions:
+        route = None if self.route is None and other.route is None else (self.route or 0) + (other.route or 0)
+        return Decisions(
+            self.table + other.table,
+            self.network + other.network,
+            self.rule + other.rule,
+            self.escape + other.escape,
+            route,
+            self.vetoes + other.vetoes,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """``decisions`` (shares), ``decision_steps`` (counts) and ``shield_vetoes`` (``count``
+        and ``share``), the keys a learned planner's result adds to its JSON."""
+        return {
+            "decisions": self.shares(),
+            "decision_steps": self.counts(),
+            "shield_vetoes": {"count": self.vetoes, "share": self.veto_share()},
+        }
+
+
+@dataclass
 class PlanResult:
     """The outcome of one planning query, or of one run among moving obstacles.
 
@@ -54,6 +115,9 @@ class PlanResult:
         astar_length: the static map's A* optimum from start to goal (``inf``: none).
         extra_length: ``length - astar_length`` on success, else ``None``.
         waits: steps spent standing still (the A* robots with no path).
+        decisions: who decided each step, and the shield's vetoes (:class:`Decisions`): the
+            learned planners and ``global-local``; ``None`` for the others. Its keys
+            (``decisions``, ``decision_steps``, ``shield_vetoes``) join :meth:`to_dict`'s.
     """
 
     planner: str
@@ -75,6 +139,7 @@ class PlanResult:
     astar_length: float = math.inf
     extra_length: float | None = None
     waits: int = 0
+    decisions: Decisions | None = None
 
     @property
     def length_ratio(self) -> float | None:
@@ -88,7 +153,8 @@ class PlanResult:
         every field but the moving-obstacle ones (``inf`` length as ``None``); a run among
         obstacles gives its own set: success, collisions, lengths (``astar_length``, ``None``
         when infinite; ``extra_length``; ``length_ratio``), replans, waits, steps, turns,
-        reason, poses, path and seconds."""
+        reason, poses, path and seconds. Both add the :class:`Decisions` keys where there are
+        decisions."""
         if self.moving:
             return {
                 "planner": self.planner,
@@ -106,12 +172,17 @@ class PlanResult:
                 "poses": [list(p) for p in self.poses],
                 "path": [list(c) for c in self.cells],
                 "seconds": self.seconds,
+                **self._decision_keys(),
             }
         d = asdict(self)
-        for key in ("moving", "astar_length", "extra_length", "waits"):
+        for key in ("moving", "astar_length", "extra_length", "waits", "decisions"):
             del d[key]
+        d.update(self._decision_keys())
         d["path"] = [list(c) for c in d.pop("cells")]
         d["poses"] = [list(p) for p in d["poses"]]
         if d["length"] == float("inf"):
             d["length"] = None
         return d
+
+    def _decision_keys(self) -> dict[str, Any]:
+        return {} if self.decisions is None else self.decisions.to_dict()

@@ -10,6 +10,13 @@ Two training settings are run:
 Then one seeded random start and goal is planned by ``hybrid``, ``qlearning``, ``ann`` and
 ``astar``, drawn side by side, and the hybrid's run is animated. ``metrics.json`` holds every
 figure, including an evaluation over ``pairs`` random start/goal pairs.
+
+Who decided the steps: on the demo's own map the saved model's table knows almost every state
+the robot meets, so its hybrid is, step for step, its Q-learning planner and the network never
+ranks. To show the network at work the same planners are also evaluated on a map the table never
+saw (``unseen_map``: a seeded random field of the demo map's size and obstacle share), where the
+hybrid's ``network`` share is what the network decided. Both tables give every learned planner's
+shield vetoes beside its (shield-guaranteed) 0 collisions.
 """
 
 from __future__ import annotations
@@ -21,13 +28,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from qnav.evaluate.compare import Evaluation, evaluate, format_table, random_pairs
+from qnav.evaluate.compare import (
+    DECISION_HEADER,
+    Evaluation,
+    decision_columns,
+    evaluate,
+    format_table,
+    random_pairs,
+)
 from qnav.fileio import atomic_write_bytes
 from qnav.learn.model import save_model
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.pipeline import HybridConfig, PipelineResult, run_pipeline
 from qnav.planners.registry import make_planner
 from qnav.planners.result import PlanResult
+from qnav.world.generators import random_field
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 
@@ -40,6 +55,17 @@ PAPER = {
     "hybrid_vs_ann": "shorter",
 }
 PLANNERS = ("hybrid", "qlearning", "ann", "astar")
+#: The seed of the unseen map is the demo's seed plus this.
+UNSEEN_SEED_OFFSET = 7_919
+
+
+def unseen_map(grid: Grid, seed: int) -> Grid:
+    """A map the demo's table never saw: a random field of ``grid``'s size with its share of
+    obstacle cells (one joined free component), seeded by ``seed + UNSEEN_SEED_OFFSET``."""
+    density = round(1.0 - float(grid.free.mean()), 3)
+    return random_field(
+        grid.width, grid.height, density, seed=seed + UNSEEN_SEED_OFFSET, single_component=True
+    )
 
 
 @dataclass
@@ -53,6 +79,7 @@ class DemoResult:
     plans: dict[str, PlanResult]
     evaluation: Evaluation
     files: dict[str, str]
+    unseen: Evaluation | None = None  # the same planners on :func:`unseen_map`
 
     def metrics(self) -> dict[str, Any]:
         """The content of ``metrics.json``."""
@@ -88,6 +115,7 @@ class DemoResult:
             "agreement": {rule: a.train for rule, a in self.paper_setting.agreement.items()},
             "planners": {name: r.to_dict() for name, r in self.plans.items()},
             "evaluation": self.evaluation.to_dict(),
+            "unseen_map": None if self.unseen is None else self.unseen.to_dict(),
             "files": self.files,
         }
 
@@ -130,6 +158,9 @@ def run_demo(
     plans = {p.name: p.plan(grid, pair[0], pair[1], pair[2]) for p in planners}
     say(f"evaluating on {pairs} random pairs")
     evaluation = evaluate(grid, planners, random_pairs(grid, pairs, seed + 1))
+    other = unseen_map(grid, seed)
+    say(f"evaluating on {pairs} random pairs of a map the table never saw ({other.name})")
+    unseen = evaluate(other, planners, random_pairs(other, pairs, seed + 1))
 
     files = {
         "paths": str(
@@ -152,7 +183,7 @@ def run_demo(
         "hybrid_gif": str(animate_run(grid, plans["hybrid"], pair[1], out / "hybrid.gif", force=True)),
         "model": str(save_model(rnd.model, out / "model.npz", force=True)),
     }
-    result = DemoResult(grid, paper, rnd, pair, plans, evaluation, files)
+    result = DemoResult(grid, paper, rnd, pair, plans, evaluation, files, unseen)
     files["metrics"] = str(out / "metrics.json")
     _write_json(out / "metrics.json", result.metrics())
     return result
@@ -195,14 +226,23 @@ def format_report(result: DemoResult) -> str:
         "",
         f"one random query {result.pair[0]} -> {result.pair[1]} (start heading {result.pair[2]}):",
         f"{'planner':10} {'success':>7} {'length':>8} {'/A*':>6} {'turns':>6} {'steps':>6} "
-        f"{'collisions':>10}",
+        f"{'collisions':>10} {DECISION_HEADER}",
     ]
     ref = plans["astar"].length
     for name, r in plans.items():
         ratio = f"{r.length / ref:.3f}" if r.success and ref > 0 else "-"
         length = f"{r.length:.2f}" if r.success else "-"
         lines.append(
-            f"{name:10} {r.success!s:>7} {length:>8} {ratio:>6} {r.turns:>6} {r.steps:>6} {r.collisions:>10}"
+            f"{name:10} {r.success!s:>7} {length:>8} {ratio:>6} {r.turns:>6} {r.steps:>6} {r.collisions:>10} "
+            f"{decision_columns(r.decisions)}"
         )
-    lines += ["", format_table(result.evaluation)]
+    lines += [
+        "",
+        "collisions are 0 by the SCP shield's guarantee; vetoes: steps whose first choice the shield "
+        "refused; table/net/rule/escape: who decided the steps",
+        "",
+        format_table(result.evaluation),
+    ]
+    if result.unseen is not None:
+        lines += ["", "on a map its table never saw:", format_table(result.unseen)]
     return "\n".join(lines)

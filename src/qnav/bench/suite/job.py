@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from qnav.bench.suite.rows import MovingColumns, Row
+from qnav.bench.suite.rows import DecisionColumns, MovingColumns, Row
 from qnav.bench.suite.schema import MapSpec, Regime, parse_size
 from qnav.errors import ArgumentError
 from qnav.planners.registry import PLANNERS
@@ -133,7 +133,7 @@ def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -
             astar = ref.length if ref.success else None
             # Only a re-planning planner has the column, so other suites' CSVs keep theirs.
             extra = {"replans": res.replans} if PLANNERS[name].replans else {}
-            rows.append(_row(spec, regime, name, seed, i, query, res, astar, ratio) | extra)
+            rows.append(_row(spec, regime, name, seed, i, query, res, astar, ratio) | extra | _decided(res))
     paths = {name: [list(c) for c in evaluation.results[name][0].cells] for name in planners}
     return {
         **record,
@@ -180,6 +180,17 @@ def _row(
     ).as_dict()
 
 
+def _decided(res: Any) -> dict[str, Any]:
+    """The :class:`~qnav.bench.suite.rows.DecisionColumns` of a result that has decisions (a
+    learned planner's, ``global-local``'s), else none; ``decided_route`` only where there is a
+    route follower."""
+    d = res.decisions
+    if d is None:
+        return {}
+    cells = vars(DecisionColumns(d.table, d.network, d.rule, d.escape, d.route, d.vetoes))
+    return {k: v for k, v in cells.items() if not (k == "decided_route" and v is None)}
+
+
 def _moving_job_parts(
     spec: MapSpec,
     regime: Regime,
@@ -206,7 +217,8 @@ def _moving_job_parts(
         for i, (res, query) in enumerate(zip(evaluation.results[name], pairs, strict=True)):
             ref = res.astar_length if np.isfinite(res.astar_length) else None
             extra = MovingColumns(replans=res.replans, waits=res.waits, extra_length=res.extra_length)
-            rows.append(_row(spec, regime, name, seed, i, query, res, ref, res.length_ratio) | vars(extra))
+            row = _row(spec, regime, name, seed, i, query, res, ref, res.length_ratio)
+            rows.append(row | vars(extra) | _decided(res))
     first = {name: evaluation.results[name][0] for name in planners}
     refs = [r.astar_length if np.isfinite(r.astar_length) else -1.0 for r in evaluation.results[planners[0]]]
     k = int(np.argmax(refs))

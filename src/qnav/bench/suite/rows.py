@@ -4,8 +4,9 @@ its parsing back.
 :class:`Row` is the schema: its fields, in order, are the columns of ``results.csv`` and of every
 ``jobs/KEY.csv``, and their types say how a cell is read back. :class:`MovingColumns` are the extra
 columns of runs among moving obstacles (``replans`` alone also for a re-planning planner on a
-static map); each is written only when some row has it, so suites without obstacles keep their
-tables as they were.
+static map), and :class:`DecisionColumns` who decided a learned planner's steps; each is written
+only when some row has it, so suites without obstacles or learned planners keep their tables as
+they were.
 """
 
 from __future__ import annotations
@@ -58,8 +59,25 @@ class MovingColumns:
     extra_length: float | None
 
 
+@dataclass(frozen=True)
+class DecisionColumns:
+    """Who decided the steps of a learned planner's plan (or ``global-local``'s), in steps: the
+    Q-table, the network, the goal-seeking rule, the loop breaker's escapes and (``global-local``
+    only, else ``None``) its route follower; they sum to ``steps``. ``shield_vetoes``: the steps
+    whose first choice the shield refused (:class:`~qnav.planners.result.Decisions`)."""
+
+    decided_table: int
+    decided_network: int
+    decided_rule: int
+    decided_escape: int
+    decided_route: int | None
+    shield_vetoes: int
+
+
 ROW_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Row))
 DYNAMIC_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(MovingColumns))
+DECISION_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(DecisionColumns))
+_EXTRA_FIELDS = DYNAMIC_FIELDS + DECISION_FIELDS
 
 
 def _cell_type(hint: Any) -> type:
@@ -70,14 +88,15 @@ def _cell_type(hint: Any) -> type:
 
 _TYPES: dict[str, type] = {
     name: _cell_type(hint)
-    for cls in (Row, MovingColumns)
+    for cls in (Row, MovingColumns, DecisionColumns)
     for name, hint in typing.get_type_hints(cls).items()
 }
 
 
 def columns(rows: Sequence[dict[str, Any]]) -> tuple[str, ...]:
-    """The columns of a table of ``rows``: :data:`ROW_FIELDS`, then each extra column some row has."""
-    return ROW_FIELDS + tuple(f for f in DYNAMIC_FIELDS if any(f in r for r in rows))
+    """The columns of a table of ``rows``: :data:`ROW_FIELDS`, then each extra column (of
+    :data:`DYNAMIC_FIELDS`, then :data:`DECISION_FIELDS`) some row has."""
+    return ROW_FIELDS + tuple(f for f in _EXTRA_FIELDS if any(f in r for r in rows))
 
 
 def csv_text(rows: Sequence[dict[str, Any]]) -> str:
