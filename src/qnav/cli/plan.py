@@ -123,14 +123,14 @@ def run(args: argparse.Namespace) -> int:
             f"{args.planner} on {grid.name}: {start} -> {goal}: length {result.length:.6f}, "
             f"{len(result.cells)} cells, {result.steps} steps, {result.turns} turns, "
             f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
-            + _global_counts(result)
             + _decided(result)
+            + _global_counts(result)
         )
     else:
         print(
             f"{args.planner} on {grid.name}: {start} -> {goal}: FAILED: {result.reason}"
-            + _global_counts(result)
             + _decided(result)
+            + _global_counts(result)
         )
     return 0 if result.success else 1
 
