@@ -16,6 +16,9 @@ decides how an interval is made from those samples:
   treats it as unknown); no sample: NaN, method ``"none"``.
 
 Every interval carries its ``n`` and its method, and the table prints ``n`` beside it.
+
+Who decided a learned planner's steps (``decisions``, shares) and the shield's vetoes
+(``shield_vetoes``: count and share) are pooled over the steps of all its plans, solved or not.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import numpy as np
 from scipy import stats as sps
 
 from qnav.planners.registry import planner_names
+from qnav.planners.result import Decisions
 
 LEVEL = 0.95
 #: From this many samples on, intervals come from the bootstrap; below, from Student's t.
@@ -166,6 +170,23 @@ def _mean(values: Sequence[float | None]) -> float | None:
     return float(np.mean(v)) if v else None
 
 
+def _pooled_decisions(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Who decided the steps of ``rows`` and the shield's vetoes, pooled over all their steps
+    (:meth:`~qnav.planners.result.Decisions.to_dict`)."""
+    route = [r.get("decided_route") for r in rows if r.get("decided_route") is not None]
+    total = Decisions(
+        *(int(sum(r.get(f"decided_{k}") or 0 for r in rows)) for k in ("table", "network", "rule", "escape")),
+        route=int(sum(route)) if route else None,
+        vetoes=int(sum(r.get("shield_vetoes") or 0 for r in rows)),
+    )
+    return total.to_dict()
+
+
+def _veto_cell(e: dict[str, Any]) -> str:
+    share = e.get("shield_vetoes", {}).get("share")
+    return "-" if share is None else f"{100 * share:.1f}%"
+
+
 def summarise(
     suite: Any, rows: Sequence[dict[str, Any]], records: Sequence[dict[str, Any]]
 ) -> dict[str, Any]:
@@ -212,6 +233,8 @@ def summarise(
         }
         if any(r.get("replans") is not None for r in rs):  # a re-planning planner, or moving obstacles
             entry["replans_mean"] = _mean([r.get("replans") for r in rs])
+        if any(r.get("decided_table") is not None for r in rs):  # a learned planner
+            entry.update(_pooled_decisions(rs))
         if any(r.get("waits") is not None for r in rs):  # a map with moving obstacles
             ok = [r for r in rs if r["success"]]
             entry["moving"] = True
@@ -262,10 +285,13 @@ def format_summary(summary: dict[str, Any]) -> str:
     moving = [e for e in summary["entries"] if e.get("moving")]
     # A replans column only when a re-planning planner ran (other suites print as before).
     replanning = any("replans_mean" in e for e in static)
+    vetoes = any("shield_vetoes" in e for e in summary["entries"])  # a learned planner ran
     if static or not moving:
         lines.append(
             f"{'regime':10} {'map':24} {'planner':12} {'plans':>5} {'success':>7} {'len/A*':>7} "
-            f"{'95% CI':>15} {'n':>2} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} {'ms/plan':>8} "
+            f"{'95% CI':>15} {'n':>2} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} "
+            + (f"{'vetoes':>6} " if vetoes else "")
+            + f"{'ms/plan':>8} "
             f"{'train ep':>8} {'states':>7}" + (f" {'replans':>7}" if replanning else "")
         )
     for e in static:
@@ -278,7 +304,8 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"{num(e['length_ratio_mean'], '.3f'):>7} {ci:>15} {n:>2} "
             f"{num(e['length_ratio_median'], '.3f'):>7} "
             f"{num(e['turns_mean'], '.1f'):>6} {num(e['steps_mean'], '.1f'):>6} {e['collisions']:>4} "
-            f"{1000 * e['seconds_per_plan']:>8.2f} {num(e['training_episodes'], '.0f'):>8} "
+            + (f"{_veto_cell(e):>6} " if vetoes else "")
+            + f"{1000 * e['seconds_per_plan']:>8.2f} {num(e['training_episodes'], '.0f'):>8} "
             f"{num(e['training_states'], '.0f'):>7}"
             + (f" {num(e.get('replans_mean'), '.2f'):>7}" if replanning else "")
         )
@@ -293,13 +320,15 @@ def format_summary(summary: dict[str, Any]) -> str:
             "moving obstacles (the same schedules for every planner; extra length = length - static "
             "A*, over successes):",
             f"{'regime':10} {'map':24} {'planner':12} {'runs':>5} {'success':>7} {'coll':>5} "
-            f"{'extra len':>9} {'len/A*':>7} {'replans':>7} {'waits':>6} {'steps':>6} {'ms/run':>7}",
+            + (f"{'vetoes':>6} " if vetoes else "")
+            + f"{'extra len':>9} {'len/A*':>7} {'replans':>7} {'waits':>6} {'steps':>6} {'ms/run':>7}",
         ]
         for e in moving:
             lines.append(
                 f"{e['regime']:10} {e['map'][:24]:24} {e['planner']:12} {e['plans']:>5} "
                 f"{100 * e['success_rate']:>6.1f}% {e['collisions']:>5} "
-                f"{num(e['extra_length_mean'], '.2f'):>9} {num(e['length_ratio_mean'], '.3f'):>7} "
+                + (f"{_veto_cell(e):>6} " if vetoes else "")
+                + f"{num(e['extra_length_mean'], '.2f'):>9} {num(e['length_ratio_mean'], '.3f'):>7} "
                 f"{num(e['replans_mean'], '.2f'):>7} {num(e['waits_mean'], '.2f'):>6} "
                 f"{num(e['steps_mean'], '.1f'):>6} {1000 * e['seconds_per_plan']:>7.2f}"
             )
