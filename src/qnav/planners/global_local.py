@@ -12,11 +12,10 @@ to the next, a goal a few cells away, which is what it was trained for.
   wall between two waypoints traps it. Even k = 1 does not replay the route cell by cell: the
   SCP shield allows only ``forward`` while the waypoint is within 45 degrees of the heading and
   the cell ahead is free, so a diagonal waypoint next to the robot is often reached by two
-  straight steps (maze-32-32-2 from (1, 1) to (31, 31): 135 cells and 134.0 long at k = 1, A*
-  121 cells and 125.8). At 8 a waypoint is within the policy's nearest distance levels (under
+  straight steps. At 8 a waypoint is within the policy's nearest distance levels (under
   12 cells, two levels past the 5x5 window), so the policy still chooses the line, while a
   32-wide maze corridor still takes four waypoints. In mazes of 1-cell corridors a waypoint 8
-  cells on is mostly round a corner, and k = 1 to 3 does better (see the measurements below).
+  cells on is mostly round a corner, and k = 1 to 3 does better (docs/measurements.md).
 - **No progress**: a drive toward a waypoint that for its stall budget of steps in a row (moves
   and turns) has not got nearer to it (Euclidean) than it already was, or that loops (a pose
   entered more than 3 times, the hybrid's own rule), has stalled. Distance rather than
@@ -54,29 +53,8 @@ to the next, a goal a few cells away, which is what it was trained for.
   than 4 steps per cell of the first route, since a maze route can be longer than that), or,
   with ``recover=False``, on a repeated stall (reason ``stuck``).
 
-Measured: pairs reached of 60 random pairs (total replans), with the test suite's model
-(Q-learning and the hybrid's network on the 20x20 paper map), and of 40 with a model trained on
-8 generated 32x32 fields (``qnav train --random-maps 8 --size 32x32 --episodes 20000 --hybrid
---cycles 3``):
-
-    k                          1          2          3          8         50     100000
-    random-64-64-20     60 (114)    60 (88)   60 (140)   60 (156)   60 (106)   60 (100)
-    25x25 perfect maze   60 (27)     60 (8)   60 (633)   25 (578)   19 (366)   35 (269)
-    maze-32-32-2        60 (134)    60 (65)   60 (152)   60 (267)   44 (238)   45 (224)
-
-    k                          1          2          3          8         12         16
-    maze512-32-9              21         33         36         40         34         36
-    turtlebot3-world          40         40         40         40         40         40
-    depot                     40         40         40         40         40         40
-    ten-by-ten                37         37         38         37         37         37
-
-Before the recovery and the per-leg stall budget the first table read 58, 59, 59, 60, 59, 51 /
-60, 60, 60, 21, 6, 6 / 53, 59, 57, 58, 19, 10 (at k = 1 on maze-32-32-2, 432 replans; 5 runs
-used up all 50), and maze512-32-9 12, 22, 22, 40, 38, 40. The maze512 failures left
-are the replan limit, not loops: its routes are 1,000-2,600 cells long, and with no limit every
-spacing reaches all 40 (at k = 1 to 3 the old planner then still failed 14-27, replanning until
-the step budget: 23,012 replans at k = 1). The per-leg budget is what costs at k = 12 and 16
-there (38 and 40 with k + 4): a smaller budget stalls, and replans, more often.
+How the spacing, the stall budget and the recovery were chosen, with the measurements and the
+commands that repeat them: docs/measurements.md (global-local).
 
 The path is the cells the robot drove (every move behind the shield, the policy's except the
 recovery steps), so it is a legal 8-neighbour path without corner cutting; A* chooses the goals
