@@ -149,11 +149,12 @@ def test_paper_rule_learns_a_separable_labelling_clearly_above_the_majority_clas
     majority = np.bincount(y[train_idx]).max() / len(train_idx)
     assert a.train >= majority + 0.15, (a.train, majority)
     assert a.held_out is not None and a.held_out >= majority + 0.1
-    # The Kohonen rule moved every labelled prototype into the range of the hidden patterns and
-    # left the never-labelled ones (left45, right45, stop) where they started.
+    # With eq. 10 (wta=True) the Kohonen rule moves every labelled prototype and leaves the
+    # never-labelled ones (left45, right45, stop) where they started.
+    wta = fit(x[train_idx], y[train_idx], NetworkConfig(rule="paper", epochs=100, wta=True), seed=0)
     start = Network.initial(10, "paper", 0)
     for action in range(N_ACTIONS):
-        moved = not np.array_equal(net.w2[action], start.w2[action])
+        moved = not np.array_equal(wta.w2[action], start.w2[action])
         assert moved == (action in set(y[train_idx].tolist())), Action(action).name
     assert not net.b2.any()  # b2 is unused under the paper rule
 
@@ -297,6 +298,10 @@ def test_fit_refuses_bad_inputs_for_both_rules():
         ({"holdout": 1.0}, "holdout"),
         ({"holdout": -0.1}, "holdout"),
         ({"holdout": math.nan}, "holdout"),
+        ({"validation": 1.0}, "validation"),
+        ({"validation": -0.1}, "validation"),
+        ({"patience": 0}, "patience"),
+        ({"rule": "backprop", "wta": True}, "wta"),
     ],
 )
 def test_network_config_validation(changes, words):
@@ -308,9 +313,10 @@ def test_network_config_validation(changes, words):
 
 def test_network_config_defaults_and_rates():
     cfg = NetworkConfig()
-    assert (cfg.rule, cfg.hidden, cfg.epochs) == ("paper", 10, 300)
-    assert cfg.rate == 0.01  # eq. 9's value
-    assert NetworkConfig(rule="backprop").rate == 0.5
+    assert (cfg.rule, cfg.hidden, cfg.epochs, cfg.batch_size, cfg.wta) == ("paper", 10, 5000, None, False)
+    assert (cfg.validation, cfg.patience) == (0.15, 200)
+    assert cfg.rate == 0.01  # eq. 9's value, Adam's step
+    assert NetworkConfig(rule="backprop").rate == 0.01
     assert NetworkConfig(rule="backprop", learning_rate=0.2).rate == 0.2
     assert NetworkConfig(kohonen_rate=1.0, holdout=0.0, hidden=1, epochs=1, batch_size=1).kohonen_rate == 1.0
 

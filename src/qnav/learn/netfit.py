@@ -1,0 +1,185 @@
+"""Training the 28-H-7 network to convergence: full-batch gradients, Adam, early stopping.
+
+The weights are plain arrays ``w1 (h, 28)``, ``b1 (h,)``, ``w2 (7, h)``, ``b2 (7,)``, so this
+module needs nothing of :class:`qnav.learn.network.Network`; ``network.fit`` wraps it.
+
+Two losses, one per training rule of the network:
+
+- :func:`paper_gradients`: the paper's eq. 9, the mean square error between the seven sigmoid
+  outputs and the one-hot action, the outputs being sigmoid(score) with the winner-take-all
+  score ``-||p - W_i||^2`` of prototype ``W_i`` and hidden pattern ``p``. The gradient reaches
+  the input-to-hidden weights only; the prototypes move by the winner-take-all rule of eq. 10
+  (:func:`kohonen_step`).
+- :func:`backprop_gradients`: softmax cross-entropy of the linear scores ``W2 p + b2``, every
+  weight by its gradient.
+
+:func:`train` runs either: every epoch one full-batch gradient step with Adam (Kingma and Ba,
+2015; the step size is the config's learning rate), the loss measured on a validation split,
+and the weights of the best validation epoch kept. Training stops when the validation loss has
+not improved for ``patience`` epochs, or at ``max_epochs``. Full batch and a fixed split keep it
+deterministic: the same data, weights and seed give the same result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from qnav.robot.actions import N_ACTIONS
+
+Weights = dict[str, np.ndarray]
+#: ``(weights, x, one-hot targets) -> (loss, gradients by weight name)``.
+Gradients = Callable[[Weights, np.ndarray, np.ndarray], tuple[float, Weights]]
+
+_ADAM_BETA1, _ADAM_BETA2, _ADAM_EPS = 0.9, 0.999, 1e-8
+
+
+def sigmoid(z: np.ndarray) -> np.ndarray:
+    """The logistic function in its stable form."""
+    return 0.5 * (1.0 + np.tanh(0.5 * z))
+
+
+def paper_gradients(w: Weights, x: np.ndarray, t: np.ndarray) -> tuple[float, Weights]:
+    """Eq. 9's mean square error and its gradient for ``w1``, ``b1`` (the hidden layer).
+
+    ``x`` ``(n, 28)``, ``t`` ``(n, 7)`` one-hot. The error is the mean over all n * 7 outputs.
+    """
+    p = sigmoid(x @ w["w1"].T + w["b1"])  # (n, h)
+    diff = p[:, None, :] - w["w2"][None, :, :]  # (n, 7, h)
+    o = sigmoid(-(diff**2).sum(axis=2))  # (n, 7)
+    loss = float(np.mean((o - t) ** 2))
+    d_s = 2.0 * (o - t) * o * (1.0 - o) / t.size
+    d_p = (d_s[:, :, None] * (-2.0 * diff)).sum(axis=1)
+    d_z = d_p * p * (1.0 - p)
+    return loss, {"w1": d_z.T @ x, "b1": d_z.sum(axis=0)}
+
+
+def paper_gradients_all(w: Weights, x: np.ndarray, t: np.ndarray) -> tuple[float, Weights]:
+    """:func:`paper_gradients` with the gradient for the prototypes ``w2`` too (the ``paper``
+    rule's default: the error reaches every weight)."""
+    p = sigmoid(x @ w["w1"].T + w["b1"])
+    diff = p[:, None, :] - w["w2"][None, :, :]
+    o = sigmoid(-(diff**2).sum(axis=2))
+    loss = float(np.mean((o - t) ** 2))
+    d_s = 2.0 * (o - t) * o * (1.0 - o) / t.size
+    d_p = (d_s[:, :, None] * (-2.0 * diff)).sum(axis=1)
+    d_z = d_p * p * (1.0 - p)
+    d_w2 = (d_s[:, :, None] * (2.0 * diff)).sum(axis=0)
+    return loss, {"w1": d_z.T @ x, "b1": d_z.sum(axis=0), "w2": d_w2}
+
+
+def kohonen_step(w: Weights, x: np.ndarray, y: np.ndarray, rate: float) -> None:
+    """Eq. 10 over the batch, in place: each prototype ``W_i`` moves toward the hidden patterns
+    of the states labelled ``i``, ``W_i <- W_i + a (p - W_i)`` once per such state.
+
+    With labels, the neuron that should win is the one pulled. ``k`` pulls of rate ``a`` toward
+    patterns are one pull of ``1 - (1 - a)^k`` toward their mean.
+    """
+    p = sigmoid(x @ w["w1"].T + w["b1"])
+    counts = np.bincount(y, minlength=N_ACTIONS)
+    sums = np.zeros_like(w["w2"])
+    np.add.at(sums, y, p)
+    hit = counts > 0
+    pull = 1.0 - (1.0 - rate) ** counts[hit]
+    w["w2"][hit] += pull[:, None] * (sums[hit] / counts[hit, None] - w["w2"][hit])
+
+
+def backprop_gradients(w: Weights, x: np.ndarray, t: np.ndarray) -> tuple[float, Weights]:
+    """Mean softmax cross-entropy of ``W2 p + b2`` and its gradient for every weight."""
+    p = sigmoid(x @ w["w1"].T + w["b1"])
+    s = p @ w["w2"].T + w["b2"]
+    s -= s.max(axis=1, keepdims=True)
+    e = np.exp(s)
+    prob = e / e.sum(axis=1, keepdims=True)
+    loss = float(-np.mean(np.log(np.maximum((prob * t).sum(axis=1), 1e-300))))
+    d_s = (prob - t) / len(t)
+    d_z = (d_s @ w["w2"]) * p * (1.0 - p)
+    return loss, {"w1": d_z.T @ x, "b1": d_z.sum(axis=0), "w2": d_s.T @ p, "b2": d_s.sum(axis=0)}
+
+
+@dataclass
+class FitLog:
+    """What a training run did: epochs run, the best epoch (1-based; its weights were kept) and
+    the loss per epoch on the training and validation states (validation ``nan`` without one)."""
+
+    epochs: int
+    best_epoch: int
+    train_loss: np.ndarray
+    val_loss: np.ndarray
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """How long and how fast: Adam step ``rate``, ``max_epochs``, ``patience`` epochs without a
+    better validation loss before stopping, the eq. 10 ``kohonen_rate`` (``paper`` with the
+    winner-take-all rule only) and ``batch_size`` (``None``: full batch, one step an epoch)."""
+
+    rate: float
+    max_epochs: int
+    patience: int
+    kohonen_rate: float = 0.05
+    batch_size: int | None = None
+
+
+def train(
+    w: Weights,
+    gradients: Gradients,
+    x: np.ndarray,
+    y: np.ndarray,
+    val_idx: np.ndarray,
+    schedule: Schedule,
+    kohonen: bool = False,
+    seed: int = 0,
+) -> tuple[Weights, FitLog]:
+    """Full-batch Adam on ``x`` ``(n, 28)``, labels ``y`` ``(n,)``; the states ``val_idx`` are
+    held out of the gradient and decide early stopping. Returns the best weights (copies) and
+    the log. Without validation states the training loss decides instead.
+
+    ``kohonen`` moves ``w2`` by :func:`kohonen_step` each epoch (the ``paper`` rule) instead of
+    by its gradient. ``seed`` orders the mini-batches (unused at full batch).
+    """
+    t = np.eye(N_ACTIONS)[y]
+    fit_mask = np.ones(len(y), dtype=bool)
+    fit_mask[val_idx] = False
+    xf, yf, tf = x[fit_mask], y[fit_mask], t[fit_mask]
+    xv, tv = x[val_idx], t[val_idx]
+    w = {k: v.copy() for k, v in w.items()}
+    m = {k: np.zeros_like(v) for k, v in w.items()}
+    v2 = {k: np.zeros_like(v) for k, v in w.items()}
+    best = {k: v.copy() for k, v in w.items()}
+    best_loss, best_epoch, since = np.inf, 0, 0
+    train_loss = np.full(schedule.max_epochs, np.nan)
+    val_loss = np.full(schedule.max_epochs, np.nan)
+    rng = np.random.default_rng(seed)
+    size = len(yf) if schedule.batch_size is None else schedule.batch_size
+    epoch, steps = 0, 0
+    for epoch in range(1, schedule.max_epochs + 1):
+        order = np.arange(len(yf)) if size >= len(yf) else rng.permutation(len(yf))
+        losses = []
+        for i in range(0, len(yf), size):
+            idx = order[i : i + size]
+            loss, grads = gradients(w, xf[idx], tf[idx])
+            losses.append(loss * len(idx))
+            steps += 1
+            for k, g in grads.items():
+                m[k] = _ADAM_BETA1 * m[k] + (1 - _ADAM_BETA1) * g
+                v2[k] = _ADAM_BETA2 * v2[k] + (1 - _ADAM_BETA2) * g * g
+                m_hat = m[k] / (1 - _ADAM_BETA1**steps)
+                v_hat = v2[k] / (1 - _ADAM_BETA2**steps)
+                w[k] -= schedule.rate * m_hat / (np.sqrt(v_hat) + _ADAM_EPS)
+            if kohonen:
+                kohonen_step(w, xf[idx], yf[idx], schedule.kohonen_rate)
+        train_loss[epoch - 1] = sum(losses) / len(yf)
+        # The loss after this epoch's update decides: measure it on the held-out split.
+        judged = gradients(w, xv, tv)[0] if len(val_idx) else gradients(w, xf, tf)[0]
+        val_loss[epoch - 1] = judged if len(val_idx) else np.nan
+        if judged < best_loss:
+            best_loss, best_epoch, since = judged, epoch, 0
+            best = {k: v.copy() for k, v in w.items()}
+        else:
+            since += 1
+            if since >= schedule.patience:
+                break
+    return best, FitLog(epoch, best_epoch, train_loss[:epoch], val_loss[:epoch])
