@@ -205,8 +205,19 @@ def key_optimality(
         y, x = np.divmod(cell, grid.width)
         pose_keys = np.array(
             [
-                encode(kind, int(windows[yy, xx]), int(xx), int(yy), int(hh), goal[0], goal[1],
-                       grid.width, grid.height, de, ae)
+                encode(
+                    kind,
+                    int(windows[yy, xx]),
+                    int(xx),
+                    int(yy),
+                    int(hh),
+                    goal[0],
+                    goal[1],
+                    grid.width,
+                    grid.height,
+                    de,
+                    ae,
+                )
                 for xx, yy, hh in zip(x, y, h, strict=True)
             ],
             dtype=np.int64,

@@ -1,0 +1,123 @@
+"""Training the network to convergence: it beats the majority baseline on a real table of the
+paper map, early stopping keeps the best validation weights, and the same seed gives the same
+weights."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from qnav.learn import netfit
+from qnav.learn.agreement import (
+    agreement_report,
+    fitted_agreement,
+    held_out_agreement,
+    majority_action,
+    majority_agreement,
+)
+from qnav.learn.hybrid import table_dataset
+from qnav.learn.network import RULES, Network, NetworkConfig, fit, split
+from qnav.learn.qlearning import TrainConfig, train
+from qnav.learn.state import N_FEATURES
+from qnav.world.load import load_map
+
+
+@pytest.fixture(scope="module")
+def paper_table_data() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A converged table of the paper map (fixed start and goal, seed 0) as the net's data."""
+    result = train(load_map("builtin:paper-20x20"), TrainConfig(), seed=0)
+    x, y = table_dataset(result.table, "paper")
+    train_idx, held_idx = split(len(y), 0.2, seed=0)
+    return x, y, train_idx, held_idx
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_fit_beats_the_commonest_action_on_a_real_table(rule, paper_table_data):
+    x, y, train_idx, held_idx = paper_table_data
+    assert len(y) > 1000  # the paper's ~1021 states
+    net = fit(x[train_idx], y[train_idx], NetworkConfig(rule=rule), seed=0)
+    report = agreement_report(net, x, y, train_idx, held_idx)
+    majority = report["agreement_majority"]
+    assert 0.3 < majority < 0.45
+    # No plateau at the commonest action: clearly above it, and not all one action.
+    assert report["agreement"] >= majority + 0.04, report
+    assert len(set(net.act(x[train_idx]).tolist())) >= 3
+    assert report["agreement_held_out"] is not None and report["agreement_held_out"] > 0.3
+
+
+def test_a_wide_net_without_validation_fits_the_table_states(paper_table_data):
+    x, y, train_idx, _ = paper_table_data
+    few = train_idx[:300]  # a subset keeps the test quick
+    cfg = NetworkConfig(rule="backprop", hidden=64, validation=0.0, epochs=800)
+    net = fit(x[few], y[few], cfg, seed=0)
+    assert fitted_agreement(net, x, y, few) >= 0.95
+
+
+def _noisy_task(n: int = 400, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    x = rng.integers(0, 2, (n, N_FEATURES)).astype(np.float64)
+    y = rng.integers(0, 6, n)  # labels unrelated to the inputs: the validation loss must turn up
+    return x, y
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_early_stopping_restores_the_best_validation_weights(rule):
+    x, y = _noisy_task()
+    net = Network.initial(32, rule, 0)
+    names = ("w1", "b1", "w2") if rule == "paper" else ("w1", "b1", "w2", "b2")
+    weights = {k: getattr(net, k) for k in names}
+    grads = netfit.paper_gradients_all if rule == "paper" else netfit.backprop_gradients
+    val = np.arange(300, 400)
+    schedule = netfit.Schedule(rate=0.05, max_epochs=3000, patience=40)
+    best, log = netfit.train(weights, grads, x, y, val, schedule)
+    assert log.epochs < schedule.max_epochs  # it stopped early ...
+    assert log.epochs == log.best_epoch + schedule.patience  # ... patience epochs after the best
+    assert np.nanargmin(log.val_loss) + 1 == log.best_epoch
+    t = np.eye(7)[y]
+    kept = grads(best, x[val], t[val])[0]
+    assert kept == pytest.approx(log.val_loss[log.best_epoch - 1], rel=1e-12)
+    assert kept < log.val_loss[-1]  # the last epoch was worse: the best weights were restored
+    # The starting weights are not modified.
+    assert all(np.array_equal(weights[k], getattr(Network.initial(32, rule, 0), k)) for k in names)
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_fit_keeps_the_best_epoch_and_logs_it(rule):
+    x, y = _noisy_task(300, seed=1)
+    log: list[netfit.FitLog] = []
+    fit(x, y, NetworkConfig(rule=rule, hidden=32, learning_rate=0.05, patience=30), seed=3, log=log)
+    assert len(log) == 1 and log[0].epochs == log[0].best_epoch + 30
+
+
+@pytest.mark.parametrize(
+    "cfg",
+    [
+        NetworkConfig(),
+        NetworkConfig(rule="backprop"),
+        NetworkConfig(wta=True),
+        NetworkConfig(rule="backprop", batch_size=64, epochs=50),
+    ],
+)
+def test_same_data_and_seed_give_the_same_weights(cfg):
+    x, y = _noisy_task(200, seed=2)
+    cfg = NetworkConfig(**{**cfg.__dict__, "epochs": min(cfg.epochs, 300)})
+    a, b, c = fit(x, y, cfg, seed=4), fit(x, y, cfg, seed=4), fit(x, y, cfg, seed=5)
+    for name in ("w1", "b1", "w2", "b2"):
+        assert getattr(a, name).tobytes() == getattr(b, name).tobytes()
+    assert any(getattr(a, n).tobytes() != getattr(c, n).tobytes() for n in ("w1", "w2"))
+
+
+def test_the_agreement_figures_by_hand():
+    x, y = _noisy_task(50, seed=3)
+    y[:30] = 2  # the commonest action
+    net = Network.initial(10, "backprop", 0)
+    net.b2[:] = -1e3
+    net.b2[2] = 1e3  # always right45
+    fitted, held = np.arange(40), np.arange(40, 50)
+    assert majority_action(y, fitted) == 2
+    assert fitted_agreement(net, x, y, fitted) == pytest.approx(np.mean(y[:40] == 2))
+    assert held_out_agreement(net, x, y, held) == pytest.approx(np.mean(y[40:] == 2))
+    assert held_out_agreement(net, x, y, held[:0]) is None
+    assert majority_agreement(y, fitted) == fitted_agreement(net, x, y, fitted)
+    report = agreement_report(net, x, y, fitted, held)
+    assert report["agreement_majority_held_out"] == pytest.approx(np.mean(y[40:] == 2))
