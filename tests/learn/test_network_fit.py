@@ -4,6 +4,8 @@ weights."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -16,7 +18,7 @@ from qnav.learn.agreement import (
     majority_agreement,
 )
 from qnav.learn.hybrid import table_dataset
-from qnav.learn.network import RULES, Network, NetworkConfig, fit, split
+from qnav.learn.network import RULES, WIDE, Network, NetworkConfig, fit, split
 from qnav.learn.qlearning import TrainConfig, train
 from qnav.learn.state import N_FEATURES
 from qnav.world.load import load_map
@@ -48,7 +50,7 @@ def test_fit_beats_the_commonest_action_on_a_real_table(rule, paper_table_data):
 def test_a_wide_net_without_validation_fits_the_table_states(paper_table_data):
     x, y, train_idx, _ = paper_table_data
     few = train_idx[:300]  # a subset keeps the test quick
-    cfg = NetworkConfig(rule="backprop", hidden=64, validation=0.0, epochs=800)
+    cfg = dataclasses.replace(WIDE, epochs=800)
     net = fit(x[few], y[few], cfg, seed=0)
     assert fitted_agreement(net, x, y, few) >= 0.95
 

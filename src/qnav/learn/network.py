@@ -27,6 +27,12 @@ early stopping on a validation split with the best weights restored, a cap on ep
     Every weight by backpropagation of the softmax cross-entropy (the loss a classifier trained
     this way normally uses), scores = W2 p + b2, read by argmax.
 
+Beyond the paper, :data:`WIDE` is a 28-64-7 net under ``backprop`` fitted without a
+validation split, as far as it goes: it reproduces the table's action on all the states it was
+fitted on (the paper's measure), where the 28-10-7 net cannot. On held-out states it does no
+better than the small net: most table states were tried a handful of times and their actions
+are not a function a net can generalise (about half are exactly optimal).
+
 Everything is seeded: the same data and seed give the same weights.
 """
 
@@ -97,6 +103,10 @@ class NetworkConfig:
         """The learning rate in force (Adam's step size)."""
         return 0.01 if self.learning_rate is None else self.learning_rate
 
+
+#: Beyond the paper (see the module docstring): 64 hidden units, every weight by backprop,
+#: no validation split, Adam step 0.02 for at most 1500 epochs.
+WIDE = NetworkConfig(rule="backprop", hidden=64, learning_rate=0.02, epochs=1500, validation=0.0)
 
 _sigmoid = netfit.sigmoid
 
