@@ -182,3 +182,19 @@ def test_without_the_scp_every_turn_is_allowed_and_paths_are_no_longer():
     assert np.all(free_run[finite] <= with_scp[finite] + 1e-9)
     assert np.isfinite(free_run).sum() >= finite.sum()
     _ = QLearningConfig  # the SCP switch the learner uses is QLearningConfig.scp
+
+
+def test_pairs_of_one_goal_pool_their_poses():
+    grid = load_map("builtin:paper-20x20")
+    config = TrainConfig(state=StateConfig(encoder="full"))
+    table, _ = _optimal_table(grid, config)
+    one = key_optimality(table, grid, [(grid.start, grid.goal)], config)
+    twice = key_optimality(table, grid, [(grid.start, grid.goal)] * 2, config)
+    assert all(np.array_equal(a, b) for a, b in zip(one, twice, strict=True))
+    # Every free cell as a start reaches every pose the fixed start reaches, and the table's
+    # keys (built from the fixed start) are all counted.
+    _, counted, _ = key_optimality(table, grid, [(None, grid.goal)], config)
+    assert counted.all()
+    # One start heading reaches no more poses than all eight.
+    _, east, _ = key_optimality(table, grid, [(grid.start, grid.goal)], config, heading=0)
+    assert east.sum() <= one[1].sum()

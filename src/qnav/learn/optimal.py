@@ -136,6 +136,14 @@ def _goal_poses(grid: Grid, goal: Cell) -> np.ndarray:
     return np.arange(base, base + N_HEADINGS)
 
 
+def _start_poses(grid: Grid, start: Cell | None, heading: int | None) -> np.ndarray:
+    """Pose indices of a start cell (every free cell if ``None``), one heading or all 8."""
+    if start is None:
+        return np.flatnonzero(np.repeat(grid.free.ravel(), N_HEADINGS))
+    base = (start[1] * grid.width + start[0]) * N_HEADINGS
+    return np.arange(base, base + N_HEADINGS) if heading is None else np.array([base + heading % 8])
+
+
 def optimal_actions(
     grid: Grid, goal: Cell, reward: RewardConfig | None = None, scp: bool = True, corner_cutting: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -174,6 +182,8 @@ def key_optimality(
     module docstring), and whether its greedy action is optimal by ``rule``.
 
     ``pairs`` are the training (start, goal) pairs; a start ``None`` means every free cell.
+    Pairs of one goal share one value iteration (under random starts and goals, pass the
+    distinct pairs of the training run's ``starts``).
     ``heading`` is the start heading (``None``: any, as training draws it at random).
     """
     if rule not in RULES:
@@ -189,15 +199,14 @@ def key_optimality(
     poses = np.zeros(len(keys), dtype=np.int64)
     windows = window_masks(np.ascontiguousarray(grid.free, dtype=np.bool_))
     cc = config.learning.corner_cutting
+    by_goal: dict[tuple[int, int], list[Cell | None]] = {}
     for start, goal in pairs:
+        by_goal.setdefault((int(goal[0]), int(goal[1])), []).append(start)
+    for goal, starts in by_goal.items():  # one value iteration per goal
         nxt, cost, ok = pose_graph(grid, goal, config.reward, config.learning.scp, cc)
         v = cost_to_go(nxt, cost, ok, _goal_poses(grid, goal))
         opt = ok & np.isfinite(v)[:, None] & (cost + v[nxt] <= v[:, None] + _TOL)
-        if start is None:
-            first = np.flatnonzero(np.repeat(grid.free.ravel(), N_HEADINGS))
-        else:
-            base = (start[1] * grid.width + start[0]) * N_HEADINGS
-            first = np.arange(base, base + N_HEADINGS) if heading is None else np.array([base + heading % 8])
+        first = np.concatenate([_start_poses(grid, start, heading) for start in starts])
         counted = reachable(nxt, ok, first) & np.isfinite(v)
         counted[_goal_poses(grid, goal)] = False
         idx = np.flatnonzero(counted)
