@@ -87,7 +87,13 @@ def test_early_stopping_restores_the_best_validation_weights(rule):
 def test_fit_keeps_the_best_epoch_and_logs_it(rule):
     x, y = _noisy_task(300, seed=1)
     log: list[netfit.FitLog] = []
-    fit(x, y, NetworkConfig(rule=rule, hidden=32, learning_rate=0.05, patience=30), seed=3, log=log)
+    fit(
+        x,
+        y,
+        NetworkConfig(rule=rule, hidden=32, learning_rate=0.05, patience=30, tolerance=0.0),
+        seed=3,
+        log=log,
+    )
     assert len(log) == 1 and log[0].epochs == log[0].best_epoch + 30
 
 
@@ -123,3 +129,44 @@ def test_the_agreement_figures_by_hand():
     assert majority_agreement(y, fitted) == fitted_agreement(net, x, y, fitted)
     report = agreement_report(net, x, y, fitted, held)
     assert report["agreement_majority_held_out"] == pytest.approx(np.mean(y[40:] == 2))
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_a_large_tolerance_stops_sooner_and_keeps_the_best_weights(rule):
+    x, y = _noisy_task(300, seed=1)
+    runs = []
+    for tolerance in (0.0, 0.5):
+        log: list[netfit.FitLog] = []
+        cfg = NetworkConfig(rule=rule, validation=0.0, epochs=400, patience=20, tolerance=tolerance)
+        fit(x, y, cfg, seed=3, log=log)
+        runs.append(log[0])
+    assert runs[1].epochs < runs[0].epochs
+    # Without validation the training loss judges; the kept epoch is its minimum.
+    assert runs[1].best_epoch == int(np.nanargmin(runs[1].train_loss))
+
+
+@pytest.mark.parametrize("which", ["paper", "paper_all", "backprop"])
+def test_gradients_match_finite_differences(which):
+    rng = np.random.default_rng(0)
+    x = rng.integers(0, 2, (40, N_FEATURES)).astype(np.float64)
+    x[:, 26:] = rng.integers(0, 6, (40, 2))
+    t = np.eye(7)[rng.integers(0, 6, 40)]
+    net = Network.initial(6, "backprop" if which == "backprop" else "paper", 1)
+    w = {"w1": net.w1, "b1": rng.normal(0, 0.3, 6), "w2": net.w2, "b2": rng.normal(0, 0.3, 7)}
+    grads = {
+        "paper": netfit.paper_gradients,
+        "paper_all": netfit.paper_gradients_all,
+        "backprop": netfit.backprop_gradients,
+    }[which]
+    _, g = grads(w, x, t)
+    expected = {"paper": {"w1", "b1"}, "paper_all": {"w1", "b1", "w2"}}.get(which, {"w1", "b1", "w2", "b2"})
+    assert set(g) == expected
+    for name in g:
+        numeric = np.zeros_like(w[name])
+        for i in np.ndindex(w[name].shape):
+            up = {k: v.copy() for k, v in w.items()}
+            down = {k: v.copy() for k, v in w.items()}
+            up[name][i] += 1e-6
+            down[name][i] -= 1e-6
+            numeric[i] = (grads(up, x, t)[0] - grads(down, x, t)[0]) / 2e-6
+        assert np.allclose(g[name], numeric, rtol=1e-4, atol=1e-9), name

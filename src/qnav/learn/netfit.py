@@ -41,33 +41,41 @@ def sigmoid(z: np.ndarray) -> np.ndarray:
     return 0.5 * (1.0 + np.tanh(0.5 * z))
 
 
+def _prototype_scores(w: Weights, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Hidden patterns ``p`` ``(n, h)`` and scores ``-||p - W_i||^2`` ``(n, 7)``, expanded as
+    ``-(|p|^2 - 2 p.W_i + |W_i|^2)`` so no ``(n, 7, h)`` array is made."""
+    p = sigmoid(x @ w["w1"].T + w["b1"])
+    w2 = w["w2"]
+    s = 2.0 * p @ w2.T - (p * p).sum(axis=1, keepdims=True) - (w2 * w2).sum(axis=1)
+    return p, np.minimum(s, 0.0)
+
+
+def _paper(w: Weights, x: np.ndarray, t: np.ndarray, prototypes: bool) -> tuple[float, Weights]:
+    p, s = _prototype_scores(w, x)
+    o = sigmoid(s)
+    loss = float(np.mean((o - t) ** 2))
+    d_s = 2.0 * (o - t) * o * (1.0 - o) / t.size  # (n, 7)
+    # d s_i / d p = -2 (p - W_i);  d s_i / d W_i = 2 (p - W_i)
+    d_p = -2.0 * (p * d_s.sum(axis=1, keepdims=True) - d_s @ w["w2"])
+    d_z = d_p * p * (1.0 - p)
+    grads = {"w1": d_z.T @ x, "b1": d_z.sum(axis=0)}
+    if prototypes:
+        grads["w2"] = 2.0 * (d_s.T @ p - w["w2"] * d_s.sum(axis=0)[:, None])
+    return loss, grads
+
+
 def paper_gradients(w: Weights, x: np.ndarray, t: np.ndarray) -> tuple[float, Weights]:
     """Eq. 9's mean square error and its gradient for ``w1``, ``b1`` (the hidden layer).
 
     ``x`` ``(n, 28)``, ``t`` ``(n, 7)`` one-hot. The error is the mean over all n * 7 outputs.
     """
-    p = sigmoid(x @ w["w1"].T + w["b1"])  # (n, h)
-    diff = p[:, None, :] - w["w2"][None, :, :]  # (n, 7, h)
-    o = sigmoid(-(diff**2).sum(axis=2))  # (n, 7)
-    loss = float(np.mean((o - t) ** 2))
-    d_s = 2.0 * (o - t) * o * (1.0 - o) / t.size
-    d_p = (d_s[:, :, None] * (-2.0 * diff)).sum(axis=1)
-    d_z = d_p * p * (1.0 - p)
-    return loss, {"w1": d_z.T @ x, "b1": d_z.sum(axis=0)}
+    return _paper(w, x, t, prototypes=False)
 
 
 def paper_gradients_all(w: Weights, x: np.ndarray, t: np.ndarray) -> tuple[float, Weights]:
     """:func:`paper_gradients` with the gradient for the prototypes ``w2`` too (the ``paper``
     rule's default: the error reaches every weight)."""
-    p = sigmoid(x @ w["w1"].T + w["b1"])
-    diff = p[:, None, :] - w["w2"][None, :, :]
-    o = sigmoid(-(diff**2).sum(axis=2))
-    loss = float(np.mean((o - t) ** 2))
-    d_s = 2.0 * (o - t) * o * (1.0 - o) / t.size
-    d_p = (d_s[:, :, None] * (-2.0 * diff)).sum(axis=1)
-    d_z = d_p * p * (1.0 - p)
-    d_w2 = (d_s[:, :, None] * (2.0 * diff)).sum(axis=0)
-    return loss, {"w1": d_z.T @ x, "b1": d_z.sum(axis=0), "w2": d_w2}
+    return _paper(w, x, t, prototypes=True)
 
 
 def kohonen_step(w: Weights, x: np.ndarray, y: np.ndarray, rate: float) -> None:
@@ -101,8 +109,9 @@ def backprop_gradients(w: Weights, x: np.ndarray, t: np.ndarray) -> tuple[float,
 
 @dataclass
 class FitLog:
-    """What a training run did: epochs run, the best epoch (1-based; its weights were kept) and
-    the loss per epoch on the training and validation states (validation ``nan`` without one)."""
+    """What a training run did: epochs run, the best epoch (the epochs of updates behind the
+    kept weights; 0 is the start) and the loss per epoch on the training states (before the
+    epoch's update) and the validation states (after it; ``nan`` without validation)."""
 
     epochs: int
     best_epoch: int
@@ -114,13 +123,17 @@ class FitLog:
 class Schedule:
     """How long and how fast: Adam step ``rate``, ``max_epochs``, ``patience`` epochs without a
     better validation loss before stopping, the eq. 10 ``kohonen_rate`` (``paper`` with the
-    winner-take-all rule only) and ``batch_size`` (``None``: full batch, one step an epoch)."""
+    winner-take-all rule only), ``batch_size`` (``None``: full batch, one step an epoch) and
+    ``tolerance``: an epoch improves only if it lowers the best loss so far by more than this
+    share of it (the best weights are kept either way), so a loss that creeps down forever
+    still stops."""
 
     rate: float
     max_epochs: int
     patience: int
     kohonen_rate: float = 0.05
     batch_size: int | None = None
+    tolerance: float = 0.0
 
 
 def train(
@@ -149,13 +162,16 @@ def train(
     m = {k: np.zeros_like(v) for k, v in w.items()}
     v2 = {k: np.zeros_like(v) for k, v in w.items()}
     best = {k: v.copy() for k, v in w.items()}
-    best_loss, best_epoch, since = np.inf, 0, 0
+    best_loss, best_epoch, since, ref = np.inf, 0, 0, np.inf
     train_loss = np.full(schedule.max_epochs, np.nan)
     val_loss = np.full(schedule.max_epochs, np.nan)
     rng = np.random.default_rng(seed)
     size = len(yf) if schedule.batch_size is None else schedule.batch_size
+    # Without validation at full batch, the epoch's own loss judges the weights it started from.
+    judge_start = not len(val_idx) and size >= len(yf)
     epoch, steps = 0, 0
     for epoch in range(1, schedule.max_epochs + 1):
+        start = {k: v.copy() for k, v in w.items()} if judge_start else w
         order = np.arange(len(yf)) if size >= len(yf) else rng.permutation(len(yf))
         losses = []
         for i in range(0, len(yf), size):
@@ -172,12 +188,18 @@ def train(
             if kohonen:
                 kohonen_step(w, xf[idx], yf[idx], schedule.kohonen_rate)
         train_loss[epoch - 1] = sum(losses) / len(yf)
-        # The loss after this epoch's update decides: measure it on the held-out split.
-        judged = gradients(w, xv, tv)[0] if len(val_idx) else gradients(w, xf, tf)[0]
-        val_loss[epoch - 1] = judged if len(val_idx) else np.nan
+        if len(val_idx):  # the weights after this epoch's update, on the held-out split
+            judged, judged_w, judged_epoch = gradients(w, xv, tv)[0], w, epoch
+            val_loss[epoch - 1] = judged
+        elif judge_start:
+            judged, judged_w, judged_epoch = train_loss[epoch - 1], start, epoch - 1
+        else:
+            judged, judged_w, judged_epoch = gradients(w, xf, tf)[0], w, epoch
         if judged < best_loss:
-            best_loss, best_epoch, since = judged, epoch, 0
-            best = {k: v.copy() for k, v in w.items()}
+            best_loss, best_epoch = judged, judged_epoch
+            best = {k: v.copy() for k, v in judged_w.items()}
+        if judged < ref - schedule.tolerance * abs(ref) or not np.isfinite(ref):
+            ref, since = judged, 0
         else:
             since += 1
             if since >= schedule.patience:

@@ -19,9 +19,10 @@ early stopping on a validation split with the best weights restored, a cap on ep
     default: as written it moves the neuron with the highest net value, whichever action the
     table holds, so the labels never reach the output layer; even read with labels (the
     neuron that should win is pulled toward the hidden pattern) the prototypes become class
-    means of hidden patterns, and the net stayed at the share of the commonest action on the
-    paper map's tables (about 40%, the majority 35-39%). ``NetworkConfig(wta=True)`` keeps that
-    reading (eq. 10 with labels, error into the hidden layer only) to compare.
+    means of hidden patterns, and the net stayed at or below the share of the commonest action
+    on the paper map's tables (32-40% agreement where that share is 35-39%).
+    ``NetworkConfig(wta=True)`` keeps that reading (eq. 10 with labels, error into the hidden
+    layer only) to compare.
 
 ``backprop``
     Every weight by backpropagation of the softmax cross-entropy (the loss a classifier trained
@@ -60,9 +61,10 @@ class NetworkConfig:
     Training runs full batch (``batch_size`` ``None``; an int gives mini-batches) with Adam of
     step ``learning_rate`` (``None``: 0.01, eq. 9's value, for both rules) for at most
     ``epochs`` epochs. A ``validation`` share of the training states is kept out of the
-    gradient; training stops when their loss has not improved for ``patience`` epochs and the
-    best epoch's weights are kept. With ``validation`` 0 the training loss decides instead (the
-    net fits its states as far as it can). ``holdout`` is the share of table states kept out of
+    gradient; training stops when their loss has not improved by more than ``tolerance`` (a
+    share of it) for ``patience`` epochs, and the best epoch's weights are kept. With
+    ``validation`` 0 the training loss decides instead (the net fits its states as far as it
+    can). ``holdout`` is the share of table states kept out of
     training altogether, to measure agreement on states the net never saw. ``wta`` (``paper``
     only) moves the prototypes by eq. 10 at ``kohonen_rate`` instead of by the error.
     """
@@ -76,6 +78,7 @@ class NetworkConfig:
     holdout: float = 0.2
     validation: float = 0.15
     patience: int = 200
+    tolerance: float = 1e-2
     wta: bool = False
 
     def __post_init__(self) -> None:
@@ -92,6 +95,7 @@ class NetworkConfig:
             (0 <= self.holdout < 1, "holdout must be in [0, 1)"),
             (0 <= self.validation < 1, "validation must be in [0, 1)"),
             (self.patience >= 1, "patience must be at least 1"),
+            (0 <= self.tolerance < 1, "tolerance must be in [0, 1)"),
             (not self.wta or self.rule == "paper", "wta (eq. 10) applies to the paper rule only"),
         ]
         for ok, message in checks:
@@ -249,7 +253,9 @@ def fit(
         gradients = netfit.backprop_gradients
     else:
         gradients = netfit.paper_gradients if cfg.wta else netfit.paper_gradients_all
-    schedule = netfit.Schedule(cfg.rate, cfg.epochs, cfg.patience, cfg.kohonen_rate, cfg.batch_size)
+    schedule = netfit.Schedule(
+        cfg.rate, cfg.epochs, cfg.patience, cfg.kohonen_rate, cfg.batch_size, cfg.tolerance
+    )
     best, run = netfit.train(weights, gradients, x, y, val_idx, schedule, kohonen=cfg.wta, seed=seed + 2)
     for k in names:
         getattr(net, k)[...] = best[k]
