@@ -99,5 +99,5 @@ def paper_model() -> Model:
     short hybrid cycles (the table, the hybrid's network and the ANN-only network). Test modules
     take a deep copy, so none sees another's changes."""
     config = TrainConfig(learning=QLearningConfig(episodes=2000, start_goal="random"))
-    hybrid = HybridConfig(max_cycles=2, network=NetworkConfig(epochs=40), ann_samples=2000)
+    hybrid = HybridConfig(max_cycles=2, ann_samples=2000)
     return run_pipeline(load_map("builtin:paper-20x20"), config, hybrid, seed=0).model

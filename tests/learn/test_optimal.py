@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from conftest import grids_with_pair
 from qnav.errors import ArgumentError
 from qnav.learn.optimal import (
     MAX_SIDE,
@@ -25,12 +24,15 @@ from qnav.learn.optimal import (
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.learn.reward import RewardConfig
 from qnav.learn.scp import allowed_mask
-from qnav.learn.state import StateConfig, encode, window_masks
+from qnav.learn.state import StateConfig, encode
 from qnav.learn.table import QTable
 from qnav.robot.headings import Heading
 from qnav.robot.motion import Pose, step_raw
+from qnav.robot.sensing import window_masks
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
+
+from ..strategies import grids_with_pair
 
 
 def dijkstra(grid: Grid, goal, reward: RewardConfig, scp: bool, cc: bool) -> np.ndarray:

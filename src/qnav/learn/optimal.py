@@ -37,11 +37,12 @@ from qnav.errors import ArgumentError
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.reward import RewardConfig
 from qnav.learn.scp import MOVING, scp_mask
-from qnav.learn.state import bearing, encode, window_masks
+from qnav.learn.state import encode
 from qnav.learn.table import QTable
 from qnav.robot.actions import ACTION_ROTATION, N_ACTIONS
 from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS
 from qnav.robot.motion import move_masks
+from qnav.robot.sensing import bearing, window_masks
 from qnav.world.grid import Cell, Grid
 
 MAX_SIDE = 64
