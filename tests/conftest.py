@@ -34,7 +34,6 @@ import pytest  # noqa: E402  (after the cache is chosen: nothing above may impor
 from hypothesis import HealthCheck, settings  # noqa: E402
 
 from qnav.learn.model import Model  # noqa: E402
-from qnav.learn.network import NetworkConfig  # noqa: E402
 from qnav.learn.qlearning import QLearningConfig, TrainConfig  # noqa: E402
 from qnav.planners.pipeline import HybridConfig, run_pipeline  # noqa: E402
 from qnav.world.load import load_map  # noqa: E402

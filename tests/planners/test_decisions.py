@@ -124,9 +124,10 @@ def test_on_a_map_its_table_never_saw_the_hybrid_uses_its_network(model):
 
 def test_global_local_counts_its_route_follower_apart(model):
     planner = GlobalLocalPlanner(model, spacing=1)
-    # A drive that stalls twice from the same pose: the route follower takes it (2 steps).
+    # A drive that stalls twice from the same pose: the route follower takes it (2 steps). The
+    # query is tests/planners/test_global_local.py's SHUTTLE, where the policy circles the goal.
     field = load_map("builtin:random-64-64-20")
-    r = planner.plan(field, (61, 44), (51, 1), 3)
+    r = planner.plan(field, (1, 5), (58, 18), 3)
     d = r.decisions
     assert r.recoveries == 1 and d is not None and d.route == r.recovery_steps > 0
     assert d.steps == r.steps and math.isclose(sum(d.shares().values()), 1.0)

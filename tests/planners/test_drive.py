@@ -157,17 +157,21 @@ def test_a_drive_runs_step_by_step_as_in_one_call(model):
         assert stepped.actions() == whole.actions() and stepped.length == whole.length
 
 
-#: Before the drive was compiled (the Python loops of planners/learned.py and
-#: evaluate/dynamic.py): per run of the seeded evaluation below, its steps, last pose, reason
-#: tag and the first 12 hex digits of the SHA-1 of its poses as JSON.
+#: A regression pin: per run of the seeded evaluation below, its steps, last pose, reason tag and
+#: the first 12 hex digits of the SHA-1 of its poses as JSON. First recorded before the drive was
+#: compiled (the Python loops of planners/learned.py and evaluate/dynamic.py); re-recorded from
+#: the code as of the trained-network change (the paper rule and backprop trained to
+#: convergence, the tests' model fitting its networks to early stopping), which changed every
+#: run that goes through a network: the hybrid arrives in 4 of 6 (36, 13, 21 and 36 steps),
+#: the ANN alone in 3, and the table's last run in 118 steps instead of 128.
 BEFORE = {
     "hybrid": [
-        [17, [3, 2, 6], "", "94de166ccb40"],
+        [36, [3, 2, 6], "", "1226146d9308"],
         [13, [19, 11, 6], "", "e328bae14ff2"],
-        [149, [9, 0, 4], "", "83ce9c87df5f"],
-        [160, [18, 7, 7], "step budget", "e4d90aecc12a"],
-        [160, [6, 5, 2], "step budget", "a26d18af108e"],
-        [91, [7, 15, 6], "", "205696d7e1fe"],
+        [21, [9, 0, 2], "", "26669e0fb6b4"],
+        [36, [19, 7, 6], "", "731a28b88a64"],
+        [160, [6, 3, 2], "step budget", "1986c61c7099"],
+        [160, [9, 9, 6], "step budget", "21f9826b6e03"],
     ],
     "qlearning": [
         [18, [3, 2, 6], "", "0e273ba0d692"],
@@ -175,15 +179,15 @@ BEFORE = {
         [26, [9, 0, 2], "", "5fa0f8214c3c"],
         [76, [19, 7, 6], "", "ba3d8344fc77"],
         [160, [6, 3, 4], "step budget", "12a570c635b5"],
-        [128, [7, 15, 2], "", "455cb73ee5ba"],
+        [118, [7, 15, 4], "", "07e4ccc481e8"],
     ],
     "ann": [
-        [35, [3, 2, 6], "", "c6942351749e"],
-        [10, [19, 11, 0], "", "dc44f781ccdb"],
-        [160, [12, 9, 3], "step budget", "3e5d05661c70"],
-        [99, [19, 7, 6], "", "9e53b8ffcb85"],
-        [160, [8, 4, 1], "step budget", "80f70d68cc22"],
-        [160, [6, 8, 1], "step budget", "6eb12d4d50ff"],
+        [26, [3, 2, 6], "", "82e249ffdb00"],
+        [8, [19, 11, 6], "", "0edb62590fba"],
+        [160, [13, 9, 1], "step budget", "6d4900813648"],
+        [71, [19, 7, 2], "", "aeafba42c5c9"],
+        [160, [6, 2, 5], "step budget", "9eeaf5109c64"],
+        [160, [10, 7, 7], "step budget", "ffb10b4e5ceb"],
     ],
 }
 
