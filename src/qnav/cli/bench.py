@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 from dataclasses import asdict
+from pathlib import Path
 
 from qnav.cli import bench_scaling
 from qnav.errors import ArgumentError
@@ -39,6 +40,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     su.add_argument("--address", help="with --backend ray: the cluster, e.g. ray://head:10001 or auto")
     su.add_argument("--json", action="store_true", help="print the summary as JSON")
+    su.add_argument(
+        "--force",
+        action="store_true",
+        help="take over a results folder another suite (or other settings) made",
+    )
     su.set_defaults(run=run_suite_cmd)
     rp = bsub.add_parser(
         "reproduce", help="run the paper suite and write REPRODUCTION.md: claims vs measured"
@@ -133,19 +139,28 @@ def run_train(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_suite_cmd(args: argparse.Namespace) -> int:
-    from pathlib import Path
+def check_results_out(out: Path) -> None:
+    """Refuse, before any work, a ``--out`` that is a file, lies under a file, cannot be written,
+    or holds files that are not a suite run."""
+    from qnav.outputs import check_parent, folder_entries
 
+    if out.exists() and not out.is_dir():
+        raise ArgumentError(f"--out: {out} exists and is not a folder")
+    if not out.exists():
+        check_parent(out, "--out")
+        return
+    if folder_entries(out) and not (out / "jobs").is_dir():
+        raise ArgumentError(f"--out: {out} holds files that are not a suite run; pick another folder")
+
+
+def run_suite_cmd(args: argparse.Namespace) -> int:
     from qnav.bench.stats import format_summary
     from qnav.bench.suite import load_suite, run_suite
     from qnav.report.suite import draw_suite_figures
 
     suite = load_suite(args.suite)
     out = Path(args.out or f"bench-{suite.name}")
-    if out.exists() and not out.is_dir():
-        raise ArgumentError(f"--out: {out} exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not (out / "jobs").is_dir():
-        raise ArgumentError(f"--out: {out} holds files that are not a suite run; pick another folder")
+    check_results_out(out)
     total = len(suite.jobs())
     bar = None
     if not args.json:
@@ -164,7 +179,15 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
         raise ArgumentError(f"--workers: {args.workers} must be at least 1")
     if args.address and args.backend != "ray":
         raise ArgumentError("--address needs --backend ray")
-    run = run_suite(suite, out, progress, backend=args.backend, workers=args.workers, address=args.address)
+    run = run_suite(
+        suite,
+        out,
+        progress,
+        backend=args.backend,
+        workers=args.workers,
+        address=args.address,
+        force=args.force,
+    )
     if bar is not None:
         bar.close()
     figures = draw_suite_figures(run, out)
@@ -181,15 +204,10 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
 
 
 def run_reproduce_cmd(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from qnav.report.reproduce import run_reproduce
 
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ArgumentError(f"--out: {out} exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not (out / "jobs").is_dir():
-        raise ArgumentError(f"--out: {out} holds files that are not a suite run; pick another folder")
+    check_results_out(out)
     found, path = run_reproduce(out, lambda key: print(f"  job {key}", file=sys.stderr))
     width = max(len(c.claim) for c in found)
     for c in found:

@@ -61,7 +61,15 @@ def _num(value: float, fmt: str) -> str:
 
 
 def run_scaling(args: argparse.Namespace) -> int:
+    """Check and claim ``--out`` (locked against a second writer), then measure."""
+    from qnav.outputs import claim_outputs
+
     sides = _check(args)
+    with claim_outputs([("--out", args.out)], args.force):
+        return _measure(args, sides)
+
+
+def _measure(args: argparse.Namespace, sides: list[int]) -> int:
     from qnav.bench.scaling import PLANNERS, bench_scaling
     from qnav.plot.scaling import save_scaling
 

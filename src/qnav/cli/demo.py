@@ -8,8 +8,11 @@ from pathlib import Path
 
 from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
+from qnav.outputs import OutputClaim, claim_folder, folder_entries
 
 MARKER = ".qnav-demo"
+#: The largest ``--pairs`` accepted (each pair is planned by four planners, twice).
+MAX_PAIRS = 100_000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,30 +28,49 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def prepare_out_dir(out: Path, force: bool) -> None:
-    """Make ``out``; refuse a non-empty folder that an earlier demo did not make (unless ``force``)."""
+def prepare_out_dir(out: Path, force: bool) -> OutputClaim:
+    """Make and lock ``out``; refuse a non-empty folder that an earlier demo did not make (unless
+    ``force``), a folder where one of the demo's files goes, or a folder another run holds. The
+    caller releases the returned claim when the demo is done."""
+    from qnav.report.demo import OUTPUT_NAMES
+
     if out.exists() and not out.is_dir():
         raise ArgumentError(f"--out: {out} exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not (out / MARKER).exists() and not force:
+    if out.is_dir() and folder_entries(out) and not (out / MARKER).exists() and not force:
         raise ArgumentError(
             f"--out: {out} holds files qnav did not write; pass --force or pick another folder"
         )
-    atomic_write_bytes(
-        out / MARKER,
-        b"written by qnav demo; files here are replaced on the next run\n",
-        force=True,
-        error=ArgumentError,
-    )
+    for name in OUTPUT_NAMES:
+        if (out / name).is_dir():
+            raise ArgumentError(f"--out: {out / name} is a folder, where the demo writes a file")
+    claim = claim_folder(out, "--out")
+    try:
+        atomic_write_bytes(
+            out / MARKER,
+            b"written by qnav demo; files here are replaced on the next run\n",
+            force=True,
+            error=ArgumentError,
+        )
+    except BaseException:
+        claim.release()
+        raise
+    return claim
 
 
 def run(args: argparse.Namespace) -> int:
-    import sys
 
-    from qnav.report.demo import format_report, run_demo
+    from qnav.cli.train import MAX_CYCLES, MAX_EPISODES
     from qnav.world.load import load_map
 
     if args.seed < 0 or args.episodes < 1 or args.pairs < 1 or args.cycles < 1:
         raise ArgumentError("--seed must be >= 0, --episodes, --pairs and --cycles >= 1")
+    for option, value, most in (
+        ("--episodes", args.episodes, MAX_EPISODES),
+        ("--pairs", args.pairs, MAX_PAIRS),
+        ("--cycles", args.cycles, MAX_CYCLES),
+    ):
+        if value > most:
+            raise ArgumentError(f"{option}: {value} is more than the maximum of {most:,}")
     out = Path(args.out)
     from qnav.robot.maps import MapSet
 
@@ -56,7 +78,15 @@ def run(args: argparse.Namespace) -> int:
         MapSet.build([load_map(args.map)])
     except ArgumentError as exc:
         raise ArgumentError(f"--map: {exc}") from None
-    prepare_out_dir(out, args.force)
+    with prepare_out_dir(out, args.force):
+        return _run_demo(args, out)
+
+
+def _run_demo(args: argparse.Namespace, out: Path) -> int:
+    import sys
+
+    from qnav.report.demo import format_report, run_demo
+
     bar = None
     if not args.json:
         from tqdm import tqdm

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from qnav.cli.args import add_endpoint_options, check_force, load_map_arg
 from qnav.errors import ArgumentError
@@ -106,20 +107,72 @@ def training_maps(args: argparse.Namespace) -> list[Grid]:
     return grids
 
 
+#: The largest ``--episodes`` (or config ``episodes``) accepted: the per-episode statistics alone
+#: take about 70 bytes an episode, so this bounds them near 0.7 GB before anything is allocated.
+MAX_EPISODES = 10_000_000
+#: The largest ``--random-maps`` and ``--cycles`` accepted.
+MAX_RANDOM_MAPS = 100_000
+MAX_CYCLES = 10_000
+
+
 def run(args: argparse.Namespace) -> int:
+    """Claim ``--out`` and ``--curves`` (checked, locked against a second writer), then train."""
+    from qnav.outputs import claim_outputs
+
+    check_force(args.out, args.force, "--out", suffix=".npz")
+    check_force(args.curves, args.force, "--curves")
+    with claim_outputs([("--out", args.out), ("--curves", args.curves)], args.force):
+        return _train(args)
+
+
+def _refuse_unjoined(grids: list[Grid], learning: Any, start: Any, goal: Any) -> None:
+    """With a fixed start and goal, refuse before training if they are not joined on a map
+    (training would run every episode without ever reaching the goal)."""
+    import numpy as np
+
+    from qnav.robot.maps import MapSet
+
+    mode = learning.start_goal
+    given = start is not None or goal is not None
+    if mode == "random" or (
+        mode == "auto" and not given and not all(g.start is not None and g.goal is not None for g in grids)
+    ):
+        return
+    for g in grids:
+        s = start if start is not None else g.start
+        t = goal if goal is not None else g.goal
+        if s is None or t is None or s == t or not (g.is_free(s) and g.is_free(t)):
+            continue  # the trainer refuses these with its own message
+        m = MapSet.build([g], learning.corner_cutting)
+        i = np.flatnonzero(m.free == s[1] * g.width + s[0])
+        j = np.flatnonzero(m.free == t[1] * g.width + t[0])
+        if i.size == 0 or j.size == 0 or not m.region_start[i[0]] <= j[0] < m.region_end[i[0]]:
+            raise ArgumentError(
+                f"map {g.name}: start {tuple(s)} and goal {tuple(t)} are not joined by free cells; "
+                "training could never reach the goal"
+            )
+
+
+def _train(args: argparse.Namespace) -> int:
     from qnav.cli.args import endpoints
     from qnav.learn.config import load_config
     from qnav.learn.model import Model, save_model
     from qnav.learn.qlearning import TrainConfig, train
 
-    check_force(args.out, args.force, "--out", suffix=".npz")
-    check_force(args.curves, args.force, "--curves")
     config = load_config(args.config) if args.config else TrainConfig()
     learning = config.learning
     if args.episodes is not None:
         if args.episodes < 1:
             raise ArgumentError(f"--episodes: {args.episodes} must be at least 1")
         learning = dataclasses.replace(learning, episodes=args.episodes)
+    if learning.episodes > MAX_EPISODES:
+        raise ArgumentError(f"--episodes: {learning.episodes} is more than the maximum of {MAX_EPISODES:,}")
+    if args.random_maps > MAX_RANDOM_MAPS:
+        raise ArgumentError(
+            f"--random-maps: {args.random_maps} is more than the maximum of {MAX_RANDOM_MAPS:,}"
+        )
+    if args.hybrid and args.cycles > MAX_CYCLES:
+        raise ArgumentError(f"--cycles: {args.cycles} is more than the maximum of {MAX_CYCLES:,}")
     if args.start_goal:
         learning = dataclasses.replace(learning, start_goal=args.start_goal)
     state = dataclasses.replace(config.state, encoder=args.encoder) if args.encoder else config.state
@@ -130,6 +183,7 @@ def run(args: argparse.Namespace) -> int:
         if len(grids) != 1:
             raise ArgumentError("--start/--goal need exactly one training map")
         start, goal = endpoints(args, grids[0])
+    _refuse_unjoined(grids, learning, start, goal)
 
     bar = None
     if not (args.quiet or args.json):

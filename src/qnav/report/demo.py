@@ -55,6 +55,15 @@ PAPER = {
     "hybrid_vs_ann": "shorter",
 }
 PLANNERS = ("hybrid", "qlearning", "ann", "astar")
+#: The files :func:`run_demo` writes into its folder.
+OUTPUT_NAMES = (
+    "paths.png",
+    "curves.png",
+    "curves-paper-setting.png",
+    "hybrid.gif",
+    "model.npz",
+    "metrics.json",
+)
 #: The seed of the unseen map is the demo's seed plus this.
 UNSEEN_SEED_OFFSET = 7_919
 

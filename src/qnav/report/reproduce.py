@@ -367,5 +367,5 @@ def run_reproduce(out: Path, progress: Callable[[str], None] | None = None) -> t
         "qnav_claims": [c.__dict__ for c in own],
         "exploration": runs,
     }
-    (out / "claims.json").write_text(json.dumps(data, indent=2) + "\n")
+    atomic_write_bytes(out / "claims.json", (json.dumps(data, indent=2) + "\n").encode(), force=True)
     return [*found, *own], path
