@@ -63,6 +63,42 @@ def _serial(todo: Sequence[Todo], planners: Sequence[str], job: Job) -> Results:
             yield key, error_record(spec, regime, seed, exc)
 
 
+#: Seconds between a worker's checks that its parent is still alive.
+PARENT_POLL_SECONDS = 0.5
+_PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
+
+
+def end_with_parent(parent: int) -> None:
+    """Make this (worker) process end when the process ``parent`` dies, even by ``kill -9``
+    (which runs no clean-up): on Linux the kernel sends SIGKILL on the parent's death
+    (``prctl(PR_SET_PDEATHSIG)``); everywhere a daemon thread polls the parent's pid and exits
+    when the process is re-parented. A pool's initializer."""
+    import os
+    import signal
+    import sys
+    import threading
+    import time
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - the thread below still works
+            pass
+    if os.getppid() != parent:  # it died before the line above took effect
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_POLL_SECONDS)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="qnav-parent-watch", daemon=True).start()
+
+
 def _local(todo: Sequence[Todo], planners: Sequence[str], job: Job, workers: int | None) -> Results:
     import concurrent.futures as cf
     import multiprocessing
@@ -70,7 +106,14 @@ def _local(todo: Sequence[Todo], planners: Sequence[str], job: Job, workers: int
 
     n = workers or min(len(todo), os.cpu_count() or 1)
     # spawn, not fork: numba and BLAS threads do not survive a fork cleanly.
-    with cf.ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
+    # Workers watch this process, so a killed run leaves none behind (and with them ends the
+    # resource tracker, whose pipe they hold).
+    with cf.ProcessPoolExecutor(
+        n,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=end_with_parent,
+        initargs=(os.getpid(),),
+    ) as pool:
         futures = {
             pool.submit(job, spec, regime, seed, planners): (key, spec, regime, seed)
             for key, spec, regime, seed in todo

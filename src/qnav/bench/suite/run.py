@@ -16,11 +16,13 @@ from typing import Any
 from qnav.bench.stats import summarise
 from qnav.bench.suite.backends import BACKENDS, Job, Todo, run_jobs
 from qnav.bench.suite.job import run_job
+from qnav.bench.suite.manifest import claim_results_folder
 from qnav.bench.suite.rows import csv_text
 from qnav.bench.suite.schema import Suite
 from qnav.bench.suite.store import collect_rows, is_finished, job_key, load_records, save_job
 from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
+from qnav.outputs import claim_folder
 
 
 @dataclass
@@ -47,6 +49,7 @@ def run_suite(
     backend: str = "local",
     workers: int | None = None,
     address: str | None = None,
+    force: bool = False,
 ) -> SuiteRun:
     """Run every job of ``suite`` not finished in ``out``, then rebuild ``results.csv`` and
     ``summary.json``.
@@ -55,9 +58,28 @@ def run_suite(
     ``"serial"`` (in this process) or ``"ray"`` (a Ray cluster at ``address``, or a local Ray
     with ``workers`` CPUs). Jobs are pure, so every backend gives the same keys and results.
     ``progress`` is called with each job's key as it finishes.
+
+    The folder is locked for the run (a second run into it is refused at once) and must be this
+    suite's (:func:`~qnav.bench.suite.manifest.claim_results_folder`; ``force`` takes over
+    another suite's folder). Damaged job files are run again.
     """
     if backend not in BACKENDS:
         raise ArgumentError(f"--backend: {backend!r} is not one of {', '.join(BACKENDS)}")
+    out = Path(out)
+    with claim_folder(out, "--out"):
+        claim_results_folder(out, suite, force)
+        return _run(suite, out, progress, job, backend, workers, address)
+
+
+def _run(
+    suite: Suite,
+    out: Path,
+    progress: Callable[[str], None] | None,
+    job: Job,
+    backend: str,
+    workers: int | None,
+    address: str | None,
+) -> SuiteRun:
     jobs_dir = out / "jobs"
     jobs_dir.mkdir(parents=True, exist_ok=True)
     run = SuiteRun(suite, out)

@@ -9,14 +9,17 @@ atomically to ``jobs/KEY.csv``, then its record to ``jobs/KEY.json``: the record
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import hashlib
+import io
 import json
 from pathlib import Path
 from typing import Any
 
 from qnav.bench.suite.rows import csv_text, read_rows
 from qnav.bench.suite.schema import MapSpec, Regime, Suite
+from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
 
 
@@ -36,22 +39,56 @@ def suite_keys(suite: Suite) -> list[str]:
     return [job_key(m, r, s) for m, r, s in suite.jobs()]
 
 
-def is_finished(jobs_dir: Path, key: str) -> bool:
-    """Whether ``jobs_dir`` holds a finished record of ``key`` (a damaged record is not)."""
-    path = jobs_dir / f"{key}.json"
-    if not path.exists():
-        return False
+#: The record's field holding the SHA-1 of its job's CSV (so a damaged CSV is found and re-run).
+ROWS_DIGEST = "rows_sha1"
+
+
+def rows_intact(path: Path, digest: str | None) -> bool:
+    """Whether the job CSV ``path`` is whole: its SHA-1 is ``digest`` (records written since the
+    digest was kept), or, for older records, every line has the header's fields and every cell
+    parses."""
     try:
-        return json.loads(path.read_text()).get("status") == "done"
+        if not path.is_file():
+            return False
+        data = path.read_bytes()
+        if digest is not None:
+            return hashlib.sha1(data).hexdigest() == digest
+        text = data.decode("utf-8")
+        if not text.endswith("\n"):
+            return False
+        lines = list(csv.reader(io.StringIO(text)))
+        if not lines or any(len(line) != len(lines[0]) for line in lines):
+            return False
+        read_rows(path)
+    except (OSError, ValueError, TypeError, UnicodeDecodeError, csv.Error):
+        return False
+    return True
+
+
+def is_finished(jobs_dir: Path, key: str) -> bool:
+    """Whether ``jobs_dir`` holds a finished record of ``key`` and its whole CSV (a damaged or
+    truncated record or CSV is not finished, so the job runs again)."""
+    path = jobs_dir / f"{key}.json"
+    try:
+        if not path.is_file():
+            return False
+        record = json.loads(path.read_text())
+        if not isinstance(record, dict) or record.get("status") != "done":
+            return False
     except (OSError, ValueError):
         return False
+    digest = record.get(ROWS_DIGEST)
+    return rows_intact(jobs_dir / f"{key}.csv", digest if isinstance(digest, str) else None)
 
 
 def save_job(jobs_dir: Path, key: str, record: dict[str, Any]) -> None:
     """Write a job's outcome: a finished job's rows (popped from ``record``) to ``KEY.csv``, then
-    the record to ``KEY.json``, last, since its presence marks the job finished."""
+    the record, with the CSV's digest, to ``KEY.json``, last, since its presence marks the job
+    finished."""
     if record.get("status") == "done":
-        atomic_write_bytes(jobs_dir / f"{key}.csv", csv_text(record.pop("rows")).encode(), force=True)
+        data = csv_text(record.pop("rows")).encode()
+        atomic_write_bytes(jobs_dir / f"{key}.csv", data, force=True)
+        record = {**record, ROWS_DIGEST: hashlib.sha1(data).hexdigest()}
     atomic_write_bytes(jobs_dir / f"{key}.json", (json.dumps(record) + "\n").encode(), force=True)
 
 
@@ -62,9 +99,12 @@ def load_records(out: Path, suite: Suite) -> list[dict[str, Any]]:
     for key in suite_keys(suite):
         p = out / "jobs" / f"{key}.json"
         try:
-            records.append(json.loads(p.read_text()))
+            record = json.loads(p.read_text())
         except (OSError, ValueError):
             continue
+        if isinstance(record, dict):
+            record.pop(ROWS_DIGEST, None)
+            records.append(record)
     return records
 
 
@@ -74,5 +114,10 @@ def collect_rows(out: Path, suite: Suite) -> list[dict[str, Any]]:
     for key in suite_keys(suite):
         p = out / "jobs" / f"{key}.csv"
         if p.is_file():
-            rows.extend(read_rows(p))
+            try:
+                rows.extend(read_rows(p))
+            except (ValueError, TypeError, UnicodeDecodeError, csv.Error) as exc:
+                raise ArgumentError(
+                    f"{p}: damaged job file ({exc}); delete it to run the job again"
+                ) from None
     return rows
