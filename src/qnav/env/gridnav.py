@@ -33,7 +33,13 @@ so an agent trained here and the built-in learner see one problem.
   test see the current obstacles. A ``"map"`` option without ``"obstacles"`` drops the schedule.
   The reward of a step is scored in the world the robot acted in. Without a schedule nothing of
   the above changes.
-- Render modes ``rgb_array`` (an ``(H*scale, W*scale, 3)`` image) and ``ansi`` (text).
+- Render modes ``rgb_array`` (an ``(H*scale, W*scale, 3)`` image, its long side capped near
+  :data:`MAX_FRAME_PIXELS`: the scale is lowered, and a map longer than that is subsampled) and
+  ``ansi`` (text).
+- Arguments are checked as files are: ``scale`` an integer in ``1..MAX_SCALE``,
+  ``max_episode_steps`` ``None`` or an integer in ``1..MAX_EPISODE_STEPS``, reset options only the
+  keys of :data:`RESET_OPTIONS`, and a step's action an integer (a numpy integer, or a one-element
+  integer array) in ``0..6``; anything else raises :class:`~qnav.errors.ArgumentError` naming it.
 """
 
 from __future__ import annotations
@@ -58,6 +64,13 @@ from qnav.world.load import load_map
 from qnav.world.obstacles import ObstacleSchedule
 
 HEADING_ARROWS = "→↗↑↖←↙↓↘"
+#: The keys ``reset(options=...)`` understands.
+RESET_OPTIONS = ("map", "start", "goal", "heading", "obstacles")
+#: Bounds of the constructor's ``scale`` (pixels per cell) and ``max_episode_steps``.
+MAX_SCALE = 64
+MAX_EPISODE_STEPS = 1_000_000_000
+#: The long side, in pixels, a rendered frame is kept near (at least one pixel per cell up to it).
+MAX_FRAME_PIXELS = 1024
 
 
 class GridNavEnv(gym.Env[np.ndarray, np.int64]):
@@ -78,7 +91,9 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
             raise ArgumentError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
         self.config = config or TrainConfig()
         self.render_mode = render_mode
-        self.scale = int(scale)
+        self.scale = _bounded_int(scale, "scale", 1, MAX_SCALE)
+        if max_episode_steps is not None:
+            max_episode_steps = _bounded_int(max_episode_steps, "max_episode_steps", 1, MAX_EPISODE_STEPS)
         self._max_steps_arg = max_episode_steps
         self.observation_space = spaces.MultiDiscrete(np.array([2] * 26 + [6, 6], dtype=np.int64))
         self.action_space = spaces.Discrete(N_ACTIONS)
@@ -137,6 +152,13 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if options is not None and not isinstance(options, dict):
+            raise ArgumentError(f"options must be a dict, got {type(options).__name__}")
+        unknown = sorted(str(k) for k in (options or {}) if k not in RESET_OPTIONS)
+        if unknown:
+            raise ArgumentError(
+                f"options: unknown key(s) {', '.join(unknown)}; known: {', '.join(RESET_OPTIONS)}"
+            )
         super().reset(seed=seed)
         options = dict(options or {})
         # Everything is checked into locals first; the environment changes only once all passed,
@@ -203,8 +225,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._mask = int(mask)
 
     def step(self, action: np.int64 | int) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        if not self.action_space.contains(np.int64(action)):
-            raise ArgumentError(f"action {action!r} is not in Discrete({N_ACTIONS})")
+        action = _action(action)
         x, y, h = self._pose
         gx, gy = self._goal
         x2, y2, h2, hit, reached, key2, rel2, phi2, r, mask = step_pose(
@@ -266,14 +287,43 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         return "\n".join("".join(row) for row in chars) + "\n"
 
     def _render_image(self) -> np.ndarray:
-        img = np.where(self.grid.free[..., None], 255, 30).astype(np.uint8).repeat(3, axis=2)
-        img[self.grid.free & ~self._live.free] = (240, 150, 40)
+        """The frame: ``scale`` pixels a cell, lowered so the long side stays within
+        :data:`MAX_FRAME_PIXELS`; a map longer than that shows every ``k``-th cell (the trail,
+        goal and robot drawn on top, at their subsampled places)."""
+        side = max(self.grid.shape)
+        k = -(-side // MAX_FRAME_PIXELS)  # cells per pixel, 1 unless the map is longer than the cap
+        scale = max(1, min(self.scale, MAX_FRAME_PIXELS // side)) if k == 1 else 1
+        free = self.grid.free[::k, ::k]
+        img = np.where(free[..., None], 255, 30).astype(np.uint8).repeat(3, axis=2)
+        img[free & ~self._live.free[::k, ::k]] = (240, 150, 40)
         for cx, cy in self._trail:
-            img[cy, cx] = (150, 190, 255)
-        img[self._goal[1], self._goal[0]] = (40, 200, 60)
+            img[cy // k, cx // k] = (150, 190, 255)
+        img[self._goal[1] // k, self._goal[0] // k] = (40, 200, 60)
         x, y, _ = self._pose
-        img[y, x] = (230, 40, 40)
-        return img.repeat(self.scale, axis=0).repeat(self.scale, axis=1)
+        img[y // k, x // k] = (230, 40, 40)
+        return img.repeat(scale, axis=0).repeat(scale, axis=1)
+
+
+def _bounded_int(value: object, name: str, low: int, high: int) -> int:
+    """``value`` as an int in ``low..high``; a bool, float, string or other value is refused."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise ArgumentError(f"{name} {value!r} must be an integer in {low}..{high}")
+    if not low <= int(value) <= high:
+        raise ArgumentError(f"{name} {value!r} must be in {low}..{high}")
+    return int(value)
+
+
+def _action(action: object) -> int:
+    """A step's action as an int in ``0..N_ACTIONS-1``: an integer, a numpy integer or a
+    one-element integer array (as vectorised agents pass); a float such as 1.5 is refused."""
+    value = action
+    if isinstance(value, np.ndarray) and value.size == 1 and np.issubdtype(value.dtype, np.integer):
+        value = value.reshape(()).item()
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise ArgumentError(f"action {action!r} must be an integer action in 0..{N_ACTIONS - 1}")
+    if not 0 <= int(value) < N_ACTIONS:
+        raise ArgumentError(f"action {action!r} is not in Discrete({N_ACTIONS})")
+    return int(value)
 
 
 def _check_schedule(obstacles: object, name: str) -> ObstacleSchedule | None:

@@ -32,6 +32,10 @@ ROBOT = (230, 40, 40)
 GOAL = (40, 200, 60)
 START = (20, 110, 40)
 TITLE_PX = 14
+#: A panel's long side is kept near this many pixels, and all frames within this many pixels
+#: (three bytes each), so a large map's animation stays within a few hundred megabytes.
+MAX_PANEL_PIXELS = 1024
+MAX_GIF_PIXELS = 150_000_000
 GAP_PX = 8
 
 
@@ -83,7 +87,10 @@ def render_frames(
         raise ArgumentError("animate_dynamic needs at least one run")
     grid = schedule.grid
     h, w = grid.shape
-    s = scale or max(2, min(12, 320 // max(h, w)))
+    if scale is not None and (isinstance(scale, bool) or not isinstance(scale, int) or scale < 1):
+        raise ArgumentError(f"scale {scale!r} must be an integer >= 1")
+    # A panel's long side stays near MAX_PANEL_PIXELS whatever the scale asked.
+    s = max(1, min(scale or max(2, min(12, 320 // max(h, w))), MAX_PANEL_PIXELS // max(h, w)))
     names = list(runs)
     poses = {n: [tuple(int(v) for v in p) for p in runs[n]] for n in names}
     if any(not p for p in poses.values()):
@@ -92,6 +99,8 @@ def render_frames(
         raise ArgumentError(f"max_frames {max_frames!r} must be an integer >= 10")
     verdicts = dict(outcomes or {})
     layouts = {n: replay_layouts(schedule, poses[n], collision=verdicts.get(n) == "collision") for n in names}
+    canvas_pixels = (len(names) * (w * s + GAP_PX) + 2) * (h * s + 2 * TITLE_PX + 5)
+    max_frames = min(max_frames, max(10, MAX_GIF_PIXELS // canvas_pixels))
     times = frame_times([len(p) for p in poses.values()], max_frames)
     base = np.where(grid.free[..., None], np.uint8(FREE), np.uint8(WALL)).astype(np.uint8)
     font = ImageFont.load_default()

@@ -14,6 +14,10 @@ from qnav.world.grid import Cell, Grid
 
 __all__ = ["PATH_COLOURS", "draw_map", "plot_map", "save_figure"]
 
+#: A map longer than this many cells is drawn subsampled (every ``k``-th cell): a figure has
+#: about a thousand pixels across, and the full image of a huge map would take gigabytes.
+MAX_IMAGE_CELLS = 2048
+
 PATH_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 
@@ -27,11 +31,16 @@ def draw_map(
     title: str | None = None,
 ) -> None:
     """Draw ``grid`` on ``ax``: free cells white, blocked black, unknown grey; cell centres at
-    integer coordinates with row 0 at the top, as in MovingAI."""
-    image = np.where(grid.free, 1.0, 0.0)
+    integer coordinates with row 0 at the top, as in MovingAI. A map longer than
+    :data:`MAX_IMAGE_CELLS` is shown subsampled, on the same coordinates."""
+    k = -(-max(grid.shape) // MAX_IMAGE_CELLS)
+    free = grid.free[::k, ::k]
+    image = np.where(free, np.float32(1.0), np.float32(0.0))
     if grid.unknown is not None:
-        image = np.where(grid.unknown & ~grid.free, 0.6, image)
-    ax.imshow(image, cmap="gray", vmin=0.0, vmax=1.0, interpolation="nearest", origin="upper")
+        image = np.where(grid.unknown[::k, ::k] & ~free, np.float32(0.6), image)
+    # The extent keeps cell centres at integers when the image is subsampled (k > 1).
+    extent = None if k == 1 else (-0.5, grid.width - 0.5, grid.height - 0.5, -0.5)
+    ax.imshow(image, cmap="gray", vmin=0.0, vmax=1.0, interpolation="nearest", origin="upper", extent=extent)
     for i, (label, cells) in enumerate((paths or {}).items()):
         if len(cells) == 0:
             continue
