@@ -29,6 +29,9 @@ REGIME_KINDS = ("self", "generated")
 START_GOALS = ("auto", "fixed", "random")
 #: The keys of a suite file's top level.
 TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps")
+#: Stated maxima of a suite's counts, checked at parse so a typo cannot allocate or loop for ever.
+MAX_PAIRS = 100_000
+MAX_REGIME = {"episodes": 10_000_000, "cycles": 10_000, "epochs": 1_000_000, "maps": 100_000}
 DEFAULT_PLANNERS = ("hybrid", "qlearning", "ann", "astar")
 
 
@@ -167,6 +170,9 @@ def _regime(table: object, label: str) -> Regime:
         raise ArgumentError(f"{label}: kind must be 'self' or 'generated'")
     if min(regime.episodes, regime.cycles, regime.maps, regime.epochs) < 1 or not 0 <= regime.density < 1:
         raise ArgumentError(f"{label}: episodes, cycles, epochs, maps must be >= 1 and density in [0, 1)")
+    for key, most in MAX_REGIME.items():
+        if getattr(regime, key) > most:
+            raise ArgumentError(f"{label}: {key} {getattr(regime, key)} is more than the maximum of {most:,}")
     if regime.start_goal not in START_GOALS:
         raise ArgumentError(f"{label}: start_goal must be auto, fixed or random")
     parse_size(regime.size, label)
@@ -183,6 +189,8 @@ def _map(table: object, label: str) -> MapSpec:
         raise ArgumentError(f"{label}: give exactly one of map = ... or random = {{size, density}}")
     if entry.pairs < 1 or (entry.limit is not None and entry.limit < 1):
         raise ArgumentError(f"{label}: pairs and limit must be integers >= 1")
+    if entry.pairs > MAX_PAIRS or (entry.limit is not None and entry.limit > MAX_PAIRS):
+        raise ArgumentError(f"{label}: pairs and limit must be at most {MAX_PAIRS:,}")
     obstacles = _obstacles(nested.get("obstacles"), label)
     if "random" in nested:
         rnd = nested["random"]
