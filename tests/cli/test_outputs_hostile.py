@@ -135,3 +135,24 @@ def test_the_loser_of_two_trainings_into_one_out_is_told_at_once(tmp_path):
         first.kill()
         first.wait()
     assert not out.exists()
+
+
+def test_demo_refuses_bad_outputs_before_any_work(refused, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    refused(["demo", "--out", afile / "d"], "--out", "afile")
+    blocked = tmp_path / "blocked"
+    (blocked / "paths.png").mkdir(parents=True)
+    refused(["demo", "--out", blocked, "--force"], "paths.png", "folder")
+    held = tmp_path / "held"
+    with claim_folder(held, "--out"):
+        refused(["demo", "--out", held], "another qnav process")
+    for option in ("--episodes", "--pairs", "--cycles"):
+        refused(["demo", "--out", tmp_path / "n", option, "100000000000"], option, "maximum")
+    assert not (tmp_path / "n").exists()
+
+
+def test_bench_scaling_refuses_an_out_under_a_file(refused, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    refused(["bench", "scaling", "--out", afile / "s.png"], "--out", "afile")
