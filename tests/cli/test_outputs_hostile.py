@@ -35,10 +35,16 @@ def test_claim_outputs_refuses_each_kind_of_bad_output(tmp_path):
     claim_outputs([("--out", afile)], force=True).release()  # --force: an existing file may go
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
-def test_an_unwritable_folder_is_refused(tmp_path):
+def test_an_unwritable_folder_is_refused(tmp_path, monkeypatch):
     locked = tmp_path / "ro"
     locked.mkdir(mode=0o500)
+    if os.geteuid() == 0:  # root may write anywhere: the folder reads as unwritable to the check
+        import qnav.outputs
+
+        real = os.access
+        monkeypatch.setattr(
+            qnav.outputs.os, "access", lambda p, mode: False if Path(p) == locked else real(p, mode)
+        )
     with pytest.raises(ArgumentError, match="not writable"):
         check_output(locked / "m.npz", False, "--out")
 
