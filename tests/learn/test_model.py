@@ -143,7 +143,7 @@ def _npy_bytes() -> bytes:
         (lambda p, t: _rewrite(p, t, format_version=99), "version 99 is newer"),
         (lambda p, t: _rewrite(p, t, format="something-else"), "format 'something-else'"),
         (lambda p, t: _rewrite(p, t, config={"learning": {"episodes": "many"}}), "episodes"),
-        (lambda p, t: t.mkdir(), "is not a file"),
+        (lambda p, t: t.mkdir(), "not a file"),
         (lambda p, t: None, "no such file"),
     ],
     ids=[

@@ -172,7 +172,7 @@ def test_truncated_png(tmp_path: Path) -> None:
 
 def test_directory_and_float_images(tmp_path: Path) -> None:
     (tmp_path / "dir.png").mkdir()
-    with pytest.raises(MapFormatError, match=r"dir\.png: is a directory"):
+    with pytest.raises(MapFormatError, match=r"dir\.png: is a folder"):
         read_image(tmp_path / "dir.png")
     Image.fromarray(np.ones((2, 2), np.float32)).save(tmp_path / "f.tif")
     with pytest.raises(MapFormatError, match=r"f\.tif: unsupported pixel type 'F'"):

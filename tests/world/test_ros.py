@@ -529,7 +529,7 @@ def test_missing_yaml_and_directory(tmp_path: Path) -> None:
     with pytest.raises(MapFormatError, match=r"none\.yaml: no such file"):
         read_ros(tmp_path / "none.yaml")
     (tmp_path / "d.yaml").mkdir()
-    with pytest.raises(MapFormatError, match=r"d\.yaml: is a directory"):
+    with pytest.raises(MapFormatError, match=r"d\.yaml: is a folder"):
         read_ros(tmp_path / "d.yaml")
     (tmp_path / "bin.yaml").write_bytes(b"image: \xff\xfe\n")
     with pytest.raises(MapFormatError, match=r"bin\.yaml: not a text file"):
@@ -538,5 +538,5 @@ def test_missing_yaml_and_directory(tmp_path: Path) -> None:
 
 def test_image_that_is_a_directory(tmp_path: Path) -> None:
     (tmp_path / "folder.pgm").mkdir()
-    with pytest.raises(MapFormatError, match=r"folder\.pgm: is a directory"):
+    with pytest.raises(MapFormatError, match=r"folder\.pgm: is a folder"):
         read_ros(_map_yaml(tmp_path, "folder.pgm"))

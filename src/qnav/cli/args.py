@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from qnav.errors import ArgumentError, InvalidPose
@@ -14,6 +15,35 @@ from qnav.world.load import load_map
 
 if TYPE_CHECKING:
     from qnav.learn.model import Model
+
+
+#: The largest seed any option takes (numpy's generators take any integer >= 0; this keeps
+#: seeds to what fits a signed 64-bit field in results tables).
+MAX_SEED = 2**63 - 1
+
+
+def bounded_int(low: int, high: int) -> Callable[[str], int]:
+    """An ``argparse`` type: an integer in ``low..high`` (inclusive), else a one-line usage error
+    naming the range (negative, huge, NaN, empty and non-numeric values alike)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{value} must be at least {low} (range {low}..{high})")
+        if value > high:
+            raise argparse.ArgumentTypeError(f"{value} is more than the limit of {high}")
+        return value
+
+    parse.__name__ = "integer"  # argparse names the type in its messages
+    return parse
+
+
+def add_seed_option(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--seed N``: an integer in ``0..MAX_SEED`` (default 0)."""
+    parser.add_argument("--seed", type=bounded_int(0, MAX_SEED), default=0, metavar="N", help=help)
 
 
 def parse_cell(text: str, option: str) -> Cell:
@@ -88,6 +118,10 @@ def load_map_arg(args: argparse.Namespace, spec: str | None = None) -> Grid:
     return load_map(spec or args.map, **loader_kwargs(args))
 
 
+#: The most cells between the global-local planner's waypoints.
+MAX_SPACING = 1 << 20
+
+
 def add_spacing_option(parser: argparse.ArgumentParser) -> None:
     """``--spacing K``: the global-local planner's cells between waypoints."""
     parser.add_argument(
@@ -104,6 +138,8 @@ def spacing_arg(args: argparse.Namespace) -> int:
     mistake even where it goes unused)."""
     if args.spacing < 1:
         raise ArgumentError(f"--spacing: {args.spacing} must be at least 1")
+    if args.spacing > MAX_SPACING:
+        raise ArgumentError(f"--spacing: {args.spacing} is more than the limit of {MAX_SPACING}")
     return int(args.spacing)
 
 

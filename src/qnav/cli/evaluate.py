@@ -6,9 +6,19 @@ import argparse
 import json
 import sys
 
-from qnav.cli.args import add_map_options, add_spacing_option, load_map_arg, load_model_arg, spacing_arg
+from qnav.cli.args import (
+    add_map_options,
+    add_seed_option,
+    add_spacing_option,
+    bounded_int,
+    load_map_arg,
+    load_model_arg,
+    spacing_arg,
+)
 from qnav.errors import ArgumentError
+from qnav.evaluate.compare import MAX_PAIRS
 from qnav.planners.registry import planner_names
+from qnav.world.movingai import MAX_SCEN_LINES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -20,9 +30,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     src = p.add_mutually_exclusive_group()
     src.add_argument("--scen", metavar="FILE.scen", help="take the pairs from a MovingAI scenario file")
     src.add_argument(
-        "--pairs", type=int, default=100, metavar="N", help="N random joined pairs (default 100)"
+        "--pairs",
+        type=bounded_int(1, MAX_PAIRS),
+        default=100,
+        metavar="N",
+        help=f"N random joined pairs, 1..{MAX_PAIRS} (default 100)",
     )
-    p.add_argument("--limit", type=int, metavar="N", help="with --scen: only the first N lines")
+    p.add_argument(
+        "--limit",
+        type=bounded_int(1, MAX_SCEN_LINES),
+        metavar="N",
+        help="with --scen: only the first N lines",
+    )
     p.add_argument(
         "--planners",
         nargs="+",
@@ -30,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=["hybrid", "qlearning", "ann", "astar"],
     )
     add_spacing_option(p)
-    p.add_argument("--seed", type=int, default=0, help="seed of the pairs and start headings (default 0)")
+    add_seed_option(p, "seed of the pairs and start headings (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON keyed by planner")
     p.set_defaults(run=run)
 
@@ -39,17 +58,22 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from qnav.evaluate.compare import evaluate, format_table, random_pairs
+    from qnav.learn.model import check_model_fits
     from qnav.planners.registry import make_planner
     from qnav.world.movingai import check_scen_fits, read_scen
 
     spacing = spacing_arg(args)
+    if args.limit is not None and not args.scen:
+        raise ArgumentError("--limit: applies only with --scen (it counts the scenario's lines)")
+    repeated = sorted({name for name in args.planners if args.planners.count(name) > 1})
+    if repeated:
+        raise ArgumentError(f"--planners: {', '.join(repeated)} given more than once")
     model = load_model_arg(args.model)
     grid = load_map_arg(args)
+    check_model_fits(model, grid)
     if args.scen:
         lines = read_scen(args.scen)
         if args.limit is not None:
-            if args.limit < 1:
-                raise ArgumentError(f"--limit: {args.limit} must be at least 1")
             lines = lines[: args.limit]
         check_scen_fits(lines, grid, args.scen)
         headings = np.random.default_rng(args.seed).integers(8, size=len(lines))

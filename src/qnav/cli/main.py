@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -11,6 +12,8 @@ from qnav._version import __version__
 from qnav.errors import QnavError
 
 EXIT_USAGE = 2
+#: Exit code when stdout's reader has gone (128 + SIGPIPE, as a shell reports it).
+EXIT_BROKEN_PIPE = 141
 
 #: Options whose value may start with a minus sign, e.g. ``--start -1.5,2`` (metres with --world).
 _SIGNED_OPTIONS = ("--start", "--goal")
@@ -57,7 +60,23 @@ def one_line(message: str) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``qnav`` with ``argv``; returns the exit code (0 ok, 1 a negative result, 2 bad input)."""
+    """Run ``qnav`` with ``argv``; returns the exit code (0 ok, 1 a negative result, 2 bad input,
+    141 when stdout's reader went away, 130 on Ctrl-C)."""
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        # The reader went away (`qnav maps | head`): stop quietly. Python would flush stdout
+        # again at exit and fail once more, so stdout is pointed at /dev/null first.
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):  # stdout without a file descriptor (a test's capture)
+            pass
+        return EXIT_BROKEN_PIPE
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(_join_signed_values(sys.argv[1:] if argv is None else argv))
@@ -66,9 +85,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = exc.code
         return code if isinstance(code, int) else 0 if code is None else EXIT_USAGE
     try:
-        return int(args.run(args))
+        code = int(args.run(args))
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return code
     except QnavError as exc:
         print(f"qnav: error: {one_line(str(exc))}", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError as exc:
+        detail = f" ({one_line(str(exc))})" if str(exc) else ""
+        print(f"qnav: out of memory{detail}: try a smaller map or fewer pairs", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("qnav: interrupted", file=sys.stderr)

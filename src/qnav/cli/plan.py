@@ -56,6 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from qnav.learn.model import check_model_fits
     from qnav.planners.global_local import GlobalLocalResult
     from qnav.planners.registry import make_planner
 
@@ -74,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
     if start is None or goal is None:
         raise ArgumentError(f"--start and --goal are required: the map {grid.name} stores none")
     model = load_model_arg(args.model)
+    if model is not None:
+        check_model_fits(model, grid)
     planner = make_planner(
         args.planner,
         model,

@@ -7,12 +7,12 @@ import json
 import math
 from pathlib import Path
 
-from qnav.cli.args import add_map_options, load_map_arg
+from qnav.cli.args import add_map_options, bounded_int, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
 from qnav.planners.registry import planner_names
 from qnav.world.builtin import BUILTINS, PREFIX, builtin_entry, builtin_scen_path
-from qnav.world.movingai import check_one_map, check_scen_fits, read_scen
+from qnav.world.movingai import MAX_SCEN_LINES, check_one_map, check_scen_fits, read_scen
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,7 +24,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_map_options(p, required=False)
     p.add_argument("--planner", choices=planner_names(static=True, needs_model=False), default="astar")
-    p.add_argument("--limit", type=int, metavar="N", help="run only the first N lines")
+    p.add_argument(
+        "--limit", type=bounded_int(1, MAX_SCEN_LINES), metavar="N", help="run only the first N lines"
+    )
     p.add_argument("--last", action="store_true", help="with --limit: the last N lines instead")
     p.add_argument(
         "--tolerance",
@@ -68,8 +70,6 @@ def run(args: argparse.Namespace) -> int:
         raise ScenarioError(f"{path}: no scenario lines after the version line")
     check_one_map(lines, str(path))
     if args.limit is not None:
-        if args.limit < 1:
-            raise ArgumentError(f"--limit: {args.limit} must be at least 1")
         lines = lines[-args.limit :] if args.last else lines[: args.limit]
     grid = load_map_arg(args, map_spec or _find_map(path, lines[0].map_name))
     check_scen_fits(lines, grid, str(path))

@@ -27,10 +27,18 @@ from qnav.world.grid import Cell, Grid
 Pair = tuple[Cell, Cell, int]  # start, goal, start heading
 
 
+#: The most start/goal pairs one evaluation draws (each is planned by every planner).
+MAX_PAIRS = 100_000
+#: The largest seed of the pairs (numpy takes any integer >= 0; results tables hold int64).
+MAX_SEED = 2**63 - 1
+
+
 def random_pairs(grid: Grid, n: int, seed: int = 0, corner_cutting: bool = False) -> list[Pair]:
     """``n`` seeded start/goal pairs of distinct joined free cells, each with a start heading."""
-    if n < 1:
-        raise ArgumentError(f"--pairs: {n} must be at least 1")
+    if not 1 <= n <= MAX_PAIRS:
+        raise ArgumentError(f"--pairs: {n} must be in 1..{MAX_PAIRS}")
+    if not 0 <= seed <= MAX_SEED:
+        raise ArgumentError(f"--seed: {seed} must be in 0..{MAX_SEED}")
     structure = ndimage.generate_binary_structure(2, 2 if corner_cutting else 1)
     labels, _ = ndimage.label(grid.free, structure=structure)
     cells = grid.free_cells()

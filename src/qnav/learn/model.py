@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import zipfile
 import zlib
@@ -26,16 +27,27 @@ import numpy as np
 
 from qnav._version import __version__
 from qnav.errors import ModelFileError, QnavError
-from qnav.fileio import atomic_write_bytes, check_writable
+from qnav.fileio import atomic_write_bytes, check_writable, read_bytes
 from qnav.learn.config import RunConfig, config_to_dict, run_config_from_dict
 from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig, TrainResult
 from qnav.learn.table import QTable
+from qnav.world.grid import Grid
 
 FORMAT = "qnav-model"
 FORMAT_VERSION = 1
 _TABLE_ARRAYS = ("q_keys", "q_values", "q_visits")
+
+#: Model files larger than this are refused before reading.
+MAX_MODEL_BYTES = 1 << 30
+#: The most bytes all of a model's arrays may hold once decompressed (each member's header is
+#: checked against this, and against the member's own size, before anything is allocated).
+MAX_MODEL_ARRAY_BYTES = 1 << 31
+#: The most states a model's Q-table may hold.
+MAX_MODEL_STATES = 1 << 26
+#: Exclusive upper bound of the keys of each key-packed encoder (``full`` keys depend on the map).
+_KEY_BOUNDS = {"paper": 1 << 32, "paper-heading": 1 << 35}
 
 
 #: Model-file prefixes of the two networks: the one trained on the Q-table (the hybrid's) and
@@ -100,10 +112,12 @@ def save_model(model: Model, path: str | os.PathLike[str], *, force: bool = Fals
 def load_model(path: str | os.PathLike[str]) -> Model:
     """Read a model written by :func:`save_model`."""
     p = Path(path)
-    if not p.is_file():
-        raise ModelFileError(f"{p}: no such file" if not p.exists() else f"{p}: is not a file")
+    data = read_bytes(p, ModelFileError, MAX_MODEL_BYTES)
+    if data.startswith(b"\x93NUMPY"):
+        raise ModelFileError(f"{p}: not a qnav model (a single .npy array, not an .npz archive)")
     try:
-        loaded = np.load(p, allow_pickle=False)
+        _check_members(data, p)
+        loaded = np.load(io.BytesIO(data), allow_pickle=False)
         if not isinstance(loaded, np.lib.npyio.NpzFile):
             raise ModelFileError(f"{p}: not a qnav model (a single .npy array, not an .npz archive)")
         with loaded as archive:
@@ -122,6 +136,9 @@ def load_model(path: str | os.PathLike[str]) -> Model:
         ValueError,
         KeyError,
         zipfile.LargeZipFile,
+        TypeError,
+        UnicodeDecodeError,
+        RecursionError,
     ) as exc:
         raise ModelFileError(
             f"{p}: not a readable qnav model (truncated or not an .npz file: {exc})"
@@ -142,8 +159,9 @@ def load_model(path: str | os.PathLike[str]) -> Model:
         raise ModelFileError(f"{p}: bad configuration inside: {exc}") from None
     keys, q, visits = (arrays.pop(n) for n in _TABLE_ARRAYS)
     arrays.pop("metadata")
-    if q.shape != (len(keys), 7) or visits.shape != q.shape or keys.dtype != np.int64:
+    if keys.ndim != 1 or q.shape != (len(keys), 7) or visits.shape != q.shape or keys.dtype != np.int64:
         raise ModelFileError(f"{p}: Q-table arrays have inconsistent shapes")
+    _check_table(keys, q, visits, meta, settings.train.state.encoder, p)
     table = QTable.from_arrays(keys, q, visits, float(meta.get("q_init", 0.0)))
     nets: dict[str, Network | None] = {}
     for label, prefix in NETWORK_PREFIXES.items():
@@ -158,3 +176,97 @@ def load_model(path: str | os.PathLike[str]) -> Model:
         for suffix in ("w1", "b1", "w2", "b2"):
             arrays.pop(prefix + suffix)
     return Model(table, settings.train, meta, arrays, nets["network"], nets["ann"], settings.hybrid)
+
+
+def _check_members(data: bytes, p: Path) -> None:
+    """Refuse an archive whose arrays would be absurd, from the ``.npy`` headers alone.
+
+    Each member's header (shape and dtype) must describe no more bytes than the member holds
+    uncompressed, and all of them together at most :data:`MAX_MODEL_ARRAY_BYTES`; object arrays
+    are refused. Nothing but the headers is decompressed here.
+    """
+    total = 0
+    with zipfile.ZipFile(io.BytesIO(data)) as archive:
+        members = archive.infolist()
+        if sum(m.file_size for m in members) > MAX_MODEL_ARRAY_BYTES:
+            raise ModelFileError(
+                f"{p}: archive unpacks to more than the limit of {MAX_MODEL_ARRAY_BYTES} bytes"
+            )
+        for member in members:
+            with archive.open(member) as fh:
+                version = np.lib.format.read_magic(fh)
+                if version == (1, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+                else:
+                    shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+                header = fh.tell()
+            if dtype.hasobject:
+                raise ModelFileError(f"{p}: member {member.filename} holds Python objects")
+            size = math.prod(shape) * dtype.itemsize
+            if size > member.file_size - header:
+                raise ModelFileError(
+                    f"{p}: member {member.filename} claims shape {shape} of {dtype}, more than its "
+                    f"{member.file_size} bytes"
+                )
+            total += size
+    if total > MAX_MODEL_ARRAY_BYTES:
+        raise ModelFileError(f"{p}: arrays hold more than the limit of {MAX_MODEL_ARRAY_BYTES} bytes")
+
+
+def key_bound(encoder: str, meta: dict[str, Any]) -> int | None:
+    """The exclusive upper bound of a model's state keys, or ``None`` if not known.
+
+    ``full`` keys are ``((goal * cells) + cell) * 8 + heading`` for the training maps' cells.
+    """
+    if encoder in _KEY_BOUNDS:
+        return _KEY_BOUNDS[encoder]
+    cells = [
+        int(m["width"]) * int(m["height"])
+        for m in meta.get("maps") or []
+        if isinstance(m, dict) and isinstance(m.get("width"), int) and isinstance(m.get("height"), int)
+    ]
+    return max(cells) ** 2 * 8 if cells else None
+
+
+def _check_table(
+    keys: np.ndarray, q: np.ndarray, visits: np.ndarray, meta: dict[str, Any], encoder: str, p: Path
+) -> None:
+    """Refuse a Q-table that would load but plan wrongly: NaN or infinite values, negative
+    visit counts, repeated keys, keys outside the encoder's range, too many states."""
+    if len(keys) > MAX_MODEL_STATES:
+        raise ModelFileError(f"{p}: {len(keys)} states, more than the limit of {MAX_MODEL_STATES}")
+    if q.dtype.kind != "f" or not np.isfinite(q).all():
+        raise ModelFileError(f"{p}: Q-values must be finite floats (found NaN, infinity or another type)")
+    if visits.dtype.kind not in "iu" or (visits < 0).any():
+        raise ModelFileError(f"{p}: visit counts must be integers >= 0")
+    if len(np.unique(keys)) != len(keys):
+        raise ModelFileError(f"{p}: the Q-table holds the same state key twice")
+    bound = key_bound(encoder, meta)
+    if len(keys) and (int(keys.min()) < 0 or (bound is not None and int(keys.max()) >= bound)):
+        raise ModelFileError(
+            f"{p}: state keys outside the {encoder} encoder's range 0..{'inf' if bound is None else bound}"
+        )
+    q_init = meta.get("q_init", 0.0)
+    if isinstance(q_init, bool) or not isinstance(q_init, (int, float)) or not math.isfinite(q_init):
+        raise ModelFileError(f"{p}: q_init must be a finite number, got {q_init!r}")
+
+
+def check_model_fits(model: Model, grid: Grid, where: str = "--model") -> None:
+    """Refuse to plan on ``grid`` with a ``full``-encoder model keyed on maps of another size.
+
+    A ``full`` key counts cells row by row, so on a map of another size every key names another
+    cell: the table would be read as if it were meant for this map, and be wrong.
+    """
+    if model.config.state.encoder != "full":
+        return
+    sizes = {
+        (m.get("width"), m.get("height")) for m in model.meta.get("maps") or [] if isinstance(m, dict)
+    }
+    if not sizes or (None, None) in sizes:
+        raise ModelFileError(f"{where}: a 'full'-encoder model that does not record its map's size")
+    if (grid.width, grid.height) not in sizes:
+        trained = ", ".join(f"{w}x{h}" for w, h in sorted(sizes, key=str))
+        raise ModelFileError(
+            f"{where}: the model's 'full' keys are cells of a {trained} map; the map {grid.name} is "
+            f"{grid.width}x{grid.height} (train a model on it, or use the paper encoder)"
+        )

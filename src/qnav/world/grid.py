@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,6 +22,9 @@ Cell = tuple[int, int]
 
 #: Refuse maps with more cells than this before allocating anything (about 268 M cells).
 MAX_CELLS = 1 << 28
+#: Working memory a map needs per cell while it is loaded and planned on (its masks, the
+#: float occupancy of an image, a planner's per-cell arrays); compared with the free memory.
+BYTES_PER_CELL = 48
 
 
 def as_cell(value: object, name: str = "cell") -> Cell:
@@ -43,12 +47,36 @@ def as_cell(value: object, name: str = "cell") -> Cell:
     return (int(x), int(y))
 
 
+def available_memory() -> int | None:
+    """Bytes of memory the machine can still give (Linux ``MemAvailable``), or ``None``."""
+    try:
+        with open("/proc/meminfo", "rb") as fh:
+            for line in fh:
+                if line.startswith(b"MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 def check_size(height: int, width: int, where: str) -> None:
-    """Raise :class:`MapFormatError` unless ``height`` x ``width`` is a sane map size."""
+    """Raise :class:`MapFormatError` unless ``height`` x ``width`` is a sane map size: positive,
+    at most :data:`MAX_CELLS` cells, and at :data:`BYTES_PER_CELL` bytes a cell within the
+    memory the machine has free (so a map too big for this machine is one line, not a crash)."""
     if height <= 0 or width <= 0:
         raise MapFormatError(f"{where}: map size {width}x{height} must be positive")
-    if height * width > MAX_CELLS:
+    cells = height * width
+    if cells > MAX_CELLS:
         raise MapFormatError(f"{where}: map size {width}x{height} exceeds the limit of {MAX_CELLS} cells")
+    free = available_memory()
+    if free is not None and cells * BYTES_PER_CELL > free:
+        raise MapFormatError(
+            f"{where}: map size {width}x{height} needs about {cells * BYTES_PER_CELL >> 20} MiB "
+            f"({BYTES_PER_CELL} bytes a cell) and this machine has {free >> 20} MiB free"
+        )
 
 
 @dataclass(frozen=True, eq=False)

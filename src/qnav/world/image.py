@@ -19,6 +19,7 @@ import numpy as np
 from PIL import Image
 
 from qnav.errors import MapFormatError
+from qnav.fileio import check_regular
 from qnav.world.grid import Grid, check_size
 from qnav.world.pgm import read_pnm
 
@@ -86,11 +87,7 @@ def read_pixels(path: str | os.PathLike[str]) -> Pixels:
             (floating point) or absurdly large.
     """
     where = str(path)
-    file = Path(path)
-    if not file.exists():
-        raise MapFormatError(f"{where}: no such file")
-    if file.is_dir():
-        raise MapFormatError(f"{where}: is a directory, not an image")
+    file = check_regular(path)
     try:
         with file.open("rb") as handle:
             magic = handle.read(2)

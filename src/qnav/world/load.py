@@ -10,6 +10,7 @@ import os
 from pathlib import Path
 
 from qnav.errors import ArgumentError, MapFormatError
+from qnav.fileio import check_regular
 from qnav.world.builtin import PREFIX, load_builtin
 from qnav.world.formats import (
     FORMATS,
@@ -38,13 +39,10 @@ def sniff_kind(path: Path) -> str:
         return kind
     if suffix in SCEN_SUFFIXES:
         raise MapFormatError(f"{path}: is a .scen scenario file, not a map; run 'qnav scen {path}'")
+    check_regular(path)
     try:
         with path.open("rb") as fh:
             head = fh.read(SNIFF_BYTES)
-    except FileNotFoundError:
-        raise MapFormatError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise MapFormatError(f"{path}: is a folder, not a map file") from None
     except OSError as exc:
         raise MapFormatError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if is_scen(head):

@@ -174,6 +174,10 @@ class ScenarioLine:
         return PurePosixPath(self.map_name.replace("\\", "/")).name
 
 
+#: The most lines a ``.scen`` file may hold (MovingAI's hold a few thousand).
+MAX_SCEN_LINES = 1_000_000
+
+
 def parse_scen(text: str, where: str = "<scen>") -> list[ScenarioLine]:
     """Parse the text of a MovingAI ``.scen`` file."""
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
@@ -190,6 +194,8 @@ def parse_scen(text: str, where: str = "<scen>") -> list[ScenarioLine]:
         raw = lines[n]
         if not raw.strip():
             continue
+        if len(out) == MAX_SCEN_LINES:
+            raise ScenarioError(f"{where}: more than the limit of {MAX_SCEN_LINES} scenario lines")
         fields = raw.split("\t")
         if len(fields) != 9:
             fields = raw.split()

@@ -54,7 +54,7 @@ import numpy as np
 import yaml
 
 from qnav.errors import MapFormatError
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio import MAX_YAML_BYTES, atomic_write_bytes, load_yaml, read_text
 from qnav.world.grid import Grid
 from qnav.world.image import Pixels, read_pixels
 
@@ -196,20 +196,8 @@ def write_ros(
 def _load_yaml(yaml_path: str | os.PathLike[str]) -> dict[str, Any]:
     """Parse and validate the YAML; return image (a Path), resolution, origin, thresholds, ..."""
     where = str(yaml_path)
-    try:
-        text = Path(yaml_path).read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise MapFormatError(f"{where}: no such file") from exc
-    except IsADirectoryError as exc:
-        raise MapFormatError(f"{where}: is a directory, not a map YAML") from exc
-    except UnicodeDecodeError as exc:
-        raise MapFormatError(f"{where}: not a text file (invalid UTF-8)") from exc
-    except OSError as exc:
-        raise MapFormatError(f"{where}: cannot read: {exc.strerror or exc}") from exc
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise MapFormatError(f"{where}: not valid YAML ({_yaml_problem(exc)})") from exc
+    text = read_text(yaml_path, limit=MAX_YAML_BYTES)
+    doc = load_yaml(text, where)
     if not isinstance(doc, dict):
         kind = "empty" if doc is None else f"a {type(doc).__name__}"
         raise MapFormatError(f"{where}: expected a mapping of map_server keys, the YAML is {kind}")
@@ -272,15 +260,6 @@ def _number(value: object, key: str, where: str) -> float:
     if number is None or not math.isfinite(number):
         raise MapFormatError(f"{where}: '{key}' must be a finite number, got {value!r}")
     return number
-
-
-def _yaml_problem(exc: yaml.YAMLError) -> str:
-    """A one-line summary of a PyYAML error."""
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-    if mark is not None:
-        return f"line {mark.line + 1}, column {mark.column + 1}: {problem}"
-    return str(problem)
 
 
 def _yaml_float(value: float) -> str:

@@ -17,9 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from qnav.errors import ArgumentError
+from qnav.evaluate.compare import MAX_PAIRS
 from qnav.fileio import read_text
 from qnav.learn.config import validate_section
 from qnav.planners.registry import PLANNERS
+from qnav.world.movingai import MAX_SCEN_LINES
 from qnav.world.obstacles import ObstacleSpec
 
 #: The suites shipped in ``qnav/bench/suites/NAME.toml``.
@@ -181,8 +183,9 @@ def _map(table: object, label: str) -> MapSpec:
     entry = MapEntry(**validate_section(MapEntry, {k: v for k, v in table.items() if k not in nested}, label))
     if (entry.map is None) == ("random" not in nested):
         raise ArgumentError(f"{label}: give exactly one of map = ... or random = {{size, density}}")
-    if entry.pairs < 1 or (entry.limit is not None and entry.limit < 1):
-        raise ArgumentError(f"{label}: pairs and limit must be integers >= 1")
+    limit_ok = entry.limit is None or 1 <= entry.limit <= MAX_SCEN_LINES
+    if not 1 <= entry.pairs <= MAX_PAIRS or not limit_ok:
+        raise ArgumentError(f"{label}: pairs must be in 1..{MAX_PAIRS} and limit in 1..{MAX_SCEN_LINES}")
     obstacles = _obstacles(nested.get("obstacles"), label)
     if "random" in nested:
         rnd = nested["random"]
