@@ -320,3 +320,26 @@ def test_metadata_json_is_not_required_to_be_sane(tmp_path: Path) -> None:
     path = _model_file(tmp_path, metadata=np.array(json.dumps([1, 2])))
     with pytest.raises(ModelFileError):
         load_model(path)
+
+
+def test_random_pairs_bound_count_and_seed_in_the_library_too() -> None:
+    from qnav.evaluate.compare import random_pairs
+    from qnav.world.builtin import load_builtin
+
+    grid = load_builtin("builtin:empty-16-16")
+    with pytest.raises(QnavError, match=f"limit of {MAX_PAIRS}"):
+        random_pairs(grid, MAX_PAIRS + 1)
+    with pytest.raises(QnavError, match="--seed"):
+        random_pairs(grid, 3, seed=-1)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["scen", ""],
+        ["evaluate", "--model", "m.npz", "--map", "builtin:arena", "--scen", ""],
+        ["plan", "--model", "", "--map", "builtin:arena"],
+    ],
+)
+def test_empty_file_names_are_refused_not_read_as_the_current_folder(refused, argv) -> None:  # type: ignore[no-untyped-def]
+    refused(argv, "file name is empty")

@@ -41,6 +41,16 @@ def bounded_int(low: int, high: int) -> Callable[[str], int]:
     return parse
 
 
+def file_name(text: str) -> str:
+    """An ``argparse`` type: a file name that is not empty (``""`` would name the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("the file name is empty")
+    return text
+
+
+file_name.__name__ = "file name"
+
+
 def add_seed_option(parser: argparse.ArgumentParser, help: str) -> None:
     """``--seed N``: an integer in ``0..MAX_SEED`` (default 0)."""
     parser.add_argument("--seed", type=bounded_int(0, MAX_SEED), default=0, metavar="N", help=help)

@@ -11,6 +11,7 @@ from qnav.cli.args import (
     add_seed_option,
     add_spacing_option,
     bounded_int,
+    file_name,
     load_map_arg,
     load_model_arg,
     spacing_arg,
@@ -25,10 +26,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "evaluate", help="all planners on many start/goal pairs: success, length ratio to A*, ..."
     )
-    p.add_argument("--model", required=True, metavar="MODEL", help="trained model (.npz)")
+    p.add_argument("--model", required=True, type=file_name, metavar="MODEL", help="trained model (.npz)")
     add_map_options(p)
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--scen", metavar="FILE.scen", help="take the pairs from a MovingAI scenario file")
+    src.add_argument(
+        "--scen", type=file_name, metavar="FILE.scen", help="take the pairs from a MovingAI scenario file"
+    )
     src.add_argument(
         "--pairs",
         type=bounded_int(1, MAX_PAIRS),
@@ -63,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     from qnav.world.movingai import check_scen_fits, read_scen
 
     spacing = spacing_arg(args)
-    if args.limit is not None and not args.scen:
+    if args.limit is not None and args.scen is None:
         raise ArgumentError("--limit: applies only with --scen (it counts the scenario's lines)")
     repeated = sorted({name for name in args.planners if args.planners.count(name) > 1})
     if repeated:
@@ -71,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_model_arg(args.model)
     grid = load_map_arg(args)
     check_model_fits(model, grid)
-    if args.scen:
+    if args.scen is not None:
         lines = read_scen(args.scen)
         if args.limit is not None:
             lines = lines[: args.limit]

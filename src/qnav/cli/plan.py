@@ -11,6 +11,7 @@ from qnav.cli.args import (
     add_spacing_option,
     check_force,
     endpoints,
+    file_name,
     load_map_arg,
     load_model_arg,
     parse_heading,
@@ -27,7 +28,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--planner", choices=planner_names(static=True), default="astar", help="planner (default: astar)"
     )
     p.add_argument(
-        "--model", metavar="MODEL", help="trained model (.npz) for hybrid, qlearning, ann and global-local"
+        "--model",
+        type=file_name,
+        metavar="MODEL",
+        help="trained model (.npz) for hybrid, qlearning, ann and global-local",
     )
     add_map_options(p)
     add_endpoint_options(p, required=False)

@@ -7,7 +7,7 @@ import json
 import math
 from pathlib import Path
 
-from qnav.cli.args import add_map_options, bounded_int, load_map_arg
+from qnav.cli.args import add_map_options, bounded_int, file_name, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
 from qnav.planners.registry import planner_names
@@ -19,6 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("scen", help="run a .scen file and compare lengths with its optima")
     p.add_argument(
         "scen",
+        type=file_name,
         metavar="FILE.scen",
         help="scenario file, or builtin:NAME for a built-in map's own scenarios",
     )

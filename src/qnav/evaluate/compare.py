@@ -35,8 +35,10 @@ MAX_SEED = 2**63 - 1
 
 def random_pairs(grid: Grid, n: int, seed: int = 0, corner_cutting: bool = False) -> list[Pair]:
     """``n`` seeded start/goal pairs of distinct joined free cells, each with a start heading."""
-    if not 1 <= n <= MAX_PAIRS:
-        raise ArgumentError(f"--pairs: {n} must be in 1..{MAX_PAIRS}")
+    if n < 1:
+        raise ArgumentError(f"--pairs: {n} must be at least 1")
+    if n > MAX_PAIRS:
+        raise ArgumentError(f"--pairs: {n} is more than the limit of {MAX_PAIRS}")
     if not 0 <= seed <= MAX_SEED:
         raise ArgumentError(f"--seed: {seed} must be in 0..{MAX_SEED}")
     structure = ndimage.generate_binary_structure(2, 2 if corner_cutting else 1)
