@@ -343,3 +343,26 @@ def test_random_pairs_bound_count_and_seed_in_the_library_too() -> None:
 )
 def test_empty_file_names_are_refused_not_read_as_the_current_folder(refused, argv) -> None:  # type: ignore[no-untyped-def]
     refused(argv, "file name is empty")
+
+
+@pytest.mark.parametrize("bad", ["nan", "shape0d"])
+def test_network_weights_are_validated(tmp_path: Path, bad: str) -> None:
+    good = _model_file(tmp_path)
+    with np.load(good) as archive:
+        members = {name: archive[name] for name in archive.files}
+    meta = json.loads(str(members["metadata"]))
+    meta["network_rule"] = "paper"
+    members["metadata"] = np.array(json.dumps(meta))
+    hidden = 4
+    members.update(
+        net_w1=np.zeros((hidden, 28)),
+        net_b1=np.zeros(hidden),
+        net_w2=np.zeros((7, hidden)),
+        net_b2=np.zeros(7),
+    )
+    np.savez(tmp_path / "net.npz", **members)
+    assert load_model(tmp_path / "net.npz").network is not None
+    members["net_w2"] = np.full((7, hidden), np.nan) if bad == "nan" else np.array(1.0)
+    np.savez(tmp_path / "net.npz", **members)
+    with pytest.raises(ModelFileError, match="network weights"):
+        load_model(tmp_path / "net.npz")

@@ -169,9 +169,12 @@ def load_model(path: str | os.PathLike[str]) -> Model:
         if rule is None:
             nets[label] = None
             continue
+        weights = [arrays.get(prefix + suffix) for suffix in ("w1", "b1", "w2", "b2")]
+        if any(w is not None and (w.dtype.kind != "f" or not np.isfinite(w).all()) for w in weights):
+            raise ModelFileError(f"{p}: {label} network weights must be finite floats")
         try:
             nets[label] = Network.from_arrays(arrays, prefix, str(rule))
-        except (KeyError, ValueError) as exc:
+        except (KeyError, ValueError, IndexError, TypeError) as exc:
             raise ModelFileError(f"{p}: {label} network weights are missing or malformed ({exc})") from None
         for suffix in ("w1", "b1", "w2", "b2"):
             arrays.pop(prefix + suffix)
