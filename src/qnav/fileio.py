@@ -16,6 +16,9 @@ MAX_TEXT_BYTES = 1 << 30
 
 #: YAML texts larger than this are refused (a map's metadata is a few hundred bytes).
 MAX_YAML_BYTES = 1 << 20
+#: The deepest ``[``/``{`` nesting a YAML text may open (PyYAML's scanner slows down
+#: quadratically with depth: 20 000 brackets take seconds before its recursion gives up).
+MAX_YAML_DEPTH = 64
 
 
 def _describe(mode: int) -> str:
@@ -97,6 +100,19 @@ def read_text(
         raise error(f"{path}: not a text file (byte {exc.start} is not UTF-8)") from None
 
 
+def load_toml(text: str, where: str, error: type[QnavError] = MapFormatError) -> dict[str, Any]:
+    """Parse ``text`` as TOML; a syntax error, or nesting too deep for the parser's recursion
+    (``a = [[[[...`` a hundred thousand deep), is ``error``."""
+    import tomllib
+
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{where}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{where}: not valid TOML: nested too deeply") from None
+
+
 def load_yaml(text: str, where: str, error: type[QnavError] = MapFormatError) -> Any:
     """Parse ``text`` as YAML with PyYAML's safe loader, refusing anchors and aliases.
 
@@ -108,6 +124,9 @@ def load_yaml(text: str, where: str, error: type[QnavError] = MapFormatError) ->
 
     if len(text) > MAX_YAML_BYTES:
         raise error(f"{where}: YAML text is {len(text)} characters, more than the limit of {MAX_YAML_BYTES}")
+    depth = _bracket_depth(text)
+    if depth > MAX_YAML_DEPTH:
+        raise error(f"{where}: YAML nested {depth} brackets deep, more than the limit of {MAX_YAML_DEPTH}")
     try:
         loader = yaml.SafeLoader(text)  # its reader refuses control characters at once
     except yaml.YAMLError as exc:
@@ -130,6 +149,16 @@ def load_yaml(text: str, where: str, error: type[QnavError] = MapFormatError) ->
             raise error(f"{where}: not valid YAML ({type(exc).__name__})") from None
     finally:
         loader.dispose()
+
+
+def _bracket_depth(text: str) -> int:
+    """The deepest running count of open ``[``/``{`` over ``]``/``}`` (quotes not looked at, so a
+    bracket inside a string counts too: an over-estimate, which only a strange file reaches)."""
+    import numpy as np
+
+    codes = np.frombuffer(text.encode("utf-32-le"), dtype=np.uint32)
+    steps = np.isin(codes, (ord("["), ord("{"))).astype(np.int64) - np.isin(codes, (ord("]"), ord("}")))
+    return int(np.cumsum(steps).max(initial=0))
 
 
 def _refuse_anchors(root: Any, where: str, error: type[QnavError]) -> None:

@@ -65,7 +65,7 @@ def test_plain_yaml_and_lone_anchor_still_read() -> None:
         load_yaml("a: 1\n" * (MAX_YAML_BYTES // 4), "t")
     with pytest.raises(MapFormatError, match="not valid YAML"):
         load_yaml("\x00", "t")
-    with pytest.raises(MapFormatError, match="not valid YAML"):
+    with pytest.raises(MapFormatError, match="limit of"):
         load_yaml("[" * 5000, "t")
 
 
@@ -366,3 +366,15 @@ def test_network_weights_are_validated(tmp_path: Path, bad: str) -> None:
     np.savez(tmp_path / "net.npz", **members)
     with pytest.raises(ModelFileError, match="network weights"):
         load_model(tmp_path / "net.npz")
+
+
+@pytest.mark.parametrize("text", ["a = " + "[" * 100_000 + "]" * 100_000 + "\n", "x = [\n" * 50_000])
+def test_toml_nested_too_deeply_is_one_error(tmp_path: Path, text: str, refused) -> None:  # type: ignore[no-untyped-def]
+    from qnav.bench.suite.schema import load_suite
+    from qnav.learn.config import load_run_config
+
+    path = tmp_path / "deep.toml"
+    path.write_text(text)
+    for reader in (load_run_config, load_suite):
+        with pytest.raises(QnavError, match="not valid TOML"):
+            reader(str(path))

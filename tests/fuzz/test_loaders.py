@@ -74,7 +74,7 @@ def mutated(draw: st.DrawFn, seed: bytes) -> bytes:
     """``seed`` with a few random edits: flips, inserted bytes, deleted runs, or cut short."""
     data = bytearray(seed)
     for _ in range(draw(st.integers(1, 6))):
-        op = draw(st.sampled_from(["flip", "insert", "delete", "truncate", "digits"]))
+        op = draw(st.sampled_from(["flip", "insert", "delete", "truncate", "digits", "nest"]))
         at = draw(st.integers(0, max(len(data) - 1, 0)))
         if op == "flip" and data:
             data[at] = draw(st.integers(0, 255))
@@ -86,6 +86,8 @@ def mutated(draw: st.DrawFn, seed: bytes) -> bytes:
             del data[at:]
         elif op == "digits":  # a number grown absurd: sizes, counts, shapes
             data[at:at] = draw(st.sampled_from([b"9999999999", b"-1", b"nan", b"1e308", b"0"]))
+        elif op == "nest":  # brackets deeper than a recursive parser can follow
+            data[at:at] = draw(st.sampled_from([b"[", b"{a: ", b"a = ["])) * 20000
     return bytes(data)
 
 

@@ -91,6 +91,10 @@ def _main(argv: Sequence[str] | None) -> int:
     except QnavError as exc:
         print(f"qnav: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
+    except RecursionError:
+        # Input nested deeper than a parser's recursion (a TOML array a hundred thousand deep).
+        print("qnav: error: the input is nested too deeply to read", file=sys.stderr)
+        return EXIT_USAGE
     except MemoryError as exc:
         detail = f" ({one_line(str(exc))})" if str(exc) else ""
         print(f"qnav: out of memory{detail}: try a smaller map or fewer pairs", file=sys.stderr)

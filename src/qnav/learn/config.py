@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tomllib
 import types
 import typing
 from collections.abc import Mapping
@@ -42,7 +41,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from qnav.errors import ArgumentError, QnavError
-from qnav.fileio import read_text
+from qnav.fileio import load_toml, read_text
 from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
@@ -205,11 +204,7 @@ def config_from_dict(
 
 def load_run_config(path: str | os.PathLike[str], base: RunConfig | None = None) -> RunConfig:
     """Read a TOML configuration, all five tables (see the module docstring)."""
-    text = read_text(path, error=ArgumentError)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ArgumentError(f"{path}: not valid TOML: {exc}") from None
+    data = load_toml(read_text(path, error=ArgumentError), str(path), ArgumentError)
     return run_config_from_dict(data, str(path), base)
 
 

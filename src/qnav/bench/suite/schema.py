@@ -9,7 +9,6 @@ errors naming the table and the key); the planner names are the registry's
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -18,7 +17,7 @@ from typing import Any
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
-from qnav.fileio import read_text
+from qnav.fileio import load_toml, read_text
 from qnav.learn.config import validate_section
 from qnav.planners.registry import PLANNERS
 from qnav.world.movingai import MAX_SCEN_LINES
@@ -123,10 +122,7 @@ def parse_size(text: str, where: str) -> tuple[int, int]:
 
 def parse_suite(text: str, where: str = "<suite>") -> Suite:
     """Parse a suite's TOML text (the format: ``docs/suites.md``)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ArgumentError(f"{where}: not valid TOML: {exc}") from None
+    data = load_toml(text, where, ArgumentError)
     bad = sorted(set(data) - set(TOP_KEYS))
     if bad:
         raise ArgumentError(f"{where}: unknown key(s) {', '.join(bad)}; known: {', '.join(sorted(TOP_KEYS))}")
