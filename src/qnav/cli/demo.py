@@ -7,12 +7,12 @@ import json
 from pathlib import Path
 
 from qnav.errors import ArgumentError
+from qnav.evaluate.compare import MAX_PAIRS
 from qnav.fileio import atomic_write_bytes
 from qnav.outputs import OutputClaim, claim_folder, folder_entries
 
 MARKER = ".qnav-demo"
 #: The largest ``--pairs`` accepted (each pair is planned by four planners, twice).
-MAX_PAIRS = 100_000
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -11,6 +11,7 @@ from qnav.cli.args import (
     add_spacing_option,
     check_force,
     endpoints,
+    file_name,
     load_map_arg,
     load_model_arg,
     parse_heading,
@@ -27,7 +28,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--planner", choices=planner_names(static=True), default="astar", help="planner (default: astar)"
     )
     p.add_argument(
-        "--model", metavar="MODEL", help="trained model (.npz) for hybrid, qlearning, ann and global-local"
+        "--model",
+        type=file_name,
+        metavar="MODEL",
+        help="trained model (.npz) for hybrid, qlearning, ann and global-local",
     )
     add_map_options(p)
     add_endpoint_options(p, required=False)
@@ -56,6 +60,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from qnav.learn.model import check_model_fits
     from qnav.planners.global_local import GlobalLocalResult
     from qnav.planners.registry import make_planner
 
@@ -74,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
     if start is None or goal is None:
         raise ArgumentError(f"--start and --goal are required: the map {grid.name} stores none")
     model = load_model_arg(args.model)
+    if model is not None:
+        check_model_fits(model, grid)
     planner = make_planner(
         args.planner,
         model,

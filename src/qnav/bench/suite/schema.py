@@ -9,7 +9,6 @@ errors naming the table and the key); the planner names are the registry's
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -17,9 +16,11 @@ from pathlib import Path
 from typing import Any
 
 from qnav.errors import ArgumentError
-from qnav.fileio import read_text
+from qnav.evaluate.compare import MAX_PAIRS
+from qnav.fileio import load_toml, read_text
 from qnav.learn.config import validate_section
 from qnav.planners.registry import PLANNERS
+from qnav.world.movingai import MAX_SCEN_LINES
 from qnav.world.obstacles import ObstacleSpec
 
 #: The suites shipped in ``qnav/bench/suites/NAME.toml``.
@@ -29,8 +30,8 @@ REGIME_KINDS = ("self", "generated")
 START_GOALS = ("auto", "fixed", "random")
 #: The keys of a suite file's top level.
 TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps")
-#: Stated maxima of a suite's counts, checked at parse so a typo cannot allocate or loop for ever.
-MAX_PAIRS = 100_000
+#: Stated maxima of a suite's counts (pairs: the evaluator's MAX_PAIRS), checked at parse so a typo
+#: cannot allocate or loop for ever.
 MAX_REGIME = {"episodes": 10_000_000, "cycles": 10_000, "epochs": 1_000_000, "maps": 100_000}
 DEFAULT_PLANNERS = ("hybrid", "qlearning", "ann", "astar")
 
@@ -124,10 +125,7 @@ def parse_size(text: str, where: str) -> tuple[int, int]:
 
 def parse_suite(text: str, where: str = "<suite>") -> Suite:
     """Parse a suite's TOML text (the format: ``docs/suites.md``)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ArgumentError(f"{where}: not valid TOML: {exc}") from None
+    data = load_toml(text, where, ArgumentError)
     bad = sorted(set(data) - set(TOP_KEYS))
     if bad:
         raise ArgumentError(f"{where}: unknown key(s) {', '.join(bad)}; known: {', '.join(sorted(TOP_KEYS))}")
@@ -187,10 +185,9 @@ def _map(table: object, label: str) -> MapSpec:
     entry = MapEntry(**validate_section(MapEntry, {k: v for k, v in table.items() if k not in nested}, label))
     if (entry.map is None) == ("random" not in nested):
         raise ArgumentError(f"{label}: give exactly one of map = ... or random = {{size, density}}")
-    if entry.pairs < 1 or (entry.limit is not None and entry.limit < 1):
-        raise ArgumentError(f"{label}: pairs and limit must be integers >= 1")
-    if entry.pairs > MAX_PAIRS or (entry.limit is not None and entry.limit > MAX_PAIRS):
-        raise ArgumentError(f"{label}: pairs and limit must be at most {MAX_PAIRS:,}")
+    limit_ok = entry.limit is None or 1 <= entry.limit <= MAX_SCEN_LINES
+    if not 1 <= entry.pairs <= MAX_PAIRS or not limit_ok:
+        raise ArgumentError(f"{label}: pairs must be in 1..{MAX_PAIRS} and limit in 1..{MAX_SCEN_LINES}")
     obstacles = _obstacles(nested.get("obstacles"), label)
     if "random" in nested:
         rnd = nested["random"]
