@@ -37,9 +37,11 @@ SMOKE_KEYS = [
     "random-12x12-0.2__generated__s0-d09d349b",
     "random-12x12-0.2__generated__s1-28968ef1",
 ]
+# The paper suite's regime has trained with ``preset = "paper"`` since issue 11, so its keys are new
+# (a folder of the old training is not resumed as if it were the new one).
 PAPER_KEYS = [
     f"paper-20x20__self__s{i}-{d}"
-    for i, d in enumerate(["58ed19b1", "648bc393", "3841d32a", "02bb7803", "5bcc4d74"])
+    for i, d in enumerate(["a93bd965", "9e736aed", "a911dc57", "32f0f1d0", "ff26c392"])
 ]
 
 TINY = """

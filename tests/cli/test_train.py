@@ -9,7 +9,17 @@ from qnav.world.builtin import load_builtin
 
 from .cli_helpers import PNG_SIGNATURE, copy_data, write
 
-SUMMARY_KEYS = {"converged", "episodes", "states", "training_collisions", "seconds", "steps_per_second"}
+SUMMARY_KEYS = {
+    "converged",
+    "stop_rule",
+    "episodes",
+    "states",
+    "timeouts",
+    "training_collisions",
+    "preset",
+    "seconds",
+    "steps_per_second",
+}
 
 
 def _summary(run) -> dict:  # type: ignore[no-untyped-def]
@@ -24,8 +34,9 @@ def test_train_the_paper_map_json(tmp_path, qnav):
     out = tmp_path / "M.npz"
     summary = _summary(qnav("train", "--map", "builtin:paper-20x20", "--out", out, "--json"))
     assert set(summary) >= SUMMARY_KEYS
-    assert summary["converged"] is True
-    assert 100 <= summary["episodes"] < 5000
+    assert summary["converged"] is True and summary["stop_rule"] == "states"
+    assert summary["preset"] is None
+    assert 30 <= summary["episodes"] < 5000
     assert 500 <= summary["states"] <= 5000
     assert summary["training_collisions"] == 0
     assert summary["seconds"] > 0 and summary["steps_per_second"] > 0
@@ -103,3 +114,36 @@ def test_other_refusals(tmp_path, refused):
     empty.mkdir()
     refused(["train", "--map", empty, "--out", out], "no map files")
     assert not out.exists()
+
+
+def test_the_paper_preset_and_its_json(tmp_path, qnav):
+    out = tmp_path / "p.npz"
+    args = ["train", "--map", "builtin:paper-20x20", "--preset", "paper", "--seed", "1", "--json"]
+    summary = _summary(qnav(*args, "--out", out))
+    assert set(summary) >= SUMMARY_KEYS
+    assert summary["preset"] == "paper" and summary["stop_rule"] == "policy"
+    assert summary["converged"] is True and summary["timeouts"] == 0
+    learning = load_model(out).config.learning
+    assert (learning.epsilon, learning.stop_rule, learning.stop_patience, learning.steps_per_side) == (
+        1.0,
+        "policy",
+        3,
+        50,
+    )
+    # A flag after the preset wins over it.
+    summary = _summary(qnav(*args, "--stop-rule", "states", "--out", out, "--force"))
+    assert summary["preset"] == "paper" and summary["stop_rule"] == "states"
+    assert load_model(out).config.learning.epsilon == 1.0
+
+
+def test_stop_rule_and_patience_flags(tmp_path, qnav, refused):
+    out = tmp_path / "d.npz"
+    base = ["train", "--map", "builtin:corridor", "--json", "--out", out, "--force"]
+    summary = _summary(qnav(*base, "--stop-rule", "dq", "--patience", "4", "--episodes", "3"))
+    assert summary["stop_rule"] == "episodes" and summary["converged"] is False
+    learning = load_model(out).config.learning
+    assert (learning.stop_rule, learning.patience) == ("dq", 4)
+    other = tmp_path / "e.npz"
+    refused(["train", "--map", "builtin:corridor", "--patience", "0", "--out", other], "--patience")
+    refused(["train", "--map", "builtin:corridor", "--preset", "nope", "--out", other], "preset")
+    assert not other.exists()

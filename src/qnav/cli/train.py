@@ -33,6 +33,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, help="cap on training episodes (default from the config: 5000)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     p.add_argument("--config", metavar="FILE.toml", help="settings: [state], [reward], [learning] tables")
+    p.add_argument(
+        "--preset",
+        choices=_preset_names(),
+        help="a named set of choices applied over --config, before the other flags: "
+        + "; ".join(f"{name}: {text}" for name, text in _preset_help().items()),
+    )
+    p.add_argument(
+        "--stop-rule",
+        choices=_stop_rules(),
+        help="when training has converged: states (default: no new state for 3 episodes in a row), "
+        "policy (no new state and no changed greedy action for 3), dq (no Q-value moved by more "
+        "than the tolerance 0.05 for 10)",
+    )
+    p.add_argument(
+        "--patience",
+        type=int,
+        help="unchanged episodes in a row that mean converged (default: the rule's own)",
+    )
     p.add_argument("--encoder", choices=("paper", "paper-heading", "full"), help="state key (default paper)")
     p.add_argument(
         "--start-goal",
@@ -60,6 +78,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     group.add_argument("--threshold", type=float, default=0.5)
     group.add_argument("--negate", action="store_true")
     p.set_defaults(run=run)
+
+
+def _preset_names() -> list[str]:
+    from qnav.learn.presets import PRESETS
+
+    return list(PRESETS)
+
+
+def _preset_help() -> dict[str, str]:
+    from qnav.learn.presets import PRESETS
+
+    return {name: p.description for name, p in PRESETS.items()}
+
+
+def _stop_rules() -> list[str]:
+    from qnav.learn.qlearning import STOP_RULES
+
+    return list(STOP_RULES)
 
 
 def _parse_size(text: str) -> tuple[int, int]:
@@ -110,11 +146,13 @@ def run(args: argparse.Namespace) -> int:
     from qnav.cli.args import endpoints
     from qnav.learn.config import load_config
     from qnav.learn.model import Model, save_model
+    from qnav.learn.presets import apply_preset
     from qnav.learn.qlearning import TrainConfig, train
 
     check_force(args.out, args.force, "--out", suffix=".npz")
     check_force(args.curves, args.force, "--curves")
     config = load_config(args.config) if args.config else TrainConfig()
+    config, hybrid_config = apply_preset(args.preset, config)
     learning = config.learning
     if args.episodes is not None:
         if args.episodes < 1:
@@ -122,6 +160,12 @@ def run(args: argparse.Namespace) -> int:
         learning = dataclasses.replace(learning, episodes=args.episodes)
     if args.start_goal:
         learning = dataclasses.replace(learning, start_goal=args.start_goal)
+    if args.stop_rule:
+        learning = dataclasses.replace(learning, stop_rule=args.stop_rule)
+    if args.patience is not None:
+        if args.patience < 1:
+            raise ArgumentError(f"--patience: {args.patience} must be at least 1")
+        learning = dataclasses.replace(learning, patience=args.patience)
     state = dataclasses.replace(config.state, encoder=args.encoder) if args.encoder else config.state
     config = dataclasses.replace(config, learning=learning, state=state)
     grids = training_maps(args)
@@ -146,7 +190,7 @@ def run(args: argparse.Namespace) -> int:
 
     extra: dict[str, object] = {}
     if args.hybrid:
-        from qnav.planners.pipeline import HybridConfig, run_pipeline
+        from qnav.planners.pipeline import run_pipeline
 
         if args.cycles < 1:
             raise ArgumentError(f"--cycles: {args.cycles} must be at least 1")
@@ -154,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
         pipeline = run_pipeline(
             grids,
             config,
-            HybridConfig(max_cycles=args.cycles),
+            dataclasses.replace(hybrid_config, max_cycles=args.cycles),
             args.seed,
             start=start,
             goal=goal,
@@ -180,15 +224,15 @@ def run(args: argparse.Namespace) -> int:
 
         names = ", ".join(g.name for g in grids[:3]) + (" ..." if len(grids) > 3 else "")
         save_figure(plot_curves(result.stats, f"Q-learning on {names}"), args.curves, force=args.force)
-    summary = {**result.summary(), **extra, "model": str(path), "maps": len(grids)}
+    summary = {**result.summary(), **extra, "preset": args.preset, "model": str(path), "maps": len(grids)}
     if args.json:
         print(json.dumps(summary))
         return 0
-    verdict = "converged" if result.converged else "did NOT converge"
+    verdict = f"converged ({result.stop_rule})" if result.converged else "did NOT converge"
     print(
         f"{verdict} after {result.episodes} episodes on {len(grids)} map(s): {result.states} states, "
         f"{result.training_collisions} collisions in training, "
-        f"{summary['successes']} episodes reached the goal"
+        f"{summary['successes']} episodes reached the goal, {result.timeouts} hit the step budget"
     )
     print(
         f"{result.steps} steps in {result.seconds:.2f} s ({result.steps_per_second:,.0f} steps/s); "

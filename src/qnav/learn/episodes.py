@@ -41,6 +41,7 @@ class Stat(IntEnum):
     LENGTH = 6
     TURNS = 7
     MAP = 8
+    POLICY_CHANGES = 9  #: updates that changed their state's greedy action (rule POLICY only, else 0)
 
 
 class Trace(IntEnum):
@@ -72,11 +73,19 @@ _FORWARD = int(Action.FORWARD)
 ALPHA_CONSTANT = 1
 
 
+class StopRule(IntEnum):
+    """Which test counts an episode as unchanged (``patience`` unchanged episodes in a row: converged)."""
+
+    DQ = 0  #: no Q value moved by more than ``tolerance`` during the episode
+    POLICY = 1  #: no state was added and no update changed its state's greedy action
+    STATES = 2  #: no state was added (the size of the state table stayed the same)
+
+
 class Stop(IntEnum):
     """Why :func:`run_episodes` returned."""
 
     EPISODES = 0  #: it ran the episodes asked for
-    CONVERGED = 1  #: no Q value moved by more than the tolerance for ``patience`` episodes
+    CONVERGED = 1  #: ``patience`` unchanged episodes in a row, by the :class:`StopRule`
     TABLE_FULL = 2  #: the table could fill during the next episode: grow it and call again
 
 
@@ -117,7 +126,8 @@ class Learning(NamedTuple):
     ``rules``: the :class:`~qnav.learn.dynamics.Rules`; ``alpha_table`` float64: alpha_n for the
     first counts n; ``alpha_mode`` :data:`ALPHA_CONSTANT` for a constant rate, else 0, with ``alpha_power``,
     ``alpha_scale``, ``alpha_constant`` (see :func:`learning_rate`); then ``epsilon``,
-    ``use_scp``, ``tolerance`` and ``patience`` as in the config.
+    ``use_scp``, ``tolerance`` and ``patience`` as in the config, and ``stop_rule`` a
+    :class:`StopRule`.
     """
 
     rules: Rules
@@ -130,6 +140,7 @@ class Learning(NamedTuple):
     use_scp: bool
     tolerance: float
     patience: int
+    stop_rule: int
 
 
 class NetArrays(NamedTuple):
@@ -151,7 +162,7 @@ class NetArrays(NamedTuple):
 
 class EpisodeBuffers(NamedTuple):
     """What the loop writes: ``calm`` (``[1]``, consecutive unchanged episodes so far), ``rng``
-    (``uint64 [1]``, the generator state), ``ep_stats`` float64 ``(n_episodes, 9)`` (columns
+    (``uint64 [1]``, the generator state), ``ep_stats`` float64 ``(n_episodes, 10)`` (columns
     :data:`STAT_FIELDS`), ``ep_start`` int64 ``(n_episodes, 5)`` (x, y, heading, goal x, goal y),
     ``trace`` float64 ``(cap, 6)`` (key, action, reward, next key, terminated, episode; cap 0:
     off) and ``trace_len`` (``[1]``)."""
@@ -240,6 +251,21 @@ def _best_allowed(mask: int, q: np.ndarray, row: int) -> float:
     return best
 
 
+#: The greedy action a*(s) ranges over the moving actions: ``stop`` is never learned.
+_LEARNED = N_ACTIONS - 1
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _greedy(q: np.ndarray, visits: np.ndarray, row: int) -> int:
+    """a*(s) of ``row``: the tried moving action of highest Q (lowest index on ties), -1 if none;
+    the same as :meth:`~qnav.learn.table.QTable.greedy`."""
+    best, best_a = -np.inf, -1
+    for a in range(_LEARNED):
+        if visits[row, a] > 0 and q[row, a] > best:
+            best, best_a = q[row, a], a
+    return best_a
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _untried(mask: int, visits: np.ndarray, row: int) -> bool:
     """True if none of the allowed actions was ever updated in state ``row``."""
@@ -294,6 +320,8 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
         learning.tolerance,
         learning.patience,
     )
+    stop_rule = learning.stop_rule
+    by_policy = stop_rule == StopRule.POLICY
     use_net, net_w1, net_b1, net_w2, net_b2 = net.use_net, net.w1, net.b1, net.w2, net.b2
     net_paper, net_buffers = net.paper, net.buffers
     calm, rng, ep_stats, ep_start, trace, trace_len = (
@@ -359,7 +387,7 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
         direction, distance = goal_direction(x, y, gx, gy), goal_distance(x, y, gx, gy)
         key, rel, phi = sense_toward(view, fast, x, y, h, gx, gy, direction, distance)
         row = find_or_insert(keys, size, key)
-        steps, ret, max_dq, length, turns = 0, 0.0, 0.0, 0.0, 0
+        steps, ret, max_dq, length, turns, changes = 0, 0.0, 0.0, 0.0, 0, 0
         success, collision = False, False
         mask = allowed(view, x, y, h, rel, use_scp)
         while steps < budget:
@@ -388,8 +416,11 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
                 alpha = learning_rate(n, alpha_mode, alpha_power, alpha_scale, alpha_constant)
             old = q[row, a]
             new = old + alpha * (target - old)
+            before = _greedy(q, visits, row) if by_policy else -1
             q[row, a] = new
             visits[row, a] = n + 1
+            if by_policy:
+                changes += _greedy(q, visits, row) != before
             dq = abs(new - old)
             if dq > max_dq:
                 max_dq = dq
@@ -415,7 +446,12 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
         ep_stats[ep, Stat.COLLISION], ep_stats[ep, Stat.MAX_DQ] = collision, max_dq
         ep_stats[ep, Stat.NEW_STATES] = size[0] - states_before
         ep_stats[ep, Stat.LENGTH], ep_stats[ep, Stat.TURNS], ep_stats[ep, Stat.MAP] = length, turns, m
-        calm[0] = calm[0] + 1 if max_dq <= tolerance else 0
+        ep_stats[ep, Stat.POLICY_CHANGES] = changes
+        if stop_rule == StopRule.DQ:
+            unchanged = max_dq <= tolerance
+        else:
+            unchanged = size[0] == states_before and changes == 0
+        calm[0] = calm[0] + 1 if unchanged else 0
         if calm[0] >= patience:
             rng[0] = state
             return ep + 1, Stop.CONVERGED

@@ -10,8 +10,13 @@ has there); with the SCP off, over all six moving actions.
 
 An episode (the paper's "training cycle") runs from a start until the goal (success), a collision
 (failure, possible only with the SCP off) or the step budget (timeout, bootstrapped: a time
-limit is not a terminal state). Training stops when no Q entry changed by more than
-``tolerance`` during ``patience`` consecutive episodes, or at ``episodes``.
+limit is not a terminal state). Training stops after ``patience`` consecutive unchanged
+episodes, or at ``episodes``. Which episode counts as unchanged is the stopping rule
+(:data:`STOP_RULES`): ``dq``, no Q entry moved by more than ``tolerance`` (strict: every first
+update of a pair resets it, so it waits for exploration to run dry); ``policy``, no state was
+added and no update changed its state's greedy action a*(s) (the paper's "unchanged for three
+consecutive cycles", read on the table's states and its optimal actions); ``states``, no state
+was added (the paper's "the size of the state table ... was same", alone).
 
 Everything per step runs in one compiled function, :func:`qnav.learn.episodes.run_episodes`;
 this module holds the settings and :func:`train`, which drives it.
@@ -37,6 +42,7 @@ from qnav.learn.episodes import (
     NetArrays,
     Stat,
     Stop,
+    StopRule,
     TableArrays,
     Trace,
     learning_rate,
@@ -54,13 +60,27 @@ from qnav.robot.maps import MapSet
 from qnav.world.grid import Cell, Grid
 
 __all__ = [
+    "DEFAULT_PATIENCE",
     "STAT_FIELDS",
+    "STOPPED_BY_CAP",
+    "STOP_RULES",
     "QLearningConfig",
     "TrainConfig",
     "TrainResult",
     "learning_rate",
     "train",
 ]
+
+
+#: The stopping rules by name (``[learning] stop_rule``, ``qnav train --stop-rule``).
+STOP_RULES: dict[str, StopRule] = {rule.name.lower(): rule for rule in StopRule}
+
+#: Each rule's patience when ``QLearningConfig.patience`` is ``None``: 10 episodes for ``dq``
+#: (its old default), the paper's "three consecutive cycles" for the others.
+DEFAULT_PATIENCE: dict[str, int] = {"dq": 10, "policy": 3, "states": 3}
+
+#: ``TrainResult.stop_rule`` when the episode cap, not a rule, ended training.
+STOPPED_BY_CAP = "episodes"
 
 
 @dataclass(frozen=True)
@@ -79,14 +99,23 @@ class QLearningConfig:
             keeps alpha near 1 for the first visits and still satisfies Robbins-Monro.
         alpha_constant: the rate when ``alpha = "constant"``.
         epsilon: chance of a random action among the SCP's allowed ones, else the greedy one.
-            1.0 is the paper's purely random exploration; the default 0.2 follows the greedy
-            route and refines it, and converged about three times sooner in our runs.
+            1.0 is the paper's random exploration inside the SCP (exactly the SCP's own rule:
+            a random rotation when blocked ahead, forward toward a goal within 45 degrees, else
+            a random moving action); the default 0.2 follows the greedy route and refines it,
+            and stops sooner on the paper map under every rule (docs/measurements.md).
         scp: explore under the SCP (no collisions); off gives epsilon-greedy over all moves,
             where collisions happen and end the episode.
         max_steps: step budget per episode; ``None`` gives ``steps_per_side * (width + height)``.
         steps_per_side: see ``max_steps``.
-        tolerance: largest |delta Q| of an episode still counted as unchanged.
-        patience: how many consecutive unchanged episodes mean converged.
+        stop_rule: which episode counts as unchanged, a name of :data:`STOP_RULES`: ``"dq"``
+            (no |delta Q| above ``tolerance``), ``"policy"`` (no new state, no changed greedy
+            action) or ``"states"`` (no new state). Default ``"states"``: the only one of the
+            three that ends training within the cap on 32x32 MovingAI maps with random starts
+            and goals (measured in docs/measurements.md); ``dq`` waits for exploration to run dry.
+        tolerance: with ``stop_rule = "dq"``, the largest |delta Q| of an episode still counted
+            as unchanged.
+        patience: how many consecutive unchanged episodes mean converged; ``None`` gives the
+            rule's own (:data:`DEFAULT_PATIENCE`: 10 for ``dq``, the paper's 3 for the others).
         start_goal: ``"fixed"`` (the given start and goal, else the map's own ``S``/``G``: the
             paper's setting), ``"random"`` (a new joined start and goal every episode), or
             ``"auto"``: fixed when a start and goal are given or every map has ``S`` and ``G``.
@@ -104,8 +133,9 @@ class QLearningConfig:
     scp: bool = True
     max_steps: int | None = None
     steps_per_side: int = 4
+    stop_rule: str = "states"
     tolerance: float = 0.05
-    patience: int = 10
+    patience: int | None = None
     start_goal: str = "auto"
     corner_cutting: bool = False
     q_init: float = 0.0
@@ -121,8 +151,9 @@ class QLearningConfig:
             (0 <= self.epsilon <= 1, "epsilon must be in [0, 1]"),
             (self.max_steps is None or self.max_steps >= 1, "max_steps must be at least 1"),
             (self.steps_per_side >= 1, "steps_per_side must be at least 1"),
+            (self.stop_rule in STOP_RULES, f"stop_rule must be one of {', '.join(STOP_RULES)}"),
             (self.tolerance >= 0, "tolerance must be >= 0"),
-            (self.patience >= 1, "patience must be at least 1"),
+            (self.patience is None or self.patience >= 1, "patience must be at least 1"),
             (
                 self.start_goal in ("auto", "random", "fixed"),
                 "start_goal must be 'auto', 'random' or 'fixed'",
@@ -132,6 +163,11 @@ class QLearningConfig:
         for ok, message in checks:
             if not ok:
                 raise ArgumentError(f"Q-learning config: {message}")
+
+    @property
+    def stop_patience(self) -> int:
+        """``patience``, or the stopping rule's own when it is ``None``."""
+        return self.patience if self.patience is not None else DEFAULT_PATIENCE[self.stop_rule]
 
     def alpha_table(self, size: int = 1 << 16) -> np.ndarray:
         """alpha_n for n = 0 .. size-1, which the compiled loop looks up (pow is slow). The
@@ -176,6 +212,7 @@ class TrainResult:
 
     ``stats`` maps each of :data:`STAT_FIELDS` to a per-episode array (learning curves);
     ``starts`` is ``(episodes, 5)``: start x, y, heading, goal x, goal y of each episode.
+    ``stop_rule`` is the name of the rule that ended training, or :data:`STOPPED_BY_CAP`.
     """
 
     table: QTable
@@ -187,6 +224,7 @@ class TrainResult:
     converged: bool
     seconds: float
     trace: np.ndarray | None = None
+    stop_rule: str = STOPPED_BY_CAP
 
     @property
     def episodes(self) -> int:
@@ -206,6 +244,11 @@ class TrainResult:
         return int(self.stats["collision"].sum())
 
     @property
+    def timeouts(self) -> int:
+        """Episodes that ended on the step budget (neither the goal nor a collision)."""
+        return int(np.sum((self.stats["success"] == 0) & (self.stats["collision"] == 0)))
+
+    @property
     def steps_per_second(self) -> float:
         return self.steps / self.seconds if self.seconds > 0 else float("nan")
 
@@ -213,10 +256,12 @@ class TrainResult:
         """The figures ``qnav train`` prints."""
         return {
             "converged": self.converged,
+            "stop_rule": self.stop_rule,
             "episodes": self.episodes,
             "states": self.states,
             "training_collisions": self.training_collisions,
             "successes": int(self.stats["success"].sum()),
+            "timeouts": self.timeouts,
             "steps": self.steps,
             "seconds": self.seconds,
             "steps_per_second": self.steps_per_second,
@@ -289,7 +334,7 @@ def train(
     maps = MapSet.build(grids, cfg.corner_cutting)
     fixed_start, fixed_goal = _endpoints(grids, cfg, start, goal, heading)
     budgets = np.array([cfg.step_budget(g) for g in grids], dtype=np.int64)
-    table = table or QTable(4096, cfg.q_init)
+    table = table if table is not None else QTable(4096, cfg.q_init)
     stats = np.zeros((cfg.episodes, len(STAT_FIELDS)), dtype=np.float64)
     starts = np.zeros((cfg.episodes, 5), dtype=np.int64)
     trace = np.zeros((trace_capacity, 6), dtype=np.float64)
@@ -322,7 +367,8 @@ def train(
         cfg.epsilon,
         cfg.scp,
         cfg.tolerance,
-        cfg.patience,
+        cfg.stop_patience,
+        int(STOP_RULES[cfg.stop_rule]),
     )
     if network is not None:
         weights = (network.w1, network.b1, network.w2, network.b2)
@@ -383,4 +429,5 @@ def train(
         converged=converged,
         seconds=seconds,
         trace=trace[: trace_len[0]].copy() if trace_capacity else None,
+        stop_rule=cfg.stop_rule if converged else STOPPED_BY_CAP,
     )

@@ -73,17 +73,26 @@ def _training_maps(regime: Regime, grid: Grid, seed: int) -> list[Grid]:
 
 def _train(regime: Regime, grid: Grid, seed: int) -> tuple[Model, dict[str, Any], dict[str, list[float]]]:
     """The job's model, its training figures and its learning curves."""
+    import dataclasses
+
     from qnav.learn.network import NetworkConfig
-    from qnav.learn.qlearning import QLearningConfig, TrainConfig
+    from qnav.learn.presets import apply_preset
+    from qnav.learn.qlearning import TrainConfig
     from qnav.planners.pipeline import HybridConfig, run_pipeline
 
-    config = TrainConfig(learning=QLearningConfig(episodes=regime.episodes, start_goal=regime.start_goal))
-    hybrid = HybridConfig(max_cycles=regime.cycles, network=NetworkConfig(epochs=regime.epochs))
+    config, hybrid = apply_preset(regime.preset, TrainConfig(), HybridConfig())
+    learning = dataclasses.replace(config.learning, episodes=regime.episodes, start_goal=regime.start_goal)
+    config = dataclasses.replace(config, learning=learning)
+    hybrid = dataclasses.replace(
+        hybrid, max_cycles=regime.cycles, network=NetworkConfig(epochs=regime.epochs)
+    )
     pipeline = run_pipeline(_training_maps(regime, grid, seed), config, hybrid, seed)
     t = pipeline.training
     training = {
         "episodes": t.episodes,
         "converged": t.converged,
+        "stop_rule": t.stop_rule,
+        "timeouts": t.timeouts,
         "states": t.states,
         "training_collisions": t.training_collisions,
         "train_seconds": t.seconds,

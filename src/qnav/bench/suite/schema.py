@@ -45,6 +45,7 @@ class Regime:
     maps: int = 8  # with kind "generated": how many random fields
     size: str = "20x20"  # their size, "WxH"
     density: float = 0.2  # their obstacle density, in [0, 1)
+    preset: str | None = None  # a training preset (qnav.learn.presets.PRESETS), under the keys above
 
 
 @dataclass(frozen=True)
@@ -170,6 +171,10 @@ def _regime(table: object, label: str) -> Regime:
     if regime.start_goal not in START_GOALS:
         raise ArgumentError(f"{label}: start_goal must be auto, fixed or random")
     parse_size(regime.size, label)
+    if regime.preset is not None:
+        from qnav.learn.presets import preset
+
+        preset(regime.preset)  # an unknown name raises, listing the known ones
     return regime
 
 

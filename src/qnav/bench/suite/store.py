@@ -26,7 +26,10 @@ def job_key(spec: MapSpec, regime: Regime, seed: int) -> str:
     fields = dataclasses.asdict(spec)
     if spec.obstacles is None:  # absent, not null: the keys of suites without obstacles stay as they were
         del fields["obstacles"]
-    settings = json.dumps([fields, dataclasses.asdict(regime), seed], sort_keys=True)
+    training = dataclasses.asdict(regime)
+    if regime.preset is None:  # the same: absent, not null
+        del training["preset"]
+    settings = json.dumps([fields, training, seed], sort_keys=True)
     safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in f"{spec.label}__{regime.name}__s{seed}")
     return f"{safe}-{hashlib.sha1(settings.encode()).hexdigest()[:8]}"
 

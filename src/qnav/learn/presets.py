@@ -1,0 +1,64 @@
+"""Training presets: a name for a set of choices, applied over a configuration.
+
+A preset overrides fields of two sections: ``learning`` (:class:`~qnav.learn.qlearning.QLearningConfig`)
+and ``hybrid`` (:class:`~qnav.learn.hybrid.HybridConfig`). It is applied after a ``--config``
+file and before single command-line flags, so ``qnav train --preset paper --episodes 300`` is the
+paper's preset with a smaller cap. The presets are listed in docs/method.md ("Presets").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from qnav.errors import ArgumentError
+from qnav.learn.hybrid import HybridConfig
+from qnav.learn.qlearning import TrainConfig
+
+
+@dataclass(frozen=True)
+class Preset:
+    """One preset: what it is for, and the fields it sets in each section."""
+
+    description: str
+    learning: Mapping[str, Any] = field(default_factory=dict)
+    hybrid: Mapping[str, Any] = field(default_factory=dict)
+
+
+#: The presets by name.
+PRESETS: dict[str, Preset] = {
+    "paper": Preset(
+        description=(
+            "the paper's reading of Section IV: random actions inside the SCP (epsilon 1), episodes "
+            "that end at the goal (a step budget of 50 x (width + height) only as a safety net, its "
+            "hits counted as timeouts), converged when no state was added and no greedy action "
+            "changed for 3 episodes in a row; then the network on the converged table and cycles "
+            "of 15 episodes until 3 unchanged cycles"
+        ),
+        learning={"epsilon": 1.0, "stop_rule": "policy", "patience": 3, "steps_per_side": 50},
+        hybrid={"episodes_per_cycle": 15, "stable_cycles": 3},
+    ),
+}
+
+
+def preset(name: str) -> Preset:
+    """The preset called ``name``; an unknown name raises :class:`ArgumentError` listing the known ones."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise ArgumentError(f"unknown preset {name!r}; known: {', '.join(PRESETS)}") from None
+
+
+def apply_preset(
+    name: str | None, config: TrainConfig, hybrid: HybridConfig | None = None
+) -> tuple[TrainConfig, HybridConfig]:
+    """``(config, hybrid)`` with preset ``name``'s fields set (``None``: unchanged; ``hybrid``
+    defaults to :class:`HybridConfig`)."""
+    hybrid = hybrid or HybridConfig()
+    if name is None:
+        return config, hybrid
+    p = preset(name)
+    learning = dataclasses.replace(config.learning, **p.learning)
+    return dataclasses.replace(config, learning=learning), dataclasses.replace(hybrid, **p.hybrid)
