@@ -136,6 +136,25 @@ def test_the_paper_preset_and_its_json(tmp_path, qnav):
     assert load_model(out).config.learning.epsilon == 1.0
 
 
+def test_the_default_rule_ends_training_on_a_32x32_map_with_random_endpoints(tmp_path, qnav):
+    out = tmp_path / "room.npz"
+    args = ["train", "--map", "builtin:room-32-32-4", "--start-goal", "random", "--json", "--out", out]
+    summary = _summary(qnav(*args))
+    assert summary["converged"] is True and summary["stop_rule"] == "states"
+    assert summary["episodes"] < 5000 and summary["timeouts"] <= summary["episodes"]
+
+
+def test_a_config_file_naming_a_rule_keeps_it(tmp_path, qnav):
+    toml = write(tmp_path, "c.toml", '[learning]\nstop_rule = "dq"\nepisodes = 20\n')
+    out = tmp_path / "c.npz"
+    args = ["train", "--map", "builtin:corridor", "--config", toml, "--json", "--out", out]
+    summary = _summary(qnav(*args))
+    assert load_model(out).config.learning.stop_rule == "dq" and summary["stop_rule"] in ("dq", "episodes")
+    other = write(tmp_path, "r.toml", "[reward]\nturn_cost = 0.5\n")
+    _summary(qnav(*args[:4], other, "--json", "--out", out, "--force"))
+    assert load_model(out).config.learning.stop_rule == "states"
+
+
 def test_stop_rule_and_patience_flags(tmp_path, qnav, refused):
     out = tmp_path / "d.npz"
     base = ["train", "--map", "builtin:corridor", "--json", "--out", out, "--force"]

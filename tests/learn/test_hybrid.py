@@ -203,9 +203,7 @@ def test_learning_imports_no_planner():
 
 def test_two_calm_cycles_end_the_cycles_early():
     hybrid = dataclasses.replace(FAST, stable_cycles=2, max_cycles=6)
-    # Trained to the strict |dQ| rule: a table that settled calms the cycles soonest.
-    settled = TrainConfig(learning=QLearningConfig(stop_rule="dq"))
-    result = run_pipeline(PAPER, settled, hybrid=hybrid, seed=0)
+    result = run_pipeline(PAPER, hybrid=hybrid, seed=0)
     check_stability(result, hybrid)
     assert result.stable and len(result.cycles) < hybrid.max_cycles
     assert result.cycles[-1].unchanged and result.cycles[-2].unchanged

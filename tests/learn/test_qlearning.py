@@ -59,13 +59,12 @@ def test_same_seed_same_table_other_seed_another(grids, learning):
     assert c.starts.shape != a.starts.shape or c.starts.tobytes() != a.starts.tobytes()
 
 
-# -- the paper's map with the strict |dQ| rule -------------------------------------------------------
+# -- the paper's map with the defaults -------------------------------------------------------------
 
 
-def test_paper_map_by_the_dq_rule_converges_without_collisions():
-    config = TrainConfig(learning=QLearningConfig(stop_rule="dq"))
-    result = train(PAPER, config, seed=0, trace_capacity=400_000)
-    assert result.converged and result.stop_rule == "dq"
+def test_paper_map_with_defaults_converges_without_collisions():
+    result = train(PAPER, seed=0, trace_capacity=400_000)
+    assert result.converged
     assert result.training_collisions == 0
     assert 100 <= result.episodes < QLearningConfig().episodes
     assert 500 <= result.states <= 5000
@@ -117,7 +116,7 @@ def test_without_the_scp_collisions_happen_and_end_their_episode():
 
 def test_training_on_several_maps_uses_every_map_with_joined_random_endpoints():
     grids = [*random_maps(4, size=12, density=0.25), load_map("builtin:four-rooms")]
-    config = TrainConfig(learning=QLearningConfig(episodes=600, stop_rule="dq", tolerance=0.0))
+    config = TrainConfig(learning=QLearningConfig(episodes=600, tolerance=0.0))
     result = train(grids, config, seed=2)
     assert result.episodes == 600
     used = result.stats["map"].astype(int)
@@ -255,7 +254,6 @@ EXACT = QLearningConfig(
     alpha="constant",
     alpha_constant=1.0,
     epsilon=1.0,
-    stop_rule="dq",
     tolerance=0.0,
     patience=2000,
 )
@@ -264,7 +262,7 @@ EXACT = QLearningConfig(
 # even after 30,000 episodes (by 0.16): values start at 0, far below the true ones (about
 # -phi(s) + goal bonus), so a detour that exploration has not walked end to end looks poor.
 DEFAULT_RATE = QLearningConfig(
-    episodes=30_000, start_goal="fixed", epsilon=0.5, stop_rule="dq", tolerance=1e-4, patience=2000
+    episodes=30_000, start_goal="fixed", epsilon=0.5, tolerance=1e-4, patience=2000
 )
 
 

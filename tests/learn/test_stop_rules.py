@@ -31,8 +31,9 @@ def _config(**learning: object) -> TrainConfig:
 
 def test_the_rules_by_name_and_their_patience():
     assert STOP_RULES == {"dq": StopRule.DQ, "policy": StopRule.POLICY, "states": StopRule.STATES}
-    assert QLearningConfig().stop_rule == "states" and QLearningConfig().stop_patience == 3
-    assert QLearningConfig(stop_rule="dq").stop_patience == 10
+    # The library's default stays the strict |dQ| test (qnav train's own default is "states").
+    assert QLearningConfig().stop_rule == "dq" and QLearningConfig().stop_patience == 10
+    assert QLearningConfig(stop_rule="states").stop_patience == 3
     assert QLearningConfig(stop_rule="dq", patience=4).stop_patience == 4
     assert DEFAULT_PATIENCE == {"dq": 10, "policy": 3, "states": 3}
     with pytest.raises(ArgumentError, match="stop_rule"):
@@ -48,7 +49,7 @@ def test_the_paper_preset_sets_the_papers_choices():
     assert (hybrid.episodes_per_cycle, hybrid.stable_cycles) == (15, 3)
     # Everything the preset does not name keeps its default.
     assert config.state == TrainConfig().state and config.reward == TrainConfig().reward
-    undone = dataclasses.replace(learning, epsilon=0.2, stop_rule="states", patience=None, steps_per_side=4)
+    undone = dataclasses.replace(learning, epsilon=0.2, stop_rule="dq", patience=None, steps_per_side=4)
     assert undone == QLearningConfig()
     assert apply_preset(None, TrainConfig()) == (TrainConfig(), HybridConfig())
     with pytest.raises(ArgumentError, match="known: paper"):
@@ -111,10 +112,12 @@ def test_the_cap_is_reported_as_the_stop_rule():
     assert result.timeouts == int(np.sum(result.stats["steps"] == 4 * 40))
 
 
-def test_the_default_rule_converges_on_a_32x32_map_with_random_endpoints():
-    result = train(load_map("builtin:room-32-32-4"), _config(start_goal="random"), seed=0)
+def test_the_states_rule_converges_on_a_32x32_map_with_random_endpoints():
+    grid = load_map("builtin:room-32-32-4")
+    result = train(grid, _config(start_goal="random", stop_rule="states"), seed=0)
     assert result.converged and result.stop_rule == "states"
     assert result.episodes < QLearningConfig().episodes
+    assert not train(grid, _config(start_goal="random", episodes=1500), seed=0).converged  # dq
 
 
 def test_an_empty_table_given_is_the_one_trained():

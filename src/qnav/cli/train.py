@@ -42,9 +42,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--stop-rule",
         choices=_stop_rules(),
-        help="when training has converged: states (default: no new state for 3 episodes in a row), "
-        "policy (no new state and no changed greedy action for 3), dq (no Q-value moved by more "
-        "than the tolerance 0.05 for 10)",
+        help="when training has converged: states (no new state for 3 episodes in a row; the "
+        "default unless --preset or the --config file's [learning] names a rule), policy (no new "
+        "state and no changed greedy action for 3), dq (no Q-value moved by more than the "
+        "tolerance 0.05 for 10; the library's default)",
     )
     p.add_argument(
         "--patience",
@@ -90,6 +91,30 @@ def _preset_help() -> dict[str, str]:
     from qnav.learn.presets import PRESETS
 
     return {name: p.description for name, p in PRESETS.items()}
+
+
+#: ``qnav train``'s stopping rule when neither a flag, the preset nor the config file names one:
+#: of the three rules it is the one that ends training on 32x32 MovingAI maps with random starts
+#: and goals (docs/measurements.md). The library's default stays ``dq``.
+DEFAULT_STOP_RULE = "states"
+
+
+def _names_stop_rule(path: str | None) -> bool:
+    """Whether the TOML file at ``path`` sets ``[learning] stop_rule``."""
+    if path is None:
+        return False
+    import tomllib
+
+    with open(path, "rb") as fh:
+        learning = tomllib.load(fh).get("learning", {})
+    return isinstance(learning, dict) and "stop_rule" in learning
+
+
+def _preset_rule(name: str | None) -> dict[str, object]:
+    """The ``learning`` fields that preset ``name`` sets (none for ``None``)."""
+    from qnav.learn.presets import preset
+
+    return dict(preset(name).learning) if name is not None else {}
 
 
 def _stop_rules() -> list[str]:
@@ -152,6 +177,10 @@ def run(args: argparse.Namespace) -> int:
     check_force(args.out, args.force, "--out", suffix=".npz")
     check_force(args.curves, args.force, "--curves")
     config = load_config(args.config) if args.config else TrainConfig()
+    if not (_names_stop_rule(args.config) or "stop_rule" in _preset_rule(args.preset)):
+        config = dataclasses.replace(
+            config, learning=dataclasses.replace(config.learning, stop_rule=DEFAULT_STOP_RULE)
+        )
     config, hybrid_config = apply_preset(args.preset, config)
     learning = config.learning
     if args.episodes is not None:

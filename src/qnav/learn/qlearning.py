@@ -109,9 +109,11 @@ class QLearningConfig:
         steps_per_side: see ``max_steps``.
         stop_rule: which episode counts as unchanged, a name of :data:`STOP_RULES`: ``"dq"``
             (no |delta Q| above ``tolerance``), ``"policy"`` (no new state, no changed greedy
-            action) or ``"states"`` (no new state). Default ``"states"``: the only one of the
-            three that ends training within the cap on 32x32 MovingAI maps with random starts
-            and goals (measured in docs/measurements.md); ``dq`` waits for exploration to run dry.
+            action) or ``"states"`` (no new state). The default here stays ``"dq"`` (so suites,
+            the demo and saved results keep their numbers; it waits for exploration to run dry
+            and hits the cap on 32x32 maps with random starts and goals); ``qnav train``
+            defaults to ``"states"``, the one rule of the three that ends training there
+            (docs/measurements.md).
         tolerance: with ``stop_rule = "dq"``, the largest |delta Q| of an episode still counted
             as unchanged.
         patience: how many consecutive unchanged episodes mean converged; ``None`` gives the
@@ -133,7 +135,7 @@ class QLearningConfig:
     scp: bool = True
     max_steps: int | None = None
     steps_per_side: int = 4
-    stop_rule: str = "states"
+    stop_rule: str = "dq"
     tolerance: float = 0.05
     patience: int | None = None
     start_goal: str = "auto"
