@@ -121,19 +121,39 @@ def test_the_paper_preset_and_its_json(tmp_path, qnav):
     args = ["train", "--map", "builtin:paper-20x20", "--preset", "paper", "--seed", "1", "--json"]
     summary = _summary(qnav(*args, "--out", out))
     assert set(summary) >= SUMMARY_KEYS
-    assert summary["preset"] == "paper" and summary["stop_rule"] == "policy"
+    assert summary["preset"] == "paper" and summary["stop_rule"] == "states"
     assert summary["converged"] is True and summary["timeouts"] == 0
     learning = load_model(out).config.learning
     assert (learning.epsilon, learning.stop_rule, learning.stop_patience, learning.steps_per_side) == (
         1.0,
-        "policy",
+        "states",
         3,
         50,
     )
     # A flag after the preset wins over it.
-    summary = _summary(qnav(*args, "--stop-rule", "states", "--out", out, "--force"))
-    assert summary["preset"] == "paper" and summary["stop_rule"] == "states"
+    summary = _summary(qnav(*args, "--stop-rule", "dq", "--out", out, "--force"))
+    assert summary["preset"] == "paper" and summary["stop_rule"] in ("dq", "episodes")
     assert load_model(out).config.learning.epsilon == 1.0
+
+
+def test_the_paper_preset_with_the_pipeline_reports_the_papers_figures(tmp_path, qnav):
+    """The paper's 83 episodes and 1021 states, and the network measured as the paper did: on the
+    states it was fitted on, beside always answering the commonest action and the share of the
+    table's actions that are exactly optimal (value iteration)."""
+    out = tmp_path / "p.npz"
+    args = ["train", "--map", "builtin:paper-20x20", "--preset", "paper", "--hybrid", "--seed", "0", "--json"]
+    summary = _summary(qnav(*args, "--out", out))
+    assert summary["converged"] is True and summary["stop_rule"] == "states"
+    assert 50 <= summary["episodes"] <= 150 and abs(summary["states"] - 1021) <= 0.15 * 1021
+    assert set(summary["agreement"]) == set(summary["agreement_held_out"]) == {"paper", "backprop"}
+    # The network learns: well above the commonest-action baseline (it sat on it before).
+    assert summary["agreement"]["paper"] >= summary["agreement_majority"] + 0.2
+    assert 0.3 <= summary["label_optimality"] <= 0.8  # the table's labels are noisy: about half optimal
+    assert summary["network"] == "paper"
+    # Beyond the paper: the wide net reproduces the table on the states it was fitted on.
+    wide = _summary(qnav(*args, "--network", "wide", "--out", tmp_path / "w.npz"))
+    assert wide["agreement"]["backprop"] >= 0.95 and wide["agreement_held_out"]["backprop"] is not None
+    assert load_model(tmp_path / "w.npz").network.w1.shape[0] == 64
 
 
 def test_the_default_rule_ends_training_on_a_32x32_map_with_random_endpoints(tmp_path, qnav):

@@ -44,7 +44,7 @@ def test_the_paper_preset_sets_the_papers_choices():
     assert set(PRESETS) == {"paper"}
     config, hybrid = apply_preset("paper", TrainConfig())
     learning = config.learning
-    assert (learning.epsilon, learning.stop_rule, learning.stop_patience) == (1.0, "policy", 3)
+    assert (learning.epsilon, learning.stop_rule, learning.stop_patience) == (1.0, "states", 3)
     assert learning.step_budget(PAPER) == 50 * (20 + 20)
     assert (hybrid.episodes_per_cycle, hybrid.stable_cycles) == (15, 3)
     # Everything the preset does not name keeps its default.

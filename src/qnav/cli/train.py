@@ -66,7 +66,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="then the paper's whole pipeline: the networks on the converged table and the "
         "hybrid cycles, so the model also serves the hybrid and ann planners",
     )
-    p.add_argument("--cycles", type=int, default=20, help="with --hybrid: cap on hybrid cycles (default 20)")
+    p.add_argument(
+        "--cycles", type=int, help="with --hybrid: cap on hybrid cycles (default: the config's [hybrid], 20)"
+    )
+    p.add_argument(
+        "--network",
+        choices=("paper", "wide"),
+        default="paper",
+        help="with --hybrid: the network on the table: paper (28-10-7, the [network] table's settings) "
+        "or wide (beyond the paper: 28-64-7 by backprop, fitted as far as it goes)",
+    )
     p.add_argument("--out", required=True, metavar="MODEL", help="model file to write (.npz)")
     p.add_argument("--curves", metavar="PNG", help="also draw the learning curves")
     p.add_argument("--force", action="store_true", help="overwrite --out / --curves if they exist")
@@ -216,17 +225,21 @@ def _refuse_unjoined(grids: list[Grid], learning: Any, start: Any, goal: Any) ->
 
 def _train(args: argparse.Namespace) -> int:
     from qnav.cli.args import endpoints
-    from qnav.learn.config import load_config
+    from qnav.learn.config import RunConfig, load_run_config
     from qnav.learn.model import Model, save_model
+    from qnav.learn.network import WIDE
     from qnav.learn.presets import apply_preset
-    from qnav.learn.qlearning import TrainConfig, train
+    from qnav.learn.qlearning import train
 
-    config = load_config(args.config) if args.config else TrainConfig()
+    settings = load_run_config(args.config) if args.config else RunConfig()
+    config = settings.train
     if not (_names_stop_rule(args.config) or "stop_rule" in _preset_rule(args.preset)):
         config = dataclasses.replace(
             config, learning=dataclasses.replace(config.learning, stop_rule=DEFAULT_STOP_RULE)
         )
-    config, hybrid_config = apply_preset(args.preset, config)
+    config, hybrid_config = apply_preset(args.preset, config, settings.hybrid)
+    if args.network == "wide":
+        hybrid_config = dataclasses.replace(hybrid_config, network=WIDE)
     learning = config.learning
     if args.episodes is not None:
         if args.episodes < 1:
@@ -238,7 +251,7 @@ def _train(args: argparse.Namespace) -> int:
         raise ArgumentError(
             f"--random-maps: {args.random_maps} is more than the maximum of {MAX_RANDOM_MAPS:,}"
         )
-    if args.hybrid and args.cycles > MAX_CYCLES:
+    if args.hybrid and args.cycles is not None and args.cycles > MAX_CYCLES:
         raise ArgumentError(f"--cycles: {args.cycles} is more than the maximum of {MAX_CYCLES:,}")
     if args.start_goal:
         learning = dataclasses.replace(learning, start_goal=args.start_goal)
@@ -275,13 +288,15 @@ def _train(args: argparse.Namespace) -> int:
     if args.hybrid:
         from qnav.planners.pipeline import run_pipeline
 
-        if args.cycles < 1:
+        if args.cycles is not None and args.cycles < 1:
             raise ArgumentError(f"--cycles: {args.cycles} must be at least 1")
+        if args.cycles is not None:
+            hybrid_config = dataclasses.replace(hybrid_config, max_cycles=args.cycles)
         stage = (lambda m: bar.set_description_str(m)) if bar is not None else None
         pipeline = run_pipeline(
             grids,
             config,
-            dataclasses.replace(hybrid_config, max_cycles=args.cycles),
+            hybrid_config,
             args.seed,
             start=start,
             goal=goal,
@@ -291,6 +306,9 @@ def _train(args: argparse.Namespace) -> int:
         extra = {
             "agreement": {rule: a.train for rule, a in pipeline.agreement.items()},
             "agreement_held_out": {rule: a.held_out for rule, a in pipeline.agreement.items()},
+            "agreement_majority": pipeline.agreement_majority,
+            "label_optimality": pipeline.label_optimality,
+            "network": args.network,
             "cycles": len(pipeline.cycles),
             "cycles_stable": pipeline.stable,
             "states_after_cycles": len(model.table),

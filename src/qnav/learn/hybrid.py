@@ -27,10 +27,12 @@ from typing import Protocol
 import numpy as np
 
 from qnav.errors import ArgumentError
+from qnav.learn.agreement import majority_agreement
 from qnav.learn.encoders import Encoder, features_batch, paper_key
 from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.model import Model
 from qnav.learn.network import RULES, Agreement, Network, agreement, fit, split
+from qnav.learn.optimal import MAX_SIDE, label_optimality
 from qnav.learn.qlearning import TrainConfig, TrainResult, train
 from qnav.learn.scp import scp_mask, seek_goal
 from qnav.learn.table import QTable
@@ -79,11 +81,19 @@ class PipelineResult:
     cycles: list[CycleRecord]
     stable: bool
     probe: tuple[Cell, Cell]
+    #: Always answering the commonest table action of the fitted states, on those states.
+    agreement_majority: float = float("nan")
+    #: Share of the converged table's states whose greedy action is exactly optimal (value
+    #: iteration, :mod:`qnav.learn.optimal`); ``None`` where it is not measured (several maps, a
+    #: map over 64 cells a side, or more than :data:`MAX_OPTIMALITY_GOALS` training goals).
+    label_optimality: float | None = None
 
     def summary(self) -> dict[str, object]:
         return {
             **self.training.summary(),
             "agreement": {rule: a.to_dict() for rule, a in self.agreement.items()},
+            "agreement_majority": self.agreement_majority,
+            "label_optimality": self.label_optimality,
             "ann_agreement_with_rule": self.ann_agreement,
             "cycles": [dataclasses.asdict(c) for c in self.cycles],
             "cycles_stable": self.stable,
@@ -220,6 +230,8 @@ def run_pipeline(
         nets[rule] = fit(x[train_idx], y[train_idx], cfg, seed)
         agreements[rule] = agreement(nets[rule], x, y, train_idx, held_idx)
     net = nets[hybrid.network.rule]
+    majority = majority_agreement(y, train_idx)
+    optimality = _label_optimality(first, grids, config)
 
     say("ANN-only network on the goal-seeking rule")
     rx, ry = rule_dataset(grids, config, hybrid.ann_samples, seed)
@@ -279,7 +291,24 @@ def run_pipeline(
         "cycles": [dataclasses.asdict(rec) for rec in records],
         "network_config": dataclasses.asdict(hybrid.network),
     }
-    model = Model(table, config, meta, network=net, ann=ann)
+    model = Model(table, config, meta, network=net, ann=ann, hybrid=hybrid)
+    stable = calm >= hybrid.stable_cycles
     return PipelineResult(
-        model, first, agreements, ann_agreement, records, calm >= hybrid.stable_cycles, probe
+        model, first, agreements, ann_agreement, records, stable, probe, majority, optimality
     )
+
+
+#: Label optimality is measured for at most this many distinct training goals (one value
+#: iteration each); random goals everywhere on a map would cost one per free cell.
+MAX_OPTIMALITY_GOALS = 16
+
+
+def _label_optimality(first: TrainResult, grids: Sequence[Grid], config: TrainConfig) -> float | None:
+    """:func:`~qnav.learn.optimal.label_optimality` of the converged table on its one training
+    map, over the training run's (start, goal) pairs; ``None`` where it is not measured."""
+    if len(grids) != 1 or max(grids[0].width, grids[0].height) > MAX_SIDE:
+        return None
+    pairs = sorted({((int(s[0]), int(s[1])), (int(s[3]), int(s[4]))) for s in first.starts})
+    if not pairs or len({g for _, g in pairs}) > MAX_OPTIMALITY_GOALS:
+        return None
+    return label_optimality(first.table, grids[0], pairs, config)

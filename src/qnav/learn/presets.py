@@ -33,11 +33,15 @@ PRESETS: dict[str, Preset] = {
         description=(
             "the paper's reading of Section IV: random actions inside the SCP (epsilon 1), episodes "
             "that end at the goal (a step budget of 50 x (width + height) only as a safety net, its "
-            "hits counted as timeouts), converged when no state was added and no greedy action "
-            "changed for 3 episodes in a row; then the network on the converged table and cycles "
-            "of 15 episodes until 3 unchanged cycles"
+            "hits counted as timeouts), converged when the table's states have not changed for 3 "
+            "episodes in a row; then the network on the converged table and cycles of 15 episodes "
+            "until 3 unchanged cycles"
         ),
-        learning={"epsilon": 1.0, "stop_rule": "policy", "patience": 3, "steps_per_side": 50},
+        # The stop rule: the paper's "converged" read as the table's states unchanged for 3
+        # episodes (83 episodes and 1021 states in the paper; 65-118 and 941-1089 here over seeds
+        # 0-4). Also requiring no greedy action to change (``policy``) never settles under random
+        # exploration: 2206-3319 episodes, 1590-1632 states (docs/measurements.md).
+        learning={"epsilon": 1.0, "stop_rule": "states", "patience": 3, "steps_per_side": 50},
         hybrid={"episodes_per_cycle": 15, "stable_cycles": 3},
     ),
 }

@@ -192,7 +192,9 @@ def _map(table: object, label: str) -> MapSpec:
         raise ArgumentError(f"{label}: give exactly one of map = ... or random = {{size, density}}")
     limit_ok = entry.limit is None or 1 <= entry.limit <= MAX_SCEN_LINES
     if not 1 <= entry.pairs <= MAX_PAIRS or not limit_ok:
-        raise ArgumentError(f"{label}: pairs must be in 1..{MAX_PAIRS} and limit in 1..{MAX_SCEN_LINES}")
+        raise ArgumentError(
+            f"{label}: pairs must be in 1..{MAX_PAIRS} and limit in 1..{MAX_SCEN_LINES} (at most those)"
+        )
     obstacles = _obstacles(nested.get("obstacles"), label)
     if "random" in nested:
         rnd = nested["random"]
