@@ -39,6 +39,8 @@ def _records(seeds, episodes=2000, states=1300, collisions=0, converged=True):  
                 "training_collisions": collisions,
                 "agreement_paper": 0.36,
                 "agreement_backprop": 0.52,
+                # the commonest action's share on the same fitted states, per seed
+                "agreement_majority": (0.36, 0.37, 0.38)[s % 3],
             },
         }
         for s in seeds

@@ -123,6 +123,11 @@ def _better(success: int, length: int) -> str:
     return OVERLAP
 
 
+def _percent(done: list[dict[str, Any]], key: str) -> list[float]:
+    """``100 x training[key]`` of the finished jobs that recorded it (older jobs may not have)."""
+    return [100 * float(r["training"][key]) for r in done if r["training"].get(key) is not None]
+
+
 def claims(rows: list[dict[str, Any]], records: list[dict[str, Any]]) -> list[Claim]:
     """The paper's six claims, each beside qnav's measurement."""
     done = [r for r in records if r.get("status") == "done" and r.get("training")]
@@ -132,6 +137,13 @@ def claims(rows: list[dict[str, Any]], records: list[dict[str, Any]]) -> list[Cl
     agree_paper = _iv([100 * r["training"]["agreement_paper"] for r in done], (0, 100))
     agree_bp = _iv([100 * r["training"]["agreement_backprop"] for r in done], (0, 100))
     collisions = sum(int(r["training"]["training_collisions"]) for r in done)
+    held_paper = _iv(_percent(done, "agreement_held_out_paper"), (0, 100))
+    majority = _iv(_percent(done, "agreement_majority"), (0, 100))
+    optimal = _iv(_percent(done, "label_optimality"), (0, 100))
+    hybrid_rows = [r for r in rows if r["planner"] == "hybrid"]
+    vetoes = sum(int(r.get("shield_vetoes") or 0) for r in hybrid_rows)
+    steps = sum(int(r.get("steps") or 0) for r in hybrid_rows)
+    plan_collisions = sum(int(r.get("collisions") or 0) for r in rows)
 
     by: dict[tuple[str, int], dict[int, dict[str, Any]]] = defaultdict(dict)
     for r in rows:
@@ -182,9 +194,12 @@ def claims(rows: list[dict[str, Any]], records: list[dict[str, Any]]) -> list[Cl
         Claim(
             "77% of states (786/1021) get the table's optimal action from the network",
             "77%",
-            f"paper rule {agree_paper.text('.1f', ' %')}; backprop {agree_bp.text('.1f', ' %')}",
+            f"on the fitted states: paper rule {agree_paper.text('.1f', ' %')}; backprop "
+            f"{agree_bp.text('.1f', ' %')}; on held-out states: paper rule {held_paper.text('.1f', ' %')}; "
+            f"always the commonest action {majority.text('.1f', ' %')}; the table's actions that are "
+            f"exactly optimal (value iteration) {optimal.text('.1f', ' %')}",
             f"paper rule {at_least(agree_paper, 77, '.1f')}; backprop {at_least(agree_bp, 77, '.1f')}",
-            "jobs/*.json training.agreement_*",
+            "jobs/*.json training.agreement_*, training.label_optimality",
         ),
         Claim(
             "the hybrid's path is shorter than the ANN-only path (Figs. 2 and 3)",
@@ -201,9 +216,11 @@ def claims(rows: list[dict[str, Any]], records: list[dict[str, Any]]) -> list[Cl
         Claim(
             "no collision during the whole training (the SCP)",
             "0",
-            f"{collisions} collisions in {n} runs",
+            f"{collisions} collisions in {n} runs; planning, {plan_collisions} collisions: the SCP shield's "
+            f"guarantee, which refused the hybrid's first choice on {vetoes} of its {steps} steps "
+            f"({100 * vetoes / max(1, steps):.1f}%)",
             "yes" if collisions == 0 else "no",
-            "jobs/*.json training.training_collisions",
+            "jobs/*.json training.training_collisions, results.csv shield_vetoes",
         ),
         Claim(
             "the hybrid is better than Q-learning alone",
@@ -273,7 +290,7 @@ def own_claims(runs: list[dict[str, Any]], records: list[dict[str, Any]]) -> lis
     done = [r for r in records if r.get("status") == "done" and r.get("training")]
     agree_paper = _iv([100 * r["training"]["agreement_paper"] for r in done], (0, 100))
     agree_bp = _iv([100 * r["training"]["agreement_backprop"] for r in done], (0, 100))
-    majority = _iv([100 * r["majority_share"] for r in runs], (0, 100))
+    majority = _iv(_percent(done, "agreement_majority"), (0, 100))
     return [
         Claim(
             f"epsilon {eps:g} converges sooner than the paper's random exploration (epsilon 1)",
@@ -291,7 +308,7 @@ def own_claims(runs: list[dict[str, Any]], records: list[dict[str, Any]]) -> lis
             f"{agree_bp.text('.1f', ' %')}; the commonest action's share {majority.text('.1f', ' %')}",
             f"paper rule {versus(agree_paper, majority, '.1f')}; "
             f"backprop {versus(agree_bp, majority, '.1f')}",
-            "jobs/*.json training.agreement_*, claims.json exploration",
+            "jobs/*.json training.agreement_*",
         ),
     ]
 
@@ -330,10 +347,17 @@ def render(claims_: list[Claim], out_label: str, own: list[Claim] | None = None)
     lines += ["", "## Where qnav does not reach the paper, and what is measured", ""]
     if "83" in by:
         lines += [
-            "- **Episodes to converge and states.** The paper does not define its convergence test; qnav",
-            "  stops when no Q-value moves by more than 0.05 over 10 consecutive episodes, and counts every",
-            "  distinct 28-value state met while exploring under the SCP. Both counts depend on those",
-            f"  choices. Episodes: {_word(by['83'].reached)}; states: {_word(by['1021'].reached)}.",
+            "- **Episodes to converge and states.** The paper's suite trains with the `paper` preset:",
+            "  random actions inside the SCP, episodes that end at the goal, converged when the table's",
+            "  states have not changed for 3 consecutive episodes (requiring no greedy action to change",
+            "  either never settles under random exploration: docs/method.md, Presets). It counts every",
+            "  distinct 28-value state met while exploring under the SCP.",
+            f"  Episodes: {_word(by['83'].reached)}; states: {_word(by['1021'].reached)}.",
+            "- **Why the network stays under 77%.** Its labels are the table's greedy actions, and only",
+            "  about half of them are exactly optimal (value iteration over the SCP-restricted pose graph",
+            "  with the same costs: the 77% row). A 28-10-7 net fitted to convergence, with early",
+            "  stopping on a validation split, reproduces a noisy label set only so far; a 28-64-7 net",
+            "  (`qnav train --network wide`) reproduces every fitted state but does no better held out.",
         ]
     if own:
         lines += [

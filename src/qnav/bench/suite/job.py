@@ -98,6 +98,10 @@ def _train(regime: Regime, grid: Grid, seed: int) -> tuple[Model, dict[str, Any]
         "train_seconds": t.seconds,
         "agreement_paper": pipeline.agreement["paper"].train,
         "agreement_backprop": pipeline.agreement["backprop"].train,
+        "agreement_held_out_paper": pipeline.agreement["paper"].held_out,
+        "agreement_held_out_backprop": pipeline.agreement["backprop"].held_out,
+        "agreement_majority": pipeline.agreement_majority,
+        "label_optimality": pipeline.label_optimality,
         "cycles": len(pipeline.cycles),
     }
     curves = {k: t.stats[k].tolist() for k in ("success", "steps", "return")}
