@@ -123,8 +123,10 @@ def test_the_loser_of_two_trainings_into_one_out_is_told_at_once(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     cmd = [sys.executable, "-m", "qnav", "train", "--map", "builtin:maze512-32-9", "--start-goal", "random"]
     cmd += ["--quiet", "--out", str(out)]
-    first = subprocess.Popen([*cmd, "--episodes", "3000000"], env=env, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL)  # fmt: skip
+    # The first trains for minutes: the |dQ| rule does not settle on maze512 with random endpoints
+    # (the default `states` rule could end it before the second starts).
+    first = subprocess.Popen([*cmd, "--episodes", "3000000", "--stop-rule", "dq"], env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     try:
         deadline = time.monotonic() + 60
         while not lock_path(out).exists() and time.monotonic() < deadline:
