@@ -14,7 +14,7 @@ free cells are joined), measured in one run:
   pair's distance (reported beside it);
 - **plan time**: mean seconds per plan of A* and of the ``qlearning``, ``hybrid`` and ``ann``
   planners over ``pairs`` seeded random pairs, the learned ones from a model made by
-  :func:`~qnav.learn.hybrid.run_pipeline` on that map with a small fast configuration (random
+  :func:`~qnav.planners.pipeline.run_pipeline` on that map with a small fast configuration (random
   start/goal for about ``pipeline_steps`` steps, 2 hybrid cycles, 50 network epochs). Each
   planner plans one pair before the timed ones, so compiling and per-map setup are not counted.
   The learned planners' times include their failures (a loop or the step budget), so their

@@ -18,7 +18,8 @@ from qnav.world.grid import Grid
 
 def plot_summary(summary: dict[str, Any]) -> Figure:
     """Two bar panels per regime: success rate and mean length ratio to A*, per map and planner,
-    with their 95% bootstrap intervals over seeds."""
+    with their 95% intervals over seeds (Student's t below 20 seeds, a BCa
+    bootstrap from 20)."""
     entries = [e for e in summary["entries"] if e["planner"] != "astar"]
     regimes = sorted({e["regime"] for e in entries}) or ["-"]
     maps = list(dict.fromkeys(e["map"] for e in entries))
