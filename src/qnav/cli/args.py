@@ -5,13 +5,15 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.robot.headings import Heading
-from qnav.world.formats import cli_options
+from qnav.world.builtin import PREFIX, builtin_entry
+from qnav.world.formats import cli_options, loader_options
 from qnav.world.grid import Cell, Grid
-from qnav.world.load import load_map
+from qnav.world.load import load_map, sniff_kind
 
 if TYPE_CHECKING:
     from qnav.learn.model import Model
@@ -96,15 +98,15 @@ def add_loader_options(parser: argparse.ArgumentParser) -> None:
     """The "map loading" flags, one per CLI option of the map formats' registry
     (:func:`qnav.world.formats.cli_options`): ``--swamp``, ``--water``, ``--unknown-free``, ..."""
     group = parser.add_argument_group("map loading")
+    # Every flag defaults to None, so a flag the user gave can be told from one left out (a flag
+    # given for a format that does not read it is refused, not ignored: load_map_arg).
     for option in cli_options():
         if option.words is not None:
-            yes, no = option.words
-            default = yes if option.default else no
-            group.add_argument(option.flag, choices=option.words, default=default, help=option.help)
+            group.add_argument(option.flag, choices=option.words, default=None, help=option.help)
         elif isinstance(option.default, bool):
-            group.add_argument(option.flag, action="store_true", help=option.help)
+            group.add_argument(option.flag, action="store_true", default=None, help=option.help)
         else:
-            group.add_argument(option.flag, type=float, default=option.default, help=option.help)
+            group.add_argument(option.flag, type=float, default=None, help=option.help)
 
 
 def loader_kwargs(args: argparse.Namespace) -> dict[str, object]:
@@ -112,7 +114,10 @@ def loader_kwargs(args: argparse.Namespace) -> dict[str, object]:
     checked against its bounds (a one-line :class:`ArgumentError` naming the flag)."""
     out: dict[str, object] = {}
     for option in cli_options():
-        value = getattr(args, option.dest)
+        value = getattr(args, option.dest, None)
+        if value is None:  # not given: the reader's default
+            out[option.keyword] = option.default
+            continue
         if option.words is not None:
             value = value == option.words[0]
         if option.bounds is not None:
@@ -123,9 +128,25 @@ def loader_kwargs(args: argparse.Namespace) -> dict[str, object]:
     return out
 
 
-def load_map_arg(args: argparse.Namespace, spec: str | None = None) -> Grid:
-    """Load the map named by ``--map`` (or ``spec``) with the loader options in ``args``."""
-    return load_map(spec or args.map, **loader_kwargs(args))
+def load_map_arg(
+    args: argparse.Namespace, spec: str | None = None, *, only_applicable: bool = True
+) -> Grid:
+    """Load the map named by ``--map`` (or ``spec``) with the loader options in ``args``; with
+    ``only_applicable``, a loader flag given for a map whose format does not read it is an
+    :class:`ArgumentError` naming the flag (it would be ignored)."""
+    name = spec if spec is not None else args.map
+    grid = load_map(name, **loader_kwargs(args))
+    if not only_applicable:
+        return grid
+    kind = builtin_entry(name).kind if str(name).startswith(PREFIX) else sniff_kind(Path(name))
+    for option in cli_options():
+        if getattr(args, option.dest, None) is not None and option.keyword not in loader_options()[kind]:
+            takes = sorted(k for k, names in loader_options().items() if option.keyword in names)
+            raise ArgumentError(
+                f"{option.flag}: does not apply to {name}, a {kind} map "
+                f"(it applies to {', '.join(takes)} maps)"
+            )
+    return grid
 
 
 #: The most cells between the global-local planner's waypoints.

@@ -11,11 +11,12 @@ from qnav.cli.args import (
     endpoints,
     load_map_arg,
 )
+from qnav.errors import ArgumentError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("show", help="draw a map (with an optional start and goal) to a PNG")
-    p.add_argument("map", metavar="MAP", help="map file or builtin:NAME")
+    p.add_argument("map_file", nargs="?", metavar="MAP", help="map file or builtin:NAME (or --map MAP)")
     add_map_options(p, required=False)
     add_endpoint_options(p, required=False)
     p.add_argument("--out", metavar="PNG", help="output picture (default: NAME.png)")
@@ -26,7 +27,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from qnav.plot.maps import plot_map, save_figure
 
-    grid = load_map_arg(args, args.map)
+    if (args.map_file is None) == (args.map is None):
+        raise ArgumentError("show: give the map once, as MAP or as --map MAP")
+    grid = load_map_arg(args, args.map_file if args.map_file is not None else args.map)
     out = args.out or f"{grid.name}.png"
     check_force(out, args.force, "--out")
     start, goal = endpoints(args, grid)

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qnav.cli.args import add_endpoint_options, check_force, load_map_arg
+from qnav.cli.args import add_endpoint_options, add_loader_options, check_force, load_map_arg
 from qnav.errors import ArgumentError
 from qnav.world.grid import Grid
 from qnav.world.load import IMAGE_SUFFIXES
@@ -82,12 +82,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     # Loader options, shared with the other commands (no --map here: it is repeatable above).
-    group = p.add_argument_group("map loading")
-    group.add_argument("--swamp", choices=("free", "blocked"), default="free")
-    group.add_argument("--water", choices=("free", "blocked"), default="blocked")
-    group.add_argument("--unknown-free", action="store_true")
-    group.add_argument("--threshold", type=float, default=0.5)
-    group.add_argument("--negate", action="store_true")
+    add_loader_options(p)
     p.set_defaults(run=run)
 
 
@@ -159,7 +154,8 @@ def training_maps(args: argparse.Namespace) -> list[Grid]:
             )
             if not files:
                 raise ArgumentError(f"--map: folder {path} holds no map files")
-            grids.extend(load_map_arg(args, str(f)) for f in files)
+            # a folder may mix formats: each flag acts on the files whose format reads it
+            grids.extend(load_map_arg(args, str(f), only_applicable=False) for f in files)
         else:
             grids.append(load_map_arg(args, spec))
     if args.random_maps < 0:
