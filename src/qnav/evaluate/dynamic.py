@@ -162,8 +162,9 @@ def evaluate_dynamic(
     robots = {p: _robot(p, model, cc, steps_per_side) for p in dict.fromkeys(planners)}
     schedules = []
     results: dict[str, list[PlanResult]] = {p: [] for p in planners}
+    routes = AStar(grid)  # the static routes the obstacles are placed on: one search set-up per map
     for i, (s, g, h) in enumerate(pairs):
-        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i), route=AStar(grid).plan(s, g).cells)
+        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i), route=routes.plan(s, g).cells)
         schedules.append(schedule)
         ref = static_optimum(schedule, cc)
         for p in planners:

@@ -187,10 +187,7 @@ def make_planner(
     spec = planner_spec(name)
     if not spec.static:
         raise ArgumentError(f"planner {name} runs only among moving obstacles (a map with obstacles)")
-    if spec.needs_model:
-        if model is None:
-            raise ArgumentError(f"planner {name} needs a trained model (--model FILE.npz)")
-        _check_networks(spec, model, model_file)
+    _check_model(spec, model, model_file, " (--model FILE.npz)")
     return spec.factory(
         name, model, connectivity=connectivity, corner_cutting=corner_cutting, spacing=spacing
     )
@@ -210,11 +207,16 @@ def make_moving_planner(
     spec = planner_spec(name)
     if not spec.dynamic:
         raise ArgumentError(f"planner {name} cannot run among moving obstacles")
+    _check_model(spec, model, model_file)
+    return spec.factory(name, model, corner_cutting=corner_cutting, steps_per_side=steps_per_side)
+
+
+def _check_model(spec: PlannerSpec, model: Model | None, model_file: str | None, hint: str = "") -> None:
+    """Refuse a planner that needs a model without one, or with a model lacking its networks."""
     if spec.needs_model:
         if model is None:
-            raise ArgumentError(f"planner {name} needs a trained model")
+            raise ArgumentError(f"planner {spec.name} needs a trained model{hint}")
         _check_networks(spec, model, model_file)
-    return spec.factory(name, model, corner_cutting=corner_cutting, steps_per_side=steps_per_side)
 
 
 def _check_networks(spec: PlannerSpec, model: Model, model_file: str | None) -> None:
