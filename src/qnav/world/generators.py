@@ -176,3 +176,80 @@ def perfect_maze(
         start=start,
         goal=goal,
     )
+
+
+def require_size(kind: str, width: int, height: int, min_width: int, min_height: int) -> None:
+    """Refuse a ``width`` x ``height`` map smaller than ``min_width`` x ``min_height`` for ``kind``."""
+    for value, label in ((width, "width"), (height, "height")):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer):
+            raise ArgumentError(f"{kind}: {label} {value!r} must be an integer")
+    if width < min_width or height < min_height:
+        raise ArgumentError(
+            f"{kind}: size {width}x{height} is too small; this kind needs at least {min_width}x{min_height}"
+        )
+    check_size(int(height), int(width), kind)
+
+
+def one_region(free: np.ndarray, kind: str, width: int, height: int, seed: int, source: str) -> Grid:
+    """``free`` (H, W) cut to its largest 4-connected free region, as a Grid named
+    ``KIND-WxH-sSEED``; refused if fewer than two free cells remain (no start and goal fit)."""
+    free = largest_component(free)
+    if np.count_nonzero(free) < 2:
+        raise ArgumentError(f"{kind}: size {width}x{height} with these settings leaves under 2 free cells")
+    return Grid(free, name=f"{kind}-{width}x{height}-s{seed}", source=source)
+
+
+def fitted_maze(
+    width: int,
+    height: int,
+    seed: int = 0,
+    *,
+    corridor: int | None = None,
+    loops: float = 0.0,
+) -> Grid:
+    """A maze of exactly ``width`` x ``height`` cells: the largest :func:`perfect_maze` of
+    ``corridor``-wide passages (1..4; drawn from the seed in 1..3 when ``None``) and 1-cell walls
+    that fits, centred and padded with wall, with a ``loops`` fraction (0..1) of its inner
+    walls between two passages knocked down (a braided maze, several routes between cells).
+
+    The knocked-down walls are whole wall segments between two maze cells, never the posts at
+    wall crossings, so no free square wider than ``corridor`` appears.
+    """
+    rng = np.random.default_rng(seed)
+    if corridor is None:
+        fits = [c for c in (1, 2, 3) if width >= 2 * c + 3 and height >= 2 * c + 3]
+        corridor = int(rng.choice(fits)) if fits else 1
+    if not 1 <= corridor <= 4:
+        raise ArgumentError(f"maze: corridor {corridor} must be in 1..4")
+    if not 0.0 <= loops <= 1.0:
+        raise ArgumentError(f"maze: loops {loops} must be in [0, 1]")
+    pitch = corridor + 1
+    require_size("maze", width, height, 2 * pitch + 1, 2 * pitch + 1)
+    cols, rows = (width - 1) // pitch, (height - 1) // pitch
+    maze = perfect_maze(cols, rows, int(rng.integers(2**62)), corridor=corridor).free.copy()
+    if loops > 0:
+        _braid(maze, cols, rows, corridor, loops, rng)
+    free = np.zeros((height, width), dtype=bool)
+    ox, oy = (width - maze.shape[1]) // 2, (height - maze.shape[0]) // 2
+    free[oy : oy + maze.shape[0], ox : ox + maze.shape[1]] = maze
+    source = f"fitted_maze({width}x{height}, corridor={corridor}, loops={loops:g}, seed={seed})"
+    return one_region(free, "maze", width, height, seed, source)
+
+
+def _braid(
+    maze: np.ndarray, cols: int, rows: int, corridor: int, loops: float, rng: np.random.Generator
+) -> None:
+    """Knock down (in place) each still-standing wall segment between two neighbouring maze
+    cells with probability ``loops``."""
+    pitch = corridor + 1
+    for cy in range(rows):
+        for cx in range(cols):
+            x0, y0 = 1 + cx * pitch, 1 + cy * pitch
+            if cx + 1 < cols:  # the wall to the right of this maze cell
+                seg = maze[y0 : y0 + corridor, x0 + corridor]
+                if not seg.any() and rng.random() < loops:
+                    maze[y0 : y0 + corridor, x0 + corridor] = True
+            if cy + 1 < rows:  # the wall below
+                seg = maze[y0 + corridor, x0 : x0 + corridor]
+                if not seg.any() and rng.random() < loops:
+                    maze[y0 + corridor, x0 : x0 + corridor] = True
