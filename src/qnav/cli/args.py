@@ -128,9 +128,7 @@ def loader_kwargs(args: argparse.Namespace) -> dict[str, object]:
     return out
 
 
-def load_map_arg(
-    args: argparse.Namespace, spec: str | None = None, *, only_applicable: bool = True
-) -> Grid:
+def load_map_arg(args: argparse.Namespace, spec: str | None = None, *, only_applicable: bool = True) -> Grid:
     """Load the map named by ``--map`` (or ``spec``) with the loader options in ``args``; with
     ``only_applicable``, a loader flag given for a map whose format does not read it is an
     :class:`ArgumentError` naming the flag (it would be ignored)."""

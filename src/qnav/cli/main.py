@@ -29,12 +29,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from qnav.cli import bench, demo, evaluate, maps, plan, scen, show, train
+    from qnav.cli import bench, demo, evaluate, generate, maps, plan, scen, show, train
 
     parser = _Parser(prog="qnav", description="Mobile-robot path planning that learns, checked against A*.")
     parser.add_argument("--version", action="version", version=f"qnav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
-    for module in (maps, show, plan, scen, train, evaluate, demo, bench):
+    for module in (maps, generate, show, plan, scen, train, evaluate, demo, bench):
         module.register(sub)
     return parser
 
