@@ -172,3 +172,15 @@ def test_bad_specs_are_refused_naming_the_spec(spec: str, fault: str) -> None:
 def test_bad_calls_are_refused(args: tuple, params: dict, fault: str) -> None:
     with pytest.raises(ArgumentError, match=fault):
         generate(*args, **params)
+
+
+def test_seeded_defaults_vary_with_the_seed() -> None:
+    widths = set()
+    for seed in range(12):
+        free = generate("maze", 64, 64, seed).free
+        widths.add(
+            max(c for c in (1, 2, 3) if ndimage.binary_erosion(free, np.ones((c, c)), border_value=0).any())
+        )
+    assert widths == {1, 2, 3}
+    styles = {generate("hall", 48, 48, seed).source.split("style=")[1].split(",")[0] for seed in range(12)}
+    assert styles == {"pillars", "shelves", "blocks"}

@@ -231,14 +231,19 @@ def _side_rooms(free: np.ndarray, tries: int, rng: np.random.Generator) -> None:
     """Try ``tries`` times to add a room behind a one-cell wall of a corridor, with a one-cell
     door, where the room and its walls would touch nothing free (in place)."""
     height, width = free.shape
-    for _ in range(tries):
-        dx, dy = _STEPS[int(rng.integers(4))]
-        # Corridor cells whose neighbour that way is blocked: a door can go there.
+    # Per direction, the corridor cells whose neighbour that way is blocked: a door can go there
+    # (found once, on the corridors alone, so rooms do not sprout rooms).
+    edges = []
+    for dx, dy in _STEPS:
         ahead = np.zeros_like(free)
         ahead[max(-dy, 0) : height - max(dy, 0), max(-dx, 0) : width - max(dx, 0)] = ~free[
             max(dy, 0) : height - max(-dy, 0), max(dx, 0) : width - max(-dx, 0)
         ]
-        cells = np.argwhere(free & ahead)
+        edges.append(np.argwhere(free & ahead))
+    for _ in range(tries):
+        step = int(rng.integers(4))
+        dx, dy = _STEPS[step]
+        cells = edges[step]
         if len(cells) == 0:
             continue
         y, x = (int(v) for v in cells[int(rng.integers(len(cells)))])

@@ -102,11 +102,16 @@ def _pillars(floor: _Floor, target: float, rng: np.random.Generator) -> None:
 
 
 def _shelves(floor: _Floor, target: float, rng: np.random.Generator) -> None:
-    """Rows of shelves with aisles between, laid from one corner until ``target`` cells."""
+    """Rows of shelves with cross gaps, the aisles as wide as the density asks (2..10 cells),
+    laid from one side; where even 10-cell aisles would overshoot ``target``, the shelves stop
+    there and the rest of the hall stays open (a storage zone and a free floor)."""
     height, width = floor.blocked.shape
     across = bool(rng.integers(2))  # shelves run along x (rows) or along y (columns)
-    thick, aisle = int(rng.integers(1, 3)), int(rng.integers(2, 4))
-    length, gap = int(rng.integers(5, 13)), int(rng.integers(2, 4))
+    thick, length, gap = int(rng.integers(1, 3)), int(rng.integers(5, 13)), int(rng.integers(2, 4))
+    area = (width - 2 * floor.b) * (height - 2 * floor.b)
+    # A row pitch of thick + aisle covers thick / pitch of the floor, times length / (length + gap).
+    aisle = round(thick * length / (length + gap) / (target / area) - thick)
+    aisle = min(10, max(2, aisle + int(rng.integers(-1, 2))))
     long_side, short_side = (width, height) if across else (height, width)
     rows = list(range(floor.b + 1, short_side - thick, thick + aisle))
     cols = list(range(floor.b + 1, long_side - 2, length + gap))
