@@ -53,7 +53,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=int,
         help="unchanged episodes in a row that mean converged (default: the rule's own)",
     )
-    p.add_argument("--encoder", choices=("paper", "paper-heading", "full"), help="state key (default paper)")
+    p.add_argument(
+        "--encoder",
+        choices=("paper", "paper-heading", "full", "ego", "ego-near"),
+        help="state key (default paper)",
+    )
     p.add_argument(
         "--start-goal",
         choices=("auto", "fixed", "random"),
@@ -139,7 +143,8 @@ def _parse_size(text: str) -> tuple[int, int]:
 
 
 def training_maps(args: argparse.Namespace) -> list[Grid]:
-    """The maps named by ``--map`` (folders expanded) and ``--random-maps``."""
+    """The maps named by ``--map`` (folders expanded) and ``--random-maps``; with neither, the
+    ``--preset``'s own maps."""
     from qnav.world.generators import random_field
 
     grids: list[Grid] = []
@@ -168,8 +173,12 @@ def training_maps(args: argparse.Namespace) -> list[Grid]:
             random_field(w, h, args.density, seed=args.seed * 100_003 + i, single_component=True)
             for i in range(args.random_maps)
         )
+    if not grids and args.preset is not None:  # the preset's own generated maps
+        from qnav.learn.presets import preset_maps
+
+        grids = preset_maps(args.preset, args.seed)
     if not grids:
-        raise ArgumentError("give at least one --map or --random-maps N")
+        raise ArgumentError("give at least one --map or --random-maps N (or a --preset that names its maps)")
     return grids
 
 

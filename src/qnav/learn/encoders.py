@@ -10,7 +10,20 @@ encoder            key (an ``int64``)                                     networ
 ``full``           ``((goal cell) * cells + cell) * 8 + heading``         the paper key of the
                    (cells counted row by row; fully observed, exact       same pose, computed
                    tabular planning on one map)                           again
+``ego``            the paper layout seen from the robot: the window       the 28 values of the
+                   turned so that the cell ahead is its east cell,        key itself
+                   rotation 24-25, distance level 26-28, the goal's
+                   signed bearing sector 29-31 (0: 180..135 degrees to
+                   the right ... 7: 135..180 to the left)
 =================  =====================================================  ====================
+
+``ego`` is the heading-aware encoder that generalises: the paper's window is in map orientation
+while its rotation bits and angle level are relative to the heading, so the same scene met with
+another heading is another state, and the key does not say which window cell is ahead. ``ego``
+turns the window with the robot (its two rings shifted by one and two places per 45 degrees,
+exact for right angles), so a corridor met heading north and one met heading east share their
+states, and replaces the unsigned angle level by a signed sector, so a goal to the left of a wall
+ahead differs from one to its right.
 
 The network always reads the 28 values of a *paper* key (:func:`features`); :func:`network_key`
 gives the paper key of a state under any encoder. To add an encoder: a member of
@@ -24,6 +37,7 @@ value), ``distance_edges`` and ``angle_edges`` (arrays or tuples of 5 thresholds
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Any, NamedTuple
@@ -67,6 +81,8 @@ class Encoder(IntEnum):
     PAPER = 0
     PAPER_HEADING = 1
     FULL = 2
+    EGO = 3
+    EGO_NEAR = 4
 
     @classmethod
     def parse(cls, name: str | int | Encoder) -> Encoder:
@@ -114,7 +130,49 @@ ENCODERS: dict[Encoder, EncoderSpec] = {
         int(PAPER_BITS), "the paper key plus the heading (which window cell is ahead)"
     ),
     Encoder.FULL: EncoderSpec(None, "cell + heading + goal: a fully observed state"),
+    Encoder.EGO: EncoderSpec(
+        int(PAPER_BITS), "the paper layout seen from the robot: window turned to the heading, signed bearing"
+    ),
+    Encoder.EGO_NEAR: EncoderSpec(
+        int(PAPER_BITS), "ego with the window cut to the 8 cells around the robot and the 5 ahead"
+    ),
 }
+
+
+def _ego_sources() -> np.ndarray:
+    """``(8, 24)`` int64: for each heading, the map-oriented window bit that each bit of the
+    robot-oriented window reads (see the module docstring)."""
+
+    def bit(dx: int, dy: int) -> int:
+        i = (dy + 2) * 5 + (dx + 2)
+        return i - (i > 12)
+
+    # The two rings counter-clockwise from east (rows grow downward, so up is -y), as headings go.
+    inner = [(1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1)]
+    outer = [(2, 0), (2, -1), (2, -2), (1, -2), (0, -2), (-1, -2), (-2, -2), (-2, -1)]
+    outer += [(-dx, -dy) for dx, dy in outer]
+    out = np.empty((N_HEADINGS, WINDOW_CELLS), dtype=np.int64)
+    for h in range(N_HEADINGS):
+        for p, cell in enumerate(inner):
+            out[h, bit(*cell)] = bit(*inner[(p + h) % 8])
+        for p, cell in enumerate(outer):
+            out[h, bit(*cell)] = bit(*outer[(p + 2 * h) % 16])
+    return out
+
+
+#: :func:`_ego_sources`, read by the compiled :func:`ego_window`.
+EGO_SOURCES = _ego_sources()
+#: The robot-oriented window bits ``ego-near`` keeps: the 8 cells around the robot and the 5 of
+#: the outer ring ahead (x = +2); the others read as free, so the keys are far fewer.
+EGO_NEAR_BITS = np.int64(
+    sum(
+        1 << (((dy + 2) * 5 + dx + 2) - (((dy + 2) * 5 + dx + 2) > 12))
+        for dx in range(-2, 3)
+        for dy in range(-2, 3)
+        if (dx, dy) != (0, 0) and (max(abs(dx), abs(dy)) == 1 or dx == 2)
+    )
+)
+FAR_BITS = np.int64(((1 << WINDOW_CELLS) - 1) & ~int(EGO_NEAR_BITS))
 
 
 class Keying(NamedTuple):
@@ -158,6 +216,32 @@ def paper_key(window: int, rel: float, distance: float, distance_edges, angle_ed
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
+def ego_window(window: int, heading: int) -> np.int64:
+    """The map-oriented ``window`` bits as the robot facing ``heading`` sees them (ahead east)."""
+    out = np.int64(0)
+    for i in range(WINDOW_CELLS):
+        out |= ((np.int64(window) >> EGO_SOURCES[heading, i]) & 1) << i
+    return out
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def bearing_sector(rel: float) -> int:
+    """The signed bearing ``rel`` (degrees, CCW positive) as one of 8 sectors of 45 degrees,
+    0 (180 to 135 to the right) .. 7 (135 to 180 to the left)."""
+    return min(max(np.int64(math.floor((rel + 180.0) / 45.0)), 0), 7)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def ego_key(window: int, heading: int, rel: float, distance: float, distance_edges) -> np.int64:  # type: ignore[no-untyped-def]
+    """The ``ego`` key of a pose (see the module table)."""
+    key = ego_window(window, heading)
+    key |= np.int64(rotation_code(rel)) << ROT_SHIFT
+    key |= np.int64(level(distance, distance_edges)) << DIST_SHIFT
+    key |= np.int64(bearing_sector(rel)) << ANGLE_SHIFT
+    return key
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
 def full_key(x: int, y: int, heading: int, gx: int, gy: int, width: int, height: int) -> np.int64:
     """The ``full`` key: goal cell, cell and heading of a ``width`` x ``height`` map."""
     cells = np.int64(width) * np.int64(height)
@@ -185,6 +269,10 @@ def encode_sensed(  # type: ignore[no-untyped-def]
     reward). ``window`` is the cell's window bits; ``width``/``height`` the map's size."""
     if rules.kind == Encoder.FULL:
         return full_key(x, y, heading, gx, gy, width, height)
+    if rules.kind == Encoder.EGO:
+        return ego_key(window, heading, rel, distance, rules.distance_edges)
+    if rules.kind == Encoder.EGO_NEAR:
+        return ego_key(window, heading, rel, distance, rules.distance_edges) | FAR_BITS
     key = paper_key(window, rel, distance, rules.distance_edges, rules.angle_edges)
     if rules.kind == Encoder.PAPER_HEADING:
         key |= np.int64(heading) << HEADING_SHIFT
@@ -199,7 +287,7 @@ def network_key(  # type: ignore[no-untyped-def]
     ``key``: the key itself for ``paper``, its low 32 bits for ``paper-heading``, and for
     ``full`` the paper key computed again from the pose's window in ``view`` (a
     :class:`~qnav.robot.maps.MapView`), bearing ``rel`` and goal ``distance``."""
-    if rules.kind == Encoder.PAPER:
+    if rules.kind == Encoder.PAPER or rules.kind == Encoder.EGO or rules.kind == Encoder.EGO_NEAR:
         return key
     if rules.kind == Encoder.PAPER_HEADING:
         return key & PAPER_BITS
@@ -284,8 +372,14 @@ def describe(
         "rotation_bits": (int(f[0]), int(f[1])),
         "window": rows,
         "distance_level": int(f[26]),
-        "angle_level": int(f[27]),
     }
+    if kind in (
+        Encoder.EGO,
+        Encoder.EGO_NEAR,
+    ):  # the window as the robot sees it: ahead is east, left is north
+        out["bearing_sector"] = int(f[27])
+    else:
+        out["angle_level"] = int(f[27])
     if kind is Encoder.PAPER_HEADING:
         out["heading"] = (key >> HEADING_SHIFT) & (N_HEADINGS - 1)
     return out

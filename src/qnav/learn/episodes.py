@@ -19,7 +19,9 @@ import numpy as np
 
 from qnav.learn.dynamics import Rules, allowed, sense_toward, transition_toward
 from qnav.learn.encoders import network_key
+from qnav.learn.geodesic import Field, settle
 from qnav.learn.network import scores_into
+from qnav.learn.reward import Shaping
 from qnav.learn.rng import rand_below, rand_unit
 from qnav.learn.scp import FORWARD_ONLY
 from qnav.learn.table import find_or_insert
@@ -127,7 +129,10 @@ class Learning(NamedTuple):
     first counts n; ``alpha_mode`` :data:`ALPHA_CONSTANT` for a constant rate, else 0, with ``alpha_power``,
     ``alpha_scale``, ``alpha_constant`` (see :func:`learning_rate`); then ``epsilon``,
     ``use_scp``, ``tolerance`` and ``patience`` as in the config, and ``stop_rule`` a
-    :class:`StopRule`.
+    :class:`StopRule`. ``goal_radius`` (> 0: random episodes draw the goal first, then a start at
+    most that path distance from it) and ``w_geodesic`` (> 0: the path distance to the goal, times
+    this, joins the potential) read the goal's path distances, which :func:`~qnav.learn.geodesic.settle`
+    computes into ``field`` once an episode.
     """
 
     rules: Rules
@@ -141,6 +146,9 @@ class Learning(NamedTuple):
     tolerance: float
     patience: int
     stop_rule: int
+    goal_radius: float
+    w_geodesic: float
+    field: Field
 
 
 class NetArrays(NamedTuple):
@@ -275,6 +283,25 @@ def _untried(mask: int, visits: np.ndarray, row: int) -> bool:
     return True
 
 
+_POTENTIAL, _DIFFERENCE = int(Shaping.POTENTIAL), int(Shaping.DIFFERENCE)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _geodesic_shaping(  # type: ignore[no-untyped-def]
+    shaping, gamma, weight, dist, bound, cell, cell2, terminal
+) -> float:
+    """The path-distance term of the step's shaping: its potential is ``-weight`` times the path
+    distance to the goal (a cell past the search's bound reads as the bound), 0 at the end of an
+    episode under potential shaping, as the rest of the potential (:mod:`qnav.learn.reward`)."""
+    g1 = min(dist[cell], bound)
+    g2 = min(dist[cell2], bound)
+    if shaping == _POTENTIAL:
+        return weight * g1 - (0.0 if terminal else gamma * weight * g2)
+    if shaping == _DIFFERENCE:
+        return weight * (g1 - g2)
+    return 0.0
+
+
 # Without numba's reference counting (``_nrt=False``, numba's own switch): the counts it puts
 # around arrays handed to helpers inside the loop are atomic instructions it cannot prune in
 # branching code (numba issue #2350), and they took a third of the time of a step. The loop
@@ -322,6 +349,12 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
     )
     stop_rule = learning.stop_rule
     by_policy = stop_rule == StopRule.POLICY
+    goal_radius, w_geodesic, field = learning.goal_radius, learning.w_geodesic, learning.field
+    field_dist, field_order = field.dist, field.order
+    geodesic = w_geodesic > 0.0
+    # The search's bound: twice the radius (room for a detour), else the whole region.
+    bound = 2.0 * goal_radius if goal_radius > 0.0 else np.inf
+    shaping = int(reward_params[0])
     use_net, net_w1, net_b1, net_w2, net_b2 = net.use_net, net.w1, net.b1, net.w2, net.b2
     net_paper, net_buffers = net.paper, net.buffers
     calm, rng, ep_stats, ep_start, trace, trace_len = (
@@ -369,6 +402,21 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
             h = fixed_start[m, 2]
             if h < 0:
                 state, h = rand_below(state, N_HEADINGS)
+        elif goal_radius > 0.0:
+            # The goal first, then a start among the cells at most goal_radius from it along
+            # the free cells (its region's cells, nearest first, in the field's order).
+            lo, hi = free_offset[m], free_offset[m + 1]
+            near = 0
+            while near < 2:  # a goal with no other cell that near: draw again
+                state, j = rand_below(state, hi - lo)
+                gx, gy = free[j + lo] % w, free[j + lo] // w
+                settled = settle(view, field, gx, gy, bound)
+                near = 0
+                while near < settled and field_dist[field_order[near]] <= goal_radius:
+                    near += 1
+            state, i = rand_below(state, near - 1)
+            x, y = field_order[1 + i] % w, field_order[1 + i] // w
+            state, h = rand_below(state, N_HEADINGS)
         else:
             lo, hi = free_offset[m], free_offset[m + 1]
             state, i = rand_below(state, hi - lo)
@@ -380,6 +428,8 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
             x, y = free[i] % w, free[i] // w
             gx, gy = free[j] % w, free[j] // w
             state, h = rand_below(state, N_HEADINGS)
+        if geodesic and not goal_radius > 0.0:
+            settle(view, field, gx, gy, bound)
         ep_start[ep, Start.X], ep_start[ep, Start.Y], ep_start[ep, Start.HEADING] = x, y, h
         ep_start[ep, Start.GOAL_X], ep_start[ep, Start.GOAL_Y] = gx, gy
 
@@ -402,6 +452,10 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
                 view, fast, x, y, h, a, gx, gy, phi, direction, distance
             )
             terminal = reached or hit
+            if geodesic:
+                r += _geodesic_shaping(
+                    shaping, gamma, w_geodesic, field_dist, bound, y * w + x, y2 * w + x2, terminal
+                )
             row2 = row if hit else find_or_insert(keys, size, key2)
             mask2 = mask
             if terminal:

@@ -28,7 +28,7 @@ import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.learn.agreement import majority_agreement
-from qnav.learn.encoders import Encoder, features_batch, paper_key
+from qnav.learn.encoders import FAR_BITS, Encoder, ego_key, features_batch, paper_key
 from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.model import Model
 from qnav.learn.network import RULES, Agreement, Network, agreement, fit, split
@@ -148,6 +148,7 @@ def rule_dataset(
     rule: the training data of the ANN-only planner, which never sees a Q-value."""
     maps = MapSet.build(grids, config.learning.corner_cutting)
     _, de, ae = config.state.arrays()
+    ego = config.state.kind in (Encoder.EGO, Encoder.EGO_NEAR)  # keyed as the planner keys them
     rng = np.random.default_rng(seed)
     keys, labels = [], []
     seen: set[int] = set()
@@ -165,7 +166,10 @@ def rule_dataset(
         gx, gy = int(maps.free[j] % w), int(maps.free[j] // w)
         h = int(rng.integers(8))
         rel = bearing(x, y, h, gx, gy)
-        key = int(paper_key(maps.windows[base + y * w + x], rel, goal_distance(x, y, gx, gy), de, ae))
+        window, distance = maps.windows[base + y * w + x], goal_distance(x, y, gx, gy)
+        key = int(ego_key(window, h, rel, distance, de) if ego else paper_key(window, rel, distance, de, ae))
+        if config.state.kind is Encoder.EGO_NEAR:
+            key |= int(FAR_BITS)
         if key in seen:
             continue
         ahead = bool((maps.moves[base + y * w + x] >> h) & 1)

@@ -47,7 +47,7 @@ MAX_MODEL_ARRAY_BYTES = 1 << 31
 #: The most states a model's Q-table may hold.
 MAX_MODEL_STATES = 1 << 26
 #: Exclusive upper bound of the keys of each key-packed encoder (``full`` keys depend on the map).
-_KEY_BOUNDS = {"paper": 1 << 32, "paper-heading": 1 << 35}
+_KEY_BOUNDS = {"paper": 1 << 32, "paper-heading": 1 << 35, "ego": 1 << 32, "ego-near": 1 << 32}
 
 
 #: Model-file prefixes of the two networks: the one trained on the Q-table (the hybrid's) and
@@ -109,8 +109,31 @@ def save_model(model: Model, path: str | os.PathLike[str], *, force: bool = Fals
     return atomic_write_bytes(path, buf.getvalue(), force=force, error=ModelFileError)
 
 
+#: Models shipped inside the package, by the name that ``builtin:NAME`` gives them, with the
+#: file under ``qnav/learn/models/`` and how it was made (docs/method.md, "Presets").
+BUILTIN_MODELS = {
+    "general": (
+        "general.npz",
+        "qnav train --preset general --seed 0: the general-purpose policy, trained on generated maps",
+    ),
+}
+BUILTIN_PREFIX = "builtin:"
+
+
+def builtin_model_path(name: str) -> Path:
+    """The file of the shipped model ``name`` (as in ``builtin:NAME``); an unknown name raises
+    :class:`ModelFileError` listing the known ones."""
+    if name not in BUILTIN_MODELS:
+        known = ", ".join(BUILTIN_PREFIX + n for n in BUILTIN_MODELS)
+        raise ModelFileError(f"--model: no built-in model {BUILTIN_PREFIX + name!r}; known: {known}")
+    return Path(__file__).parent / "models" / BUILTIN_MODELS[name][0]
+
+
 def load_model(path: str | os.PathLike[str]) -> Model:
-    """Read a model written by :func:`save_model`."""
+    """Read a model written by :func:`save_model`, or a shipped one named ``builtin:NAME``
+    (:data:`BUILTIN_MODELS`)."""
+    if isinstance(path, str) and path.startswith(BUILTIN_PREFIX):
+        path = builtin_model_path(path[len(BUILTIN_PREFIX) :])
     p = Path(path)
     data = read_bytes(p, ModelFileError, MAX_MODEL_BYTES)
     if data.startswith(b"\x93NUMPY"):
@@ -262,9 +285,7 @@ def check_model_fits(model: Model, grid: Grid, where: str = "--model") -> None:
     """
     if model.config.state.encoder != "full":
         return
-    sizes = {
-        (m.get("width"), m.get("height")) for m in model.meta.get("maps") or [] if isinstance(m, dict)
-    }
+    sizes = {(m.get("width"), m.get("height")) for m in model.meta.get("maps") or [] if isinstance(m, dict)}
     if not sizes or (None, None) in sizes:
         raise ModelFileError(f"{where}: a 'full'-encoder model that does not record its map's size")
     if (grid.width, grid.height) not in sizes:

@@ -1,9 +1,13 @@
 """Training presets: a name for a set of choices, applied over a configuration.
 
-A preset overrides fields of two sections: ``learning`` (:class:`~qnav.learn.qlearning.QLearningConfig`)
-and ``hybrid`` (:class:`~qnav.learn.hybrid.HybridConfig`). It is applied after a ``--config``
-file and before single command-line flags, so ``qnav train --preset paper --episodes 300`` is the
-paper's preset with a smaller cap. The presets are listed in docs/method.md ("Presets").
+A preset overrides fields of the sections ``state`` (:class:`~qnav.learn.state.StateConfig`),
+``reward`` (:class:`~qnav.learn.reward.RewardConfig`), ``learning``
+(:class:`~qnav.learn.qlearning.QLearningConfig`) and ``hybrid``
+(:class:`~qnav.learn.hybrid.HybridConfig`), and may name its own training maps (``maps``:
+generated map kinds, :mod:`qnav.world.kinds`, used when no map is given). It is applied after a
+``--config`` file and before single command-line flags, so ``qnav train --preset paper --episodes
+300`` is the paper's preset with a smaller cap. The presets are listed in docs/method.md
+("Presets").
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from typing import Any
 from qnav.errors import ArgumentError
 from qnav.learn.hybrid import HybridConfig
 from qnav.learn.qlearning import TrainConfig
+from qnav.world.grid import Grid
 
 
 @dataclass(frozen=True)
@@ -25,6 +30,11 @@ class Preset:
     description: str
     learning: Mapping[str, Any] = field(default_factory=dict)
     hybrid: Mapping[str, Any] = field(default_factory=dict)
+    state: Mapping[str, Any] = field(default_factory=dict)
+    reward: Mapping[str, Any] = field(default_factory=dict)
+    #: ``(spec, count)``: ``count`` maps of the generated kind ``spec`` ("rooms:40x40"), seeded
+    #: from the training seed (:func:`preset_maps`).
+    maps: tuple[tuple[str, int], ...] = ()
 
 
 #: The presets by name.
@@ -64,5 +74,22 @@ def apply_preset(
     if name is None:
         return config, hybrid
     p = preset(name)
-    learning = dataclasses.replace(config.learning, **p.learning)
-    return dataclasses.replace(config, learning=learning), dataclasses.replace(hybrid, **p.hybrid)
+    config = dataclasses.replace(
+        config,
+        state=dataclasses.replace(config.state, **p.state),
+        reward=dataclasses.replace(config.reward, **p.reward),
+        learning=dataclasses.replace(config.learning, **p.learning),
+    )
+    return config, dataclasses.replace(hybrid, **p.hybrid)
+
+
+def preset_maps(name: str, seed: int) -> list[Grid]:
+    """The training maps of preset ``name`` for ``seed`` (none if it names none): map ``i`` of
+    an entry is generated with seed ``seed * 1_000_003 + 1_009 * entry + i``."""
+    from qnav.world.kinds import generate_spec
+
+    return [
+        generate_spec(spec, seed * 1_000_003 + 1_009 * e + i)
+        for e, (spec, count) in enumerate(preset(name).maps)
+        for i in range(count)
+    ]

@@ -49,6 +49,7 @@ from qnav.learn.episodes import (
     learning_rates,
     run_episodes,
 )
+from qnav.learn.geodesic import new_field
 from qnav.learn.network import Network
 from qnav.learn.reward import RewardConfig
 from qnav.learn.rng import make_state
@@ -123,6 +124,9 @@ class QLearningConfig:
             ``"auto"``: fixed when a start and goal are given or every map has ``S`` and ``G``.
         corner_cutting: the move rule's corner-cutting switch.
         q_init: value of a state-action pair never updated.
+        goal_radius: with random starts and goals, > 0 draws the goal first and then a start at
+            most this path distance (cells, along the free cells) from it: the short legs
+            global-local asks the policy to drive. 0 (default): any two joined cells.
     """
 
     episodes: int = 5000
@@ -141,6 +145,7 @@ class QLearningConfig:
     start_goal: str = "auto"
     corner_cutting: bool = False
     q_init: float = 0.0
+    goal_radius: float = 0.0
 
     def __post_init__(self) -> None:
         checks = [
@@ -161,6 +166,7 @@ class QLearningConfig:
                 "start_goal must be 'auto', 'random' or 'fixed'",
             ),
             (math.isfinite(self.q_init), "q_init must be finite"),
+            (math.isfinite(self.goal_radius) and self.goal_radius >= 0, "goal_radius must be a number >= 0"),
         ]
         for ok, message in checks:
             if not ok:
@@ -359,6 +365,7 @@ def train(
         budgets,
     )
     mode, power, scale, constant = cfg._alpha_args()
+    guided = cfg.goal_radius > 0 or config.reward.w_geodesic > 0  # path distances needed
     learning = Learning(
         config.rules(),
         cfg.alpha_table(),
@@ -371,6 +378,9 @@ def train(
         cfg.tolerance,
         cfg.stop_patience,
         int(STOP_RULES[cfg.stop_rule]),
+        float(cfg.goal_radius),
+        float(config.reward.w_geodesic),
+        new_field(int((maps.width * maps.height).max()) if guided else 0),
     )
     if network is not None:
         weights = (network.w1, network.b1, network.w2, network.b2)

@@ -5,7 +5,9 @@ The potential grows as the robot nears the goal, faces it and keeps clear of obs
     phi(s) = - w_distance * d(s) - w_bearing * |bearing(s)| / 180 - w_clearance * blocked(s) / 8
 
 with ``d`` the Euclidean distance to the goal in cells and ``blocked`` the number of blocked or
-outside cells among the 8 around the robot. The step reward is::
+outside cells among the 8 around the robot. With ``w_geodesic`` > 0 the trainer adds
+``- w_geodesic * g(s)``, ``g`` the distance to the goal along the free cells (the trainer knows
+its maps; the robot never senses ``g``, see :mod:`qnav.learn.geodesic`). The step reward is::
 
     r = shaping(phi(s), phi(s'))  - move_cost * distance moved - turn_cost * [a is a turn]
         - step_cost + goal_bonus * [reached goal] - collision_penalty * [collided]
@@ -86,11 +88,14 @@ class RewardConfig:
     step_cost: float = 0.0
     goal_bonus: float = 10.0
     collision_penalty: float = 1000.0
+    #: Weight of the path distance to the goal in the potential (training only: the trainer
+    #: knows its maps; see :mod:`qnav.learn.geodesic`). 0, the paper's: none.
+    w_geodesic: float = 0.0
 
     def __post_init__(self) -> None:
         if self.shaping not in SHAPINGS:
             raise ArgumentError(f"reward shaping {self.shaping!r} is not one of {', '.join(SHAPINGS)}")
-        for name in WEIGHTS:
+        for name in (*WEIGHTS, "w_geodesic"):
             value = getattr(self, name)
             if not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
                 raise ArgumentError(f"reward {name} = {value!r} must be a finite number >= 0")

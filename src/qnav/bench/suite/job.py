@@ -32,6 +32,10 @@ def job_map(spec: MapSpec, seed: int) -> Grid:
 
     if spec.map is not None:
         return load_map(spec.map)
+    if spec.generate is not None:
+        from qnav.world.kinds import generate_spec
+
+        return generate_spec(spec.generate, 10_007 * seed + 17)
     w, h = parse_size(spec.random_size or "20x20", spec.label)
     return random_field(w, h, spec.random_density, seed=10_007 * seed + 17, single_component=True)
 
@@ -80,6 +84,11 @@ def _train(regime: Regime, grid: Grid, seed: int) -> tuple[Model, dict[str, Any]
     from qnav.learn.qlearning import TrainConfig
     from qnav.planners.pipeline import HybridConfig, run_pipeline
 
+    if regime.kind == "model":  # a trained model, the same for every job: nothing to train
+        from qnav.learn.model import load_model
+
+        model = load_model(str(regime.model))
+        return model, {"model": str(regime.model), "states": len(model.table)}, {}
     config, hybrid = apply_preset(regime.preset, TrainConfig(), HybridConfig())
     learning = dataclasses.replace(config.learning, episodes=regime.episodes, start_goal=regime.start_goal)
     config = dataclasses.replace(config, learning=learning)

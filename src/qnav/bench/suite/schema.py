@@ -26,7 +26,7 @@ from qnav.world.obstacles import ObstacleSpec
 #: The suites shipped in ``qnav/bench/suites/NAME.toml``.
 SHIPPED = ("smoke", "paper", "movingai", "moving", "large")
 #: Regime kinds: train on the test map itself, or on generated maps only.
-REGIME_KINDS = ("self", "generated")
+REGIME_KINDS = ("self", "generated", "model")
 START_GOALS = ("auto", "fixed", "random")
 #: The keys of a suite file's top level.
 TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps")
@@ -50,6 +50,7 @@ class Regime:
     size: str = "20x20"  # their size, "WxH"
     density: float = 0.2  # their obstacle density, in [0, 1)
     preset: str | None = None  # a training preset (qnav.learn.presets.PRESETS), under the keys above
+    model: str | None = None  # with kind "model": no training, this model file or builtin:NAME
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,7 @@ class MapSpec:
     limit: int | None = None
     map_pair: bool = False
     obstacles: ObstacleSpec | None = None
+    generate: str | None = None  # a generated map kind, "rooms:48x48" (qnav.world.kinds), seeded per seed
 
     def planners(self, planners: Sequence[str]) -> list[str]:
         """Those of ``planners`` that run on this map: with obstacles, the ones that can drive
@@ -81,6 +83,7 @@ class MapEntry:
     ``obstacles = {...}`` (:class:`~qnav.world.obstacles.ObstacleSpec`), are checked on their own."""
 
     map: str | None = None
+    generate: str | None = None
     pairs: int = 20
     scen: str | None = None
     limit: int | None = None
@@ -166,7 +169,9 @@ def _regime(table: object, label: str) -> Regime:
         raise ArgumentError(f"{label}: needs a name")
     regime = Regime(**validate_section(Regime, table, label))
     if regime.kind not in REGIME_KINDS:
-        raise ArgumentError(f"{label}: kind must be 'self' or 'generated'")
+        raise ArgumentError(f"{label}: kind must be one of {', '.join(REGIME_KINDS)}")
+    if (regime.kind == "model") != (regime.model is not None):
+        raise ArgumentError(f"{label}: give model = ... exactly when kind = 'model'")
     if min(regime.episodes, regime.cycles, regime.maps, regime.epochs) < 1 or not 0 <= regime.density < 1:
         raise ArgumentError(f"{label}: episodes, cycles, epochs, maps must be >= 1 and density in [0, 1)")
     for key, most in MAX_REGIME.items():
@@ -188,8 +193,10 @@ def _map(table: object, label: str) -> MapSpec:
         raise ArgumentError(f"{label}: must be a table")
     nested = {k: table[k] for k in ("random", "obstacles") if k in table}
     entry = MapEntry(**validate_section(MapEntry, {k: v for k, v in table.items() if k not in nested}, label))
-    if (entry.map is None) == ("random" not in nested):
-        raise ArgumentError(f"{label}: give exactly one of map = ... or random = {{size, density}}")
+    if (entry.map is not None) + ("random" in nested) + (entry.generate is not None) != 1:
+        raise ArgumentError(
+            f'{label}: give exactly one of map = ..., random = {{size, density}} or generate = "KIND:WxH"'
+        )
     limit_ok = entry.limit is None or 1 <= entry.limit <= MAX_SCEN_LINES
     if not 1 <= entry.pairs <= MAX_PAIRS or not limit_ok:
         raise ArgumentError(
@@ -204,6 +211,13 @@ def _map(table: object, label: str) -> MapSpec:
         parse_size(field.size, label)
         name = f"random-{field.size}-{field.density:g}" if entry.label is None else entry.label
         return MapSpec(name, None, field.size, field.density, entry.pairs, obstacles=obstacles)
+    if entry.generate is not None:
+        from qnav.world.kinds import parse_kind_spec
+
+        kind, w, h, params = parse_kind_spec(entry.generate)
+        extra = "".join(f"-{k}{v}" for k, v in sorted(params.items()))
+        name = f"{kind}-{w}x{h}{extra}" if entry.label is None else entry.label
+        return MapSpec(name, None, None, 0.2, entry.pairs, obstacles=obstacles, generate=entry.generate)
     spec = str(entry.map)
     stem = spec.removeprefix("builtin:").rsplit("/", 1)[-1].rsplit(".", 1)[0]
     name = stem if entry.label is None else entry.label

@@ -1,0 +1,134 @@
+"""Distances to a goal along the free cells (the geodesic distance), for training only.
+
+The robot never senses these: it plans from its 5x5 window and the goal's bearing and straight-line
+distance. The trainer knows its own generated maps, though, and can use the distance a shortest
+path still has to go as the potential of the reward's shaping (``RewardConfig.w_geodesic``) and to
+draw starts a set path distance from the goal (``QLearningConfig.goal_radius``). With that
+potential a step along a shortest path is rewarded 0 and any other step less, from the first
+visit on, so the table's greedy action is already the right one in a state met once; potential
+shaping leaves the optimal policy unchanged (Ng, Harada and Russell, 1999), so the learner still
+minimises the path's real costs.
+
+:func:`settle` is Dijkstra's search from the goal over the map's legal moves (``MapView.moves``,
+which already holds the corner rule; moves are symmetric, so distances *from* the goal are
+distances *to* it), stopped past a bound, in work arrays the caller owns so that one episode
+after another allocates nothing.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS
+from qnav.robot.motion import DIAGONAL_COST
+
+
+class Field(NamedTuple):
+    """Work arrays of :func:`settle` for maps of at most ``cells`` cells: ``dist`` float64
+    ``(cells,)`` (``inf`` where unsettled), ``order`` int64 ``(cells,)`` (the settled cells,
+    nearest first), ``touched`` int64 ``(cells,)`` (every cell given a distance, to reset),
+    ``heap_d`` float64 and ``heap_c`` int64 ``(8 * cells + 1,)`` (the queue), and ``count`` int64
+    ``[2]`` (settled cells, touched cells)."""
+
+    dist: np.ndarray
+    order: np.ndarray
+    touched: np.ndarray
+    heap_d: np.ndarray
+    heap_c: np.ndarray
+    count: np.ndarray
+
+
+def new_field(cells: int) -> Field:
+    """Work arrays for maps of at most ``cells`` cells (one entry when ``cells`` is 0: unused)."""
+    n = max(int(cells), 1)
+    return Field(
+        np.full(n, np.inf),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(8 * n + 1),
+        np.zeros(8 * n + 1, dtype=np.int64),
+        np.zeros(2, dtype=np.int64),
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def _push(heap_d: np.ndarray, heap_c: np.ndarray, n: int, d: float, c: int) -> int:
+    i = n
+    heap_d[i], heap_c[i] = d, c
+    while i > 0:
+        parent = (i - 1) >> 1
+        if heap_d[parent] <= heap_d[i]:
+            break
+        heap_d[i], heap_d[parent] = heap_d[parent], heap_d[i]
+        heap_c[i], heap_c[parent] = heap_c[parent], heap_c[i]
+        i = parent
+    return n + 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _pop(heap_d: np.ndarray, heap_c: np.ndarray, n: int) -> tuple[float, int, int]:
+    d, c = heap_d[0], heap_c[0]
+    n -= 1
+    heap_d[0], heap_c[0] = heap_d[n], heap_c[n]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= n:
+            break
+        child = left
+        if left + 1 < n and heap_d[left + 1] < heap_d[left]:
+            child = left + 1
+        if heap_d[i] <= heap_d[child]:
+            break
+        heap_d[i], heap_d[child] = heap_d[child], heap_d[i]
+        heap_c[i], heap_c[child] = heap_c[child], heap_c[i]
+        i = child
+    return d, c, n
+
+
+@numba.njit(cache=True, nogil=True)
+def settle(view, field, gx: int, gy: int, bound: float) -> int:  # type: ignore[no-untyped-def]
+    """Path distances from ``(gx, gy)`` on ``view`` into ``field.dist`` (cells ``y * width + x``
+    of the map, ``inf`` beyond ``bound`` or unreached), the settled cells nearest first into
+    ``field.order``; returns how many were settled. The cells the previous call touched are
+    reset first, so calls follow one another without clearing the whole array."""
+    dist, order, touched = field.dist, field.order, field.touched
+    heap_d, heap_c, count = field.heap_d, field.heap_c, field.count
+    for i in range(count[1]):
+        dist[touched[i]] = np.inf
+    w = view.width
+    n_touched, settled, n = 1, 0, 0
+    start = gy * w + gx
+    dist[start] = 0.0
+    touched[0] = start
+    n = _push(heap_d, heap_c, n, 0.0, start)
+    while n > 0:
+        d, c, n = _pop(heap_d, heap_c, n)
+        if d > bound:  # every queued distance is at least this one
+            break
+        if d > dist[c]:  # a stale entry: the cell was settled nearer
+            continue
+        order[settled] = c
+        settled += 1
+        x, y = c % w, c // w
+        bits = view.moves[view.base + c]
+        for h in range(N_HEADINGS):
+            if (bits >> h) & 1:
+                c2 = (y + HEADING_DY[h]) * w + x + HEADING_DX[h]
+                d2 = d + (DIAGONAL_COST if h & 1 else 1.0)
+                if d2 < dist[c2]:
+                    if dist[c2] == np.inf:
+                        touched[n_touched] = c2
+                        n_touched += 1
+                    dist[c2] = d2
+                    n = _push(heap_d, heap_c, n, d2, c2)
+    # A cell reached but not settled lies beyond the bound (a nearer one would have come off
+    # the queue before it): it reads as unreached.
+    for i in range(n_touched):
+        if dist[touched[i]] > bound:
+            dist[touched[i]] = np.inf
+    count[0], count[1] = settled, n_touched
+    return settled
