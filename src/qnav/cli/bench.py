@@ -191,6 +191,11 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     figures = draw_suite_figures(run, out)
+    if suite.report == "generalise":
+        from qnav.report.generalise import read_rows, tables
+
+        (out / "generalise.md").write_text(tables(read_rows(out / "results.csv")))
+        figures.append(out / "generalise.md")
     summary = json.loads((out / "summary.json").read_text())
     if args.json:
         print(json.dumps({**summary, "ran": run.ran, "skipped": run.skipped, "failed": run.failed}))

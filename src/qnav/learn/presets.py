@@ -22,6 +22,10 @@ from qnav.learn.hybrid import HybridConfig
 from qnav.learn.qlearning import TrainConfig
 from qnav.world.grid import Grid
 
+#: The general preset's distance levels: under 1.5, 3 and 6 cells, then one level for every
+#: distance past the window's reach (the two top thresholds are never met on a map).
+GENERAL_DISTANCE_EDGES = (1.5, 3.0, 6.0, 1e9, 2e9)
+
 
 @dataclass(frozen=True)
 class Preset:
@@ -53,6 +57,33 @@ PRESETS: dict[str, Preset] = {
         # exploration: 2206-3319 episodes, 1590-1632 states (docs/measurements.md).
         learning={"epsilon": 1.0, "stop_rule": "states", "patience": 3, "steps_per_side": 50},
         hybrid={"episodes_per_cycle": 15, "stable_cycles": 3},
+    ),
+    "general": Preset(
+        description=(
+            "the general-purpose policy (shipped as builtin:general): trained on generated maps of "
+            "every kind (random fields of 3 densities and 2 sizes, rooms with doors, mazes of corridor "
+            "widths 1-3, corridors, open halls), the ego-near state (window turned with the robot, "
+            "the 13 nearest cells, a signed bearing), the path distance as the reward's potential, "
+            "a fixed budget of episodes and 2 hybrid cycles"
+        ),
+        # Why each choice: docs/measurements.md ("The general preset").
+        state={"encoder": "ego-near", "distance_edges": GENERAL_DISTANCE_EDGES},
+        reward={"w_geodesic": 1.0, "w_distance": 0.0, "w_bearing": 0.0, "w_clearance": 0.0, "turn_cost": 0.5},
+        learning={"episodes": 40_000, "stop_rule": "dq", "epsilon": 0.2, "start_goal": "random"},
+        hybrid={"max_cycles": 2, "stable_cycles": 1},
+        maps=(
+            ("random:32x32:density=0.1", 3),
+            ("random:32x32:density=0.2", 3),
+            ("random:32x32:density=0.3", 3),
+            ("random:48x48:density=0.15", 2),
+            ("random:48x48:density=0.25", 2),
+            ("rooms:40x40", 4),
+            ("maze:40x40:corridor=1", 2),
+            ("maze:40x40:corridor=2", 1),
+            ("maze:40x40:corridor=3", 1),
+            ("corridors:40x40", 4),
+            ("hall:40x40", 4),
+        ),
     ),
 }
 

@@ -24,12 +24,14 @@ from qnav.world.movingai import MAX_SCEN_LINES
 from qnav.world.obstacles import ObstacleSpec
 
 #: The suites shipped in ``qnav/bench/suites/NAME.toml``.
-SHIPPED = ("smoke", "paper", "movingai", "moving", "large")
+SHIPPED = ("smoke", "paper", "movingai", "moving", "large", "generalise")
 #: Regime kinds: train on the test map itself, or on generated maps only.
 REGIME_KINDS = ("self", "generated", "model")
 START_GOALS = ("auto", "fixed", "random")
 #: The keys of a suite file's top level.
-TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps")
+TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps", "report")
+#: Extra reports a suite may ask for (``report = "generalise"``: :mod:`qnav.report.generalise`).
+REPORTS = ("generalise",)
 #: Stated maxima of a suite's counts (pairs: the evaluator's MAX_PAIRS), checked at parse so a typo
 #: cannot allocate or loop for ever.
 MAX_REGIME = {"episodes": 10_000_000, "cycles": 10_000, "epochs": 1_000_000, "maps": 100_000}
@@ -110,6 +112,7 @@ class Suite:
     regimes: tuple[Regime, ...]
     maps: tuple[MapSpec, ...]
     source: str = ""
+    report: str | None = None
 
     def jobs(self) -> list[tuple[MapSpec, Regime, int]]:
         """Every (map, regime, seed) of the suite, in run order."""
@@ -152,6 +155,9 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
         if not any(p in m.planners([p]) for m in maps):
             need = "a map without obstacles" if PLANNERS[p].static else "a map with obstacles = {...}"
             raise ArgumentError(f"{where}: planner {p} needs {need}")
+    report = data.get("report")
+    if report is not None and report not in REPORTS:
+        raise ArgumentError(f"{where}: report must be one of {', '.join(REPORTS)}")
     return Suite(
         str(data.get("name", Path(where).stem)),
         str(data.get("description", "")),
@@ -160,6 +166,7 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
         tuple(regimes),
         tuple(maps),
         where,
+        report,
     )
 
 

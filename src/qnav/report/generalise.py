@@ -1,0 +1,206 @@
+"""The generalise suite's tables: one policy on maps it never saw, against A* and against the
+goal-seeking rule, with intervals and the targets they are held to.
+
+Read from a suite's ``results.csv`` (one row a plan). Per map and planner, pooled over seeds and
+pairs: the success rate with its Wilson score interval (``scipy.stats.binomtest``) and the
+median length ratio to A* over the solved pairs with a seeded percentile bootstrap interval of the
+median (``scipy.stats.bootstrap``), both 95%. Per map kind, the learned hybrid against the
+``rule`` planner: it beats the rule when its success is at least :data:`BEAT_POINTS` higher or its
+median ratio at least :data:`BEAT_RATIO` lower *and* the two intervals of that figure do not
+overlap; "no" when the figures say otherwise, and "open" when the intervals overlap.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import stats as sps
+
+LEVEL = 0.95
+#: The issue's targets: global-local everywhere, the hybrid on the random fields it never saw.
+GLOBAL_LOCAL_SUCCESS, GLOBAL_LOCAL_RATIO = 0.995, 1.10
+HYBRID_SUCCESS, HYBRID_RATIO = 0.90, 1.20
+#: How much the hybrid must beat the rule by: points of success, or median length ratio.
+BEAT_POINTS, BEAT_RATIO = 0.10, 0.15
+
+#: The kind of each shipped map (generated maps are named ``KIND-WxH...``).
+SHIPPED_KINDS = {
+    "empty-room": "open",
+    "empty-16-16": "open",
+    "empty-32-32": "open",
+    "arena": "open",
+    "ten-by-ten": "open",
+    "paper-20x20": "random",
+    "random-32-32-10": "random",
+    "random-64-64-20": "random",
+    "u-trap": "rooms",
+    "four-rooms": "rooms",
+    "room-32-32-4": "rooms",
+    "small-maze": "maze",
+    "maze-32-32-2": "maze",
+    "maze512-32-9": "maze",
+    "corridor": "corridors",
+    "warehouse-10-20-10-2-1": "corridors",
+    "turtlebot3-world": "ros",
+    "depot": "ros",
+}
+GENERATED_KINDS = ("random", "rooms", "maze", "corridors", "hall")
+
+
+def map_kind(label: str) -> str:
+    """The kind of a suite map label: a shipped map's from :data:`SHIPPED_KINDS`, a generated
+    map's from its name (``rooms-64x64`` is ``rooms``), else ``other``."""
+    if label in SHIPPED_KINDS:
+        return SHIPPED_KINDS[label]
+    head = label.split("-", 1)[0]
+    return head if head in GENERATED_KINDS else "other"
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A planner's figures on a set of plans: success ``rate`` in ``[lo, hi]`` of ``plans``, the
+    median length ratio ``ratio`` in ``[ratio_lo, ratio_hi]`` over the solved ones (NaN if none),
+    and the collisions."""
+
+    plans: int
+    rate: float
+    lo: float
+    hi: float
+    ratio: float
+    ratio_lo: float
+    ratio_hi: float
+    collisions: int
+
+    def cell(self) -> str:
+        ratio = (
+            "-" if math.isnan(self.ratio) else f"{self.ratio:.2f} [{self.ratio_lo:.2f}, {self.ratio_hi:.2f}]"
+        )
+        return f"{100 * self.rate:.1f}% [{100 * self.lo:.0f}, {100 * self.hi:.0f}] / {ratio}"
+
+
+def figure(rows: Sequence[dict[str, str]], seed: int = 0) -> Figure:
+    """The :class:`Figure` of result rows (``success``, ``length_ratio``, ``collisions``)."""
+    n = len(rows)
+    wins = sum(r["success"] == "1" for r in rows)
+    ci = sps.binomtest(wins, n).proportion_ci(LEVEL, method="wilson") if n else None
+    ratios = np.array([float(r["length_ratio"]) for r in rows if r["success"] == "1" and r["length_ratio"]])
+    if ratios.size >= 2 and np.ptp(ratios) > 0:
+        boot = sps.bootstrap(
+            (ratios,),
+            np.median,
+            confidence_level=LEVEL,
+            method="percentile",
+            random_state=seed,
+            n_resamples=2000,
+        )
+        rlo, rhi = float(boot.confidence_interval.low), float(boot.confidence_interval.high)
+    else:
+        rlo = rhi = float(ratios[0]) if ratios.size else math.nan
+    return Figure(
+        n,
+        wins / n if n else math.nan,
+        float(ci.low) if ci else math.nan,
+        float(ci.high) if ci else math.nan,
+        float(np.median(ratios)) if ratios.size else math.nan,
+        rlo,
+        rhi,
+        sum(int(r["collisions"] or 0) for r in rows),
+    )
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _group(rows: Iterable[dict[str, str]], key) -> dict[tuple[str, ...], list[dict[str, str]]]:  # type: ignore[no-untyped-def]
+    out: dict[tuple[str, ...], list[dict[str, str]]] = defaultdict(list)
+    for r in rows:
+        out[key(r)].append(r)
+    return out
+
+
+def beats(hybrid: Figure, rule: Figure) -> str:
+    """``yes`` / ``no`` / ``open``: does ``hybrid`` beat ``rule`` by the margin (module docstring)?"""
+    by_success = hybrid.rate - rule.rate >= BEAT_POINTS and hybrid.lo > rule.hi
+    by_ratio = rule.ratio - hybrid.ratio >= BEAT_RATIO and hybrid.ratio_hi < rule.ratio_lo
+    if by_success or by_ratio:
+        return "yes"
+    separated = (
+        hybrid.hi < rule.lo
+        or hybrid.lo > rule.hi
+        or hybrid.ratio_hi < rule.ratio_lo
+        or hybrid.ratio_lo > rule.ratio_hi
+    )
+    return "no" if separated else "open"
+
+
+def tables(
+    rows: Sequence[dict[str, str]], planners: Sequence[str] = ("hybrid", "global-local", "rule")
+) -> str:
+    """The markdown tables: per map (success [95%] / median ratio [95%] per planner, and whether
+    the targets hold), then per map kind the hybrid against the rule."""
+    by_map = _group(rows, lambda r: (r["map"], r["planner"]))
+    maps = list(dict.fromkeys(r["map"] for r in rows))
+    present = [p for p in planners if any((m, p) in by_map for m in maps)]
+    head = ["map", "kind", *present, "targets"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for m in maps:
+        kind = map_kind(m)
+        figs = {p: figure(by_map[(m, p)]) for p in present if (m, p) in by_map}
+        lines.append(
+            "| "
+            + " | ".join(
+                [m, kind, *(figs[p].cell() if p in figs else "-" for p in present), _targets(kind, figs)]
+            )
+            + " |"
+        )
+    out = [
+        "success [95% Wilson] / median length ratio to A* [95% bootstrap], pooled over seeds and pairs",
+        "",
+        *lines,
+    ]
+    if "hybrid" in present and "rule" in present:
+        by_kind = _group(rows, lambda r: (map_kind(r["map"]), r["planner"]))
+        kinds = list(dict.fromkeys(map_kind(m) for m in maps))
+        out += [
+            "",
+            f"hybrid against the rule, per map kind (beats: +{100 * BEAT_POINTS:.0f} points of success or "
+            f"-{BEAT_RATIO} of median ratio, intervals apart)",
+            "",
+            "| kind | hybrid | rule | beats |",
+            "|---|---|---|---|",
+        ]
+        for k in kinds:
+            h, r = figure(by_kind[(k, "hybrid")]), figure(by_kind[(k, "rule")])
+            out.append(f"| {k} | {h.cell()} | {r.cell()} | {beats(h, r)} |")
+    return "\n".join(out) + "\n"
+
+
+def _targets(kind: str, figs: dict[str, Figure]) -> str:
+    """The targets a map's figures are held to, each ``ok`` or how far off."""
+    notes = []
+    gl = figs.get("global-local")
+    if gl is not None:
+        notes.append(_check("global-local", gl, GLOBAL_LOCAL_SUCCESS, GLOBAL_LOCAL_RATIO))
+    hy = figs.get("hybrid")
+    if hy is not None and kind == "random":
+        notes.append(_check("hybrid", hy, HYBRID_SUCCESS, HYBRID_RATIO))
+    if any(f.collisions for f in figs.values()):
+        notes.append("COLLISIONS")
+    return "; ".join(notes)
+
+
+def _check(name: str, f: Figure, success: float, ratio: float) -> str:
+    off = []
+    if f.rate < success:
+        off.append(f"success {100 * (f.rate - success):+.1f} pts")
+    if not f.ratio <= ratio:
+        off.append(f"ratio {f.ratio - ratio:+.2f}")
+    return f"{name} ok" if not off else f"{name} " + ", ".join(off)
