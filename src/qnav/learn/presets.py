@@ -39,6 +39,8 @@ class Preset:
     #: ``(spec, count)``: ``count`` maps of the generated kind ``spec`` ("rooms:40x40"), seeded
     #: from the training seed (:func:`preset_maps`).
     maps: tuple[tuple[str, int], ...] = ()
+    #: Run the whole hybrid pipeline (network, cycles) as ``qnav train --hybrid`` does.
+    pipeline: bool = False
 
 
 #: The presets by name.
@@ -71,6 +73,7 @@ PRESETS: dict[str, Preset] = {
         reward={"w_geodesic": 1.0, "w_distance": 0.0, "w_bearing": 0.0, "w_clearance": 0.0, "turn_cost": 0.5},
         learning={"episodes": 40_000, "stop_rule": "dq", "epsilon": 0.2, "start_goal": "random"},
         hybrid={"max_cycles": 2, "stable_cycles": 1},
+        pipeline=True,
         maps=(
             ("random:32x32:density=0.1", 3),
             ("random:32x32:density=0.2", 3),
