@@ -156,25 +156,12 @@ def check_results_out(out: Path) -> None:
 def run_suite_cmd(args: argparse.Namespace) -> int:
     from qnav.bench.stats import format_summary
     from qnav.bench.suite import load_suite, run_suite
+    from qnav.progress import meter_for
     from qnav.report.suite import draw_suite_figures
 
     suite = load_suite(args.suite)
     out = Path(args.out or f"bench-{suite.name}")
     check_results_out(out)
-    total = len(suite.jobs())
-    bar = None
-    if not args.json:
-        from tqdm import tqdm
-
-        bar = tqdm(
-            total=total, unit="job", file=sys.stderr, desc=f"suite {suite.name}", leave=False, disable=None
-        )
-
-    def progress(key: str) -> None:
-        if bar is not None:
-            bar.set_postfix_str(key[:40])
-            bar.update(1)
-
     if args.workers is not None and args.workers < 1:
         raise ArgumentError(f"--workers: {args.workers} must be at least 1")
     if args.address and args.backend != "ray":
@@ -182,14 +169,12 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
     run = run_suite(
         suite,
         out,
-        progress,
         backend=args.backend,
         workers=args.workers,
         address=args.address,
         force=args.force,
+        meter=meter_for(enabled=args.show_progress and not args.json, prefix="bench: "),
     )
-    if bar is not None:
-        bar.close()
     figures = draw_suite_figures(run, out)
     summary = json.loads((out / "summary.json").read_text())
     if args.json:

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 
 from qnav._version import __version__
 from qnav.errors import QnavError
+from qnav.progress import install_handler, log_level, remove_handler
 
 EXIT_USAGE = 2
 #: Exit code when stdout's reader has gone (128 + SIGPIPE, as a shell reports it).
@@ -33,10 +34,41 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(prog="qnav", description="Mobile-robot path planning that learns, checked against A*.")
     parser.add_argument("--version", action="version", version=f"qnav {__version__}")
+    _add_verbosity(parser, argparse.SUPPRESS)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
     for module in (maps, show, plan, scen, train, evaluate, demo, bench):
         module.register(sub)
+    for command in _subcommands(parser):
+        _add_verbosity(command, argparse.SUPPRESS)
+    parser.set_defaults(verbose=0, log_quiet=False)
     return parser
+
+
+def _add_verbosity(parser: argparse.ArgumentParser, default: object) -> None:
+    """``-v`` (repeatable) and ``-q``, before or after the command (``default`` SUPPRESS so a
+    subcommand's absent flag keeps what was given before it)."""
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=default,
+        help="log stage starts and ends with their figures (-vv: details too)",
+    )
+    # train has its own --quiet (no progress); there -q does the same and more.
+    names = ["-q"] if "--quiet" in parser._option_string_actions else ["-q", "--quiet"]
+    parser.add_argument(
+        *names, dest="log_quiet", action="store_true", default=default, help="no progress, warnings only"
+    )
+
+
+def _subcommands(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """Every subcommand's parser under ``parser``, at any depth (``bench suite`` too)."""
+    found: list[argparse.ArgumentParser] = []
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in dict.fromkeys(action.choices.values()):
+                found += [child, *_subcommands(child)]
+    return found
 
 
 def _join_signed_values(argv: Sequence[str]) -> list[str]:
@@ -84,6 +116,17 @@ def _main(argv: Sequence[str] | None) -> int:
         # argparse exits on --help, --version and usage errors; callers get the code instead.
         code = exc.code
         return code if isinstance(code, int) else 0 if code is None else EXIT_USAGE
+    # Progress is shown unless -q; the log level follows -v. The handler is removed after the
+    # run, so in-process calls (tests, programs calling main) do not stack handlers.
+    args.show_progress = not args.log_quiet
+    handler = install_handler(log_level(args.verbose, args.log_quiet))
+    try:
+        return _run(args)
+    finally:
+        remove_handler(handler)
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         code = int(args.run(args))
         sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit

@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 from qnav.cli.args import add_endpoint_options, add_loader_options, check_force, load_map_arg
 from qnav.errors import ArgumentError
+from qnav.progress import meter_for
 from qnav.world.grid import Grid
 from qnav.world.load import IMAGE_SUFFIXES
 
@@ -80,7 +80,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--curves", metavar="PNG", help="also draw the learning curves")
     p.add_argument("--force", action="store_true", help="overwrite --out / --curves if they exist")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress (as -q)")
     # Loader options, shared with the other commands (no --map here: it is repeatable above).
     add_loader_options(p)
     p.set_defaults(run=run)
@@ -267,36 +267,25 @@ def _train(args: argparse.Namespace) -> int:
         start, goal = endpoints(args, grids[0])
     _refuse_unjoined(grids, learning, start, goal)
 
-    bar = None
-    if not (args.quiet or args.json):
-        from tqdm import tqdm
-
-        bar = tqdm(
-            total=learning.episodes, unit="ep", file=sys.stderr, desc="training", leave=False, disable=None
-        )
-
-    def progress(done: int, recent: dict[str, float]) -> None:
-        if bar is not None:
-            bar.update(done - bar.n)
-            bar.set_postfix(states=int(recent["states"]), success=f"{recent['success']:.2f}")
-
+    meter = meter_for(enabled=args.show_progress and not (args.quiet or args.json), prefix="train: ")
     extra: dict[str, object] = {}
     if args.hybrid:
-        from qnav.planners.pipeline import run_pipeline
+        from qnav.learn.hybrid import run_pipeline
+        from qnav.planners.pipeline import hybrid_probe
 
         if args.cycles is not None and args.cycles < 1:
             raise ArgumentError(f"--cycles: {args.cycles} must be at least 1")
         if args.cycles is not None:
             hybrid_config = dataclasses.replace(hybrid_config, max_cycles=args.cycles)
-        stage = (lambda m: bar.set_description_str(m)) if bar is not None else None
         pipeline = run_pipeline(
             grids,
             config,
             hybrid_config,
             args.seed,
+            probe_route=hybrid_probe,
             start=start,
             goal=goal,
-            progress=stage,
+            meter=meter,
         )
         result, model = pipeline.training, pipeline.model
         extra = {
@@ -310,10 +299,14 @@ def _train(args: argparse.Namespace) -> int:
             "states_after_cycles": len(model.table),
         }
     else:
-        result = train(grids, config, seed=args.seed, start=start, goal=goal, progress=progress)
+        with meter.stage("q-learning", learning.episodes, "episodes", until="converged") as stage:
+
+            def progress(done: int, recent: dict[str, float]) -> None:
+                stage.update(done, f"{int(recent['states'])} states, success {recent['success']:.2f}")
+
+            result = train(grids, config, seed=args.seed, start=start, goal=goal, progress=progress)
+            stage.close("converged" if result.converged else "episode cap reached")
         model = Model.from_training(result)
-    if bar is not None:
-        bar.close()
     path = save_model(model, args.out, force=args.force)
     if args.curves:
         from qnav.plot.curves import plot_curves

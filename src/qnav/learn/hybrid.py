@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -36,11 +37,14 @@ from qnav.learn.optimal import MAX_SIDE, label_optimality
 from qnav.learn.qlearning import TrainConfig, TrainResult, train
 from qnav.learn.scp import scp_mask, seek_goal
 from qnav.learn.table import QTable
+from qnav.progress import Meter
 from qnav.robot.maps import MapSet
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
 
 _HEADING_BITS = np.int64(~(np.int64(7) << 32))
+
+log = logging.getLogger(__name__)
 
 
 class Route(Protocol):
@@ -204,16 +208,25 @@ def run_pipeline(
     start: Cell | None = None,
     goal: Cell | None = None,
     progress: Callable[[str], None] | None = None,
+    meter: Meter | None = None,
 ) -> PipelineResult:
     """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``;
-    each cycle drives ``probe_route`` on the first map from the probe start to its goal."""
+    each cycle drives ``probe_route`` on the first map from the probe start to its goal.
+
+    ``progress`` is told each stage's name as it starts; ``meter`` counts within the stages:
+    Q-learning episodes, each network's epochs, hybrid cycles (each against its cap)."""
     grids = [grids] if isinstance(grids, Grid) else list(grids)
     config = config or TrainConfig()
     hybrid = hybrid or HybridConfig()
     say = progress or (lambda _msg: None)
+    meter = meter or Meter()
 
     say("Q-learning to convergence")
-    first = train(grids, config, seed, start=start, goal=goal)
+    stage = meter.stage("q-learning", config.learning.episodes, "episodes", until="converged")
+    first = train(
+        grids, config, seed, start=start, goal=goal, progress=lambda done, r: stage.update(done, _states(r))
+    )
+    stage.close("converged" if first.converged else "episode cap reached")
     # The cycles train a copy: ``first`` keeps the converged table, so its figures (states,
     # the paper's 1021) stay those of the convergence, not of the cycles after it.
     table = copy.deepcopy(first.table)
@@ -227,16 +240,30 @@ def run_pipeline(
     nets: dict[str, Network] = {}
     for rule in RULES:
         cfg = dataclasses.replace(hybrid.network, rule=rule)
-        nets[rule] = fit(x[train_idx], y[train_idx], cfg, seed)
+        label, note = f"network ({rule})", f"{len(y)} states"
+        with meter.stage(label, cfg.epochs, "epochs", until="early stop", note=note) as st:
+            nets[rule] = fit(x[train_idx], y[train_idx], cfg, seed, progress=st.update)
         agreements[rule] = agreement(nets[rule], x, y, train_idx, held_idx)
+        log.info(
+            "network (%s) on %d states: agreement %.1f%% (held out %.1f%%)",
+            rule,
+            len(y),
+            100 * agreements[rule].train,
+            100 * agreements[rule].held_out,
+        )
     net = nets[hybrid.network.rule]
     majority = majority_agreement(y, train_idx)
     optimality = _label_optimality(first, grids, config)
 
     say("ANN-only network on the goal-seeking rule")
     rx, ry = rule_dataset(grids, config, hybrid.ann_samples, seed)
-    ann = fit(rx, ry, hybrid.network, seed)
+    note = f"{len(ry)} states"
+    with meter.stage(
+        "ANN-only network", hybrid.network.epochs, "epochs", until="early stop", note=note
+    ) as st:
+        ann = fit(rx, ry, hybrid.network, seed, progress=st.update)
     ann_agreement = float(np.mean(ann.act(rx) == ry))
+    log.info("ANN-only network on %d states: agreement with the rule %.1f%%", len(ry), 100 * ann_agreement)
 
     maps = MapSet.build(grids, config.learning.corner_cutting)
     probe = (start, goal) if start is not None and goal is not None else _probe(grids, maps, seed)
@@ -247,6 +274,7 @@ def run_pipeline(
     cycle_net_config = dataclasses.replace(hybrid.network, epochs=hybrid.cycle_epochs)
     records: list[CycleRecord] = []
     calm, last_route = 0, None
+    cycles = meter.stage("hybrid", hybrid.max_cycles, "cycles", until="stable")
     for c in range(1, hybrid.max_cycles + 1):
         say(f"hybrid cycle {c}")
         before = len(table)
@@ -281,8 +309,15 @@ def run_pipeline(
                 unchanged=unchanged,
             )
         )
+        log.debug("hybrid cycle %d: %s", c, records[-1])
+        cycles.update(c, f"{len(table)} states")
         if calm >= hybrid.stable_cycles:
             break
+    stable = calm >= hybrid.stable_cycles
+    cycles.close("stable" if stable else "cycle cap reached")
+    log.info(
+        "hybrid cycles: %d (%s), %d states", len(records), "stable" if stable else "cap reached", len(table)
+    )
     meta = {
         "seed": seed,
         "maps": first.maps,
@@ -292,10 +327,14 @@ def run_pipeline(
         "network_config": dataclasses.asdict(hybrid.network),
     }
     model = Model(table, config, meta, network=net, ann=ann, hybrid=hybrid)
-    stable = calm >= hybrid.stable_cycles
     return PipelineResult(
         model, first, agreements, ann_agreement, records, stable, probe, majority, optimality
     )
+
+
+def _states(recent: dict[str, float]) -> str:
+    """A Q-learning chunk's figures as a stage note."""
+    return f"{int(recent['states'])} states"
 
 
 #: Label optimality is measured for at most this many distinct training goals (one value

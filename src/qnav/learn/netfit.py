@@ -22,6 +22,7 @@ deterministic: the same data, weights and seed give the same result.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -34,6 +35,8 @@ Weights = dict[str, np.ndarray]
 Gradients = Callable[[Weights, np.ndarray, np.ndarray], tuple[float, Weights]]
 
 _ADAM_BETA1, _ADAM_BETA2, _ADAM_EPS = 0.9, 0.999, 1e-8
+
+log = logging.getLogger(__name__)
 
 
 def sigmoid(z: np.ndarray) -> np.ndarray:
@@ -145,13 +148,16 @@ def train(
     schedule: Schedule,
     kohonen: bool = False,
     seed: int = 0,
+    progress: Callable[[int], None] | None = None,
 ) -> tuple[Weights, FitLog]:
     """Full-batch Adam on ``x`` ``(n, 28)``, labels ``y`` ``(n,)``; the states ``val_idx`` are
     held out of the gradient and decide early stopping. Returns the best weights (copies) and
     the log. Without validation states the training loss decides instead.
 
     ``kohonen`` moves ``w2`` by :func:`kohonen_step` each epoch (the ``paper`` rule) instead of
-    by its gradient. ``seed`` orders the mini-batches (unused at full batch).
+    by its gradient. ``seed`` orders the mini-batches (unused at full batch). ``progress`` is
+    called after each epoch with the epochs done (``max_epochs`` is the cap; early stopping
+    usually ends sooner).
     """
     t = np.eye(N_ACTIONS)[y]
     fit_mask = np.ones(len(y), dtype=bool)
@@ -195,6 +201,8 @@ def train(
             judged, judged_w, judged_epoch = train_loss[epoch - 1], start, epoch - 1
         else:
             judged, judged_w, judged_epoch = gradients(w, xf, tf)[0], w, epoch
+        if progress is not None:
+            progress(epoch)
         if judged < best_loss:
             best_loss, best_epoch = judged, judged_epoch
             best = {k: v.copy() for k, v in judged_w.items()}
@@ -204,4 +212,7 @@ def train(
             since += 1
             if since >= schedule.patience:
                 break
+    log.debug(
+        "network fit on %d states: %d epochs, best epoch %d, loss %.4g", len(yf), epoch, best_epoch, best_loss
+    )
     return best, FitLog(epoch, best_epoch, train_loss[:epoch], val_loss[:epoch])

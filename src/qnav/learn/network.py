@@ -40,6 +40,7 @@ Everything is seeded: the same data and seed give the same weights.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numba
@@ -230,12 +231,14 @@ def fit(
     seed: int = 0,
     net: Network | None = None,
     log: list[FitLog] | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> Network:
     """Train a network on inputs ``x`` ``(n, 28)`` and table actions ``y`` ``(n,)`` in 0..5.
 
     ``net`` continues from given weights (trained in place and returned); otherwise the start
     is :meth:`Network.initial` of ``seed``. The validation split is drawn from ``seed`` too.
-    With ``log``, the run's :class:`~qnav.learn.netfit.FitLog` is appended to it.
+    With ``log``, the run's :class:`~qnav.learn.netfit.FitLog` is appended to it. ``progress``
+    is called after each epoch with the epochs done (of at most ``cfg.epochs``).
     """
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.int64)
@@ -256,7 +259,9 @@ def fit(
     schedule = netfit.Schedule(
         cfg.rate, cfg.epochs, cfg.patience, cfg.kohonen_rate, cfg.batch_size, cfg.tolerance
     )
-    best, run = netfit.train(weights, gradients, x, y, val_idx, schedule, kohonen=cfg.wta, seed=seed + 2)
+    best, run = netfit.train(
+        weights, gradients, x, y, val_idx, schedule, kohonen=cfg.wta, seed=seed + 2, progress=progress
+    )
     for k in names:
         getattr(net, k)[...] = best[k]
     if log is not None:

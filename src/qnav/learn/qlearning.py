@@ -24,6 +24,7 @@ this module holds the settings and :func:`train`, which drives it.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -58,6 +59,8 @@ from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
 from qnav.robot.maps import MapSet
 from qnav.world.grid import Cell, Grid
+
+log = logging.getLogger(__name__)
 
 __all__ = [
     "DEFAULT_PATIENCE",
@@ -392,6 +395,13 @@ def train(
         return run_episodes(episode_maps, arrays, learning, net, out, want)
 
     run(0)  # compile, or load the cached machine code, outside the timed part
+    log.info(
+        "q-learning on %d map(s): at most %d episodes, stop rule %s, seed %d",
+        len(grids),
+        cfg.episodes,
+        cfg.stop_rule,
+        seed,
+    )
     t0 = time.perf_counter()
     while done < cfg.episodes and not converged:
         want = min(chunk, cfg.episodes - done)
@@ -418,6 +428,13 @@ def train(
                 },
             )
     seconds = time.perf_counter() - t0
+    log.info(
+        "q-learning %s after %d episodes: %d states, %.2f s",
+        f"converged ({cfg.stop_rule})" if converged else "reached the episode cap",
+        done,
+        len(table),
+        seconds,
+    )
     return TrainResult(
         table=table,
         config=config,

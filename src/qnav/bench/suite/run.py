@@ -8,6 +8,7 @@ summary and the job records); the figures are drawn by :func:`qnav.report.suite.
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +24,9 @@ from qnav.bench.suite.store import collect_rows, is_finished, job_key, load_reco
 from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
 from qnav.outputs import claim_folder
+from qnav.progress import Meter
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -50,6 +54,7 @@ def run_suite(
     workers: int | None = None,
     address: str | None = None,
     force: bool = False,
+    meter: Meter | None = None,
 ) -> SuiteRun:
     """Run every job of ``suite`` not finished in ``out``, then rebuild ``results.csv`` and
     ``summary.json``.
@@ -57,7 +62,8 @@ def run_suite(
     ``backend``: ``"local"`` (a process pool of ``workers`` processes, default one per core),
     ``"serial"`` (in this process) or ``"ray"`` (a Ray cluster at ``address``, or a local Ray
     with ``workers`` CPUs). Jobs are pure, so every backend gives the same keys and results.
-    ``progress`` is called with each job's key as it finishes.
+    ``progress`` is called with each job's key as it finishes; ``meter`` counts the jobs left to
+    run (a resumed run says once how many were done before and counts only the others).
 
     The folder is locked for the run (a second run into it is refused at once) and must be this
     suite's (:func:`~qnav.bench.suite.manifest.claim_results_folder`; ``force`` takes over
@@ -68,7 +74,7 @@ def run_suite(
     out = Path(out)
     with claim_folder(out, "--out"):
         claim_results_folder(out, suite, force)
-        return _run(suite, out, progress, job, backend, workers, address)
+        return _run(suite, out, progress, job, backend, (workers, address), meter or Meter())
 
 
 def _run(
@@ -77,8 +83,8 @@ def _run(
     progress: Callable[[str], None] | None,
     job: Job,
     backend: str,
-    workers: int | None,
-    address: str | None,
+    where: tuple[int | None, str | None],
+    meter: Meter,
 ) -> SuiteRun:
     jobs_dir = out / "jobs"
     jobs_dir.mkdir(parents=True, exist_ok=True)
@@ -90,14 +96,28 @@ def _run(
             run.skipped.append(key)
         else:
             todo.append((key, spec, regime, seed))
-    for key, record in run_jobs(todo, suite.planners, job, backend, workers, address):
-        if progress:
-            progress(key)
-        if record.get("status") == "done":
-            run.ran.append(key)
-        else:
-            run.failed[key] = record["error"]
-        save_job(jobs_dir, key, record)
+    if run.skipped:
+        meter.say(f"suite {suite.name}: {len(run.skipped)} done before, {len(todo)} to run")
+    log.info(
+        "suite %s: %d jobs, %d done before, %d to run on %s",
+        suite.name,
+        len(run.skipped) + len(todo),
+        len(run.skipped),
+        len(todo),
+        backend,
+    )
+    with meter.stage(f"suite {suite.name}", len(todo), "jobs") as stage:
+        for key, record in run_jobs(todo, suite.planners, job, backend, *where):
+            if progress:
+                progress(key)
+            if record.get("status") == "done":
+                run.ran.append(key)
+                log.debug("job %s done", key)
+            else:
+                run.failed[key] = record["error"]
+                log.warning("job %s failed: %s", key, record["error"])
+            save_job(jobs_dir, key, record)
+            stage.advance(1, key[:40])
     order = {key: i for i, (key, *_rest) in enumerate(todo)}
     run.ran.sort(key=order.__getitem__)
     rows = collect_rows(out, suite)
@@ -105,4 +125,5 @@ def _run(
     atomic_write_bytes(out / "results.csv", csv_text(rows).encode(), force=True)
     run.summary = summarise(suite, rows, run.records)
     atomic_write_bytes(out / "summary.json", (json.dumps(run.summary, indent=2) + "\n").encode(), force=True)
+    log.info("suite %s: %d run, %d failed; results in %s", suite.name, len(run.ran), len(run.failed), out)
     return run
