@@ -58,6 +58,7 @@ SLOW: tuple[str, ...] = (
     "bench/test_suite.py::test_files_of_jobs_the_suite_no_longer_has_are_left_out",
     "bench/test_suite.py::test_the_process_pool_and_in_process_runs_give_the_same_table",
     "bench/test_suite.py::test_ray_runs_the_same_jobs_with_the_same_table",
+    "cli/test_progress_cli.py::test_a_resumed_suite_counts_only_the_jobs_left",
     "bench/test_suite_moving.py::test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules",
     # the scaling bench, 16x16 and 32x32 (17 s for the module's run, 5 s for the CLI's)
     "bench/test_scaling.py::test_tiny_run_is_sane",

@@ -6,9 +6,15 @@ for the states the table never saw, and A* as the yardstick. See the README for 
 Importing the package loads only the errors and the world (maps); the Gymnasium environment
 ``qnav/GridNav-v0`` is registered by ``import qnav.env`` (or ``gymnasium.make("qnav.env:qnav/GridNav-v0")``,
 which imports it), so that reading a map pulls in neither Gymnasium nor the compiled training loop.
+
+Modules log to ``logging.getLogger(__name__)`` (stage starts and ends at INFO, details at DEBUG);
+the package adds only a ``NullHandler`` to the ``qnav`` logger, so a program importing qnav
+decides where the records go (the ``qnav`` command puts them on stderr: ``-v``, ``-vv``, ``-q``).
 """
 
 from __future__ import annotations
+
+import logging
 
 from qnav._version import __version__
 from qnav.errors import (
@@ -20,6 +26,8 @@ from qnav.errors import (
     ScenarioError,
 )
 from qnav.world import Grid, load_map
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __all__ = [
     "ArgumentError",

@@ -155,6 +155,8 @@ class LineStage(Stage):
 
     def _show(self, final: bool) -> None:
         now = time.monotonic()
+        if not final and self.total is not None and self.done >= self.total:
+            return  # the closing line says it
         if not final and self._last_time is not None:
             step = None if not self.total else max(1, int(self.total * self.every_share))
             due = now - self._last_time >= self.every_seconds

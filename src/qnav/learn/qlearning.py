@@ -339,6 +339,7 @@ def train(
     maps = MapSet.build(grids, cfg.corner_cutting)
     fixed_start, fixed_goal = _endpoints(grids, cfg, start, goal, heading)
     budgets = np.array([cfg.step_budget(g) for g in grids], dtype=np.int64)
+    continued = table
     table = table if table is not None else QTable(4096, cfg.q_init)
     stats = np.zeros((cfg.episodes, len(STAT_FIELDS)), dtype=np.float64)
     starts = np.zeros((cfg.episodes, 5), dtype=np.int64)
@@ -395,7 +396,10 @@ def train(
         return run_episodes(episode_maps, arrays, learning, net, out, want)
 
     run(0)  # compile, or load the cached machine code, outside the timed part
-    log.info(
+    # A continued table (a hybrid cycle's few episodes) logs at DEBUG: the cycles report themselves.
+    level = logging.INFO if continued is None else logging.DEBUG
+    log.log(
+        level,
         "q-learning on %d map(s): at most %d episodes, stop rule %s, seed %d",
         len(grids),
         cfg.episodes,
@@ -428,7 +432,8 @@ def train(
                 },
             )
     seconds = time.perf_counter() - t0
-    log.info(
+    log.log(
+        level,
         "q-learning %s after %d episodes: %d states, %.2f s",
         f"converged ({cfg.stop_rule})" if converged else "reached the episode cap",
         done,
