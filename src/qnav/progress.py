@@ -63,10 +63,15 @@ class Stage:
         self.note = ""
         self.started = time.monotonic()
         self.closed = False
+        # The first update's time and count: the rate is measured from there, so a slow start
+        # (compiling the training loop, loading data) does not inflate the estimate.
+        self._first: tuple[float, int] | None = None
 
     def update(self, done: int, note: str = "") -> None:
         """``done`` units so far; ``note`` a short figure shown beside the count (e.g. states)."""
         self.done, self.note = done, note or self.note
+        if self._first is None and done > 0:
+            self._first = (time.monotonic(), done)
         self._show(final=False)
 
     def advance(self, n: int = 1, note: str = "") -> None:
@@ -94,16 +99,23 @@ class Stage:
         return time.monotonic() - self.started
 
     def eta(self) -> float | None:
-        """Seconds left at the rate so far (``None`` before the first unit or without a total)."""
-        if self.total is None or self.done <= 0:
+        """Seconds left at the rate since the first update (the whole stage's rate until a
+        second one); ``None`` before the first unit or without a total."""
+        if self.total is None or self.done <= 0 or self._first is None:
             return None
-        return self.elapsed * max(0, self.total - self.done) / self.done
+        t1, d1 = self._first
+        if self.done > d1:
+            rate = (self.done - d1) / max(time.monotonic() - t1, 1e-9)
+        else:
+            rate = self.done / max(self.elapsed, 1e-9)
+        return max(0, self.total - self.done) / rate
 
-    def status(self, final: bool = False) -> str:
-        """The one-line status: ``prefix label done/total unit (cap; until ...), 12 s, eta 38 s``."""
+    def status(self, final: bool = False, short: bool = False) -> str:
+        """The one-line status: ``prefix label done/total unit (cap; until ...), 12 s, eta 38 s``;
+        ``short`` leaves out the ``(cap; until ...)`` (a bar's line is narrow; ``eta <=`` says it)."""
         count = f"{self.done}/{self.total}" if self.total is not None else f"{self.done}"
         text = f"{self.prefix}{self.label} {count} {self.unit}"
-        if self.until and not final:
+        if self.until and not final and not short:
             text += f" (cap; until {self.until})"
         text += f", {format_seconds(self.elapsed)}"
         eta = self.eta()
@@ -210,7 +222,7 @@ class BarStage(Stage):
 
     def line(self) -> str:
         """The bar: the status with a filled part when the total is known."""
-        text = self.status()
+        text = self.status(short=True)
         if self.total:
             filled = min(BAR_WIDTH, BAR_WIDTH * self.done // self.total)
             bar = "#" * filled + "-" * (BAR_WIDTH - filled)
