@@ -173,7 +173,7 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
         workers=args.workers,
         address=args.address,
         force=args.force,
-        meter=meter_for(enabled=args.show_progress and not args.json, prefix="bench: "),
+        meter=meter_for(enabled=not (args.log_quiet or args.json), prefix="bench: "),
     )
     figures = draw_suite_figures(run, out)
     summary = json.loads((out / "summary.json").read_text())

@@ -88,7 +88,7 @@ def _run_demo(args: argparse.Namespace, out: Path) -> int:
     from qnav.report.demo import format_report, run_demo
 
     bar = None
-    if not args.json:
+    if not (args.log_quiet or args.json):  # -q: no progress
         from tqdm import tqdm
 
         bar = tqdm(total=None, bar_format="{desc} [{elapsed}]", file=sys.stderr, leave=False, disable=None)

@@ -116,9 +116,8 @@ def _main(argv: Sequence[str] | None) -> int:
         # argparse exits on --help, --version and usage errors; callers get the code instead.
         code = exc.code
         return code if isinstance(code, int) else 0 if code is None else EXIT_USAGE
-    # Progress is shown unless -q; the log level follows -v. The handler is removed after the
-    # run, so in-process calls (tests, programs calling main) do not stack handlers.
-    args.show_progress = not args.log_quiet
+    # The log level follows -v and -q (each command turns its progress off on -q). The handler
+    # is removed after the run, so in-process calls (tests, programs calling main) do not stack.
     handler = install_handler(log_level(args.verbose, args.log_quiet))
     try:
         return _run(args)

@@ -267,7 +267,7 @@ def _train(args: argparse.Namespace) -> int:
         start, goal = endpoints(args, grids[0])
     _refuse_unjoined(grids, learning, start, goal)
 
-    meter = meter_for(enabled=args.show_progress and not (args.quiet or args.json), prefix="train: ")
+    meter = meter_for(enabled=not (args.log_quiet or args.quiet or args.json), prefix="train: ")
     extra: dict[str, object] = {}
     if args.hybrid:
         from qnav.learn.hybrid import run_pipeline
