@@ -24,6 +24,7 @@ this module holds the settings and :func:`train`, which drives it.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -59,6 +60,8 @@ from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
 from qnav.robot.maps import MapSet
 from qnav.world.grid import Cell, Grid
+
+log = logging.getLogger(__name__)
 
 __all__ = [
     "DEFAULT_PATIENCE",
@@ -342,6 +345,7 @@ def train(
     maps = MapSet.build(grids, cfg.corner_cutting)
     fixed_start, fixed_goal = _endpoints(grids, cfg, start, goal, heading)
     budgets = np.array([cfg.step_budget(g) for g in grids], dtype=np.int64)
+    continued = table
     table = table if table is not None else QTable(4096, cfg.q_init)
     stats = np.zeros((cfg.episodes, len(STAT_FIELDS)), dtype=np.float64)
     starts = np.zeros((cfg.episodes, 5), dtype=np.int64)
@@ -402,6 +406,16 @@ def train(
         return run_episodes(episode_maps, arrays, learning, net, out, want)
 
     run(0)  # compile, or load the cached machine code, outside the timed part
+    # A continued table (a hybrid cycle's few episodes) logs at DEBUG: the cycles report themselves.
+    level = logging.INFO if continued is None else logging.DEBUG
+    log.log(
+        level,
+        "q-learning on %d map(s): at most %d episodes, stop rule %s, seed %d",
+        len(grids),
+        cfg.episodes,
+        cfg.stop_rule,
+        seed,
+    )
     t0 = time.perf_counter()
     while done < cfg.episodes and not converged:
         want = min(chunk, cfg.episodes - done)
@@ -428,6 +442,14 @@ def train(
                 },
             )
     seconds = time.perf_counter() - t0
+    log.log(
+        level,
+        "q-learning %s after %d episodes: %d states, %.2f s",
+        f"converged ({cfg.stop_rule})" if converged else "reached the episode cap",
+        done,
+        len(table),
+        seconds,
+    )
     return TrainResult(
         table=table,
         config=config,
