@@ -43,6 +43,9 @@ TESTS = Path(__file__).resolve().parent
 #: Tests marked ``slow``: ``folder/test_module.py`` or ``folder/test_module.py::test_name``, with
 #: the time each took on a full run (2 cores, fresh cache).
 SLOW: tuple[str, ...] = (
+    "learn/test_builtin_model.py::test_the_recipe_gives_the_shipped_model_back",
+    "learn/test_geodesic.py",
+    "learn/test_ego_encoder.py::test_ego_near_keeps_13_cells_and_has_fewer_states",
     # the demo, end to end (14-28 s each)
     "cli/test_commands.py::test_the_default_demo_meets_its_promises",
     "cli/test_commands.py::test_demo_runs_again_into_its_own_folder_with_the_same_figures",

@@ -233,7 +233,7 @@ def _train(args: argparse.Namespace) -> int:
     from qnav.learn.config import RunConfig, load_run_config
     from qnav.learn.model import Model, save_model
     from qnav.learn.network import WIDE
-    from qnav.learn.presets import apply_preset
+    from qnav.learn.presets import apply_preset, preset
     from qnav.learn.qlearning import train
 
     settings = load_run_config(args.config) if args.config else RunConfig()
@@ -243,6 +243,8 @@ def _train(args: argparse.Namespace) -> int:
             config, learning=dataclasses.replace(config.learning, stop_rule=DEFAULT_STOP_RULE)
         )
     config, hybrid_config = apply_preset(args.preset, config, settings.hybrid)
+    if args.preset is not None and preset(args.preset).pipeline:
+        args.hybrid = True  # the preset's model is the whole pipeline's (network, cycles)
     if args.network == "wide":
         hybrid_config = dataclasses.replace(hybrid_config, network=WIDE)
     learning = config.learning
@@ -316,6 +318,8 @@ def _train(args: argparse.Namespace) -> int:
             result = train(grids, config, seed=args.seed, start=start, goal=goal, progress=progress)
             stage.close("converged" if result.converged else "episode cap reached")
         model = Model.from_training(result)
+    if args.preset is not None:  # the model says how to make it again
+        model.meta["preset"] = args.preset
     path = save_model(model, args.out, force=args.force)
     if args.curves:
         from qnav.plot.curves import plot_curves
