@@ -8,6 +8,7 @@ import pytest
 from qnav.errors import ArgumentError
 from qnav.planners.registry import (
     ALL_DYNAMIC,
+    SEARCH_PLANNERS,
     SEARCH_ROBOTS,
     make_moving_planner,
     make_planner,
@@ -20,7 +21,7 @@ from qnav.world.obstacles import Obstacle, ObstacleSchedule
 
 
 def test_the_astar_robots_are_dynamic_planners_without_a_model():
-    assert planner_names(dynamic=True) == ("hybrid", "qlearning", "ann", "astar-replan", "astar-once")
+    assert planner_names(dynamic=True) == ("hybrid", "qlearning", "ann", "rule", "astar-replan", "astar-once")
     assert planner_names(dynamic=True) == ALL_DYNAMIC
     assert SEARCH_ROBOTS == ("astar-replan", "astar-once")
     for name in SEARCH_ROBOTS:
@@ -32,7 +33,9 @@ def test_the_astar_robots_are_dynamic_planners_without_a_model():
         with pytest.raises(ArgumentError, match="only among moving obstacles"):
             make_planner(name)
     assert "astar-replan" not in planner_names(static=True)
-    assert planner_names(static=True, needs_model=False) == ("astar", "dijkstra")
+    assert SEARCH_PLANNERS == ("astar", "dijkstra")
+    # The rule planner needs no model but is no search: it drives.
+    assert planner_names(static=True, needs_model=False) == ("rule", "astar", "dijkstra")
 
 
 def test_moving_planners_need_what_their_spec_says():

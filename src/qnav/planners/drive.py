@@ -1,5 +1,5 @@
-"""The one closed-loop drive of the learned planners (``qlearning``, ``ann``, ``hybrid``),
-compiled, over a world that is static or live (moving obstacles).
+"""The one closed-loop drive of the learned planners (``qlearning``, ``ann``, ``hybrid``) and
+of their floor, the ``rule`` planner, compiled, over a world that is static or live (moving obstacles).
 
 Every step the robot senses its state (:func:`~qnav.learn.dynamics.sense`), the SCP shield
 masks the actions (:func:`~qnav.learn.dynamics.allowed`), and the planner's source ranks the
@@ -9,7 +9,9 @@ allowed ones, best first (:func:`rank`):
 - where the table has tried no allowed action: the network's scores of the state's paper key
   (``hybrid``, a fallback) or the SCP's goal-seeking rule first, then the other allowed
   actions in action order (``qlearning``, a fallback);
-- the ANN-only network's scores, always (``ann``).
+- the ANN-only network's scores, always (``ann``);
+- the SCP's goal-seeking rule first, then the other allowed actions in action order, always
+  (``rule``: no learning at all, the floor a learned planner must clear).
 
 Scores rank high first, ties to the lower action. The robot takes its best-ranked action that
 leads to a pose (cell, heading, and the 5x5 window there) it has not entered yet; if every
@@ -70,6 +72,7 @@ class Source(IntEnum):
     TABLE_THEN_RULE = 0  # qlearning
     TABLE_THEN_NETWORK = 1  # hybrid
     NETWORK = 2  # ann
+    RULE = 3  # rule: the goal-seeking rule alone
 
 
 class Decider(IntEnum):
@@ -78,7 +81,7 @@ class Decider(IntEnum):
 
     TABLE = 0  # the Q-table row, over the allowed actions tried in the state
     NETWORK = 1  # the network's scores (the hybrid's fallback; the ann planner always)
-    RULE = 2  # the SCP's goal-seeking rule (qlearning's fallback)
+    RULE = 2  # the SCP's goal-seeking rule (qlearning's fallback; the rule planner always)
 
 
 class Policy(NamedTuple):
@@ -176,6 +179,7 @@ def _scores(policy, paper, buffers):  # type: ignore[no-untyped-def]
 # -- one decision ---------------------------------------------------------------------------
 
 _TABLE_THEN_RULE, _NETWORK = int(Source.TABLE_THEN_RULE), int(Source.NETWORK)
+_TABLE_THEN_NETWORK, _RULE_ONLY = int(Source.TABLE_THEN_NETWORK), int(Source.RULE)
 _TABLE, _BY_NET, _RULE = int(Decider.TABLE), int(Decider.NETWORK), int(Decider.RULE)
 _ALL_MOVING = np.int64((1 << MOVING_ACTIONS) - 1)
 
@@ -216,7 +220,7 @@ def rank(policy, key, paper, rel, mask, mem):  # type: ignore[no-untyped-def]
     see the module docstring). No scores are computed twice: the network runs once a step."""
     scores, order = mem.scores, mem.order
     first = np.int64(-1)
-    if policy.source != _NETWORK:
+    if policy.source != _NETWORK and policy.source != _RULE_ONLY:
         row = find(policy.keys, key)
         if row >= 0:
             known = False
@@ -230,17 +234,17 @@ def rank(policy, key, paper, rel, mask, mem):  # type: ignore[no-untyped-def]
                 known |= tried
             if known:
                 return _sort_allowed(mask, scores, order), _TABLE, first
-        if policy.source == _TABLE_THEN_RULE:
-            chosen = seek_goal(mask, rel)
-            order[0] = chosen
-            n = 1
-            for a in range(MOVING_ACTIONS):
-                if (mask >> a) & 1 and a != chosen:
-                    order[n] = a
-                    n += 1
-            if first < 0:
-                first = np.int64(seek_goal(_ALL_MOVING, rel))
-            return n, _RULE, first
+    if policy.source == _TABLE_THEN_RULE or policy.source == _RULE_ONLY:
+        chosen = seek_goal(mask, rel)
+        order[0] = chosen
+        n = 1
+        for a in range(MOVING_ACTIONS):
+            if (mask >> a) & 1 and a != chosen:
+                order[n] = a
+                n += 1
+        if first < 0:
+            first = np.int64(seek_goal(_ALL_MOVING, rel))
+        return n, _RULE, first
     _scores(policy, paper, mem.buffers)
     for a in range(N_ACTIONS):
         scores[a] = mem.buffers[2, a]
@@ -314,7 +318,9 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
         mask = _mask(view, x, y, h, rel)
         paper = _paper_key(view, rules, key, x, y, h, gx, gy, rel)
         n, decider, first = rank(policy, key, paper, rel, mask, mem)
-        ints[FALLBACKS] += decider != _TABLE and policy.source != _NETWORK
+        # A fallback: the table knew nothing (the ann's network and the rule are their own source).
+        reads_table = policy.source == _TABLE_THEN_RULE or policy.source == _TABLE_THEN_NETWORK
+        ints[FALLBACKS] += decider != _TABLE and reads_table
         if first >= 0 and (mask >> first) & 1 == 0:  # the shield refused the first choice
             ints[VETOES] += 1
         pick, fewest = 0, np.int64(1) << 62

@@ -1,5 +1,6 @@
 """The learned planners: ``qlearning``, ``ann`` and ``hybrid``, each driving the robot
-closed-loop from start to goal behind the SCP shield (the method: docs/method.md).
+closed-loop from start to goal behind the SCP shield (the method: docs/method.md), and the
+``rule`` planner, the floor they must clear.
 
 Every step the robot senses its state, the planner ranks the actions the SCP allows (so no
 planner ever moves into an obstacle), and the best-ranked one is executed:
@@ -7,7 +8,10 @@ planner ever moves into an obstacle), and the best-ranked one is executed:
 - ``qlearning``: the Q-table's values over the actions tried in that state;
 - ``ann``: the network trained without Q-learning on the SCP's goal-seeking rule (paper Fig. 2);
 - ``hybrid``: the Q-table where the state is known, the table-trained network elsewhere
-  (paper Fig. 3).
+  (paper Fig. 3);
+- ``rule``: no learning, the SCP's goal-seeking rule every step (the same drive, shield and
+  loop breaker), so exactly ``qlearning`` with an empty Q-table. It reads only a model's
+  settings (state encoding, corner rule), the defaults without one.
 
 Where the Q-table knows nothing (it has tried no allowed action in that state) the hybrid asks
 its network and ``qlearning`` falls back to the SCP's goal-seeking rule; ``fallbacks`` counts
@@ -29,6 +33,7 @@ and turns what it did into results.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -39,6 +44,8 @@ from qnav.learn.dynamics import Rules, make_rules
 from qnav.learn.encoders import paper_key
 from qnav.learn.model import Model
 from qnav.learn.network import Network
+from qnav.learn.qlearning import TrainConfig
+from qnav.learn.table import QTable
 from qnav.planners.drive import (
     BY_NETWORK,
     BY_RULE,
@@ -64,7 +71,12 @@ from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule
 
+#: The planners that read what was learned.
 PLANNER_NAMES = ("hybrid", "qlearning", "ann")
+#: The planner of no learning, the floor of the others.
+RULE = "rule"
+#: Every kind a :class:`LearnedPlanner` drives.
+KINDS = (*PLANNER_NAMES, RULE)
 
 
 @dataclass
@@ -97,17 +109,21 @@ class LearnedPlanner:
     """A closed-loop planner driven by a trained :class:`~qnav.learn.model.Model`.
 
     Args:
-        model: the trained model.
-        kind: ``"hybrid"``, ``"qlearning"`` or ``"ann"``.
+        model: the trained model (``rule`` only: ``None`` for the default settings).
+        kind: ``"hybrid"``, ``"qlearning"``, ``"ann"`` or ``"rule"``.
         max_revisits: how often a pose may be entered before the run counts as a loop.
         steps_per_side: the step budget is this times (width + height) unless ``plan`` is given one.
     """
 
     def __init__(
-        self, model: Model, kind: str = "hybrid", max_revisits: int = 3, steps_per_side: int = 4
+        self, model: Model | None, kind: str = "hybrid", max_revisits: int = 3, steps_per_side: int = 4
     ) -> None:
-        if kind not in PLANNER_NAMES:
-            raise ArgumentError(f"planner {kind!r} is not one of {', '.join(PLANNER_NAMES)}")
+        if kind not in KINDS:
+            raise ArgumentError(f"planner {kind!r} is not one of {', '.join(KINDS)}")
+        if model is None:
+            if kind != RULE:
+                raise ArgumentError(f"planner {kind} needs a trained model")
+            model = untrained_model()
         if kind == "ann" and model.ann is None:
             raise ArgumentError(
                 "this model has no ANN-only network; train it with the full pipeline (qnav demo)"
@@ -130,6 +146,7 @@ class LearnedPlanner:
             "qlearning": (Source.TABLE_THEN_RULE, None),
             "hybrid": (Source.TABLE_THEN_NETWORK, self.model.network),
             "ann": (Source.NETWORK, self.model.ann),
+            RULE: (Source.RULE, None),
         }[self.name]
         w1, b1, w2, b2, paper_rule = _weights(net)
         return Policy(int(source), table.keys, table.q, table.visits, w1, b1, w2, b2, paper_rule)
@@ -278,6 +295,14 @@ class LearnedPlanner:
             decisions=drive.decisions,
         )
         return finish_run(res, ref, drive.reason, t0)
+
+
+def untrained_model(corner_cutting: bool = False) -> Model:
+    """A model of the default settings (but the corner rule) and an empty Q-table: what ``rule``
+    reads without a trained one."""
+    config = TrainConfig()
+    learning = dataclasses.replace(config.learning, corner_cutting=corner_cutting)
+    return Model(QTable(), dataclasses.replace(config, learning=learning))
 
 
 #: A one-cell world, for the memory of a single decision (:meth:`LearnedPlanner.act`).

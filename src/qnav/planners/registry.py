@@ -18,7 +18,7 @@ from qnav.learn.model import Model
 from qnav.planners.astar import AStar
 from qnav.planners.dijkstra import Dijkstra
 from qnav.planners.global_local import GlobalLocalPlanner
-from qnav.planners.learned import LearnedPlanner
+from qnav.planners.learned import LearnedPlanner, untrained_model
 from qnav.planners.replanning import AStarRobot
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
@@ -111,6 +111,15 @@ def _learned(name: str, model: Model, *, steps_per_side: int = 4, **_: Any) -> L
     return LearnedPlanner(model, name, steps_per_side=steps_per_side)
 
 
+def _rule(
+    name: str, model: Model | None, *, corner_cutting: bool = False, steps_per_side: int = 4, **_: Any
+) -> LearnedPlanner:
+    """The goal-seeking rule under a model's settings; without one, the defaults and the
+    ``corner_cutting`` option."""
+    settings = untrained_model(corner_cutting) if model is None else model
+    return LearnedPlanner(settings, name, steps_per_side=steps_per_side)
+
+
 def _global_local(name: str, model: Model, *, spacing: int = 8, **_: Any) -> Planner:
     return GlobalLocalPlanner(model, spacing)
 
@@ -133,6 +142,7 @@ PLANNERS: dict[str, PlannerSpec] = {
         PlannerSpec("qlearning", _learned, needs_model=True, dynamic=True),
         PlannerSpec("ann", _learned, needs_model=True, networks=("ann",), dynamic=True),
         PlannerSpec("global-local", _global_local, needs_model=True, networks=("network",), replans=True),
+        PlannerSpec("rule", _rule, dynamic=True),
         PlannerSpec("astar", _search),
         PlannerSpec("dijkstra", _search),
         PlannerSpec("astar-replan", _robot, static=False, dynamic=True),
@@ -164,12 +174,12 @@ def planner_spec(name: str) -> PlannerSpec:
 
 #: Names of the planners that plan on a static map (``qnav plan`` / ``evaluate`` choices).
 ALL_PLANNERS = planner_names(static=True)
-#: The search planners (no model).
-SEARCH_PLANNERS = tuple(n for n in ALL_PLANNERS if not PLANNERS[n].needs_model)
+#: The search planners (no model, no drive: A* and Dijkstra).
+SEARCH_PLANNERS = tuple(n for n in ALL_PLANNERS if PLANNERS[n].factory is _search)
 #: Names of the planners that run among moving obstacles.
 ALL_DYNAMIC = planner_names(dynamic=True)
-#: The robots among moving obstacles that need no model (the A* robots).
-SEARCH_ROBOTS = planner_names(dynamic=True, needs_model=False)
+#: The robots among moving obstacles that follow A* (no model, no drive).
+SEARCH_ROBOTS = tuple(n for n in ALL_DYNAMIC if PLANNERS[n].factory is _robot)
 
 
 def make_planner(
