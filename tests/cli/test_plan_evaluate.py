@@ -153,8 +153,10 @@ def test_evaluate_json_is_keyed_by_planner(qnav, model_file):
     assert run.code == 0
     d = _json(run)
     assert d["map"] == "room-32-32-4" and d["pairs"] == 10
-    assert list(d["planners"]) == ["hybrid", "qlearning", "ann", "astar"]
+    assert list(d["planners"]) == ["hybrid", "qlearning", "ann", "global-local", "rule", "astar"]
+    assert d["resolution"] is None
     for name, s in d["planners"].items():
+        assert s["seconds_per_plan"] > 0 and s["length_m"] is None, name
         for field in SUMMARY_FIELDS:
             assert field in s, (name, field)
         assert s["planner"] == name and s["pairs"] == 10
@@ -165,7 +167,7 @@ def test_evaluate_json_is_keyed_by_planner(qnav, model_file):
     astar = d["planners"]["astar"]
     assert astar["success_rate"] == 1.0 and astar["length_ratio_mean"] == 1.0
     # Who decided every learned planner's steps, and how often its shield refused its first choice.
-    for name in ("hybrid", "qlearning", "ann"):
+    for name in ("hybrid", "qlearning", "ann", "rule"):
         s = d["planners"][name]
         assert set(s["decisions"]) == {"table", "network", "rule", "escape"}
         assert math.isclose(sum(s["decisions"].values()), 1.0)
@@ -173,6 +175,9 @@ def test_evaluate_json_is_keyed_by_planner(qnav, model_file):
     ann = d["planners"]["ann"]["decisions"]
     assert math.isclose(ann["network"] + ann["escape"], 1.0)  # its network ranks every step
     assert d["planners"]["hybrid"]["decisions"]["network"] > 0  # the model never saw this map
+    rule = d["planners"]["rule"]["decisions"]
+    assert math.isclose(rule["rule"] + rule["escape"], 1.0)  # no learning: the rule ranks every step
+    assert set(d["planners"]["global-local"]["decisions"]) >= {"table", "network", "route"}
     assert "decisions" not in astar and "shield_vetoes" not in astar
     # The same seed draws the same pairs: the same figures again.
     again = _json(
@@ -185,6 +190,24 @@ def test_evaluate_json_is_keyed_by_planner(qnav, model_file):
             b["length_ratio_mean"],
             b["steps_mean"],
         )
+
+
+def test_evaluate_help_says_when_global_local_runs(qnav):
+    run = qnav("evaluate", "--help")
+    assert "global-local only when the model has a network" in " ".join(run.out.split())
+
+
+def test_evaluate_rule_and_astar_need_no_model_and_a_ros_map_reports_metres(qnav):
+    ros = ["--map", "builtin:ten-by-ten", "--pairs", "8", "--planners", "rule", "astar"]
+    d = _json(qnav("evaluate", *ros, "--json"))
+    assert d["resolution"] == 1.0 or d["resolution"] > 0
+    for name, s in d["planners"].items():
+        assert s["seconds_per_plan"] > 0, name
+        if s["successes"]:
+            assert s["length_m"] == pytest.approx(s["length_median"] * d["resolution"])
+            assert s["astar_length_m"] <= s["length_m"] + 1e-9
+    table = qnav("evaluate", *ros).out
+    assert "median m" in table and "A* m" in table and "m per cell" in table
 
 
 def test_evaluate_some_planners_on_a_scen_file_with_a_limit(qnav, model_file):
@@ -202,7 +225,8 @@ def test_evaluate_text_output_is_a_table(qnav, model_file):
     lines = run.out.splitlines()
     assert lines[0] == "room-32-32-4: 5 start/goal pairs"
     assert lines[1].split()[:2] == ["planner", "success"] and "collisions" in lines[1]
-    assert [line.split()[0] for line in lines[2:]] == ["hybrid", "qlearning", "ann", "astar"]
+    names = ["hybrid", "qlearning", "ann", "global-local", "rule", "astar"]
+    assert [line.split()[0] for line in lines[2:]] == names
     assert lines[-1].split()[1:4] == ["5/5", "1.000", "1.000"]  # A* against itself
 
 

@@ -129,7 +129,9 @@ def test_learned_summaries_match_the_per_pair_results(learned_evaluation):
         assert sum(s.failures.values()) == s.pairs - s.successes
         assert set(s.failures) <= {"loop", "step budget"}
         assert s.collisions == 0 == sum(r.collisions for r in results)
-        assert s.seconds_per_plan == pytest.approx(sum(r.seconds for r in results) / 25)
+        # The wall time around each plan() call, which holds the planner's own timing.
+        assert s.seconds_per_plan == pytest.approx(sum(ev.seconds[name]) / 25)
+        assert all(t >= r.seconds for t, r in zip(ev.seconds[name], results, strict=True))
         ratios = [r.length / ref.length for r, ref in zip(results, ev.reference, strict=True) if r.success]
         assert all(x >= 1 - 1e-9 for x in ratios), name  # no planner beats A*
         if ratios:

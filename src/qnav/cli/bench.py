@@ -62,6 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--json", action="store_true", help="print JSON")
     t.set_defaults(run=run_train)
     bench_scaling.register(bsub)
+    _register_plan(bsub)
 
 
 def run_astar(args: argparse.Namespace) -> int:
@@ -214,3 +215,46 @@ def run_reproduce_cmd(args: argparse.Namespace) -> int:
         print(f"{c.claim:{width}}  paper {c.paper:8}  qnav {c.qnav}  -> {c.reached}")
     print(f"wrote {path}")
     return 0
+
+
+def _register_plan(bsub: argparse._SubParsersAction) -> None:
+    from qnav.cli.args import add_map_options, add_seed_option, bounded_int, file_name
+
+    pl = bsub.add_parser(
+        "plan", help="per-plan time of astar, hybrid, global-local and rule as ratios to A*'s, same run"
+    )
+    pl.add_argument("--model", required=True, type=file_name, metavar="MODEL", help="trained model (.npz)")
+    add_map_options(pl, required=False)
+    pl.add_argument(
+        "--pairs", type=bounded_int(1, 10_000), default=50, metavar="N", help="timed pairs (default 50)"
+    )
+    add_seed_option(pl, "seed of the default map and of the pairs (default 0)")
+    pl.add_argument("--json", action="store_true", help="print JSON")
+    pl.epilog = "default map: a 256x256 random field of density 0.2 (one component) from --seed"
+    pl.set_defaults(run=run_plan_bench)
+
+
+def run_plan_bench(args: argparse.Namespace) -> int:
+    from qnav.bench.plan import DEFAULT_DENSITY, DEFAULT_SIDE, bench_plan, far_pairs, format_plan_bench
+    from qnav.cli.args import load_map_arg, load_model_arg
+    from qnav.learn.model import check_model_fits
+    from qnav.world.generators import random_field
+
+    model = load_model_arg(args.model)
+    assert model is not None  # --model is required
+    if args.map is None:
+        side, density = DEFAULT_SIDE, DEFAULT_DENSITY
+        grid = random_field(side, side, density, seed=args.seed, single_component=True)
+    else:
+        grid = load_map_arg(args)
+    check_model_fits(model, grid)
+    pairs = far_pairs(grid, args.pairs, args.seed, model.config.learning.corner_cutting)
+    progress = None if args.json else lambda i: print(f"  pair {i}/{len(pairs)}", file=sys.stderr, end="\r")
+    result = bench_plan(grid, model, pairs, progress=progress, seed=args.seed)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(file=sys.stderr)
+        print(format_plan_bench(result))
+    return 0
+

@@ -21,12 +21,21 @@ from qnav.evaluate.compare import MAX_PAIRS
 from qnav.planners.registry import planner_names
 from qnav.world.movingai import MAX_SCEN_LINES
 
+#: The planners ``evaluate`` runs unless told: the learned ones, global-local (when the model
+#: can drive it), their floor ``rule`` and the yardstick ``astar``.
+DEFAULT_PLANNERS = ("hybrid", "qlearning", "ann", "global-local", "rule", "astar")
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "evaluate", help="all planners on many start/goal pairs: success, length ratio to A*, ..."
     )
-    p.add_argument("--model", required=True, type=file_name, metavar="MODEL", help="trained model (.npz)")
+    p.add_argument(
+        "--model",
+        type=file_name,
+        metavar="MODEL",
+        help="trained model (.npz); needed unless every planner needs none (rule, astar, dijkstra)",
+    )
     add_map_options(p)
     src = p.add_mutually_exclusive_group()
     src.add_argument(
@@ -49,7 +58,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--planners",
         nargs="+",
         choices=planner_names(static=True),
-        default=["hybrid", "qlearning", "ann", "astar"],
+        metavar="PLANNER",
+        help=f"any of {', '.join(planner_names(static=True))} (default: {', '.join(DEFAULT_PLANNERS)}; "
+        "global-local only when the model has a network trained on its table, which drives it)",
     )
     add_spacing_option(p)
     add_seed_option(p, "seed of the pairs and start headings (default 0)")
@@ -62,18 +73,27 @@ def run(args: argparse.Namespace) -> int:
 
     from qnav.evaluate.compare import evaluate, format_table, random_pairs
     from qnav.learn.model import check_model_fits
-    from qnav.planners.registry import make_planner
+    from qnav.planners.registry import make_planner, planner_spec
     from qnav.world.movingai import check_scen_fits, read_scen
 
     spacing = spacing_arg(args)
     if args.limit is not None and args.scen is None:
         raise ArgumentError("--limit: applies only with --scen (it counts the scenario's lines)")
-    repeated = sorted({name for name in args.planners if args.planners.count(name) > 1})
-    if repeated:
-        raise ArgumentError(f"--planners: {', '.join(repeated)} given more than once")
+    given = args.planners
+    if given is not None:
+        repeated = sorted({name for name in given if given.count(name) > 1})
+        if repeated:
+            raise ArgumentError(f"--planners: {', '.join(repeated)} given more than once")
+    names = list(given or DEFAULT_PLANNERS)
+    needing = [n for n in names if planner_spec(n).needs_model]
+    if needing and args.model is None:
+        raise ArgumentError(f"--model: the planners {', '.join(needing)} need a trained model (.npz)")
     model = load_model_arg(args.model)
+    if given is None and model is not None and model.network is None:
+        names.remove("global-local")  # it drives the network; the hybrid's refusal names why
     grid = load_map_arg(args)
-    check_model_fits(model, grid)
+    if model is not None:
+        check_model_fits(model, grid)
     if args.scen is not None:
         lines = read_scen(args.scen)
         if args.limit is not None:
@@ -82,11 +102,9 @@ def run(args: argparse.Namespace) -> int:
         headings = np.random.default_rng(args.seed).integers(8, size=len(lines))
         pairs = [(s.start, s.goal, int(h)) for s, h in zip(lines, headings, strict=True)]
     else:
-        pairs = random_pairs(grid, args.pairs, args.seed, model.config.learning.corner_cutting)
-    planners = [
-        make_planner(name, model, spacing=spacing, model_file=args.model)
-        for name in dict.fromkeys(args.planners)
-    ]
+        cc = model.config.learning.corner_cutting if model is not None else False
+        pairs = random_pairs(grid, args.pairs, args.seed, cc)
+    planners = [make_planner(name, model, spacing=spacing, model_file=args.model) for name in names]
     bar = None
     if not args.json:
         from tqdm import tqdm

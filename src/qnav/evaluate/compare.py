@@ -1,7 +1,9 @@
 """Every planner on every start/goal pair, measured against A* on the same pair.
 
 Per planner: success rate, mean and median ratio of path length to A*'s (over the pairs the
-planner solved), turns, steps, collisions and time per plan, and why the failures failed; for
+planner solved; in metres too on a map with a resolution), turns, steps, collisions, wall time
+per plan (:func:`~qnav.evaluate.timing.timed_plan`, as ``qnav bench plan`` times it), and why
+the failures failed; for
 the learned planners (and ``global-local``) also who decided the steps and the shield's vetoes,
 pooled over every pair's steps, solved or not (:class:`~qnav.planners.result.Decisions`).
 Pairs come from a ``.scen`` file or are drawn (joined, seeded); each pair also gets a seeded
@@ -20,6 +22,7 @@ import numpy as np
 from scipy import ndimage
 
 from qnav.errors import ArgumentError
+from qnav.evaluate.timing import timed_plan
 from qnav.planners.registry import Planner, SearchPlanner
 from qnav.planners.result import Decisions, PlanResult
 from qnav.world.grid import Cell, Grid
@@ -70,10 +73,13 @@ class PlannerSummary:
     successes: int = 0
     length_ratio_mean: float | None = None
     length_ratio_median: float | None = None
+    length_median: float | None = None  # cells, over the solved pairs
+    length_m: float | None = None  # the same median in metres (maps with a resolution)
+    astar_length_m: float | None = None  # A*'s median in metres over the same pairs
     turns_mean: float | None = None
     steps_mean: float | None = None
     collisions: int = 0
-    seconds_per_plan: float = 0.0
+    seconds_per_plan: float = 0.0  # mean wall time of plan() per pair
     failures: dict[str, int] = field(default_factory=dict)
     decisions: Decisions | None = None  # summed over every pair (None: a planner without any)
 
@@ -89,6 +95,9 @@ class PlannerSummary:
             "success_rate": self.success_rate,
             "length_ratio_mean": self.length_ratio_mean,
             "length_ratio_median": self.length_ratio_median,
+            "length_median": self.length_median,
+            "length_m": self.length_m,
+            "astar_length_m": self.astar_length_m,
             "turns_mean": self.turns_mean,
             "steps_mean": self.steps_mean,
             "collisions": self.collisions,
@@ -100,33 +109,46 @@ class PlannerSummary:
 
 @dataclass
 class Evaluation:
-    """All planners on one map. ``results[name][i]`` is planner ``name`` on ``pairs[i]``."""
+    """All planners on one map. ``results[name][i]`` is planner ``name`` on ``pairs[i]``, and
+    ``seconds[name][i]`` the wall time of that plan."""
 
     map: str
     pairs: list[Pair]
     results: dict[str, list[PlanResult]]
     reference: list[PlanResult]
     summaries: dict[str, PlannerSummary]
+    resolution: float | None = None  # metres per cell (ROS maps), else None
+    seconds: dict[str, list[float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, object]:
         return {
             "map": self.map,
             "pairs": len(self.pairs),
+            "resolution": self.resolution,
             "planners": {k: v.to_dict() for k, v in self.summaries.items()},
         }
 
 
-def _summarise(name: str, results: Sequence[PlanResult], reference: Sequence[PlanResult]) -> PlannerSummary:
+def _summarise(
+    name: str,
+    results: Sequence[PlanResult],
+    reference: Sequence[PlanResult],
+    seconds: Sequence[float],
+    resolution: float | None,
+) -> PlannerSummary:
     s = PlannerSummary(name, len(results))
-    ratios, turns, steps = [], [], []
+    s.seconds_per_plan = float(np.mean(seconds)) if len(seconds) else 0.0
+    ratios, turns, steps, lengths, optima = [], [], [], [], []
     reasons: Counter[str] = Counter()
     for r, ref in zip(results, reference, strict=True):
         s.collisions += r.collisions
-        s.seconds_per_plan += r.seconds / max(1, len(results))
         if r.decisions is not None:
             s.decisions = r.decisions if s.decisions is None else s.decisions + r.decisions
         if r.success:
             s.successes += 1
+            lengths.append(r.length)
+            if ref.success:
+                optima.append(ref.length)
             if ref.success and ref.length > 0:
                 ratios.append(r.length / ref.length)
             turns.append(r.turns)
@@ -139,6 +161,11 @@ def _summarise(name: str, results: Sequence[PlanResult], reference: Sequence[Pla
     if turns:
         s.turns_mean = float(np.mean(turns))
         s.steps_mean = float(np.mean(steps))
+    if lengths:
+        s.length_median = float(statistics.median(lengths))
+        if resolution is not None:
+            s.length_m = s.length_median * resolution
+            s.astar_length_m = float(statistics.median(optima)) * resolution if optima else None
     s.failures = dict(reasons)
     return s
 
@@ -149,17 +176,22 @@ def evaluate(
     pairs: Sequence[Pair],
     progress: Callable[[int], None] | None = None,
 ) -> Evaluation:
-    """Plan every pair with every planner and with A* (the yardstick)."""
+    """Plan every pair with every planner (interleaved: all planners on one pair, then the next)
+    and with A* (the yardstick), timing each plan."""
     astar = SearchPlanner("astar")
     reference = [astar.plan(grid, s, g, h) for s, g, h in pairs]
     results: dict[str, list[PlanResult]] = {p.name: [] for p in planners}
+    seconds: dict[str, list[float]] = {p.name: [] for p in planners}
     for i, (s, g, h) in enumerate(pairs):
         for p in planners:
-            results[p.name].append(p.plan(grid, s, g, h))
+            result, took = timed_plan(p, grid, s, g, h)
+            results[p.name].append(result)
+            seconds[p.name].append(took)
         if progress:
             progress(i + 1)
-    summaries = {name: _summarise(name, rs, reference) for name, rs in results.items()}
-    return Evaluation(grid.name, list(pairs), results, reference, summaries)
+    res = grid.resolution
+    summaries = {name: _summarise(name, rs, reference, seconds[name], res) for name, rs in results.items()}
+    return Evaluation(grid.name, list(pairs), results, reference, summaries, res, seconds)
 
 
 def decision_columns(d: Decisions | None) -> str:
@@ -182,12 +214,16 @@ DECISION_HEADER = " ".join(f"{h:>6}" for h in ("vetoes", "table", "net", "rule",
 def format_table(evaluation: Evaluation) -> str:
     """The summaries as a text table: beside the collisions (0 for every shielded planner, the
     shield's guarantee) the share of steps whose first choice the shield refused, then who
-    decided the steps."""
+    decided the steps; on a map with a resolution also the median lengths in metres (the
+    planner's and A*'s over the pairs the planner solved)."""
+    metres = evaluation.resolution is not None
     head = (
-        f"{'planner':12} {'success':>9} {'len/A* mean':>11} {'median':>7} {'turns':>7} {'steps':>7} "
-        f"{'collisions':>10} {DECISION_HEADER} {'ms/plan':>8}  failures"
+        f"{'planner':12} {'success':>9} {'len/A* mean':>11} {'median':>7} "
+        + (f"{'median m':>9} {'A* m':>9} " if metres else "")
+        + f"{'turns':>7} {'steps':>7} {'collisions':>10} {DECISION_HEADER} {'ms/plan':>8}  failures"
     )
-    lines = [f"{evaluation.map}: {len(evaluation.pairs)} start/goal pairs", head]
+    where = f" ({evaluation.resolution:g} m per cell)" if metres else ""
+    lines = [f"{evaluation.map}{where}: {len(evaluation.pairs)} start/goal pairs", head]
 
     def num(v: float | None, fmt: str) -> str:
         return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
@@ -196,7 +232,9 @@ def format_table(evaluation: Evaluation) -> str:
         fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "-"
         lines.append(
             f"{s.planner:12} {s.successes:>4}/{s.pairs:<4} {num(s.length_ratio_mean, '.3f'):>11} "
-            f"{num(s.length_ratio_median, '.3f'):>7} {num(s.turns_mean, '.1f'):>7} "
+            f"{num(s.length_ratio_median, '.3f'):>7} "
+            + (f"{num(s.length_m, '.2f'):>9} {num(s.astar_length_m, '.2f'):>9} " if metres else "")
+            + f"{num(s.turns_mean, '.1f'):>7} "
             f"{num(s.steps_mean, '.1f'):>7} "
             f"{s.collisions:>10} {decision_columns(s.decisions)} {s.seconds_per_plan * 1000:>8.2f}  {fails}"
         )
