@@ -117,7 +117,9 @@ class Limits(NamedTuple):
 # (the escapes); ``VETOES`` the steps whose first choice before the mask the shield refused.
 X, Y, H, STEPS, TURNS, FALLBACKS, LOOPS, SINCE_BEST, ENTERED = range(9)
 BY_TABLE, BY_NETWORK, BY_RULE, VETOES = range(9, 13)
-N_SLOTS = 13
+# ``STARTED``: the start pose is entered (the first call does it, so a drive is one compiled call).
+STARTED = 13
+N_SLOTS = 14
 # Slots of its float state.
 LENGTH, BEST = range(2)
 
@@ -301,11 +303,27 @@ def _put(poses: np.ndarray, i: int, x: int, y: int, h: int) -> None:
 
 
 @numba.njit(cache=True, nogil=True)
+def _start(mem, view, x: int, y: int, h: int, gx: int, gy: int) -> None:
+    mem.ints[:] = 0
+    mem.ints[X], mem.ints[Y], mem.ints[H] = x, y, h
+    mem.floats[LENGTH] = 0.0
+    mem.floats[BEST] = goal_distance(x, y, gx, gy)
+    _put(mem.poses, 0, x, y, h)
+    mem.seen[:] = _EMPTY
+    mem.counts[:] = 0
+    _enter(mem, _pose_key(view, x, y, h))
+    mem.ints[STARTED] = 1
+
+
+@numba.njit(cache=True, nogil=True)
 def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-untyped-def]
-    """Up to ``n_steps`` steps of the drive whose state is ``mem``; returns a :class:`Status`."""
+    """Up to ``n_steps`` steps of the drive whose state is ``mem`` (on the first call, from the
+    pose in its ``X``, ``Y``, ``H`` slots); returns a :class:`Status`."""
     ints, floats = mem.ints, mem.floats
-    x, y, h = ints[X], ints[Y], ints[H]
     gx, gy = limits.gx, limits.gy
+    if ints[STARTED] == 0:
+        _start(mem, view, ints[X], ints[Y], ints[H], gx, gy)
+    x, y, h = ints[X], ints[Y], ints[H]
     status = _RUNNING
     for _ in range(n_steps):
         if x == gx and y == gy:
@@ -366,16 +384,37 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
     return status
 
 
-@numba.njit(cache=True, nogil=True)
-def _start(mem, view, x: int, y: int, h: int, gx: int, gy: int) -> None:
-    mem.ints[:] = 0
-    mem.ints[X], mem.ints[Y], mem.ints[H] = x, y, h
-    mem.floats[LENGTH] = 0.0
-    mem.floats[BEST] = goal_distance(x, y, gx, gy)
-    _put(mem.poses, 0, x, y, h)
-    mem.seen[:] = _EMPTY
-    mem.counts[:] = 0
-    _enter(mem, _pose_key(view, x, y, h))
+def new_memory(max_steps: int, hidden: int) -> Memory:
+    """A run's arrays for up to ``max_steps`` steps and a network of ``hidden`` units (contents
+    unset: a drive's first call sets what it reads)."""
+    steps = max(int(max_steps), 0)
+    return Memory(
+        np.zeros(N_SLOTS, dtype=np.int64),
+        np.zeros(2, dtype=np.float64),
+        np.empty((steps + 1, 3), dtype=np.int64),
+        np.empty(max(steps, 1), dtype=np.int64),
+        np.empty(_capacity(steps), dtype=np.int64),
+        np.empty(_capacity(steps), dtype=np.int64),
+        np.zeros(N_ACTIONS, dtype=np.int64),
+        np.zeros(N_ACTIONS, dtype=np.float64),
+        np.zeros((3, max(N_FEATURES, hidden, N_ACTIONS)), dtype=np.float64),
+    )
+
+
+def _capacity(steps: int) -> int:
+    """The entered-pose table's size: a power of two, at least twice the poses of a run."""
+    return 1 << max(4, (2 * steps + 4).bit_length())
+
+
+def fits(memory: Memory, max_steps: int, hidden: int) -> bool:
+    """Whether ``memory`` holds a run of ``max_steps`` steps with a network of ``hidden`` units
+    (a larger entered-pose table only changes where the poses are kept, never their counts)."""
+    steps = max(int(max_steps), 0)
+    return (
+        memory.poses.shape[0] >= steps + 1
+        and memory.seen.size >= _capacity(steps)
+        and memory.buffers.shape[1] >= max(N_FEATURES, hidden, N_ACTIONS)
+    )
 
 
 class DriveRun:
@@ -386,6 +425,8 @@ class DriveRun:
             :class:`~qnav.robot.maps.MapView`; a live world's arrays change in place).
         pose: the start ``(x, y, heading)``; goal: ``(x, y)``; both on free cells.
         max_steps, stall_budget (``None``: none), max_revisits: the endings.
+        memory: arrays to reuse (:func:`new_memory`, big enough: :func:`fits`), else new ones;
+            a run owns them until the next run given them starts.
     """
 
     def __init__(
@@ -398,25 +439,23 @@ class DriveRun:
         max_steps: int,
         stall_budget: int | None,
         max_revisits: int,
+        memory: Memory | None = None,
     ) -> None:
         self.policy, self.rules, self.view = policy, rules, view
         steps = max(int(max_steps), 0)
         stall = -1 if stall_budget is None else int(stall_budget)
         self.limits = Limits(int(goal[0]), int(goal[1]), steps, stall, int(max_revisits))
-        cap = 1 << max(4, (2 * steps + 4).bit_length())
-        self.memory = Memory(
-            np.zeros(N_SLOTS, dtype=np.int64),
-            np.zeros(2, dtype=np.float64),
-            np.zeros((steps + 1, 3), dtype=np.int64),
-            np.zeros(max(steps, 1), dtype=np.int64),
-            np.empty(cap, dtype=np.int64),
-            np.zeros(cap, dtype=np.int64),
-            np.zeros(N_ACTIONS, dtype=np.int64),
-            np.zeros(N_ACTIONS, dtype=np.float64),
-            np.zeros((3, max(N_FEATURES, policy.w1.shape[0], N_ACTIONS)), dtype=np.float64),
-        )
+        hidden = policy.w1.shape[0]
+        if memory is None or not fits(memory, steps, hidden):
+            memory = new_memory(steps, hidden)
+        self.memory = memory
+        # The start pose; the drive's first call enters it (one compiled call for a whole drive).
         x, y, h = (int(v) for v in pose)
-        _start(self.memory, view, x, y, h % 8, self.limits.gx, self.limits.gy)
+        ints = memory.ints
+        ints[:] = 0
+        ints[X], ints[Y], ints[H] = x, y, h % 8
+        memory.floats[LENGTH] = 0.0
+        memory.poses[0] = ints[X : H + 1]
         self.status = Status.RUNNING
 
     def step(self, n: int | None = None) -> Status:
@@ -437,7 +476,14 @@ class DriveRun:
 
     def poses(self) -> list[tuple[int, int, int]]:
         """``(x, y, heading)`` after every step, the start first."""
-        return [tuple(p) for p in self.memory.poses[: self.steps + 1].tolist()]
+        return list(zip(*self.memory.poses[: self.steps + 1].T.tolist(), strict=True))
+
+    def cells(self) -> list[tuple[int, int]]:
+        """The cells driven through, start first, each once per visit (turns add none)."""
+        xy = self.memory.poses[: self.steps + 1, :2]
+        moved = np.ones(len(xy), dtype=bool)
+        moved[1:] = (xy[1:] != xy[:-1]).any(axis=1)
+        return list(zip(*xy[moved].T.tolist(), strict=True))
 
     def actions(self) -> list[int]:
         """The actions executed (no final ``stop``)."""

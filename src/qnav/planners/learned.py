@@ -56,6 +56,7 @@ from qnav.planners.drive import (
     TURNS,
     VETOES,
     DriveRun,
+    Memory,
     Policy,
     Source,
     Status,
@@ -91,6 +92,7 @@ class Drive:
     loops: int = 0
     reason: str = ""  # why it stopped short of the goal; "" when it arrived
     decisions: Decisions = field(default_factory=Decisions)  # who decided each step
+    path: list[Cell] | None = None  # :meth:`cells`, when the drive worked them out already
 
     @property
     def arrived(self) -> bool:
@@ -98,6 +100,8 @@ class Drive:
 
     def cells(self) -> list[Cell]:
         """The cells it drove through, start first, each once per visit (turns add none)."""
+        if self.path is not None:
+            return list(self.path)
         cells = [self.poses[0][:2]]
         for x, y, _ in self.poses[1:]:
             if (x, y) != cells[-1]:
@@ -137,6 +141,11 @@ class LearnedPlanner:
         self.max_revisits = max_revisits
         self.steps_per_side = steps_per_side
         self._maps: dict[str, MapSet] = {}
+        # Reused from plan to plan (the Python around a compiled drive is most of a short plan's
+        # time): the rules of the model's config (frozen, so one per config object) and the
+        # drive's arrays (a drive's results are copied out before the next one starts).
+        self._rules: tuple[object, Rules] | None = None
+        self._memory: Memory | None = None
 
     # -- what the compiled drive reads -----------------------------------------------------------
     def policy(self) -> Policy:
@@ -154,7 +163,9 @@ class LearnedPlanner:
     def rules(self) -> Rules:
         """The model's rules; a drive scores nothing, so with gamma 1."""
         cfg = self.model.config
-        return make_rules(cfg.state, cfg.reward, 1.0)
+        if self._rules is None or self._rules[0] is not cfg:
+            self._rules = (cfg, make_rules(cfg.state, cfg.reward, 1.0))
+        return self._rules[1]
 
     def _mapset(self, grid: Grid) -> MapSet:
         key = grid.digest()
@@ -170,9 +181,19 @@ class LearnedPlanner:
         max_steps: int,
         stall_budget: int | None = None,
     ) -> DriveRun:
-        return DriveRun(
-            self.policy(), self.rules(), view, pose, goal, max_steps, stall_budget, self.max_revisits
+        run = DriveRun(
+            self.policy(),
+            self.rules(),
+            view,
+            pose,
+            goal,
+            max_steps,
+            stall_budget,
+            self.max_revisits,
+            self._memory,
         )
+        self._memory = run.memory
+        return run
 
     # -- one decision ----------------------------------------------------------------------------
     def act(self, observation: np.ndarray, info: dict[str, object]) -> Action:
@@ -345,6 +366,7 @@ def _drive_of(run: DriveRun, reason: str) -> Drive:
         fallbacks=run.count(FALLBACKS),
         loops=run.count(LOOPS),
         reason=reason,
+        path=run.cells(),
         decisions=Decisions(
             table=run.count(BY_TABLE),
             network=run.count(BY_NETWORK),
