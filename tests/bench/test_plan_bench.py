@@ -33,9 +33,10 @@ def test_far_pairs_refuse_a_map_without_enough_of_them():
 
 
 def test_bench_times_every_planner_and_its_ratio_is_to_astar(paper_model):
-    bench = bench_plan(FIELD, paper_model, far_pairs(FIELD, 6, seed=1), seed=1)
+    bench = bench_plan(FIELD, paper_model, far_pairs(FIELD, 6, seed=1), seed=1, rounds=2)
     d = bench.to_dict()
     assert list(d["planners"]) == list(BENCH_PLANNERS) and d["pairs"] == 6 and d["size"] == "40x40"
+    assert d["rounds"] == 2 and d["seed"] == 1
     astar = d["planners"]["astar"]
     assert astar["successes"] == 6 and astar["ratio_median"] == 1.0 and astar["ratio_mean"] == 1.0
     for name, t in d["planners"].items():
@@ -50,6 +51,7 @@ def test_bench_times_every_planner_and_its_ratio_is_to_astar(paper_model):
 def test_the_cli_prints_json_and_a_table(paper_model, tmp_path, capsys):
     model = save_model(paper_model, tmp_path / "m.npz")
     common = ["bench", "plan", "--model", str(model), "--map", "builtin:paper-20x20", "--pairs", "4"]
+    common += ["--rounds", "1"]
     assert main([*common, "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["map"] == "paper-20x20" and d["pairs"] == 4 and set(d["planners"]) == set(BENCH_PLANNERS)

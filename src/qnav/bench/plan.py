@@ -5,10 +5,12 @@ Every planner plans the same joined start/goal pairs, drawn at least a quarter o
 larger side apart (Euclidean). After a warm-up (every planner plans the first pairs, so every
 compiled function is compiled and every per-map set-up is done), the pairs are timed round
 robin: all planners on one pair, then the next, the planner that goes first turning with the
-pair, so a slow phase of a shared machine falls on all of them alike. Each plan is timed by
-:func:`~qnav.evaluate.timing.timed_plan`, as ``qnav evaluate``'s ``seconds_per_plan`` is. A
-ratio is a planner's time over A*'s (median over median, mean over mean): absolute times say
-little about a shared machine, the ratios say how the planners compare.
+pair, so a slow phase of a shared machine falls on all of them alike; each pair goes round
+``rounds`` times and its fastest plan counts (a plan is deterministic: the rounds differ only by
+what else the machine did). Each plan is timed by :func:`~qnav.evaluate.timing.timed_plan`,
+as ``qnav evaluate``'s ``seconds_per_plan`` is. A ratio is a planner's time over A*'s (median
+over median, mean over mean): absolute times say little about a shared machine, the ratios say
+how the planners compare.
 """
 
 from __future__ import annotations
@@ -41,8 +43,8 @@ _DRAWS_PER_PAIR = 50
 
 @dataclass(frozen=True)
 class PlanTiming:
-    """One planner's times over the pairs: milliseconds per plan, its successes, and the ratios
-    of its median and mean to A*'s in the same run."""
+    """One planner's times over the pairs (each pair's fastest round): milliseconds per plan, its
+    successes, and the ratios of its median and mean to A*'s in the same run."""
 
     planner: str
     plans: int
@@ -66,6 +68,7 @@ class PlanBench:
     height: int
     pairs: int
     seed: int
+    rounds: int
     timings: tuple[PlanTiming, ...]
 
     def to_dict(self) -> dict[str, object]:
@@ -74,6 +77,7 @@ class PlanBench:
             "size": f"{self.width}x{self.height}",
             "pairs": self.pairs,
             "seed": self.seed,
+            "rounds": self.rounds,
             "warmup_pairs": WARMUP_PAIRS,
             "planners": {t.planner: {**asdict(t), "success_rate": t.success_rate} for t in self.timings},
         }
@@ -99,14 +103,17 @@ def bench_plan(
     planners: Sequence[str] = BENCH_PLANNERS,
     progress: Callable[[int], None] | None = None,
     seed: int = 0,
+    rounds: int = 3,
 ) -> PlanBench:
-    """Time every planner on every pair (see the module docstring); ``planners`` must hold
-    ``astar``, the yardstick; ``progress(i)`` after each timed pair; ``seed``, the pairs' seed,
-    is recorded."""
+    """Time every planner on every pair, the fastest of ``rounds`` (see the module docstring);
+    ``planners`` must hold ``astar``, the yardstick; ``progress(i)`` after each timed pair;
+    ``seed``, the pairs' seed, is recorded."""
     if "astar" not in planners:
         raise ArgumentError("the plan benchmark needs astar among its planners (the ratios are to it)")
     if not pairs:
         raise ArgumentError("--pairs: the plan benchmark needs at least one pair")
+    if rounds < 1:
+        raise ArgumentError(f"--rounds: {rounds} must be at least 1")
     made = [make_planner(name, model) for name in planners]
     for s, g, h in pairs[:WARMUP_PAIRS]:
         for p in made:
@@ -114,11 +121,15 @@ def bench_plan(
     seconds: dict[str, list[float]] = {p.name: [] for p in made}
     solved = dict.fromkeys(seconds, 0)
     for i, (s, g, h) in enumerate(pairs):
-        for k in range(len(made)):
-            p = made[(i + k) % len(made)]
-            result, took = timed_plan(p, grid, s, g, h)
-            seconds[p.name].append(took)
-            solved[p.name] += result.success
+        fastest = dict.fromkeys(seconds, math.inf)
+        for r in range(rounds):
+            for k in range(len(made)):
+                p = made[(i + r + k) % len(made)]
+                result, took = timed_plan(p, grid, s, g, h)
+                fastest[p.name] = min(fastest[p.name], took)
+                solved[p.name] += result.success if r == 0 else 0
+        for name, took in fastest.items():
+            seconds[name].append(took)
         if progress:
             progress(i + 1)
     ref_median, ref_mean = statistics.median(seconds["astar"]), float(np.mean(seconds["astar"]))
@@ -127,14 +138,14 @@ def bench_plan(
         median, mean = statistics.median(seconds[name]), float(np.mean(seconds[name]))
         ratios = (median / ref_median, mean / ref_mean)
         timings.append(PlanTiming(name, len(pairs), solved[name], 1e3 * median, 1e3 * mean, *ratios))
-    return PlanBench(grid.name, grid.width, grid.height, len(pairs), seed, tuple(timings))
+    return PlanBench(grid.name, grid.width, grid.height, len(pairs), seed, rounds, tuple(timings))
 
 
 def format_plan_bench(bench: PlanBench) -> str:
     """The run as a text table, one row per planner."""
     lines = [
         f"{bench.map} ({bench.width}x{bench.height}): {bench.pairs} pairs, timed round robin after "
-        f"{WARMUP_PAIRS} warm-up pairs",
+        f"{WARMUP_PAIRS} warm-up pairs, the fastest of {bench.rounds} rounds per pair",
         f"{'planner':14} {'median ms':>10} {'mean ms':>9} {'success':>9} "
         f"{'x A* median':>12} {'x A* mean':>10}",
     ]

@@ -228,6 +228,13 @@ def _register_plan(bsub: argparse._SubParsersAction) -> None:
     pl.add_argument(
         "--pairs", type=bounded_int(1, 10_000), default=50, metavar="N", help="timed pairs (default 50)"
     )
+    pl.add_argument(
+        "--rounds",
+        type=bounded_int(1, 100),
+        default=3,
+        metavar="R",
+        help="rounds per pair; each pair's fastest counts (default 3)",
+    )
     add_seed_option(pl, "seed of the default map and of the pairs (default 0)")
     pl.add_argument("--json", action="store_true", help="print JSON")
     pl.epilog = "default map: a 256x256 random field of density 0.2 (one component) from --seed"
@@ -250,7 +257,7 @@ def run_plan_bench(args: argparse.Namespace) -> int:
     check_model_fits(model, grid)
     pairs = far_pairs(grid, args.pairs, args.seed, model.config.learning.corner_cutting)
     progress = None if args.json else lambda i: print(f"  pair {i}/{len(pairs)}", file=sys.stderr, end="\r")
-    result = bench_plan(grid, model, pairs, progress=progress, seed=args.seed)
+    result = bench_plan(grid, model, pairs, progress=progress, seed=args.seed, rounds=args.rounds)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
