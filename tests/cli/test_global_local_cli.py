@@ -104,4 +104,12 @@ def test_a_global_local_plan_reports_replans_and_recoveries(qnav, small_model):
     counts = (
         f"; {result['replans']} replans, {result['recoveries']} recoveries ({result['recovery_steps']} steps)"
     )
-    assert run.out.rstrip("\n").endswith(counts) and len(run.out.splitlines()) == 1
+    shares = (
+        f"; policy {100 * result['policy_share']:.1f}% of steps, recovery "
+        f"{100 * result['recovery_share']:.1f}%, alignment {100 * result['align_share']:.1f}%"
+    )
+    assert run.out.rstrip("\n").endswith(counts + shares) and len(run.out.splitlines()) == 1
+    parts = (result["policy_share"], result["recovery_share"], result["align_share"])
+    assert sum(parts) == pytest.approx(1.0) and result["policy_share"] > 0
+    steps = result["decision_steps"]
+    assert steps["route"] == result["recovery_steps"] + round(result["align_share"] * result["steps"])

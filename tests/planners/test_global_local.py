@@ -6,6 +6,7 @@ line, the large suite and the picture."""
 from __future__ import annotations
 
 import copy
+import itertools
 import json
 import math
 from dataclasses import dataclass
@@ -33,6 +34,7 @@ from qnav.planners.global_local import (
 from qnav.planners.learned import Drive, LearnedPlanner, check_query
 from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import ALL_PLANNERS, make_planner
+from qnav.planners.waypoints import visible
 from qnav.plot.global_local import plot_global_local, zoom_window
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
 from qnav.world.ascii import parse_ascii
@@ -82,7 +84,7 @@ class Spy:
 
     def __init__(self, planner: GlobalLocalPlanner) -> None:
         self.legs: list[Leg] = []
-        drive, follow = planner.local.drive, planner._follow
+        drive, follow, align = planner.local.drive, planner._follow, planner._align
 
         def spy_drive(grid, pose, goal, max_steps, stall_budget=None):  # type: ignore[no-untyped-def]
             out = drive(grid, pose, goal, max_steps, stall_budget)
@@ -94,7 +96,14 @@ class Spy:
             self.legs.append(Leg("recovery", tuple(pose), tuple(cells[-1]), None, out))
             return out
 
+        def spy_align(grid, pose, target, max_steps):  # type: ignore[no-untyped-def]
+            out = align(grid, pose, target, max_steps)
+            if out.actions:
+                self.legs.append(Leg("align", tuple(pose), tuple(target), None, out))
+            return out
+
         planner.local.drive = spy_drive  # type: ignore[method-assign]
+        planner._align = spy_align  # type: ignore[method-assign]
         planner._follow = spy_follow  # type: ignore[method-assign]
 
 
@@ -126,9 +135,19 @@ def check_run(
     assert r.cells == cells
     assert r.steps == len(moves) and r.turns == sum(a != int(Action.FORWARD) for a in moves)
     assert r.route == astar(grid, start, goal).cells
-    if len(r.route) > planner.spacing + 1:
-        assert r.waypoints[0] == r.route[planner.spacing]
-    assert r.replans <= planner.max_replans and 0 <= r.recovery_steps <= r.steps
+    if r.waypoints and r.route:
+        # The first waypoint: at most k route cells on and, by the sight rule, in view.
+        first = r.route.index(r.waypoints[0])
+        assert 1 <= first <= planner.spacing
+        if planner.waypoints == "fixed":
+            assert first == min(planner.spacing, len(r.route) - 1)
+        elif planner.waypoints == "sight":
+            assert visible(grid.free, start, r.waypoints[0])
+    assert 0 <= r.recovery_steps <= r.steps and 0 <= r.aligned_steps <= r.turns
+    if r.steps:
+        shares = (r.policy_share, r.recovery_share, r.align_share)
+        assert sum(shares) == pytest.approx(1.0) and min(shares) >= 0
+        assert r.decisions.route == r.recovery_steps + r.aligned_steps
     if r.success:
         assert r.reason == "" and r.cells[-1] == goal and r.actions[-1] == STOP
         assert r.length == pytest.approx(path_length(r.cells), abs=1e-9)
@@ -139,11 +158,16 @@ def check_run(
         assert r.reason.startswith(("replans", "step budget", "not connected", "stuck")), r.reason
         assert r.to_dict()["length"] is None
         if r.reason.startswith("replans"):
-            assert r.replans == planner.max_replans
+            assert r.replans >= planner.max_replans
     if legs is None:
         return
-    # The legs chain: each starts where the last ended, and together they are the run.
-    assert [leg.waypoint for leg in legs] == r.waypoints
+    # The legs chain: each starts where the last ended, and together they are the run. An
+    # alignment (turns in place) goes before a policy drive toward the same waypoint.
+    assert [leg.waypoint for leg in legs if leg.kind != "align"] == r.waypoints
+    assert r.aligned_steps == sum(len(leg.drive.actions) for leg in legs if leg.kind == "align")
+    for a, b in itertools.pairwise(legs):
+        assert a.kind != "align" or (b.kind == "policy" and b.waypoint == a.waypoint)
+    aligned = {j + 1 for j, leg in enumerate(legs) if leg.kind == "align"}
     assert [a for leg in legs for a in leg.drive.actions] == moves
     at = r.poses[0]
     for leg in legs:
@@ -153,35 +177,42 @@ def check_run(
     # from where each stopped, toward a waypoint on the fresh A* route half the failed leg on.
     # (A run ends on its last leg, unless it ends on a repeat with recovery off, before a leg;
     # a leg that stalls on the goal on its way to a waypoint beyond it ends the run there.)
-    short = [j for j, leg in enumerate(legs) if not leg.drive.arrived]
+    short = [j for j, leg in enumerate(legs) if not leg.drive.arrived and leg.kind != "align"]
     last = -1 if r.reason.startswith("stuck: the drive") else len(legs) - 1
     replanned = [j for j in short if j != last]
     if r.success and legs:
         assert legs[-1].drive.poses[-1][:2] == goal
     assert len(replanned) == r.replans
     assert r.replan_cells == [legs[j].drive.poses[-1][:2] for j in replanned]
+    # Before the first replan the route is the first A* route (afterwards a local repair of it).
     route, failed = r.route, {}
     for j, leg in enumerate(legs):
-        cells_to_go = route.index(leg.waypoint) - route.index(leg.pose[:2])
-        assert cells_to_go >= 1
+        # A failed drive is remembered by the pose its leg began at, before any alignment.
+        began = legs[j - 1].pose if j in aligned else leg.pose
+        if route is not None:
+            cells_to_go = route.index(leg.waypoint) - route.index(leg.pose[:2])
+            assert 1 <= cells_to_go <= planner.spacing
         if leg.kind == "policy":
             # The stall budget of every leg: min(current spacing, route cells to the waypoint) + 4.
-            assert leg.stall_budget == (planner.stall_budget or cells_to_go + 4)
+            if planner.stall_budget:
+                assert leg.stall_budget == planner.stall_budget
+            elif route is not None:
+                assert leg.stall_budget == cells_to_go + 4
+            else:
+                assert 5 <= leg.stall_budget <= planner.spacing + 4
             # Never a drive that already failed from this pose toward this waypoint.
-            assert leg.stall_budget > failed.get((leg.pose, leg.waypoint), 0)
+            assert leg.stall_budget > failed.get((began, leg.waypoint), 0)
             if not leg.drive.arrived:
                 stalled = leg.drive.reason.startswith("stall")
-                failed[(leg.pose, leg.waypoint)] = leg.stall_budget if stalled else math.inf
-        else:
-            # A recovery only replaces a drive known to fail, and follows the route to its end.
-            assert (leg.pose, leg.waypoint) in failed and planner.recover
+                failed[(began, leg.waypoint)] = leg.stall_budget if stalled else math.inf
+        elif leg.kind == "recovery":
+            # A recovery replaces a drive known to fail (or, with recover_after, one after as
+            # many stalls in a row), and follows the route to its end.
+            assert planner.recover and ((leg.pose, leg.waypoint) in failed or planner.recover_after)
             assert leg.drive.arrived or leg.drive.reason.startswith("step budget")
-            assert len(leg.drive.actions) <= RECOVERY_ACTIONS_PER_CELL * cells_to_go
-        if j in replanned and j + 1 < len(legs):
-            here = leg.drive.poses[-1][:2]
-            route = astar(grid, here, goal).cells
-            spacing = max(1, cells_to_go // 2)
-            assert legs[j + 1].waypoint == route[min(spacing, len(route) - 1)]
+            assert len(leg.drive.actions) <= RECOVERY_ACTIONS_PER_CELL * planner.spacing
+        if j in replanned:
+            route = None
     assert r.recoveries == sum(leg.kind == "recovery" for leg in legs) == len(r.recovery_cells)
     assert r.recovery_cells == [leg.pose[:2] for leg in legs if leg.kind == "recovery"]
     assert r.recovery_steps == sum(len(leg.drive.actions) for leg in legs if leg.kind == "recovery")
@@ -267,10 +298,11 @@ def test_the_query_checks_and_step_budget_are_the_learned_planners(model):
 
 def test_a_stall_is_replanned_from_where_the_robot_stands(model):
     """Facing away from the goal, no first step can bring the robot nearer, so with a stall
-    budget of one step the first drive stalls: A* is asked again from where it stands, and the
-    next waypoint is half the leg along that fresh route."""
+    budget of one step the first drive stalls (with no turn toward the waypoint first): A* is
+    asked again from where it stands, and the next waypoint is half the leg along that fresh
+    route."""
     start, goal = (3, 4), (26, 4)
-    planner = GlobalLocalPlanner(model, spacing=8, stall_budget=1)
+    planner = GlobalLocalPlanner(model, spacing=8, stall_budget=1, align=False)
     spy = Spy(planner)
     r = planner.plan(HALL, start, goal, Heading.WEST)
     check_run(HALL, start, goal, 4, r, planner, spy.legs)
@@ -284,24 +316,25 @@ def test_a_stall_is_replanned_from_where_the_robot_stands(model):
     gaps = [b[0] - a[0] for a, b in zip(r.waypoints[1:-1], r.waypoints[2:-1], strict=False)]
     assert min(gaps) < 8 and gaps[-1] == 8
     # With no replans allowed the same stall ends the run, and the reason says so.
-    strict = GlobalLocalPlanner(model, spacing=8, stall_budget=1, max_replans=0)
+    strict = GlobalLocalPlanner(model, spacing=8, stall_budget=1, max_replans=0, align=False)
     r0 = strict.plan(HALL, start, goal, Heading.WEST)
     check_run(HALL, start, goal, 4, r0, strict)
     assert not r0.success and r0.reason.startswith("replans") and "stall:" in r0.reason
     assert "replanning is off (max_replans 0)" in r0.reason and "after 0 replans" not in r0.reason
     assert r0.replans == 0 and r0.steps == 1
-    one = GlobalLocalPlanner(model, spacing=8, stall_budget=1, max_replans=1)
+    one = GlobalLocalPlanner(model, spacing=8, stall_budget=1, max_replans=1, align=False)
     r1 = one.plan(HALL, start, goal, Heading.WEST)
     check_run(HALL, start, goal, 4, r1, one)
     if not r1.success:
-        assert "again after 1 replans, the limit" in r1.reason
+        assert "again after 1 replans in a row without progress, the limit" in r1.reason
 
 
 def test_replans_happen_exactly_where_the_policy_stalls(model):
     """In a 1-cell corridor the policy stalls at the corners; every replan is where a drive
     stopped short, and the run still reaches the goal."""
     maze = perfect_maze(8, 8, seed=1)
-    planner = GlobalLocalPlanner(model, spacing=3)
+    # Fixed waypoints and no turn toward them first: the stalls the other rules avoid.
+    planner = GlobalLocalPlanner(model, spacing=3, waypoints="fixed", align=False)
     results = run_pairs(planner, maze, random_pairs(maze, 12, seed=4))
     assert sum(r.success for r in results) >= 11 and sum(r.replans for r in results) >= 12
 
@@ -311,21 +344,25 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     so replanning never gets anywhere. The second attempt is the route follower's, and the run
     succeeds; with recovery off it stops at that repeat as ``stuck``."""
     start, goal, heading = SHUTTLE
-    planner = GlobalLocalPlanner(model, spacing=1)
+    planner = GlobalLocalPlanner(model, spacing=1, align=False)
     spy = Spy(planner)
     r = planner.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, planner, spy.legs)
-    assert r.success and r.replans == 31 and r.recoveries == 1 and r.recovery_cells == [(59, 18)]
-    assert r.recovery_steps == 2 and r.steps == 261 and r.length == pytest.approx(116.811183, abs=1e-6)
-    # From the 19th replan on, every stall is on one of the four cells beside the goal (58, 18):
+    assert r.success and r.replans == 38 and r.recoveries == 1 and r.recovery_cells == [(59, 18)]
+    assert r.recovery_steps == 2 and r.steps == 290 and r.length == pytest.approx(131.195959, abs=1e-6)
+    # From the 26th replan on, every stall is on one of the four cells beside the goal (58, 18):
     # the policy circles it, and stalls at (59, 18) four times before the follower takes over.
+    # (With replans by a fresh A* from the robot, not the local repair: 31 replans, 261 steps.)
     beside = {(59, 18), (57, 18), (58, 19), (58, 17)}
-    assert set(r.replan_cells[18:]) == beside and r.replan_cells.count((59, 18)) == 4
-    off = GlobalLocalPlanner(model, spacing=1, recover=False)
+    assert set(r.replan_cells[25:]) == beside and r.replan_cells.count((59, 18)) == 4
+    # Turned toward each waypoint before the policy drives (the default), it never shuttles.
+    aligned = GlobalLocalPlanner(model, spacing=1).plan(FIELD, start, goal, heading)
+    assert aligned.success and aligned.recoveries == 0 and aligned.length < r.length
+    off = GlobalLocalPlanner(model, spacing=1, recover=False, align=False)
     spy = Spy(off)
     r = off.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, off, spy.legs)
-    assert not r.success and r.replans == 31 and r.recoveries == 0 and r.steps == 259
+    assert not r.success and r.replans == 38 and r.recoveries == 0 and r.steps == 288
     assert r.reason.startswith("stuck: the drive from (59, 18, north) toward waypoint (58, 18)")
 
 
@@ -412,12 +449,12 @@ def test_a_huge_spacing_still_notices_a_stall(model):
     # (Until the network was trained to convergence the query was (8, 26) to (27, 20), heading 7,
     # a 23-cell route; the new network drives that one to the goal without a stall.)
     start, goal, heading = (9, 2), (31, 8), 3
-    planner = GlobalLocalPlanner(model, spacing=100000, max_replans=0)
+    planner = GlobalLocalPlanner(model, spacing=100000, max_replans=0, waypoints="fixed", align=False)
     r = planner.plan(MAZE, start, goal, heading)
     check_run(MAZE, start, goal, heading, r, planner)
     assert len(r.route) - 1 == 28 and r.waypoints == [goal]
     assert r.reason.endswith("(stall: 32 steps without getting nearer the goal)")
-    planner = GlobalLocalPlanner(model, spacing=100000)
+    planner = GlobalLocalPlanner(model, spacing=100000, waypoints="fixed", align=False)
     spy = Spy(planner)
     r = planner.plan(MAZE, start, goal, heading)
     check_run(MAZE, start, goal, heading, r, planner, spy.legs)
@@ -429,8 +466,13 @@ def test_a_huge_spacing_still_notices_a_stall(model):
     # (with a budget of k + 4: 4 of the 20; measured with the tests' model, network fitted to
     # early stopping: 12 of the 20, 137 replans; the bound leaves two runs' margin).
     pairs = random_pairs(MAZE, 20, seed=0)
-    results = run_pairs(GlobalLocalPlanner(model, spacing=100000), MAZE, pairs)
+    # (Since the local repair: 20 of 20, 184 replans; with the sight rule and the turn toward
+    # each waypoint, the defaults, 20 of 20 with 33.)
+    huge = GlobalLocalPlanner(model, spacing=100000, waypoints="fixed", align=False)
+    results = run_pairs(huge, MAZE, pairs)
     assert sum(r.success for r in results) >= 10 and sum(r.replans for r in results) >= 40
+    results = run_pairs(GlobalLocalPlanner(model, spacing=100000), MAZE, pairs)
+    assert sum(r.success for r in results) >= 18
 
 
 # -- the spacing option ----------------------------------------------------------------------------
@@ -466,7 +508,7 @@ def test_spacing_one_does_not_replay_the_route(model):
     long, where A*'s route is 11 cells, 10.4 long. (Until the network was trained to
     convergence the example was (1, 1) to (31, 31), 135 cells against 121; the new network
     replans on that route, so it no longer shows a drive of the waypoints alone.)"""
-    r = GlobalLocalPlanner(model, spacing=1).plan(MAZE, (24, 2), (14, 1), 1)
+    r = GlobalLocalPlanner(model, spacing=1, align=False).plan(MAZE, (24, 2), (14, 1), 1)
     route = astar(MAZE, (24, 2), (14, 1))
     assert r.success and r.replans == 0 and r.recoveries == 0 and r.cells != route.cells
     assert r.waypoints == route.cells[1:]  # every route cell a waypoint, and still not replayed
@@ -566,11 +608,12 @@ def test_the_large_suite_parses_and_a_job_runs_global_local():
     # the hybrid alone solves 2; before, 8 of 8 against 1). The bounds leave one run's margin.
     assert sum(r["success"] for r in ours) >= 5 and sum(r["success"] for r in rows["hybrid"]) <= 3
     assert sum(r["success"] for r in ours) > sum(r["success"] for r in rows["hybrid"])
-    assert sum(r["replans"] for r in ours) >= 8
+    # (Before the sight rule and the turn toward each waypoint it replanned at least 8 times on
+    # the way; now it drives these 8 pairs with no replan.)
 
 
 def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
-    planner = GlobalLocalPlanner(model, stall_budget=1)
+    planner = GlobalLocalPlanner(model, stall_budget=1, align=False)
     r = planner.plan(HALL, (3, 4), (26, 4), Heading.WEST)
     fig = plot_global_local(HALL, r, (3, 4), (26, 4))
     assert isinstance(fig, Figure) and len(fig.axes) == 1
@@ -581,7 +624,7 @@ def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
     fig = plot_global_local(big, GlobalLocalPlanner(model).plan(big, s, g, h), s, g)
     assert len(fig.axes) == 2  # the whole map and a zoom
     start, goal, heading = SHUTTLE
-    r = GlobalLocalPlanner(model, spacing=1).plan(FIELD, start, goal, heading)
+    r = GlobalLocalPlanner(model, spacing=1, align=False).plan(FIELD, start, goal, heading)
     labels = plot_global_local(FIELD, r, start, goal).axes[0].get_legend_handles_labels()[1]
     assert "recoveries (1)" in labels
 

@@ -148,7 +148,7 @@ def _global_counts(result: PlanResult) -> str:
 
     if not isinstance(result, GlobalLocalResult):
         return ""
-    return f"; {result.replans} replans, {result.recoveries} recoveries ({result.recovery_steps} steps)"
+    return f"; {result.replans} replans, {result.recoveries} recoveries ({result.recovery_steps} steps); policy {100 * (result.policy_share or 0):.1f}% of steps, recovery {100 * (result.recovery_share or 0):.1f}%, alignment {100 * (result.align_share or 0):.1f}%"  # noqa: E501
 
 
 def _decided(result: PlanResult) -> str:

@@ -74,22 +74,39 @@ import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.learn.model import Model
-from qnav.learn.scp import allowed_mask
 from qnav.planners.astar import AStar
 from qnav.planners.learned import Drive, LearnedPlanner, check_query
 from qnav.planners.result import Decisions, PlanResult
+from qnav.planners.route_follow import RECOVERY_ACTIONS_PER_CELL, Pose3, align, follow_route, pose_text
+from qnav.planners.waypoints import (
+    WaypointRule,
+    clearance,
+    next_waypoint,
+    route_waypoints,
+    waypoint_indices,
+)
 from qnav.robot.actions import Action
-from qnav.robot.headings import HEADING_DX, HEADING_DY, Heading
-from qnav.robot.motion import DIAGONAL_COST, Pose, step_raw
+from qnav.robot.headings import Heading
+from qnav.robot.motion import DIAGONAL_COST
 from qnav.world.grid import Cell, Grid
 
 NAME = "global-local"
 
-#: Actions a recovery may take to reach one route cell: a forward the shield forces past it,
-#: two turns back to it, forward.
-RECOVERY_ACTIONS_PER_CELL = 4
+__all__ = [
+    "NAME",
+    "RECOVERY_ACTIONS_PER_CELL",
+    "GlobalLocalPlanner",
+    "GlobalLocalResult",
+    "WaypointRule",
+    "route_waypoints",
+    "waypoint_indices",
+]
 
-Pose3 = tuple[int, int, int]
+#: The least step budget of a run, per cell of its first route (a maze route can be far longer
+#: than the map's sides; recoveries take up to 4 actions a cell).
+STEPS_PER_ROUTE_CELL = 8
+#: Actions a leg may take on top of ``detour`` per route cell: a half turn and a few turns more.
+LEG_SLACK = 8
 
 
 @dataclass
@@ -103,6 +120,11 @@ class GlobalLocalResult(PlanResult):
         recoveries: how often the route follower took over from the policy (a repeated stall).
         recovery_steps: the actions the route follower executed (the rest are the policy's).
         recovery_cells: where the robot stood each time the route follower took over.
+        aligned_steps: the turns in place toward a waypoint before the policy drove (the
+            rotation shim; with the recovery steps, the ``route`` count of ``decisions``).
+
+    ``policy_share``, ``recovery_share`` and ``align_share`` are those counts as fractions of
+    the steps (summing to 1; ``None`` for a run of no steps); :meth:`to_dict` adds them.
     """
 
     route: list[Cell] = field(default_factory=list)
@@ -111,23 +133,30 @@ class GlobalLocalResult(PlanResult):
     recoveries: int = 0
     recovery_steps: int = 0
     recovery_cells: list[Cell] = field(default_factory=list)
+    aligned_steps: int = 0
+
+    def _share(self, count: int) -> float | None:
+        return count / self.steps if self.steps else None
+
+    @property
+    def recovery_share(self) -> float | None:
+        return self._share(self.recovery_steps)
+
+    @property
+    def align_share(self) -> float | None:
+        return self._share(self.aligned_steps)
+
+    @property
+    def policy_share(self) -> float | None:
+        return self._share(self.steps - self.recovery_steps - self.aligned_steps)
 
     def to_dict(self) -> dict[str, Any]:
         d = super().to_dict()
         for key in ("route", "waypoints", "replan_cells", "recovery_cells"):
             d[key] = [list(c) for c in d[key]]
+        d |= {"policy_share": self.policy_share, "recovery_share": self.recovery_share}
+        d["align_share"] = self.align_share
         return d
-
-
-def waypoint_indices(n: int, spacing: int, after: int = 0) -> list[int]:
-    """Indices into a route of ``n`` cells: every ``spacing``-th one after ``after``, then the
-    last (never ``after`` itself, unless it is the last)."""
-    return [*range(after + spacing, n - 1, spacing), n - 1]
-
-
-def route_waypoints(route: Sequence[Cell], spacing: int) -> list[Cell]:
-    """The waypoints of ``route``: every ``spacing``-th cell after the first, then the last."""
-    return [tuple(route[i]) for i in waypoint_indices(len(route), spacing)]
 
 
 def _to_go(route: Sequence[Cell]) -> list[float]:
@@ -153,32 +182,29 @@ def _positive_int(value: object, label: str, least: int = 1) -> int:
     return int(number)
 
 
-_TURN_TOWARD = {  # rotation still needed (45-degree steps, CCW positive) -> the recovery's turn
-    1: Action.LEFT45,
-    -1: Action.RIGHT45,
-    2: Action.LEFT90,
-    -2: Action.RIGHT90,
-    3: Action.LEFT45,  # to 90 degrees off, not 45, where the shield would force forward past it
-    -3: Action.RIGHT45,
-    4: Action.REVERSE,
-}
-
-
 class GlobalLocalPlanner:
     """A* waypoints driven by the hybrid policy; see the module docstring.
 
     Args:
         model: a trained model with the network trained on its Q-table (as the hybrid needs).
-        spacing: cells of the A* route between waypoints (k).
+        spacing: the most route cells between waypoints (k).
         stall_budget: steps toward a waypoint without getting nearer before a replan; ``None``
             (default) sets it for every leg to min(current spacing, route cells to the
             waypoint) + 4.
-        max_replans: replans allowed in one run before it fails (0: never replan).
-        steps_per_side: the step budget is this times (width + height), at least 4 per route cell.
+        max_replans: replans in a row without progress allowed before the run fails (0: never
+            replan); progress resets the count.
+        steps_per_side: the step budget is this times (width + height), at least
+            :data:`STEPS_PER_ROUTE_CELL` per cell of the first route.
         max_revisits: the local drive's loop rule (see :mod:`qnav.planners.learned`).
         recover: on a drive that would repeat one that already failed (same pose, same
             waypoint), let the route follower take it to the waypoint (``True``) or end the run
             with reason ``stuck`` (``False``).
+        waypoints: how far on the next waypoint is (:class:`~qnav.planners.waypoints.WaypointRule`:
+            ``"sight"``, ``"fixed"`` or ``"clearance"``).
+        detour: a leg of c route cells that takes more than ``detour * c +`` :data:`LEG_SLACK`
+            actions has stalled (0: no such limit).
+        recover_after: stalls in a row without progress after which the route follower drives
+            the next leg, even if it is no repeat (0: only repeats).
     """
 
     name = NAME
@@ -192,12 +218,24 @@ class GlobalLocalPlanner:
         steps_per_side: int = 4,
         max_revisits: int = 3,
         recover: bool = True,
+        waypoints: str | WaypointRule = WaypointRule.SIGHT,
+        detour: int = 0,
+        recover_after: int = 0,
+        align: bool = True,
     ) -> None:
+        self.align = bool(align)
         self.spacing = _positive_int(spacing, "spacing")
         self.stall_budget = None if stall_budget is None else _positive_int(stall_budget, "stall_budget")
         self.max_replans = _positive_int(max_replans, "max_replans", least=0)
         self.steps_per_side = _positive_int(steps_per_side, "steps_per_side")
+        self.detour = _positive_int(detour, "detour", least=0)
+        self.recover_after = _positive_int(recover_after, "recover_after", least=0)
         revisits = _positive_int(max_revisits, "max_revisits")
+        try:
+            self.waypoints = WaypointRule(waypoints)
+        except ValueError:
+            rules = ", ".join(r.value for r in WaypointRule)
+            raise ArgumentError(f"{NAME}: waypoints must be one of {rules}, got {waypoints!r}") from None
         if model.network is None:
             raise ArgumentError(
                 f"{NAME}: this model has no network trained on its Q-table (the hybrid policy that "
@@ -206,13 +244,16 @@ class GlobalLocalPlanner:
         self.recover = bool(recover)
         self.local = LearnedPlanner(model, "hybrid", revisits, self.steps_per_side)
         self._corner_cutting = model.config.learning.corner_cutting
-        self._astar: dict[str, AStar] = {}
+        self._maps: dict[str, tuple[AStar, np.ndarray | None]] = {}
 
-    def _search(self, grid: Grid) -> AStar:
+    def _search(self, grid: Grid) -> tuple[AStar, np.ndarray | None]:
+        """The map's A* and, for the clearance rule, its clearance (one map at a time: A*'s
+        work arrays are map-sized)."""
         key = grid.digest()
-        if key not in self._astar:  # one map at a time: A*'s work arrays are map-sized
-            self._astar = {key: AStar(grid, 8, self._corner_cutting)}
-        return self._astar[key]
+        if key not in self._maps:
+            room = clearance(grid.free) if self.waypoints is WaypointRule.CLEARANCE else None
+            self._maps = {key: (AStar(grid, 8, self._corner_cutting), room)}
+        return self._maps[key]
 
     def leg_stall_budget(self, spacing: int, cells: int) -> int:
         """The stall budget of a leg of ``cells`` route cells at the current ``spacing``."""
@@ -229,7 +270,7 @@ class GlobalLocalPlanner:
         """Drive from ``start`` (facing ``heading``) to ``goal`` along A*'s waypoints."""
         t0 = time.perf_counter()
         start, goal, budget = check_query(grid, start, goal, self.steps_per_side, max_steps)
-        astar = self._search(grid)
+        astar, room = self._search(grid)
         found = astar.plan(start, goal)
         pose = (start[0], start[1], int(heading) % 8)
         out = GlobalLocalResult(
@@ -245,52 +286,60 @@ class GlobalLocalPlanner:
             out.reason = found.reason
             return self._finish(out, t0)
         if max_steps is None:
-            budget = max(budget, math.ceil(4 * found.length))
+            budget = max(budget, math.ceil(STEPS_PER_ROUTE_CELL * found.length))
+        free = grid.free
         route, to_go = found.cells, _to_go(found.cells)
         at = 0  # the robot stands on route[at] at the start of every leg
         spacing = self.spacing  # the current spacing: halved on a stall, k again past it
-        todo = waypoint_indices(len(route), spacing)
         stalled_at = math.inf  # the least distance to go of a waypoint it stalled on
+        best = to_go[0]  # the least A* distance to the goal the robot has stood at
+        since = 0  # replans since the robot last got nearer the goal than ``best``
         failed: dict[tuple[Pose3, Cell], tuple[float, str]] = {}  # (pose, waypoint): budget, reason
         length = 0.0
         while (pose[0], pose[1]) != goal:
-            i = todo[0]
+            i = next_waypoint(self.waypoints, route, at, spacing, free, room)
             target = route[i]
             stall_budget = self.leg_stall_budget(spacing, i - at)
+            leg_start = pose  # a failed drive is remembered by where its leg began
             before = failed.get((pose, target))
             repeat = before is not None and stall_budget <= before[0]  # it would fail again
             if repeat and not self.recover:
                 out.reason = (
-                    f"stuck: the drive from {_pose_text(pose)} toward waypoint {target} failed "
+                    f"stuck: the drive from {pose_text(pose)} toward waypoint {target} failed "
                     f"before and would fail the same way ({before[1]})"
                 )
                 break
             out.waypoints.append(target)
-            if repeat:
+            left = budget - len(out.actions)
+            if repeat or (self.recover and self.recover_after and since >= self.recover_after):
                 out.recoveries += 1
                 out.recovery_cells.append((pose[0], pose[1]))
-                leg = self._follow(grid, pose, route[at : i + 1], budget - len(out.actions))
+                leg = self._follow(grid, pose, route[at : i + 1], left)
                 out.recovery_steps += len(leg.actions)
                 leg.decisions = Decisions(route=len(leg.actions))
             else:
-                leg = self.local.drive(grid, pose, target, budget - len(out.actions), stall_budget)
-            out.poses.extend(leg.poses[1:])
-            out.cells.extend(leg.cells()[1:])
-            out.actions.extend(leg.actions)
+                if self.align:
+                    turn = self._align(grid, pose, target, left)
+                    if turn.actions:
+                        out.aligned_steps += len(turn.actions)
+                        turn.decisions = Decisions(route=len(turn.actions))
+                        self._add(out, turn)
+                        pose, left = turn.poses[-1], left - len(turn.actions)
+                cap = self.detour * (i - at) + LEG_SLACK if self.detour else left
+                leg = self.local.drive(grid, pose, target, min(left, cap), stall_budget)
+                if cap < left and leg.reason.startswith("step budget"):
+                    leg.reason = f"detour: {cap} steps toward a waypoint {i - at} route cells on"
+            self._add(out, leg)
             length += leg.length
-            out.turns += leg.turns
-            out.fallbacks += leg.fallbacks
-            out.loops += leg.loops
-            out.decisions = (out.decisions or Decisions(route=0)) + leg.decisions
-            leg_start, pose = pose, leg.poses[-1]
+            pose = leg.poses[-1]
             if (pose[0], pose[1]) == goal:  # there, even if it stalled there on its way on
                 break
             if leg.arrived:
-                todo.pop(0)
                 at = i
+                if to_go[i] < best - 1e-6:
+                    best, since = to_go[i], 0
                 if stalled_at < math.inf and to_go[i] < stalled_at - 1e-6:  # past the hard stretch
                     stalled_at, spacing = math.inf, self.spacing
-                    todo = waypoint_indices(len(route), spacing, after=i)
                 continue
             if leg.reason.startswith(("step budget", "stuck")):
                 out.reason = (
@@ -304,22 +353,34 @@ class GlobalLocalPlanner:
                 stall_budget if leg.reason.startswith("stall") else math.inf,
                 leg.reason,
             )
-            if out.replans >= self.max_replans:  # stalled or looped, and no replans left
+            if since >= self.max_replans:  # stalled or looped, and no replans left
                 out.reason = (
-                    f"replans: stalled again after {out.replans} replans, the limit ({leg.reason})"
-                    if out.replans
+                    f"replans: stalled again after {since} replans in a row without progress, "
+                    f"the limit ({leg.reason})"
+                    if self.max_replans
                     else f"replans: stalled, and replanning is off (max_replans 0) ({leg.reason})"
                 )
                 break
             out.replans += 1
+            since += 1
             stalled_at = min(stalled_at, to_go[i])
             here = (pose[0], pose[1])
             out.replan_cells.append(here)
-            fresh = astar.plan(here, goal)  # joined: the robot moved by legal steps only
-            out.expansions += fresh.expansions
+            # A local repair: A* back to the route ``spacing`` cells past the stalled waypoint,
+            # then the rest of the route (its tail is still A*-shortest to the goal). Joined:
+            # the robot moved by legal steps only.
             spacing = max(1, min(spacing, i - at) // 2)
-            route, to_go, at = fresh.cells, _to_go(fresh.cells), 0
-            todo = waypoint_indices(len(route), spacing)
+            on = _index(route, here, at, i)
+            if on is not None:  # still on the route (it turned, or went back): no search needed
+                at = on
+            else:
+                join = min(i + self.spacing, len(route) - 1)
+                fresh = astar.plan(here, route[join])
+                out.expansions += fresh.expansions
+                route, at = [*fresh.cells, *route[join + 1 :]], 0
+                to_go = _to_go(route)
+            if to_go[0] < best - 1e-6:  # the stalled drive still brought it nearer
+                best, since = to_go[0], 0
         out.success = not out.reason
         if out.success:
             out.length = length
@@ -327,45 +388,24 @@ class GlobalLocalPlanner:
         out.steps = len(out.actions) - out.success
         return self._finish(out, t0)
 
+    @staticmethod
+    def _add(out: GlobalLocalResult, leg: Drive) -> None:
+        """Append ``leg``'s steps to the run (its length is summed by the caller)."""
+        out.poses.extend(leg.poses[1:])
+        out.cells.extend(leg.cells()[1:])
+        out.actions.extend(leg.actions)
+        out.turns += leg.turns
+        out.fallbacks += leg.fallbacks
+        out.loops += leg.loops
+        out.decisions = (out.decisions or Decisions(route=0)) + leg.decisions
+
+    def _align(self, grid: Grid, pose: Pose3, target: Cell, max_steps: int) -> Drive:
+        """The turns toward ``target`` before a policy drive (:func:`~qnav.planners.route_follow.align`)."""
+        return align(grid, pose, target, max_steps, self._corner_cutting)
+
     def _follow(self, grid: Grid, pose: Pose3, cells: Sequence[Cell], max_steps: int) -> Drive:
-        """The recovery: from ``pose`` on ``cells[0]``, along the route ``cells`` to its last
-        cell, with the actions the SCP shield allows toward the next route cell (see the module
-        docstring); at most :data:`RECOVERY_ACTIONS_PER_CELL` actions per cell, else ``stuck``."""
-        x, y, h = pose
-        run = Drive(poses=[(x, y, h)], actions=[])
-        if (x, y) != tuple(cells[0]):
-            raise RuntimeError(f"the recovery must start on its route, not at {(x, y)}")
-        for tx, ty in cells[1:]:
-            used = 0
-            while (x, y) != (tx, ty):
-                if len(run.actions) >= max_steps:
-                    run.reason = f"step budget: {max_steps} steps without reaching the goal"
-                    return run
-                if used >= RECOVERY_ACTIONS_PER_CELL or max(abs(tx - x), abs(ty - y)) != 1:
-                    run.reason = (
-                        f"stuck: the route follower could not reach {(tx, ty)} from {_pose_text((x, y, h))}"
-                    )
-                    return run
-                mask = allowed_mask(grid, Pose(x, y, Heading(h)), (tx, ty), self._corner_cutting)
-                need = (_direction(tx - x, ty - y) - h) % 8
-                need = need - 8 if need > 4 else need  # -3..4
-                # Facing the cell, or 45 degrees off it with the cell ahead free: forward is all
-                # the shield allows (and, 45 degrees off, leaves the route cell beside the robot).
-                forced = abs(need) == 1 and mask[Action.FORWARD]
-                action = Action.FORWARD if need == 0 or forced else _TURN_TOWARD[need]
-                if not mask[action]:
-                    run.reason = f"stuck: the shield refuses {action.name.lower()} at {_pose_text((x, y, h))}"
-                    return run
-                x, y, h, moved, hit = step_raw(grid.free, x, y, h, int(action), self._corner_cutting)
-                if hit:  # the shield's promise; a failure here is a bug in qnav, not bad input
-                    raise RuntimeError(f"the SCP shield let a collision through at {(x, y, h)}")
-                x, y, h = int(x), int(y), int(h)
-                run.actions.append(int(action))
-                run.length += float(moved)
-                run.turns += action != Action.FORWARD
-                run.poses.append((x, y, h))
-                used += 1
-        return run
+        """The recovery (:func:`~qnav.planners.route_follow.follow_route`)."""
+        return follow_route(grid, pose, cells, max_steps, self._corner_cutting)
 
     @staticmethod
     def _finish(out: GlobalLocalResult, t0: float) -> GlobalLocalResult:
@@ -373,13 +413,9 @@ class GlobalLocalPlanner:
         return out
 
 
-def _direction(dx: int, dy: int) -> int:
-    """The heading (0-7) of the step ``(dx, dy)`` to a neighbouring cell."""
-    for h in range(8):
-        if HEADING_DX[h] == dx and HEADING_DY[h] == dy:
-            return h
-    raise ValueError(f"({dx}, {dy}) is not a step to a neighbouring cell")
-
-
-def _pose_text(pose: Pose3) -> str:
-    return f"({pose[0]}, {pose[1]}, {Heading(pose[2] % 8).name.lower()})"
+def _index(route: Sequence[Cell], cell: Cell, first: int, last: int) -> int | None:
+    """The index of ``cell`` in ``route[first : last + 1]`` (the last such), else ``None``."""
+    for j in range(last, first - 1, -1):
+        if route[j] == cell:
+            return j
+    return None

@@ -1,0 +1,108 @@
+"""Where ``global-local`` puts its next waypoint on the A* route: at most ``spacing`` route cells
+on, and, with the ``sight`` rule (the default), no farther than the robot can see.
+
+The hybrid policy under the SCP shield drives a straight line well (the shield forces
+``forward`` while the waypoint is within 45 degrees of the heading, which is an octile-shortest
+staircase), and a wall between it and the waypoint badly (it heads into the wall, turns, loops).
+So the next waypoint is the farthest route cell within ``spacing`` to which the straight segment
+from the robot's cell stays in free cells (:func:`visible`): in open space the full spacing, in a
+corridor round a corner the cell before the corner. The ``fixed`` rule is every ``spacing``-th
+cell whatever lies between (how the planner first worked), the ``clearance`` rule spaces the
+waypoints by the distance to the nearest wall (``min(spacing, max(1, clearance))``, the cell's
+Euclidean distance transform). docs/measurements.md (global-local) compares them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from enum import StrEnum
+
+import numpy as np
+from scipy import ndimage
+
+from qnav.world.grid import Cell
+
+
+class WaypointRule(StrEnum):
+    """How far on the next waypoint is (see the module docstring)."""
+
+    SIGHT = "sight"
+    FIXED = "fixed"
+    CLEARANCE = "clearance"
+
+
+def waypoint_indices(n: int, spacing: int, after: int = 0) -> list[int]:
+    """Indices into a route of ``n`` cells: every ``spacing``-th one after ``after``, then the
+    last (never ``after`` itself, unless it is the last)."""
+    return [*range(after + spacing, n - 1, spacing), n - 1]
+
+
+def route_waypoints(route: Sequence[Cell], spacing: int) -> list[Cell]:
+    """The waypoints of ``route`` by the fixed rule: every ``spacing``-th cell after the first,
+    then the last."""
+    return [tuple(route[i]) for i in waypoint_indices(len(route), spacing)]
+
+
+def visible(free: np.ndarray, a: Cell, b: Cell) -> bool:
+    """Whether the straight segment between the centres of cells ``a`` and ``b`` (``(x, y)``)
+    crosses free cells of ``free`` (``[y, x]``, True = free) only. Every cell the segment
+    touches counts (a supercover walk); where it passes exactly through a cell corner, both
+    cells beside the corner must be free, as the robot may not cut a corner."""
+    x, y = a
+    dx, dy = abs(b[0] - x), abs(b[1] - y)
+    sx = 1 if b[0] > x else -1
+    sy = 1 if b[1] > y else -1
+    error = dx - dy
+    left = dx + dy
+    dx, dy = 2 * dx, 2 * dy
+    while left > 0:
+        if error > 0:
+            x += sx
+            error -= dy
+            left -= 1
+        elif error < 0:
+            y += sy
+            error += dx
+            left -= 1
+        else:  # through a corner: both cells beside it
+            if not (free[y + sy, x] and free[y, x + sx]):
+                return False
+            x += sx
+            y += sy
+            error += dx - dy
+            left -= 2
+        if not free[y, x]:
+            return False
+    return True
+
+
+def clearance(free: np.ndarray) -> np.ndarray:
+    """Every cell's Euclidean distance (cells) to the nearest blocked cell or the map's edge,
+    shape of ``free`` (0 on blocked cells)."""
+    return ndimage.distance_transform_edt(np.pad(free, 1, constant_values=False))[1:-1, 1:-1]
+
+
+def next_waypoint(
+    rule: WaypointRule,
+    route: Sequence[Cell],
+    at: int,
+    spacing: int,
+    free: np.ndarray,
+    room: np.ndarray | None = None,
+) -> int:
+    """The route index of the next waypoint for a robot on ``route[at]`` (``at`` < last): at
+    most ``spacing`` cells on, never past the route's end; ``room`` is :func:`clearance` of
+    ``free`` (the ``clearance`` rule only)."""
+    last = len(route) - 1
+    far = min(at + spacing, last)
+    if rule is WaypointRule.FIXED or far == at + 1:
+        return far
+    if rule is WaypointRule.CLEARANCE:
+        assert room is not None
+        x, y = route[at]
+        return min(at + max(1, min(spacing, int(room[y, x]))), last)
+    here = route[at]
+    for j in range(far, at + 1, -1):
+        if visible(free, here, route[j]):
+            return j
+    return at + 1
