@@ -123,7 +123,7 @@ def test_on_a_map_its_table_never_saw_the_hybrid_uses_its_network(model):
 
 
 def test_global_local_counts_its_route_follower_apart(model):
-    planner = GlobalLocalPlanner(model, spacing=1, align=False)
+    planner = GlobalLocalPlanner(model, spacing=1, align=False, stall_budget=None)
     # A drive that stalls twice from the same pose: the route follower takes it (2 steps). The
     # query is tests/planners/test_global_local.py's SHUTTLE, where the policy circles the goal
     # (with no turn toward each waypoint first; with it, the policy never stalls twice there).

@@ -334,7 +334,7 @@ def test_replans_happen_exactly_where_the_policy_stalls(model):
     stopped short, and the run still reaches the goal."""
     maze = perfect_maze(8, 8, seed=1)
     # Fixed waypoints and no turn toward them first: the stalls the other rules avoid.
-    planner = GlobalLocalPlanner(model, spacing=3, waypoints="fixed", align=False)
+    planner = GlobalLocalPlanner(model, stall_budget=None, spacing=3, waypoints="fixed", align=False)
     results = run_pairs(planner, maze, random_pairs(maze, 12, seed=4))
     assert sum(r.success for r in results) >= 11 and sum(r.replans for r in results) >= 12
 
@@ -344,7 +344,7 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     so replanning never gets anywhere. The second attempt is the route follower's, and the run
     succeeds; with recovery off it stops at that repeat as ``stuck``."""
     start, goal, heading = SHUTTLE
-    planner = GlobalLocalPlanner(model, spacing=1, align=False)
+    planner = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False)
     spy = Spy(planner)
     r = planner.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, planner, spy.legs)
@@ -358,7 +358,7 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     # Turned toward each waypoint before the policy drives (the default), it never shuttles.
     aligned = GlobalLocalPlanner(model, spacing=1).plan(FIELD, start, goal, heading)
     assert aligned.success and aligned.recoveries == 0 and aligned.length < r.length
-    off = GlobalLocalPlanner(model, spacing=1, recover=False, align=False)
+    off = GlobalLocalPlanner(model, stall_budget=None, spacing=1, recover=False, align=False)
     spy = Spy(off)
     r = off.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, off, spy.legs)
@@ -435,7 +435,7 @@ def test_drive_stops_on_a_stall_and_otherwise_is_plan(model):
 
 
 def test_the_stall_budget_follows_the_leg(model):
-    planner = GlobalLocalPlanner(model, spacing=100000)
+    planner = GlobalLocalPlanner(model, stall_budget=None, spacing=100000)
     assert planner.leg_stall_budget(8, 8) == 12 and planner.leg_stall_budget(4, 8) == 8
     assert planner.leg_stall_budget(100000, 23) == 27 and planner.leg_stall_budget(1, 1) == 5
     assert GlobalLocalPlanner(model, stall_budget=3).leg_stall_budget(100000, 23) == 3
@@ -449,12 +449,14 @@ def test_a_huge_spacing_still_notices_a_stall(model):
     # (Until the network was trained to convergence the query was (8, 26) to (27, 20), heading 7,
     # a 23-cell route; the new network drives that one to the goal without a stall.)
     start, goal, heading = (9, 2), (31, 8), 3
-    planner = GlobalLocalPlanner(model, spacing=100000, max_replans=0, waypoints="fixed", align=False)
+    planner = GlobalLocalPlanner(
+        model, stall_budget=None, spacing=100000, max_replans=0, waypoints="fixed", align=False
+    )
     r = planner.plan(MAZE, start, goal, heading)
     check_run(MAZE, start, goal, heading, r, planner)
     assert len(r.route) - 1 == 28 and r.waypoints == [goal]
     assert r.reason.endswith("(stall: 32 steps without getting nearer the goal)")
-    planner = GlobalLocalPlanner(model, spacing=100000, waypoints="fixed", align=False)
+    planner = GlobalLocalPlanner(model, stall_budget=None, spacing=100000, waypoints="fixed", align=False)
     spy = Spy(planner)
     r = planner.plan(MAZE, start, goal, heading)
     check_run(MAZE, start, goal, heading, r, planner, spy.legs)
@@ -468,7 +470,7 @@ def test_a_huge_spacing_still_notices_a_stall(model):
     pairs = random_pairs(MAZE, 20, seed=0)
     # (Since the local repair: 20 of 20, 184 replans; with the sight rule and the turn toward
     # each waypoint, the defaults, 20 of 20 with 33.)
-    huge = GlobalLocalPlanner(model, spacing=100000, waypoints="fixed", align=False)
+    huge = GlobalLocalPlanner(model, stall_budget=None, spacing=100000, waypoints="fixed", align=False)
     results = run_pairs(huge, MAZE, pairs)
     assert sum(r.success for r in results) >= 10 and sum(r.replans for r in results) >= 40
     results = run_pairs(GlobalLocalPlanner(model, spacing=100000), MAZE, pairs)
@@ -508,7 +510,7 @@ def test_spacing_one_does_not_replay_the_route(model):
     long, where A*'s route is 11 cells, 10.4 long. (Until the network was trained to
     convergence the example was (1, 1) to (31, 31), 135 cells against 121; the new network
     replans on that route, so it no longer shows a drive of the waypoints alone.)"""
-    r = GlobalLocalPlanner(model, spacing=1, align=False).plan(MAZE, (24, 2), (14, 1), 1)
+    r = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False).plan(MAZE, (24, 2), (14, 1), 1)
     route = astar(MAZE, (24, 2), (14, 1))
     assert r.success and r.replans == 0 and r.recoveries == 0 and r.cells != route.cells
     assert r.waypoints == route.cells[1:]  # every route cell a waypoint, and still not replayed
@@ -624,7 +626,7 @@ def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
     fig = plot_global_local(big, GlobalLocalPlanner(model).plan(big, s, g, h), s, g)
     assert len(fig.axes) == 2  # the whole map and a zoom
     start, goal, heading = SHUTTLE
-    r = GlobalLocalPlanner(model, spacing=1, align=False).plan(FIELD, start, goal, heading)
+    r = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False).plan(FIELD, start, goal, heading)
     labels = plot_global_local(FIELD, r, start, goal).axes[0].get_legend_handles_labels()[1]
     assert "recoveries (1)" in labels
 

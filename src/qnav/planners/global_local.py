@@ -105,6 +105,11 @@ __all__ = [
 #: The least step budget of a run, per cell of its first route (a maze route can be far longer
 #: than the map's sides; recoveries take up to 4 actions a cell).
 STEPS_PER_ROUTE_CELL = 8
+#: Steps in a row toward a waypoint that bring the robot no nearer before the drive counts as
+#: stalled (the default): after the turn toward the waypoint, a policy that turns away twice or
+#: moves without getting nearer is leaving the line, and a replan costs less length than the
+#: detour it starts (docs/measurements.md).
+STALL_BUDGET = 2
 #: Actions a leg may take on top of ``detour`` per route cell: a half turn and a few turns more.
 LEG_SLACK = 8
 
@@ -188,9 +193,9 @@ class GlobalLocalPlanner:
     Args:
         model: a trained model with the network trained on its Q-table (as the hybrid needs).
         spacing: the most route cells between waypoints (k).
-        stall_budget: steps toward a waypoint without getting nearer before a replan; ``None``
-            (default) sets it for every leg to min(current spacing, route cells to the
-            waypoint) + 4.
+        stall_budget: steps toward a waypoint without getting nearer before a replan (default
+            :data:`STALL_BUDGET`); ``None`` sets it for every leg to min(current spacing, route
+            cells to the waypoint) + 4, room for a half turn and a detour as long as the leg.
         max_replans: replans in a row without progress allowed before the run fails (0: never
             replan); progress resets the count.
         steps_per_side: the step budget is this times (width + height), at least
@@ -213,7 +218,7 @@ class GlobalLocalPlanner:
         self,
         model: Model,
         spacing: int = 8,
-        stall_budget: int | None = None,
+        stall_budget: int | None = STALL_BUDGET,
         max_replans: int = 50,
         steps_per_side: int = 4,
         max_revisits: int = 3,
