@@ -621,6 +621,7 @@ def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
     assert isinstance(fig, Figure) and len(fig.axes) == 1
     labels = fig.axes[0].get_legend_handles_labels()[1]
     assert {"driven", "first A* route", "waypoints", f"replans ({r.replans})"} <= set(labels)
+    assert fig.axes[0].get_title().endswith(f"; policy {100 * r.policy_share:.0f}% of steps")
     big = load_map("builtin:turtlebot3-world")
     s, g, h = random_pairs(big, 1, seed=1)[0]
     fig = plot_global_local(big, GlobalLocalPlanner(model).plan(big, s, g, h), s, g)

@@ -6,55 +6,55 @@ goal, meets a wall and circles. Here A* plans the route on the whole map, and th
 (Q-table, network where the table knows nothing, SCP shield) only has to drive from one waypoint
 to the next, a goal a few cells away, which is what it was trained for.
 
-- **Waypoints**: every ``spacing``-th cell of the A* route after the start, then the goal.
-  ``spacing`` (k, default 8) sets the two planners' shares: the nearer the waypoints, the more
-  the robot keeps to A*'s route; the farther, the more the policy drives, and the likelier a
-  wall between two waypoints traps it. Even k = 1 does not replay the route cell by cell: the
-  SCP shield allows only ``forward`` while the waypoint is within 45 degrees of the heading and
-  the cell ahead is free, so a diagonal waypoint next to the robot is often reached by two
-  straight steps. At 8 a waypoint is within the policy's nearest distance levels (under
-  12 cells, two levels past the 5x5 window), so the policy still chooses the line, while a
-  32-wide maze corridor still takes four waypoints. In mazes of 1-cell corridors a waypoint 8
-  cells on is mostly round a corner, and k = 1 to 3 does better (docs/measurements.md).
+- **Waypoints** (:mod:`qnav.planners.waypoints`): the next one is the farthest cell of the route
+  at most ``spacing`` (k, default 8) route cells on to which the straight segment from the
+  robot's cell crosses free cells only (the ``sight`` rule): in open space k cells on, in a
+  corridor the cell before the bend. The shield forces ``forward`` while the waypoint is within
+  45 degrees of the heading, an octile-shortest staircase along a straight line, but a wall
+  between robot and waypoint makes the policy head into it. ``waypoints="fixed"`` is every k-th
+  route cell (how the planner first worked), ``"clearance"`` spaces them by the distance to the
+  nearest wall.
+- **Turn first** (``align``, as Nav2's rotation shim): before the policy drives a leg, the robot
+  turns in place to the heading nearest the waypoint's bearing (at most two turns the shield
+  allows; none where it already forces forward). Turns add no length; the policy facing away
+  from its waypoint, with these models, often starts with a detour.
 - **No progress**: a drive toward a waypoint that for its stall budget of steps in a row (moves
   and turns) has not got nearer to it (Euclidean) than it already was, or that loops (a pose
   entered more than 3 times, the hybrid's own rule), has stalled. Distance rather than
   position, because circling a pillar moves the robot without bringing it any nearer. The
-  budget is set for every leg: min(current spacing, route cells from the robot to the waypoint)
-  + 4, room for a half turn in place (4 turns, none of which brings it nearer) and a detour as
-  long as the leg. So it shrinks with the spacing after a replan, and a huge spacing still
-  notices a stall after about a route's length of steps, not after k steps. ``stall_budget``
-  fixes it instead.
-- **Replan**: on a stall the robot asks A* for a fresh route from where it stands and drives on
-  with waypoints half as far apart as the leg it stalled on (half the current spacing, or half
-  the route cells to that waypoint when fewer: a spacing of 100000 on a 60-cell route goes to
-  30, not 50000), down to every cell: a nearer goal is an easier one for the policy. Once it
-  reaches a waypoint nearer the goal (along A*) than every waypoint it stalled on, the hard
-  stretch is behind it and the spacing is k again. (Restoring k at the first waypoint reached
-  instead lets it stall on the same wall end forever.) A drive that stops short on the goal
-  itself, on its way to a waypoint past it, ends the run there: the robot has arrived.
-- **Recovery from a repeated stall**: the policy is deterministic, so a drive from the same pose
-  toward the same waypoint, with no larger stall budget, fails the same way again; replanning
-  from there gives the same route and the same waypoint (at k = 1 halving cannot even bring it
-  nearer), and the robot would shuttle between two stall poses until ``max_replans``. So every
-  failed drive is remembered by its start pose and waypoint, and the robot never drives one
-  again: as a robot whose learned controller failed twice at the same place falls back to a
-  classical one, a route follower takes over (a recovery). It follows the current A* route
-  cell by cell to that waypoint with the actions the SCP shield allows: turn to face the next
-  route cell, then forward; where the shield forces ``forward`` (next cell 45 degrees off the
-  heading, the cell ahead free) it takes that step and turns back to the route cell beside it.
-  At most 4 actions per route cell, all counted in the step budget. At the waypoint the policy
-  drives again, at the spacing it had. ``recoveries`` counts the takeovers, ``recovery_steps``
-  the actions they took (the ``route`` share of ``decisions``; the rest are the hybrid's) and
-  ``recovery_cells`` where they began; the path is the policy's
-  everywhere else. With ``recover=False`` a repeat ends the run instead (reason ``stuck``).
-- **Giving up**: after ``max_replans`` replans (reason ``replans``), on the step budget (reason
-  ``step budget``: as the hybrid's, ``steps_per_side`` times (width + height), but never less
-  than 4 steps per cell of the first route, since a maze route can be longer than that), or,
-  with ``recover=False``, on a repeated stall (reason ``stuck``).
+  budget is :data:`STALL_BUDGET` (2) steps: a policy that, facing its waypoint, turns away
+  twice or moves without getting nearer has left the line, and replanning there costs less
+  length than the detour it starts. ``stall_budget=None`` sets it per leg instead, to
+  min(current spacing, route cells to the waypoint) + 4 (a half turn and a detour as long as
+  the leg). ``detour`` > 0 also ends a leg of c route cells after ``detour`` * c + 8 actions.
+- **Replan**: on a stall the route is repaired locally: A* from where the robot stands back to
+  the route k cells past the waypoint it stalled on, then the rest of the route (its tail is
+  still A*-shortest to the goal), or no search at all when the robot still stands on the route
+  (it only turned). It drives on with waypoints at most half as far apart as the leg it stalled
+  on, down to every cell: a nearer goal is an easier one for the policy. Once it reaches a
+  waypoint nearer the goal (along the route) than every waypoint it stalled on, the spacing is
+  k again. A drive that stops short on the goal itself ends the run there: the robot has arrived.
+- **Recovery from a repeated stall** (:mod:`qnav.planners.route_follow`): the policy is
+  deterministic, so a drive from the same pose toward the same waypoint, with no larger stall
+  budget, fails the same way again. So every failed drive is remembered by its start pose and
+  waypoint, and the robot never drives one again: a route follower takes over (a recovery). It
+  follows the route cell by cell to that waypoint with the actions the SCP shield allows (turn
+  to face the next route cell, then forward; where the shield forces ``forward`` it takes that
+  step and turns back), at most 4 actions per route cell. At the waypoint the policy drives
+  again. ``recover_after`` > 0 lets the follower take a leg also after that many stalls in a row
+  without progress. With ``recover=False`` a repeat ends the run instead (reason ``stuck``).
+- **Who drove**: ``decisions`` counts the policy's steps (table, network, escapes) and, as
+  ``route``, the recovery's and the turns first; ``policy_share``, ``recovery_share`` and
+  ``align_share`` are those as fractions of the steps (in :meth:`GlobalLocalResult.to_dict`).
+- **Giving up**: after ``max_replans`` replans in a row without progress (reason ``replans``;
+  progress is standing nearer the goal, along A*, than ever before in the run, at a reached
+  waypoint or after a stall, and resets the count, as Nav2's recovery counter; ``replans``
+  still counts them all), on the step budget (reason ``step budget``: ``steps_per_side`` times
+  (width + height), but never less than :data:`STEPS_PER_ROUTE_CELL` steps per cell of the first
+  route), or, with ``recover=False``, on a repeated stall (reason ``stuck``).
 
-How the spacing, the stall budget and the recovery were chosen, with the measurements and the
-commands that repeat them: docs/measurements.md (global-local).
+How the rules were chosen, with the measurements and the commands that repeat them:
+docs/measurements.md (global-local).
 
 The path is the cells the robot drove (every move behind the shield, the policy's except the
 recovery steps), so it is a legal 8-neighbour path without corner cutting; A* chooses the goals
@@ -382,8 +382,9 @@ class GlobalLocalPlanner:
                 join = min(i + self.spacing, len(route) - 1)
                 fresh = astar.plan(here, route[join])
                 out.expansions += fresh.expansions
+                tail = to_go[join]
+                to_go = [d + tail for d in _to_go(fresh.cells)] + to_go[join + 1 :]
                 route, at = [*fresh.cells, *route[join + 1 :]], 0
-                to_go = _to_go(route)
             if to_go[0] < best - 1e-6:  # the stalled drive still brought it nearer
                 best, since = to_go[0], 0
         out.success = not out.reason

@@ -85,6 +85,8 @@ def plot_global_local(
     summary = f"{verdict}, {len(result.waypoints)} waypoints, {result.replans} replans" + (
         f", {result.recoveries} recoveries" if result.recoveries else ""
     )
+    if result.policy_share is not None:  # who drove: the policy, or the non-learned parts
+        summary += f"; policy {100 * result.policy_share:.0f}% of steps"
     _draw_run(axes[0, 0], grid, result, start, goal)
     axes[0, 0].set_title(f"{head}\n{summary}", fontsize=9)
     if zoom:
