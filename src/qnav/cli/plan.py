@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 from qnav.cli.args import (
     add_endpoint_options,
@@ -20,6 +21,8 @@ from qnav.cli.args import (
 from qnav.errors import ArgumentError
 from qnav.planners.registry import planner_names
 from qnav.planners.result import PlanResult
+from qnav.robot.headings import Heading
+from qnav.world.grid import Grid
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,7 +38,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_map_options(p)
     add_endpoint_options(p, required=False)
-    p.add_argument("--heading", default="e", help="start heading, 0-7 or e/ne/n/... (default e)")
+    facing = p.add_mutually_exclusive_group()
+    facing.add_argument("--heading", help="start heading, 0-7 or e/ne/n/... (default e)")
+    facing.add_argument(
+        "--yaw",
+        type=_yaw,
+        metavar="RADIANS",
+        help="start yaw in the map frame (counter-clockwise from its x axis), rounded to the "
+        "nearest of the 8 headings; on maps without a frame, from +x (east) as drawn",
+    )
     p.add_argument("--connectivity", type=int, choices=(4, 8), default=8, help="A*: 4 or 8 (default) moves")
     p.add_argument(
         "--corner-cutting",
@@ -43,7 +54,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="A*: allow diagonal steps past a blocked side cell (off: the MovingAI rule)",
     )
     add_spacing_option(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object; on maps with a resolution length_m and path_world give the "
+        "length and the path cells' centres in metres in the map frame (null on other maps)",
+    )
     p.add_argument(
         "--plot",
         metavar="PNG",
@@ -64,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     from qnav.planners.global_local import GlobalLocalResult
     from qnav.planners.registry import make_planner
 
-    heading = parse_heading(args.heading)
+    heading = parse_heading(args.heading or "e")
     spacing = spacing_arg(args)
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
@@ -76,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
             raise ArgumentError(f"--export: {args.export}: give a name ending in .csv, .json or .yaml")
         check_force(args.export, args.force, "--export", suffix=suffix)
     start, goal = endpoints(args, grid)
+    if args.yaw is not None:
+        heading = grid.nearest_heading(args.yaw)
     if start is None or goal is None:
         raise ArgumentError(f"--start and --goal are required: the map {grid.name} stores none")
     model = load_model_arg(args.model)
@@ -99,7 +117,9 @@ def run(args: argparse.Namespace) -> int:
         from qnav.plot.maps import plot_map, save_figure
 
         verdict = (
-            f"length {result.length:.2f}" if result.success else f"FAILED ({result.reason.split(':')[0]})"
+            f"length {_length(result.length, grid, digits=2)}"
+            if result.success
+            else f"FAILED ({result.reason.split(':')[0]})"
         )
         save_figure(
             plot_map(
@@ -122,12 +142,16 @@ def run(args: argparse.Namespace) -> int:
             "start": list(start),
             "goal": list(goal),
             "heading": heading,
+            "yaw": args.yaw,
+            "heading_yaw": grid.heading_yaw(heading),
             **result.to_dict(),
+            **world_keys(result, grid),
         }
         print(json.dumps(out))
     elif result.success:
         print(
-            f"{args.planner} on {grid.name}: {start} -> {goal}: length {result.length:.6f}, "
+            f"{args.planner} on {grid.name}: {start} -> {goal}{_facing(args.yaw, heading, grid)}: "
+            f"length {_length(result.length, grid)}, "
             f"{len(result.cells)} cells, {result.steps} steps, {result.turns} turns, "
             f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
             + _decided(result)
@@ -135,11 +159,46 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         print(
-            f"{args.planner} on {grid.name}: {start} -> {goal}: FAILED: {result.reason}"
-            + _decided(result)
-            + _global_counts(result)
+            f"{args.planner} on {grid.name}: {start} -> {goal}{_facing(args.yaw, heading, grid)}: "
+            f"FAILED: {result.reason}" + _decided(result) + _global_counts(result)
         )
     return 0 if result.success else 1
+
+
+def _yaw(text: str) -> float:
+    """An ``argparse`` type: a finite number of radians (NaN and infinities are refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of radians") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number of radians")
+    return value
+
+
+def world_keys(result: PlanResult, grid: Grid) -> dict[str, object]:
+    """The JSON keys in the map's metric frame: ``length_m`` (the length in cells times the
+    resolution, ``None`` on failure) and ``path_world`` (``[x, y]`` metres of each path cell's
+    centre, :meth:`Grid.cell_to_world`). Both are ``None`` on a map without a resolution."""
+    if grid.resolution is None:
+        return {"length_m": None, "path_world": None}
+    length_m = result.length * grid.resolution if math.isfinite(result.length) else None
+    return {"length_m": length_m, "path_world": [list(grid.cell_to_world(c)) for c in result.cells]}
+
+
+def _length(length: float, grid: Grid, digits: int = 6) -> str:
+    """A length for text: in cells, or in metres and cells on a map with a resolution."""
+    if grid.resolution is None:
+        return f"{length:.{digits}f}"
+    return f"{length * grid.resolution:.{digits}f} m ({length:.{digits}f} in cells)"
+
+
+def _facing(yaw: float | None, heading: int, grid: Grid) -> str:
+    """How ``--yaw`` was rounded, e.g. ``", yaw 0.70 rad -> heading northeast (0.785 rad)"``."""
+    if yaw is None:
+        return ""
+    name = Heading(heading).name.lower()
+    return f", yaw {yaw:.2f} rad -> heading {name} ({grid.heading_yaw(heading):.3f} rad)"
 
 
 def _global_counts(result: PlanResult) -> str:

@@ -8,11 +8,12 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from qnav.plot.figure import new_figure, save_figure
 from qnav.world.grid import Cell, Grid
 
-__all__ = ["PATH_COLOURS", "draw_map", "plot_map", "save_figure"]
+__all__ = ["PATH_COLOURS", "draw_map", "metric_ticks", "plot_map", "save_figure"]
 
 #: A map longer than this many cells is drawn subsampled (every ``k``-th cell): a figure has
 #: about a thousand pixels across, and the full image of a huge map would take gigabytes.
@@ -32,7 +33,9 @@ def draw_map(
 ) -> None:
     """Draw ``grid`` on ``ax``: free cells white, blocked black, unknown grey; cell centres at
     integer coordinates with row 0 at the top, as in MovingAI. A map longer than
-    :data:`MAX_IMAGE_CELLS` is shown subsampled, on the same coordinates."""
+    :data:`MAX_IMAGE_CELLS` is shown subsampled, on the same coordinates. The axes are labelled
+    in cells, or in metres of the map frame when the map has a resolution (:func:`metric_ticks`;
+    the data stay cells, so paths are drawn in cells either way)."""
     k = -(-max(grid.shape) // MAX_IMAGE_CELLS)
     free = grid.free[::k, ::k]
     image = np.where(free, np.float32(1.0), np.float32(0.0))
@@ -61,9 +64,45 @@ def draw_map(
         ax.plot(*goal, "*", color="gold", markeredgecolor="black", markersize=12, label="goal")
     if paths or start is not None or goal is not None:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8)
-    ax.set_title(title or f"{grid.name} ({grid.width}x{grid.height})", fontsize=9)
-    ax.set_xlabel("x (column)")
-    ax.set_ylabel("y (row)")
+    ax.set_title(title or f"{grid.name} ({grid.width}x{grid.height}{_size_m(grid)})", fontsize=9)
+    if grid.resolution is None:
+        ax.set_xlabel("x (column)")
+        ax.set_ylabel("y (row)")
+    else:
+        metric_ticks(ax, grid)
+
+
+def _size_m(grid: Grid) -> str:
+    """``", 30.2x15.35 m"`` for a map with a resolution, else ``""``."""
+    if grid.resolution is None:
+        return ""
+    return f" cells, {grid.width * grid.resolution:g}x{grid.height * grid.resolution:g} m"
+
+
+def metric_ticks(ax: Axes, grid: Grid, ticks: int = 6) -> None:
+    """Label ``ax``'s axes in metres of ``grid``'s map frame, the data staying in cells.
+
+    Ticks go at round metre values: column ``c``'s centre is ``ox + (c + 0.5) * res`` metres and
+    row ``r``'s is ``oy + (height - 1 - r + 0.5) * res`` (rows grow downward, metres upward), as
+    in :meth:`Grid.cell_to_world`. A map frame turned against the grid (a non-zero origin yaw)
+    has no axis along the image's; its ticks are then metres from the origin along the grid's
+    own axes, and the axis labels say so."""
+    res = float(grid.resolution or 1.0)
+    ox, oy, yaw = grid.origin if grid.origin is not None else (0.0, 0.0, 0.0)
+    if yaw:
+        ox = oy = 0.0
+    x_lo, x_hi = ox - 0.5 * res, ox + (grid.width - 0.5) * res
+    y_lo, y_hi = oy - 0.5 * res, oy + (grid.height - 0.5) * res
+    x_m = [v for v in MaxNLocator(ticks).tick_values(x_lo, x_hi) if x_lo <= v <= x_hi]
+    y_m = [v for v in MaxNLocator(ticks).tick_values(y_lo, y_hi) if y_lo <= v <= y_hi]
+    ax.set_xticks([(v - ox) / res - 0.5 for v in x_m], [f"{v:g}" for v in x_m])
+    ax.set_yticks([grid.height - 0.5 - (v - oy) / res for v in y_m], [f"{v:g}" for v in y_m])
+    if yaw:
+        ax.set_xlabel(f"m along the grid's columns (map frame turned {yaw:g} rad)")
+        ax.set_ylabel("m along the grid's rows, upward")
+    else:
+        ax.set_xlabel(f"x (m, {res:g} m cells)")
+        ax.set_ylabel("y (m)")
 
 
 def plot_map(

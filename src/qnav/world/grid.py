@@ -25,6 +25,9 @@ MAX_CELLS = 1 << 28
 #: Working memory a map needs per cell while it is loaded and planned on (its masks, the
 #: float occupancy of an image, a planner's per-cell arrays); compared with the free memory.
 BYTES_PER_CELL = 48
+#: The robot's headings on a grid: 8, one every 45 degrees (:mod:`qnav.robot.headings` names them).
+N_GRID_HEADINGS = 8
+HEADING_STEP = 2 * math.pi / N_GRID_HEADINGS
 
 
 def as_cell(value: object, name: str = "cell") -> Cell:
@@ -230,6 +233,29 @@ class Grid:
         col = math.floor(u / res)
         row_from_bottom = math.floor(v / res)
         return (int(col), int(self.height - 1 - row_from_bottom))
+
+    # -- headings in the map frame ------------------------------------------------------------
+    def origin_yaw(self) -> float:
+        """The map frame's turn against the grid in radians: the origin yaw, 0 without an origin."""
+        return float(self.origin[2]) if self.origin is not None else 0.0
+
+    def heading_yaw(self, heading: int) -> float:
+        """The yaw in radians, in [-pi, pi], of grid heading ``heading`` (0..7) in the map frame.
+
+        Heading 0 points along +column (east), and headings count counter-clockwise in 45-degree
+        steps as the map is drawn (row 0 at the top, so heading 2 points to lower rows). The map
+        frame's x axis is +column turned by the origin yaw and its y axis points to lower rows,
+        so the yaw is ``heading * pi / 4 + origin yaw``. A map without an origin has yaw 0."""
+        return math.remainder(int(heading) * HEADING_STEP + self.origin_yaw(), 2 * math.pi)
+
+    def nearest_heading(self, yaw: float) -> int:
+        """The grid heading (0..7) nearest the map-frame ``yaw`` (radians, any finite value):
+        the inverse of :meth:`heading_yaw` up to rounding. A yaw exactly between two headings
+        takes the counter-clockwise one."""
+        if not math.isfinite(yaw):
+            raise ArgumentError(f"yaw {yaw!r} must be a finite number of radians")
+        turn = math.remainder(float(yaw) - self.origin_yaw(), 2 * math.pi)
+        return math.floor(turn / HEADING_STEP + 0.5) % N_GRID_HEADINGS
 
     def __repr__(self) -> str:
         frame = f", resolution={self.resolution}, origin={self.origin}" if self.resolution else ""
