@@ -27,7 +27,7 @@ from qnav.errors import MapFormatError
 from qnav.fileio import atomic_write_bytes, read_bytes
 from qnav.world.grid import check_size
 
-__all__ = ["read_pgm", "read_pnm", "write_pgm"]
+__all__ = ["pgm_header", "read_pgm", "read_pnm", "write_pgm"]
 
 _WHITESPACE = b" \t\n\v\f\r"
 _DIGITS = b"0123456789"
@@ -148,9 +148,30 @@ def write_pgm(path: str | os.PathLike[str], array: np.ndarray, maxval: int | Non
     if low < 0 or high > maxval:
         raise MapFormatError(f"{where}: samples span {low}..{high}, outside 0..{maxval}")
     raster = samples.astype(">u2" if maxval > 255 else np.uint8).tobytes()
-    header = f"P5\n{width} {height}\n{maxval}\n".encode("ascii")
-    atomic_write_bytes(path, header + raster, force=True, error=MapFormatError)
+    atomic_write_bytes(path, pgm_header(width, height, maxval) + raster, force=True, error=MapFormatError)
     return Path(path)
+
+
+def pgm_header(width: int, height: int, maxval: int, comment: str | None = None) -> bytes:
+    """The header of a binary PGM (``P5``) of ``width`` x ``height`` samples up to ``maxval``:
+    the magic, an optional one-line ``# comment``, the size and the maxval, each line ending in
+    a newline, so the raster follows at once (the single whitespace after the maxval).
+
+    Raises:
+        MapFormatError: a size is not positive, the maxval is outside 1..65535, or the comment
+            is not one line of printable ASCII (a reader would misparse the header).
+    """
+    if width <= 0 or height <= 0:
+        raise MapFormatError(f"PGM header: size {width}x{height} must be positive")
+    if not 1 <= maxval <= 65535:
+        raise MapFormatError(f"PGM header: maxval {maxval} is outside 1..65535")
+    lines = ["P5"]
+    if comment is not None:
+        if not (comment.isascii() and comment.isprintable()):
+            raise MapFormatError(f"PGM header: the comment {comment!r} must be one line of printable ASCII")
+        lines.append(f"# {comment}")
+    lines += [f"{int(width)} {int(height)}", str(int(maxval))]
+    return ("\n".join(lines) + "\n").encode("ascii")
 
 
 # -- helpers --------------------------------------------------------------------------------

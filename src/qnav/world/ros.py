@@ -43,7 +43,6 @@ Image row 0 is the top of the map, which is also row 0 of :class:`~qnav.world.gr
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
@@ -57,6 +56,7 @@ from qnav.errors import MapFormatError
 from qnav.fileio import MAX_YAML_BYTES, atomic_write_bytes, load_yaml, read_text
 from qnav.world.grid import Grid
 from qnav.world.image import Pixels, read_pixels
+from qnav.world.pgm import pgm_header
 
 __all__ = [
     "FREE_PIXEL",
@@ -81,8 +81,6 @@ WRITE_OCCUPIED_THRESH, WRITE_FREE_THRESH = 0.65, 0.196
 _FREE, _OCCUPIED, _UNKNOWN = 0, 100, -1
 # A YAML 1.1 float PyYAML would otherwise leave as a string, e.g. "1e-3".
 _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
-# File names that YAML reads back unquoted as the same string (checked again with PyYAML).
-_PLAIN = re.compile(r"[\w./][\w./-]*")
 
 
 def read_ros(yaml_path: str | os.PathLike[str], *, unknown_free: bool = False, strict: bool = False) -> Grid:
@@ -170,22 +168,21 @@ def write_ros(
         raster[grid.unknown] = UNKNOWN_PIXEL
     resolution = grid.resolution if grid.resolution is not None else 1.0
     origin = grid.origin if grid.origin is not None else (0.0, 0.0, 0.0)
-    origin_text = ", ".join(_yaml_float(v) for v in origin)
-    text = (
-        f"image: {_yaml_string(image_ref)}\n"
-        "mode: trinary\n"
-        f"resolution: {_yaml_float(resolution)}\n"
-        f"origin: [{origin_text}]\n"
-        "negate: 0\n"
-        f"occupied_thresh: {_yaml_float(WRITE_OCCUPIED_THRESH)}\n"
-        f"free_thresh: {_yaml_float(WRITE_FREE_THRESH)}\n"
-    )
-    # The image first: a YAML never points at an image that is not there yet.
-    header = f"P5\n# CREATOR: qnav {resolution!r} m/pix\n{grid.width} {grid.height}\n255\n"
+    meta = {
+        "image": image_ref,
+        "mode": "trinary",
+        "resolution": float(resolution),
+        "origin": [float(v) for v in origin],
+        "negate": 0,
+        "occupied_thresh": WRITE_OCCUPIED_THRESH,
+        "free_thresh": WRITE_FREE_THRESH,
+    }
+    # PyYAML writes each float as its repr (made a YAML 1.1 float), so it reads back exactly;
+    # the origin stays a one-line flow list as map_saver writes it.
+    text = yaml.safe_dump(meta, sort_keys=False, default_flow_style=None, allow_unicode=True)
+    header = pgm_header(grid.width, grid.height, 255, comment=f"CREATOR: qnav {float(resolution)!r} m/pix")
     # Both files were checked above; the image goes first so the YAML never names a missing one.
-    atomic_write_bytes(
-        image_file, header.encode("ascii") + raster.tobytes(), force=True, error=MapFormatError
-    )
+    atomic_write_bytes(image_file, header + raster.tobytes(), force=True, error=MapFormatError)
     atomic_write_bytes(yaml_file, text.encode("utf-8"), force=True, error=MapFormatError)
     return yaml_file, image_file
 
@@ -260,28 +257,6 @@ def _number(value: object, key: str, where: str) -> float:
     if number is None or not math.isfinite(number):
         raise MapFormatError(f"{where}: '{key}' must be a finite number, got {value!r}")
     return number
-
-
-def _yaml_float(value: float) -> str:
-    """``repr`` of a float in a form every YAML reader (PyYAML's YAML 1.1 too) sees as a float."""
-    text = repr(float(value))
-    if "e" in text:
-        mantissa, exponent = text.split("e")
-        if "." not in mantissa:
-            mantissa += ".0"
-        if exponent[0] not in "+-":
-            exponent = "+" + exponent
-        text = f"{mantissa}e{exponent}"
-    elif "." not in text:
-        text += ".0"
-    return text
-
-
-def _yaml_string(value: str) -> str:
-    """``value`` as a YAML scalar, quoted only when it would not read back as the same string."""
-    if _PLAIN.fullmatch(value) and yaml.safe_load(value) == value:
-        return value
-    return json.dumps(value)  # a JSON string is a valid YAML double-quoted scalar
 
 
 # -- pixels ---------------------------------------------------------------------------------
