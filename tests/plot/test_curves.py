@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from qnav.plot.curves import DQ_FLOOR, dq_window, moving_average, plot_curves, rolling_max
+from qnav.plot.curves import dq_window, moving_average, plot_curves, rolling_max
 
 
 def _naive_max(values: np.ndarray, window: int) -> np.ndarray:
@@ -38,28 +38,48 @@ def test_the_dq_window_is_one_percent_and_at_least_ten(episodes, window):
     assert dq_window(episodes) == window
 
 
-def test_the_dq_panel_draws_the_rolling_max_over_faint_raw_values():
-    n = 3000
+def _stats(dq: np.ndarray) -> dict[str, np.ndarray]:
+    n = len(dq)
     rng = np.random.default_rng(1)
-    dq = np.abs(rng.normal(size=n)) / np.arange(1, n + 1)
-    dq[::7] = 0.0  # episodes that changed nothing sit on the floor of the log scale
-    stats = {
+    return {
         "steps": rng.integers(1, 30, n),
         "return": rng.normal(size=n),
         "success": rng.random(n) < 0.5,
         "max_dq": dq,
         "new_states": rng.integers(0, 3, n),
     }
+
+
+def test_the_dq_panel_draws_one_line_the_rolling_max():
+    n = 3000
+    dq = np.abs(np.random.default_rng(2).normal(size=n)) / np.arange(1, n + 1)
+    dq[::7] = 0.0  # episodes that changed nothing
+    dq[2000:2100] = 0.0  # and a stretch longer than the window: a gap in the line
+    stats = _stats(dq)
     fig = plot_curves(stats, title="t")
     ax = fig.axes[3]  # the bottom-right panel (the twin axis of states seen comes after it)
     assert ax.get_yscale() == "log"
-    raw, rolled = ax.get_lines()
-    floored = np.maximum(dq, DQ_FLOOR)
-    assert np.array_equal(raw.get_ydata(), floored)
-    assert np.array_equal(rolled.get_ydata(), _naive_max(floored, 30))
-    assert raw.get_alpha() < 0.5 and rolled.get_alpha() in (None, 1.0)
-    assert raw.get_color() == rolled.get_color()
+    (line,) = ax.get_lines()  # no per-episode values under it
+    rolled = _naive_max(dq, 30)
+    shown = line.get_ydata()
+    assert np.array_equal(shown[rolled > 0], rolled[rolled > 0])
+    assert np.isnan(shown[0]) and np.isnan(shown[2029:2101]).all()  # dq[0], dq[2100] are 0 too
+    assert not np.isnan(shown[1:2029]).any() and not np.isnan(shown[2101:]).any()
     assert "30-episode max" in ax.get_ylabel()
+    # the log scale spans the values drawn, not a floor under the zeros
+    low, high = ax.get_ylim()
+    assert low > rolled[rolled > 0].min() / 10 and high < rolled.max() * 10
     # the states-seen curve on the twin axis is unchanged: the cumulative count
     twin = fig.axes[4]
     assert np.array_equal(twin.get_lines()[0].get_ydata(), np.cumsum(stats["new_states"]))
+
+
+def test_a_run_that_never_changed_q_draws_a_linear_panel_without_warnings():
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fig = plot_curves(_stats(np.zeros(50)), title="t")
+        fig.canvas.draw()
+    assert fig.axes[3].get_yscale() == "linear"
+    assert [str(w.message) for w in caught] == []

@@ -9,9 +9,6 @@ from matplotlib.figure import Figure
 
 from qnav.plot.figure import new_figure
 
-#: The floor of the log-scale |dQ| panel (an episode that changed nothing would be log 0).
-DQ_FLOOR = 1e-12
-
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing mean over ``window`` episodes (shorter at the start), same length as ``values``."""
@@ -60,9 +57,10 @@ def plot_curves(
 ) -> Figure:
     """Four panels over episodes: steps, return, success rate, and max |delta Q| with states.
 
-    The |dQ| panel (log scale) shows each episode's value faint and, over it, their rolling
-    maximum over :func:`dq_window` episodes: one value per episode over thousands of episodes
-    would read as a solid band."""
+    The |dQ| panel draws one line, the rolling maximum over :func:`dq_window` episodes, on a log
+    scale: one value per episode over thousands of episodes reads as a solid band, and an
+    episode that changed nothing (0) has no place on a log scale. A window in which nothing
+    changed is a gap in the line, and the scale is linear if nothing ever changed."""
     n = len(stats["steps"])
     window = window or max(1, min(50, n // 20 or 1))
     episodes = np.arange(1, n + 1)
@@ -80,11 +78,12 @@ def plot_curves(
         ax.plot(episodes, moving_average(values, window), color="tab:blue")
         ax.set_ylabel(label)
     ax = axes[1, 1]
-    dq = np.maximum(np.asarray(stats["max_dq"], dtype=float), DQ_FLOOR)
     dq_win = dq_window(n)
-    ax.set_yscale("log")
-    ax.plot(episodes, dq, color="tab:red", linewidth=0.5, alpha=0.2)
-    ax.plot(episodes, rolling_max(dq, dq_win), color="tab:red", linewidth=1.5)
+    rolled = rolling_max(np.asarray(stats["max_dq"], dtype=float), dq_win)
+    changed = rolled > 0
+    if changed.any():
+        ax.set_yscale("log")
+    ax.plot(episodes, np.where(changed, rolled, np.nan), color="tab:red", linewidth=1.5)
     ax.set_ylabel(f"max |ΔQ| ({dq_win}-episode max)", color="tab:red")
     twin = ax.twinx()
     twin.plot(episodes, np.cumsum(stats["new_states"]), color="tab:green")
