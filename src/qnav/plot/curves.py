@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 from matplotlib.figure import Figure
 
-from qnav.plot.figure import new_figure
+from qnav.plot.figure import finish, new_figure
 
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
@@ -93,5 +93,5 @@ def plot_curves(
     for a in axes[1]:
         a.set_xlabel("episode")
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    finish(fig)
     return fig

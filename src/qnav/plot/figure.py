@@ -3,6 +3,11 @@
 A :class:`~matplotlib.figure.Figure` made here has its own Agg canvas: it draws and saves
 headless whatever backend the user chose (qnav never calls ``matplotlib.use``), and no figure
 manager holds on to it, so nothing needs closing and nothing leaks.
+
+Text that comes from the user (map and file names in titles, legends and tick labels) is made
+plain before a figure is laid out or saved (:func:`finish`, :func:`png_bytes`; see
+:mod:`qnav.plot.text`), and :func:`legend` draws a legend only when there is something in it:
+neither puts a matplotlib warning on the terminal.
 """
 
 from __future__ import annotations
@@ -12,10 +17,12 @@ import os
 import sys
 from pathlib import Path
 
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from qnav.fileio import atomic_write_bytes
+from qnav.plot.text import plain_texts
 
 
 def new_figure(figsize: tuple[float, float]) -> Figure:
@@ -25,8 +32,24 @@ def new_figure(figsize: tuple[float, float]) -> Figure:
     return fig
 
 
+def finish(fig: Figure) -> Figure:
+    """Plain texts (:func:`plain_texts`), then a tight layout; returns ``fig``."""
+    plain_texts(fig)
+    fig.tight_layout()
+    return fig
+
+
+def legend(ax: Axes, **kwargs: object) -> None:
+    """``ax.legend(**kwargs)`` if ``ax`` has a labelled artist; matplotlib warns on the terminal
+    when asked for a legend with none."""
+    handles, _ = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(**kwargs)
+
+
 def png_bytes(fig: Figure, dpi: int = 120) -> bytes:
-    """``fig`` rendered as a PNG file's bytes at ``dpi`` dots per inch."""
+    """``fig`` rendered as a PNG file's bytes at ``dpi`` dots per inch (its texts made plain)."""
+    plain_texts(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()

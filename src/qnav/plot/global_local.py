@@ -12,7 +12,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from qnav.planners.global_local import GlobalLocalResult
-from qnav.plot.figure import new_figure
+from qnav.plot.figure import finish, legend, new_figure
 from qnav.plot.maps import draw_map
 from qnav.world.grid import Cell, Grid
 
@@ -49,7 +49,7 @@ def _draw_run(ax: Axes, grid: Grid, result: GlobalLocalResult, start: Cell, goal
             markeredgewidth=1.5,
             label=f"recoveries ({result.recoveries})",
         )
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8)
+    legend(ax, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8)
 
 
 def zoom_window(centre: int, zoom: int, size: int) -> tuple[int, int]:
@@ -97,5 +97,5 @@ def plot_global_local(
         where = "the first replan" if result.replan_cells else "the start"
         ax.set_title(f"around {where} {(cx, cy)}", fontsize=9)
         ax.get_legend().remove()
-    fig.tight_layout()
+    finish(fig)
     return fig

@@ -10,7 +10,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from qnav.plot.figure import new_figure, save_figure
+from qnav.plot.figure import finish, legend, new_figure, save_figure
 from qnav.world.grid import Cell, Grid
 
 __all__ = ["PATH_COLOURS", "draw_map", "metric_ticks", "plot_map", "save_figure"]
@@ -63,7 +63,7 @@ def draw_map(
     if goal is not None:
         ax.plot(*goal, "*", color="gold", markeredgecolor="black", markersize=12, label="goal")
     if paths or start is not None or goal is not None:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8)
+        legend(ax, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8)
     ax.set_title(title or f"{grid.name} ({grid.width}x{grid.height}{_size_m(grid)})", fontsize=9)
     if grid.resolution is None:
         ax.set_xlabel("x (column)")
@@ -119,5 +119,5 @@ def plot_map(
     fig = new_figure((side, max(2.5, side * aspect)))
     ax = fig.subplots()
     draw_map(ax, grid, start=start, goal=goal, paths=paths, title=title)
-    fig.tight_layout()
+    finish(fig)
     return fig

@@ -14,7 +14,7 @@ from PIL import Image
 from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
 from qnav.planners.result import PlanResult
-from qnav.plot.figure import new_figure
+from qnav.plot.figure import finish, new_figure
 from qnav.plot.maps import draw_map
 from qnav.world.grid import Cell, Grid
 
@@ -33,7 +33,7 @@ def plot_side_by_side(grid: Grid, results: Mapping[str, PlanResult], start: Cell
         legend = ax.get_legend()
         if legend is not None:
             legend.remove()
-    fig.tight_layout()
+    finish(fig)
     return fig
 
 

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullLocator
 
 from qnav.bench.scaling import PLANNERS, Fit, ScalingResult, fit_loglog
-from qnav.plot.figure import new_figure, save_figure
+from qnav.plot.figure import finish, legend, new_figure, save_figure
 from qnav.plot.maps import PATH_COLOURS
 
 
@@ -53,7 +53,7 @@ def _panel(ax: Axes, title: str, ylabel: str, sides: Sequence[int]) -> None:
     ax.set_xlabel("map side (cells)")
     ax.set_ylabel(ylabel)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, framealpha=0.8)
+    legend(ax, fontsize=7, framealpha=0.8)
 
 
 def plot_scaling(result: ScalingResult) -> Figure:
@@ -112,7 +112,7 @@ def plot_scaling(result: ScalingResult) -> Figure:
         f"({result.seconds:.0f} s for the whole run)",
         fontsize=11,
     )
-    fig.tight_layout()
+    finish(fig)
     return fig
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from qnav.plot.curves import moving_average
-from qnav.plot.figure import new_figure
+from qnav.plot.figure import finish, legend, new_figure
 from qnav.plot.maps import PATH_COLOURS, draw_map
 from qnav.world.grid import Grid
 
@@ -64,8 +64,8 @@ def plot_summary(summary: dict[str, Any]) -> Figure:
             ax.set_title(f"{regime}: {label}", fontsize=9)
             if key == "length_ratio_mean":
                 ax.axhline(1.0, color="black", linewidth=0.6)
-    axes[0, 0].legend(fontsize=7)
-    fig.tight_layout()
+    legend(axes[0, 0], fontsize=7)
+    finish(fig)
     return fig
 
 
@@ -84,7 +84,7 @@ def plot_gallery(items: Sequence[tuple[str, Grid, dict[str, Any]]]) -> Figure:
         legend = ax.get_legend()
         if legend is not None and ax is not axes.ravel()[0]:
             legend.remove()
-    fig.tight_layout()
+    finish(fig)
     return fig
 
 
@@ -110,6 +110,6 @@ def plot_seed_curves(records: Sequence[dict[str, Any]], window: int = 50) -> Fig
     ax.set_ylabel(f"success rate ({window}-episode mean)")
     ax.set_ylim(-0.02, 1.02)
     if groups:
-        ax.legend(fontsize=7)
-    fig.tight_layout()
+        legend(ax, fontsize=7)
+    finish(fig)
     return fig
