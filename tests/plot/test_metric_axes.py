@@ -47,3 +47,19 @@ def test_a_turned_frame_labels_metres_along_the_grid():
 def test_a_map_without_a_resolution_keeps_cell_axes():
     ax = plot_map(load_map("builtin:arena")).axes[0]
     assert (ax.get_xlabel(), ax.get_ylabel()) == ("x (column)", "y (row)")
+
+
+def test_a_zoomed_panel_gets_metre_ticks_of_its_own():
+    grid = load_map("builtin:turtlebot3-world")
+    fig = plot_map(grid)
+    ax = fig.axes[0]
+    ax.set_xlim(170.5, 190.5)  # one metre of columns
+    ax.set_ylim(150.5, 130.5)
+    fig.canvas.draw()
+    xs = [(p, m) for p, m in _ticks(ax.xaxis) if 170.5 <= p <= 190.5]
+    ys = [(p, m) for p, m in _ticks(ax.yaxis) if 130.5 <= p <= 150.5]
+    assert len(xs) >= 3 and len(ys) >= 3
+    for pos, metres in xs:
+        assert metres == pytest.approx(-10 + (pos + 0.5) * 0.05, abs=1e-9)
+    for pos, metres in ys:
+        assert metres == pytest.approx(-10 + (383 - pos + 0.5) * 0.05, abs=1e-9)

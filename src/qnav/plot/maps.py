@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import FuncFormatter, Locator, MaxNLocator
 
 from qnav.plot.figure import finish, legend, new_figure, save_figure
 from qnav.world.grid import Cell, Grid
@@ -82,27 +82,45 @@ def _size_m(grid: Grid) -> str:
 def metric_ticks(ax: Axes, grid: Grid, ticks: int = 6) -> None:
     """Label ``ax``'s axes in metres of ``grid``'s map frame, the data staying in cells.
 
-    Ticks go at round metre values: column ``c``'s centre is ``ox + (c + 0.5) * res`` metres and
-    row ``r``'s is ``oy + (height - 1 - r + 0.5) * res`` (rows grow downward, metres upward), as
-    in :meth:`Grid.cell_to_world`. A map frame turned against the grid (a non-zero origin yaw)
+    Ticks go at round metre values of whatever part of the map is in view (a zoomed panel gets
+    its own): column ``c``'s centre is ``ox + (c + 0.5) * res`` metres and row ``r``'s is
+    ``oy + (height - 1 - r + 0.5) * res`` (rows grow downward, metres upward), as in
+    :meth:`Grid.cell_to_world`. A map frame turned against the grid (a non-zero origin yaw)
     has no axis along the image's; its ticks are then metres from the origin along the grid's
     own axes, and the axis labels say so."""
     res = float(grid.resolution or 1.0)
     ox, oy, yaw = grid.origin if grid.origin is not None else (0.0, 0.0, 0.0)
     if yaw:
         ox = oy = 0.0
-    x_lo, x_hi = ox - 0.5 * res, ox + (grid.width - 0.5) * res
-    y_lo, y_hi = oy - 0.5 * res, oy + (grid.height - 0.5) * res
-    x_m = [v for v in MaxNLocator(ticks).tick_values(x_lo, x_hi) if x_lo <= v <= x_hi]
-    y_m = [v for v in MaxNLocator(ticks).tick_values(y_lo, y_hi) if y_lo <= v <= y_hi]
-    ax.set_xticks([(v - ox) / res - 0.5 for v in x_m], [f"{v:g}" for v in x_m])
-    ax.set_yticks([grid.height - 0.5 - (v - oy) / res for v in y_m], [f"{v:g}" for v in y_m])
+    top = grid.height - 0.5
+    axes = (
+        (ax.xaxis, lambda c: ox + (c + 0.5) * res, lambda m: (m - ox) / res - 0.5),
+        (ax.yaxis, lambda r: oy + (top - r) * res, lambda m: top - (m - oy) / res),
+    )
+    for axis, to_m, from_m in axes:
+        axis.set_major_locator(_MetreLocator(to_m, from_m, ticks))
+        axis.set_major_formatter(FuncFormatter(lambda v, _pos, f=to_m: f"{round(f(v), 9):g}"))
     if yaw:
         ax.set_xlabel(f"m along the grid's columns (map frame turned {yaw:g} rad)")
         ax.set_ylabel("m along the grid's rows, upward")
     else:
         ax.set_xlabel(f"x (m, {res:g} m cells)")
         ax.set_ylabel("y (m)")
+
+
+class _MetreLocator(Locator):
+    """Ticks at round metre values in view, placed in cell coordinates."""
+
+    def __init__(self, to_m: Callable[[float], float], from_m: Callable[[float], float], n: int) -> None:
+        self.to_m, self.from_m, self.n = to_m, from_m, n
+
+    def __call__(self) -> list[float]:
+        lo, hi = self.axis.get_view_interval()
+        return self.tick_values(lo, hi)
+
+    def tick_values(self, vmin: float, vmax: float) -> list[float]:
+        a, b = sorted((self.to_m(vmin), self.to_m(vmax)))
+        return [self.from_m(m) for m in MaxNLocator(self.n).tick_values(a, b) if a <= m <= b]
 
 
 def plot_map(
