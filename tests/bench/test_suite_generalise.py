@@ -78,6 +78,7 @@ def test_beats_needs_the_margin_and_separated_intervals() -> None:
     assert beats(_fig(0.75, 0.66, 0.83, 1.6, 1.5, 1.7), rule) == "yes"  # +25 points, apart
     assert beats(_fig(0.65, 0.55, 0.74, 1.6, 1.5, 1.7), rule) == "open"  # +15, intervals overlap
     assert beats(_fig(0.5, 0.4, 0.6, 1.3, 1.25, 1.35), rule) == "yes"  # 0.3 shorter, apart
+    assert beats(_fig(0.58, 0.61, 0.7, 1.6, 1.5, 1.7), rule) == "below the margin"  # +8, apart
     assert beats(_fig(0.2, 0.12, 0.3, 1.6, 1.5, 1.7), rule) == "no"  # worse, apart
 
 
@@ -86,5 +87,5 @@ def test_figure_pools_plans_with_wilson_and_bootstrap_intervals() -> None:
     rows += [{"success": "0", "length_ratio": "", "collisions": "0"} for _ in range(10)]
     f = figure(rows)
     assert f.plans == 50 and f.rate == 0.8 and f.lo < 0.8 < f.hi
-    assert f.ratio_lo <= f.ratio == pytest.approx(1.195) <= f.ratio_hi
+    assert f.ratio == pytest.approx(1.195) and f.ratio_lo <= f.ratio <= f.ratio_hi
     assert map_kind("maze-64x64") == "maze" and map_kind("depot") == "ros" and map_kind("x") == "other"

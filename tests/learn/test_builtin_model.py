@@ -41,4 +41,6 @@ def test_the_recipe_gives_the_shipped_model_back(tmp_path) -> None:
     for a, b in zip(shipped.table.export(), again.table.export(), strict=True):
         np.testing.assert_array_equal(a, b)
     for name in ("w1", "b1", "w2", "b2"):
-        np.testing.assert_allclose(getattr(shipped.network, name), getattr(again.network, name), rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(
+            getattr(shipped.network, name), getattr(again.network, name), rtol=1e-6, atol=1e-9
+        )

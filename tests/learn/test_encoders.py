@@ -29,10 +29,10 @@ GRID = random_field(12, 9, 0.25, seed=5)
 
 def test_every_encoder_has_one_registry_entry_and_a_label() -> None:
     assert set(ENCODERS) == set(Encoder)
-    assert [e.label for e in Encoder] == ["paper", "paper-heading", "full"]
+    assert [e.label for e in Encoder] == ["paper", "paper-heading", "full", "ego", "ego-near"]
     for e in Encoder:
         assert Encoder.parse(e.label) is e and e.spec is ENCODERS[e]
-    with pytest.raises(ArgumentError, match="paper, paper-heading, full"):
+    with pytest.raises(ArgumentError, match="paper, paper-heading, full, ego, ego-near"):
         Encoder.parse("bogus")
 
 

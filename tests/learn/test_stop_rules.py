@@ -41,7 +41,7 @@ def test_the_rules_by_name_and_their_patience():
 
 
 def test_the_paper_preset_sets_the_papers_choices():
-    assert set(PRESETS) == {"paper"}
+    assert set(PRESETS) == {"paper", "general"}
     config, hybrid = apply_preset("paper", TrainConfig())
     learning = config.learning
     assert (learning.epsilon, learning.stop_rule, learning.stop_patience) == (1.0, "states", 3)

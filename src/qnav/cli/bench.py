@@ -254,4 +254,3 @@ def run_plan_bench(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
         print(format_plan_bench(result))
     return 0
-

@@ -5,9 +5,10 @@ Read from a suite's ``results.csv`` (one row a plan). Per map and planner, poole
 pairs: the success rate with its Wilson score interval (``scipy.stats.binomtest``) and the
 median length ratio to A* over the solved pairs with a seeded percentile bootstrap interval of the
 median (``scipy.stats.bootstrap``), both 95%. Per map kind, the learned hybrid against the
-``rule`` planner: it beats the rule when its success is at least :data:`BEAT_POINTS` higher or its
-median ratio at least :data:`BEAT_RATIO` lower *and* the two intervals of that figure do not
-overlap; "no" when the figures say otherwise, and "open" when the intervals overlap.
+``rule`` planner: "yes" when its success is at least :data:`BEAT_POINTS` higher or its median
+ratio at least :data:`BEAT_RATIO` lower *and* the two intervals of that figure do not overlap;
+"below the margin" when it is better with intervals apart but by less; "no" when the rule is
+better with intervals apart; "open" when every interval overlaps.
 """
 
 from __future__ import annotations
@@ -127,18 +128,19 @@ def _group(rows: Iterable[dict[str, str]], key) -> dict[tuple[str, ...], list[di
 
 
 def beats(hybrid: Figure, rule: Figure) -> str:
-    """``yes`` / ``no`` / ``open``: does ``hybrid`` beat ``rule`` by the margin (module docstring)?"""
-    by_success = hybrid.rate - rule.rate >= BEAT_POINTS and hybrid.lo > rule.hi
-    by_ratio = rule.ratio - hybrid.ratio >= BEAT_RATIO and hybrid.ratio_hi < rule.ratio_lo
-    if by_success or by_ratio:
+    """``yes`` / ``below the margin`` / ``no`` / ``open``: does ``hybrid`` beat ``rule`` by the
+    margin (module docstring)?"""
+    success_apart = hybrid.lo > rule.hi
+    ratio_apart = hybrid.ratio_hi < rule.ratio_lo
+    if (success_apart and hybrid.rate - rule.rate >= BEAT_POINTS) or (
+        ratio_apart and rule.ratio - hybrid.ratio >= BEAT_RATIO
+    ):
         return "yes"
-    separated = (
-        hybrid.hi < rule.lo
-        or hybrid.lo > rule.hi
-        or hybrid.ratio_hi < rule.ratio_lo
-        or hybrid.ratio_lo > rule.ratio_hi
-    )
-    return "no" if separated else "open"
+    if success_apart or ratio_apart:
+        return "below the margin"
+    if hybrid.hi < rule.lo or hybrid.ratio_lo > rule.ratio_hi:
+        return "no"
+    return "open"
 
 
 def tables(

@@ -88,7 +88,17 @@ def _train(regime: Regime, grid: Grid, seed: int) -> tuple[Model, dict[str, Any]
         from qnav.learn.model import load_model
 
         model = load_model(str(regime.model))
-        return model, {"model": str(regime.model), "states": len(model.table)}, {}
+        made = model.meta.get("training", {})
+        return (
+            model,
+            {
+                "model": str(regime.model),
+                "episodes": made.get("episodes"),
+                "converged": bool(made.get("converged", False)),
+                "states": len(model.table),
+            },
+            {},
+        )
     config, hybrid = apply_preset(regime.preset, TrainConfig(), HybridConfig())
     learning = dataclasses.replace(config.learning, episodes=regime.episodes, start_goal=regime.start_goal)
     config = dataclasses.replace(config, learning=learning)
