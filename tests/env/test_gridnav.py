@@ -135,7 +135,7 @@ def test_bad_action_and_render_mode():
     with pytest.raises(ArgumentError, match="Discrete"):
         env.step(7)
     with pytest.raises(ArgumentError, match="render_mode"):
-        GridNavEnv(ROOM, render_mode="human")
+        GridNavEnv(ROOM, render_mode="rgb")
 
 
 # -- episode ends ---------------------------------------------------------------------------------
@@ -191,7 +191,7 @@ def test_info_action_mask_is_the_scp_mask():
         for _ in range(60):
             x, y, h = info["pose"]
             expected = allowed_mask(grid, Pose(x, y, Heading(h)), info["goal"], corner_cutting=cc)
-            assert info["action_mask"].dtype == np.int8
+            assert info["action_mask"].dtype == env.action_masks().dtype == np.bool_
             assert np.array_equal(info["action_mask"], expected)
             assert np.array_equal(env.action_mask(), expected)
             allowed = np.flatnonzero(info["action_mask"])

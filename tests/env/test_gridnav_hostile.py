@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from qnav.env.gridnav import MAX_FRAME_PIXELS, MAX_SCALE, GridNavEnv
+from qnav.env.gridnav import MAX_FRAME_PIXELS, MAX_SCALE, MAX_SCALED_PIXELS, GridNavEnv
 from qnav.errors import ArgumentError
 from qnav.world.grid import Grid
 
@@ -43,7 +43,7 @@ def test_reset_refuses_options_that_are_not_a_dict():
         GridNavEnv(ROOM).reset(options=[("start", (1, 1))])  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("scale", [0, -3, MAX_SCALE + 1, 2.5, "4", True, None, 10**12])
+@pytest.mark.parametrize("scale", [0, -3, MAX_SCALE + 1, 2.5, "4", True, 10**12])
 def test_scale_must_be_a_bounded_positive_integer(scale):
     with pytest.raises(ArgumentError) as exc:
         GridNavEnv(ROOM, render_mode="rgb_array", scale=scale)  # type: ignore[arg-type]
@@ -84,15 +84,30 @@ def test_check_env_still_passes():
 
 
 @pytest.mark.parametrize("side", [100, 1000, 3000])
-def test_render_frames_are_bounded_on_big_maps(side):
+@pytest.mark.parametrize("scale", [None, MAX_SCALE])
+def test_render_frames_are_bounded_on_big_maps(side, scale):
     free = np.ones((side, side // 2), dtype=bool)
-    env = GridNavEnv(Grid(free, name=f"big{side}"), render_mode="rgb_array", scale=MAX_SCALE)
+    env = GridNavEnv(Grid(free, name=f"big{side}"), render_mode="rgb_array", scale=scale)
     env.reset(seed=0)
     frame = env.render()
+    limit = MAX_FRAME_PIXELS if scale is None else MAX_SCALED_PIXELS
     assert isinstance(frame, np.ndarray) and frame.dtype == np.uint8 and frame.shape[2] == 3
-    assert max(frame.shape[:2]) <= MAX_FRAME_PIXELS
-    assert max(frame.shape[:2]) >= min(side, MAX_FRAME_PIXELS) // 2  # every cell (or most) still shown
+    assert max(frame.shape[:2]) <= limit
+    assert max(frame.shape[:2]) >= min(side, limit) // 2  # every cell (or most) still shown
     assert (frame == (230, 40, 40)).all(axis=2).any()  # the robot is drawn
+
+
+def test_a_512_map_renders_within_1024_pixels_by_default_and_the_scale_overrides():
+    free = np.ones((512, 300), dtype=bool)
+    env = GridNavEnv(Grid(free, name="tall"), render_mode="rgb_array")
+    env.reset(seed=0)
+    assert env.render().shape == (1024, 600, 3)  # type: ignore[union-attr]
+    env = GridNavEnv(Grid(free, name="tall"), render_mode="rgb_array", scale=5)
+    env.reset(seed=0)
+    assert env.render().shape == (512 * 5, 300 * 5, 3)  # type: ignore[union-attr]
+    small = GridNavEnv(ROOM, render_mode="rgb_array")  # 16x16: the default 12 px a cell
+    small.reset(seed=0)
+    assert small.render().shape == (16 * 12, 16 * 12, 3)  # type: ignore[union-attr]
 
 
 def test_small_maps_render_at_the_asked_scale():

@@ -1,45 +1,9 @@
 """``qnav/GridNav-v0``: the paper's navigation task as a Gymnasium environment.
 
-The rules are the compiled ones of :mod:`qnav.learn.dynamics` (on
-:mod:`qnav.robot.kinematics`), the same the training loop runs,
-so an agent trained here and the built-in learner see one problem.
-
-- Observation: the paper's 28 values (:mod:`qnav.learn.state`), ``MultiDiscrete([2]*26 + [6, 6])``
-  of dtype ``int64``.
-- Actions: ``Discrete(7)``, the :class:`qnav.robot.Action` values. ``stop`` off the goal waits and
-  costs what a turn costs. The SCP's mask is ``info["action_mask"]`` and ``env.action_masks()``
-  (the name sb3-contrib's MaskablePPO uses). The reward's shaping is exact for gamma = 1 (the
-  learner's); an agent discounting at 0.99 sees a nearly neutral shaping.
-- Reward: :mod:`qnav.learn.reward` with the configured weights.
-- ``terminated`` on reaching the goal or on a collision; ``truncated`` after
-  ``max_episode_steps`` (default: the learner's step budget for the map).
-- ``info``: ``action_mask`` (the SCP's allowed actions, ``int8`` of shape ``(7,)``), ``state_key``
-  (the learner's integer key), ``pose`` ``(x, y, heading)``, ``goal``, ``distance``, ``success``,
-  ``collision``.
-- ``reset(seed=..., options={"map": MAP, "start": (x, y), "goal": (x, y), "heading": h})``: MAP
-  is a :class:`~qnav.world.Grid`, a path or ``builtin:NAME``; with neither start nor goal given, a
-  joined pair is drawn from the environment's seeded generator (one given alone is kept and the
-  other drawn from the cells joined to it), and a missing heading is drawn too. A cell is two
-  integers (numpy ints too; floats, bools and strings are refused), a heading an integer taken
-  modulo 8. A refused reset (:class:`~qnav.errors.ArgumentError` or
-  :class:`~qnav.errors.InvalidPose`, naming the option) leaves the environment as it was.
-- Moving obstacles: ``GridNavEnv(obstacles=SCHEDULE)`` (the map defaults to the schedule's) or
-  ``reset(options={"obstacles": SCHEDULE})`` (an :class:`~qnav.world.obstacles.ObstacleSchedule`;
-  ``None`` removes it) applies the schedule from then on. Given without ``"map"``, the
-  environment moves to the schedule's own map; given with ``"map"`` (or with ``map=`` in the
-  constructor) that map must be the schedule's. Every reset restarts the schedule at ``t = 0``
-  from its start and goal (a different start or goal option is refused), and after every step
-  the obstacles move, so the observation's window, ``action_mask`` and the next step's collision
-  test see the current obstacles. A ``"map"`` option without ``"obstacles"`` drops the schedule.
-  The reward of a step is scored in the world the robot acted in. Without a schedule nothing of
-  the above changes.
-- Render modes ``rgb_array`` (an ``(H*scale, W*scale, 3)`` image, its long side capped near
-  :data:`MAX_FRAME_PIXELS`: the scale is lowered, and a map longer than that is subsampled) and
-  ``ansi`` (text).
-- Arguments are checked as files are: ``scale`` an integer in ``1..MAX_SCALE``,
-  ``max_episode_steps`` ``None`` or an integer in ``1..MAX_EPISODE_STEPS``, reset options only the
-  keys of :data:`RESET_OPTIONS`, and a step's action an integer (a numpy integer, or a one-element
-  integer array) in ``0..6``; anything else raises :class:`~qnav.errors.ArgumentError` naming it.
+The rules are the compiled ones of :mod:`qnav.learn.dynamics` (on :mod:`qnav.robot.kinematics`),
+the same the training loop runs, so an agent trained here and the built-in learner see one problem.
+The class docstring of :class:`GridNavEnv` has the tables (action, observation, reward, starting
+state, episode end, information, arguments) in the layout of Gymnasium's toy-text environments.
 """
 
 from __future__ import annotations
@@ -52,6 +16,9 @@ import numpy as np
 from gymnasium import spaces
 
 from qnav.env.kernels import sense_pose, step_pose
+from qnav.env.render import MAX_FRAME_PIXELS as MAX_FRAME_PIXELS
+from qnav.env.render import MAX_SCALED_PIXELS as MAX_SCALED_PIXELS
+from qnav.env.render import HumanView, draw_frame
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.learn.encoders import N_FEATURES
 from qnav.learn.qlearning import TrainConfig
@@ -69,14 +36,121 @@ RESET_OPTIONS = ("map", "start", "goal", "heading", "obstacles")
 #: Bounds of the constructor's ``scale`` (pixels per cell) and ``max_episode_steps``.
 MAX_SCALE = 64
 MAX_EPISODE_STEPS = 1_000_000_000
-#: The long side, in pixels, a rendered frame is kept near (at least one pixel per cell up to it).
-MAX_FRAME_PIXELS = 1024
 
 
 class GridNavEnv(gym.Env[np.ndarray, np.int64]):
-    """Drive a robot on a grid map to a goal, sensing only the paper's local state."""
+    """Drive a robot on a grid map to a goal, sensing only the paper's local state.
 
-    metadata = {"render_modes": ["rgb_array", "ansi"], "render_fps": 8}
+    ## Description
+    A robot on one cell of a grid map, facing one of 8 headings (0 east, 2 north, counter-clockwise),
+    drives to a goal cell. It sees only a 5x5 window around itself and where the goal lies, so one
+    policy can serve any map. The paper's SCP ("supplied control policy", a shield) says at every
+    step which actions cannot collide: it is the action mask.
+
+    ## Action Space
+    ``Discrete(7)``, the :class:`qnav.robot.Action` values:
+
+    ===  =========  ====================================================================
+    a    name       effect
+    ===  =========  ====================================================================
+    0    forward    one cell along the heading (a diagonal moves sqrt(2) cells)
+    1    left45     turn 45 degrees counter-clockwise in place
+    2    right45    turn 45 degrees clockwise in place
+    3    left90     turn 90 degrees counter-clockwise in place
+    4    right90    turn 90 degrees clockwise in place
+    5    reverse    turn 180 degrees in place
+    6    stop       stay; off the goal it waits and costs what a turn costs
+    ===  =========  ====================================================================
+
+    ## Action Mask
+    ``info["action_mask"]`` and ``env.action_masks()`` are the same array, ``bool`` of shape
+    ``(7,)``, ``True`` where the SCP allows the action (the dtype sb3-contrib's MaskablePPO turns
+    masks into). ``action_masks`` is the name MaskablePPO looks for: it finds it through
+    ``gym.make``'s wrappers by ``get_wrapper_attr``, so no wrapper of ours is needed. Gymnasium 1.x
+    wrappers forward no other attributes: call ``env.unwrapped.action_masks()`` or
+    ``env.get_wrapper_attr("action_masks")()`` on a made environment.
+
+    ## Observation Space
+    The paper's 28 values (:mod:`qnav.learn.state`), ``MultiDiscrete([2]*26 + [6, 6])``, ``int64``:
+
+    =====  ==================================================================  ==============
+    index  meaning                                                             values
+    =====  ==================================================================  ==============
+    0-1    turn needed to face the goal (bearing rounded to 0, +90, -90, 180)  (1,1) none,
+                                                                               (0,1) right 90,
+                                                                               (1,0) left 90,
+                                                                               (0,0) 180
+    2-25   the 24 cells of the 5x5 window, row by row from the top, centre     1 free,
+           left out, in the map's orientation                                  0 blocked
+    26     distance to the goal, quantised (edges 1.5, 3, 6, 12, 24 cells)     0 near .. 5
+    27     size of the bearing to the goal relative to the heading             0 ahead .. 5
+    =====  ==================================================================  ==============
+
+    ## Rewards
+    :mod:`qnav.learn.reward` with the configured weights (``config.reward``); by default per step:
+
+    ==========================================  ===================================
+    term                                        default
+    ==========================================  ===================================
+    shaping ``phi(s') - phi(s)`` (gamma 1)      ``phi = -d - 0.5|bearing|/180
+                                                - 0.25 blocked/8``, 0 at the end
+    distance moved                              -1 per cell (-sqrt(2) a diagonal)
+    a turn (or stop off the goal)               -0.25
+    reaching the goal                           +10
+    a collision                                 -1000 (the SCP's mask avoids all)
+    ==========================================  ===================================
+
+    The shaping is exact for gamma = 1 (the learner's); an agent discounting at 0.99 sees a nearly
+    neutral shaping.
+
+    ## Starting State
+    ``reset(seed=...)`` draws a start and a goal joined by free cells of the map from the
+    environment's seeded generator, and a heading; ``options`` fixes any of them (below).
+
+    ## Episode End
+    - Termination: the robot reaches the goal (``info["success"]``) or collides
+      (``info["collision"]``; only an action the mask forbids can).
+    - Truncation: after ``max_episode_steps`` steps (default the learner's budget for the map,
+      ``4 * (width + height)``).
+
+    ## Information
+    ``action_mask`` (above), ``state_key`` (the learner's integer key of the state), ``pose``
+    ``(x, y, heading)``, ``goal``, ``distance`` (cells), ``success``, ``collision``.
+
+    ## Arguments
+    ``gym.make("qnav/GridNav-v0", map=..., config=..., max_episode_steps=..., render_mode=...,
+    scale=..., obstacles=...)``:
+
+    - ``map``: a :class:`~qnav.world.Grid`, a path or ``builtin:NAME`` (default
+      ``builtin:paper-20x20``, or the obstacle schedule's map).
+    - ``config``: a :class:`~qnav.learn.qlearning.TrainConfig` (state, reward and learning rules).
+    - ``render_mode``: ``rgb_array`` (an RGB frame), ``ansi`` (text) or ``human`` (a matplotlib
+      figure updated every step; under a non-interactive backend such as Agg it is drawn silently).
+    - ``scale``: pixels per cell of a frame, an integer in ``1..MAX_SCALE``, kept while the long
+      side stays within 4096 pixels; by default (``None``) up to 12, lowered so the long side
+      stays within 1024 pixels. A map longer than the limit shows every ``k``-th cell.
+    - ``obstacles``: an :class:`~qnav.world.obstacles.ObstacleSchedule` of moving obstacles.
+
+    ``reset(seed=..., options={"map": MAP, "start": (x, y), "goal": (x, y), "heading": h,
+    "obstacles": SCHEDULE})``: a new map; with neither start nor goal given a joined pair is drawn
+    (one given alone is kept and the other drawn from the cells joined to it); a cell is two
+    integers (numpy ints too; floats, bools and strings are refused), a heading an integer taken
+    modulo 8. A refused reset (:class:`~qnav.errors.ArgumentError` or
+    :class:`~qnav.errors.InvalidPose`, naming the option) leaves the environment as it was.
+
+    Moving obstacles: given without ``"map"``, the environment moves to the schedule's map; with
+    ``"map"`` (or ``map=``) that map must be the schedule's. Every reset restarts the schedule at
+    ``t = 0`` from its start and goal (a different start or goal is refused); after every step the
+    obstacles move, so the window, the mask and the next collision test see the current ones. A
+    ``"map"`` option without ``"obstacles"`` drops the schedule. A step's reward is scored in the
+    world the robot acted in.
+
+    Bad arguments (``scale``, ``max_episode_steps`` outside ``1..MAX_EPISODE_STEPS``, unknown
+    reset options, an action that is not an integer in ``0..6``: a numpy integer or a one-element
+    integer array is fine) raise :class:`~qnav.errors.ArgumentError` naming them.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "ansi", "human"], "render_fps": 8}
 
     def __init__(
         self,
@@ -84,14 +158,15 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         config: TrainConfig | None = None,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
-        scale: int = 12,
+        scale: int | None = None,
         obstacles: ObstacleSchedule | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ArgumentError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
         self.config = config or TrainConfig()
         self.render_mode = render_mode
-        self.scale = _bounded_int(scale, "scale", 1, MAX_SCALE)
+        self.scale = None if scale is None else _bounded_int(scale, "scale", 1, MAX_SCALE)
+        self._human: HumanView | None = None
         if max_episode_steps is not None:
             max_episode_steps = _bounded_int(max_episode_steps, "max_episode_steps", 1, MAX_EPISODE_STEPS)
         self._max_steps_arg = max_episode_steps
@@ -204,6 +279,8 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._steps = 0
         self._trail = [start]
         self._sense()
+        if self.render_mode == "human":  # Gymnasium's rule: human frames are drawn by reset and step
+            self.render()
         return self._observation(), self._info(False, False)
 
     @property
@@ -240,6 +317,8 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
             self._trail.append((int(x2), int(y2)))
         terminated = bool(reached or hit)
         truncated = not terminated and self._steps >= self.max_episode_steps
+        if self.render_mode == "human":
+            self.render()
         return self._observation(), float(r), terminated, truncated, self._info(bool(reached), bool(hit))
 
     # -- views -------------------------------------------------------------------------------
@@ -249,18 +328,20 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         return self._obs[0].copy()
 
     def action_masks(self) -> np.ndarray:
-        """The SCP's mask as booleans, under the name sb3-contrib's MaskablePPO looks for."""
-        return self.action_mask().astype(bool)
+        """The SCP's allowed actions at the current pose, ``bool`` of shape ``(7,)``: the name
+        and dtype sb3-contrib's MaskablePPO uses (it finds the method through ``gym.make``'s
+        wrappers itself; by hand use ``env.unwrapped.action_masks()``)."""
+        bits = self._mask  # sensed with the state, in the world as it is now
+        return np.array([(bits >> a) & 1 for a in range(N_ACTIONS)], dtype=bool)
 
     def action_mask(self) -> np.ndarray:
-        """The SCP's allowed actions at the current pose, ``int8`` of shape ``(7,)``."""
-        bits = self._mask  # sensed with the state, in the world as it is now
-        return np.array([(bits >> a) & 1 for a in range(N_ACTIONS)], dtype=np.int8)
+        """The same as :meth:`action_masks` (``info["action_mask"]``)."""
+        return self.action_masks()
 
     def _info(self, success: bool, collision: bool) -> dict[str, Any]:
         x, y, h = self._pose
         return {
-            "action_mask": self.action_mask(),
+            "action_mask": self.action_masks(),
             "state_key": int(self._key),
             "pose": (x, y, h),
             "goal": self._goal,
@@ -274,7 +355,17 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
             return self._render_text()
         if self.render_mode == "rgb_array":
             return self._render_image()
+        if self.render_mode == "human":
+            if self._human is None:
+                self._human = HumanView(f"qnav/GridNav-v0: {self.grid.name}", self.metadata["render_fps"])
+            self._human.show(self._render_image())
         return None
+
+    def close(self) -> None:
+        if self._human is not None:
+            self._human.close()
+            self._human = None
+        super().close()
 
     def _render_text(self) -> str:
         chars = np.where(self.grid.free, ".", "#").astype("<U1")
@@ -287,21 +378,10 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         return "\n".join("".join(row) for row in chars) + "\n"
 
     def _render_image(self) -> np.ndarray:
-        """The frame: ``scale`` pixels a cell, lowered so the long side stays within
-        :data:`MAX_FRAME_PIXELS`; a map longer than that shows every ``k``-th cell (the trail,
-        goal and robot drawn on top, at their subsampled places)."""
-        side = max(self.grid.shape)
-        k = -(-side // MAX_FRAME_PIXELS)  # cells per pixel, 1 unless the map is longer than the cap
-        scale = max(1, min(self.scale, MAX_FRAME_PIXELS // side)) if k == 1 else 1
-        free = self.grid.free[::k, ::k]
-        img = np.where(free[..., None], 255, 30).astype(np.uint8).repeat(3, axis=2)
-        img[free & ~self._live.free[::k, ::k]] = (240, 150, 40)
-        for cx, cy in self._trail:
-            img[cy // k, cx // k] = (150, 190, 255)
-        img[self._goal[1] // k, self._goal[0] // k] = (40, 200, 60)
+        """The frame (:func:`qnav.env.render.draw_frame`): ``scale`` pixels a cell, or by default
+        a scale that keeps the long side within :data:`MAX_FRAME_PIXELS`."""
         x, y, _ = self._pose
-        img[y // k, x // k] = (230, 40, 40)
-        return img.repeat(scale, axis=0).repeat(scale, axis=1)
+        return draw_frame(self.grid.free, self._live.free, self._trail, self._goal, (x, y), self.scale)
 
 
 def _bounded_int(value: object, name: str, low: int, high: int) -> int:
