@@ -68,8 +68,9 @@ SLOW: tuple[str, ...] = (
     "cli/test_outputs_hostile.py::test_the_loser_of_two_trainings_into_one_out_is_told_at_once",
     "bench/test_suite_hostile.py::test_kill_9_of_a_suite_leaves_no_worker_or_resource_tracker",
     "report/test_demo_bounds.py",
-    # the rl extra: MaskablePPO trained on gym.make(...) (6 s)
+    # the rl extra: MaskablePPO trained on gym.make(...) (6 s), and qnav bench rl --quick (1-2 min)
     "env/test_gridnav_users.py::test_maskable_ppo_trains_on_gym_make_with_no_wrapper",
+    "bench/test_rl.py::test_quick_run_trains_and_judges_every_agent",
 )
 
 

@@ -8,7 +8,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from qnav.cli import bench_scaling
+from qnav.cli import bench_rl, bench_scaling
 from qnav.errors import ArgumentError
 
 
@@ -62,6 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--json", action="store_true", help="print JSON")
     t.set_defaults(run=run_train)
     bench_scaling.register(bsub)
+    bench_rl.register(bsub)
 
 
 def run_astar(args: argparse.Namespace) -> int:

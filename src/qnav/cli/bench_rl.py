@@ -1,0 +1,82 @@
+"""``qnav bench rl``: qnav's learner against Stable-Baselines3 PPO, DQN and sb3-contrib
+MaskablePPO on ``qnav/GridNav-v0``, judged on the same unseen maps (:mod:`qnav.bench.rl`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from qnav.errors import ArgumentError
+
+#: ``--quick``: a run of a minute or two that exercises every agent (the CLI's test uses it).
+QUICK = {"train_maps": 2, "eval_maps": 1, "pairs": 10, "size": "16x16", "steps": 2_000}
+
+
+def register(bsub: argparse._SubParsersAction) -> None:
+    """Add ``rl`` to the ``qnav bench`` sub-parser."""
+    from qnav.bench.rl import AGENTS, RLBenchConfig
+
+    d = RLBenchConfig()
+    r = bsub.add_parser(
+        "rl", help="qnav's learner against SB3 PPO, DQN and MaskablePPO on unseen random fields"
+    )
+    r.add_argument("--train-maps", type=int, help=f"random training fields (default {d.train_maps})")
+    r.add_argument("--eval-maps", type=int, help=f"unseen fields to judge on (default {d.eval_maps})")
+    r.add_argument("--pairs", type=int, help=f"start/goal pairs per unseen field (default {d.pairs})")
+    r.add_argument("--size", metavar="WxH", help=f"field size (default {d.size[0]}x{d.size[1]})")
+    r.add_argument("--density", type=float, default=d.density, help=f"obstacle density (default {d.density})")
+    r.add_argument("--steps", type=int, help=f"environment steps of each SB3 agent (default {d.steps:,})")
+    r.add_argument(
+        "--seed", type=int, default=0, help="first seed of the training maps and agents (default 0)"
+    )
+    r.add_argument("--seeds", type=int, default=1, help="seeds to run, from --seed on (default 1)")
+    r.add_argument(
+        "--agents", nargs="+", choices=AGENTS, default=list(AGENTS), help="agents (default: all four)"
+    )
+    r.add_argument(
+        "--quick",
+        action="store_true",
+        help="2 training fields of 16x16, 1 unseen field x 10 pairs, 2,000 steps: a smoke run "
+        "(the other options still override it)",
+    )
+    r.add_argument("--json", action="store_true", help="print JSON")
+    r.set_defaults(run=run_rl)
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ArgumentError(f"--size: {text!r} is not WxH (e.g. 32x32)") from None
+    return w, h
+
+
+def run_rl(args: argparse.Namespace) -> int:
+    from qnav.bench.rl import RLBenchConfig, bench_rl, format_rl
+
+    base = QUICK if args.quick else {}
+    d = RLBenchConfig()
+
+    def pick(name: str, default: object) -> object:
+        given = getattr(args, name)
+        return given if given is not None else base.get(name, default)
+
+    if len(set(args.agents)) != len(args.agents):
+        raise ArgumentError(f"--agents: {' '.join(args.agents)} names an agent twice")
+    if args.seeds < 1 or args.seed < 0:
+        raise ArgumentError("--seed must be >= 0 and --seeds at least 1")
+    size = pick("size", f"{d.size[0]}x{d.size[1]}")
+    config = RLBenchConfig(
+        train_maps=int(pick("train_maps", d.train_maps)),  # type: ignore[call-overload]
+        eval_maps=int(pick("eval_maps", d.eval_maps)),  # type: ignore[call-overload]
+        pairs=int(pick("pairs", d.pairs)),  # type: ignore[call-overload]
+        size=_size(str(size)),
+        density=args.density,
+        steps=int(pick("steps", d.steps)),  # type: ignore[call-overload]
+        seeds=tuple(range(args.seed, args.seed + args.seeds)),
+        agents=tuple(args.agents),
+    )
+    bench = bench_rl(config, progress=None if args.json else lambda m: print(f"  {m} ...", file=sys.stderr))
+    print(json.dumps(bench.to_dict(), indent=2) if args.json else format_rl(bench))
+    return 0
