@@ -41,7 +41,7 @@ def test_quick_run_trains_and_judges_every_agent(capsys):
     pytest.importorskip("sb3_contrib")
     assert main(["bench", "rl", "--quick", "--steps", "500", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["config"]["size"] == [16, 16] and out["config"]["pairs"] == 10
+    assert out["config"]["size"] == [12, 12] and out["config"]["pairs"] == 10
     agents = {a["agent"]: a for a in out["agents"]}
     assert list(agents) == list(AGENTS)
     for name, a in agents.items():
@@ -51,6 +51,6 @@ def test_quick_run_trains_and_judges_every_agent(capsys):
         if name != "qnav-hybrid":
             assert run["train_steps"] >= 500  # SB3 rounds up to whole rollouts
     hybrid = agents["qnav-hybrid"]["runs"][0]
-    assert hybrid["train_steps"] > 10_000  # Q-learning to convergence on two fields
-    assert hybrid["successes"] >= 5  # measured 6-7 of 10 on this unseen field
+    assert hybrid["train_steps"] > 10_000  # Q-learning to convergence on two fields (measured 47,585)
+    assert hybrid["successes"] >= 6  # measured 9 of 10 on this unseen field
     assert hybrid["length_ratio_median"] >= 1.0  # never shorter than A*

@@ -10,7 +10,7 @@ import sys
 from qnav.errors import ArgumentError
 
 #: ``--quick``: a run of a minute or two that exercises every agent (the CLI's test uses it).
-QUICK = {"train_maps": 2, "eval_maps": 1, "pairs": 10, "size": "16x16", "steps": 2_000}
+QUICK = {"train_maps": 2, "eval_maps": 1, "pairs": 10, "size": "12x12", "steps": 2_000}
 
 
 def register(bsub: argparse._SubParsersAction) -> None:
@@ -37,7 +37,7 @@ def register(bsub: argparse._SubParsersAction) -> None:
     r.add_argument(
         "--quick",
         action="store_true",
-        help="2 training fields of 16x16, 1 unseen field x 10 pairs, 2,000 steps: a smoke run "
+        help="2 training fields of 12x12, 1 unseen field x 10 pairs, 2,000 steps: a smoke run "
         "(the other options still override it)",
     )
     r.add_argument("--json", action="store_true", help="print JSON")
