@@ -331,13 +331,13 @@ def format_rl(bench: RLBench) -> str:
         f"training: {c.train_maps} random {c.size[0]}x{c.size[1]} fields (density {c.density}); "
         f"unseen: {c.eval_maps} fields x {c.pairs} pairs; SB3 budget {c.steps:,} env steps; "
         f"seeds {', '.join(map(str, c.seeds))}",
-        f"{'agent':14} {'success':>22} {'median len/A*':>22} {'train steps':>12} {'train s':>8} "
+        f"{'agent':18} {'success':>22} {'median len/A*':>22} {'train steps':>12} {'train s':>8} "
         f"{'steps':>6} {'ms/plan':>8}",
     ]
     for s in bench.summaries:
         steps = "-" if s.steps_mean is None else f"{s.steps_mean:.1f}"
         lines.append(
-            f"{s.agent:14} {_iv(s.success, '.2f'):>22} {_iv(s.length_ratio, '.3f'):>22} "
+            f"{s.agent:18} {_iv(s.success, '.2f'):>22} {_iv(s.length_ratio, '.3f'):>22} "
             f"{s.train_steps:>12,.0f} {s.train_seconds:>8.1f} {steps:>6} {1000 * s.seconds_per_plan:>8.2f}"
         )
     lines.extend(_verdict(bench))
