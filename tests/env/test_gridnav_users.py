@@ -53,7 +53,8 @@ def test_human_mode_draws_a_figure_silently_under_agg():
             warnings.simplefilter("error")  # no "non-interactive, cannot be shown" warning
             env.reset(options={"start": (0, 2), "goal": (4, 0), "heading": Heading.NORTH})
             view = env.unwrapped._human
-            assert view is not None and plt.fignum_exists(view.figure.number)
+            assert view is not None and view.figure is not None
+            assert not plt.get_fignums()  # drawn without pyplot's global figures
             first = np.asarray(view._image.get_array()).copy()
             assert first.shape == (3 * 12, 5 * 12, 3)
             assert tuple(first[2 * 12, 0]) == (230, 40, 40)  # the robot at (0, 2)
@@ -62,9 +63,8 @@ def test_human_mode_draws_a_figure_silently_under_agg():
             assert tuple(frame[1 * 12, 0]) == (230, 40, 40)  # now at (0, 1)
             assert tuple(frame[2 * 12, 0]) == (150, 190, 255)  # its trail
             assert env.render() is None
-            number = view.figure.number
             env.close()
-            assert not plt.fignum_exists(number)
+            assert view.figure is None
     finally:
         plt.switch_backend(before)
 

@@ -69,37 +69,53 @@ def draw_frame(
 
 
 class HumanView:
-    """One matplotlib figure showing the latest frame, updated in place on every :meth:`show`."""
+    """One matplotlib figure showing the latest frame, updated in place on every :meth:`show`.
+
+    The figure is made on the user's backend without pyplot (no global figure state): an
+    interactive backend gets a window through its own figure manager; Agg and the file backends
+    get a canvas that is drawn silently."""
 
     def __init__(self, title: str, fps: int) -> None:
         self.title = title
         self.fps = fps
         self.figure: Any = None
         self._image: Any = None
+        self._manager: Any = None
+
+    def _open(self, frame: np.ndarray) -> None:
+        import matplotlib
+        from matplotlib.backends import backend_registry
+        from matplotlib.figure import Figure
+
+        canvas_class = backend_registry.load_backend_module(matplotlib.get_backend()).FigureCanvas
+        self.figure = Figure()
+        # An interactive canvas names its GUI framework; Agg and the file backends name none.
+        if getattr(canvas_class, "required_interactive_framework", None):
+            self._manager = canvas_class.new_manager(self.figure, 0)
+            self._manager.set_window_title(self.title)
+            self._manager.show()
+        else:
+            canvas_class(self.figure)
+        ax = self.figure.add_subplot()
+        ax.set_axis_off()
+        self._image = ax.imshow(frame, interpolation="nearest")
 
     def show(self, frame: np.ndarray) -> None:
-        import matplotlib.pyplot as plt
-
-        if self.figure is None or not plt.fignum_exists(self.figure.number):
-            self.figure, ax = plt.subplots(num=self.title, clear=True)
-            ax.set_axis_off()
-            self._image = ax.imshow(frame, interpolation="nearest")
+        if self.figure is None:
+            self._open(frame)
         elif self._image.get_array().shape != frame.shape:  # a new map: new extent
             self._image.remove()
             self._image = self.figure.axes[0].imshow(frame, interpolation="nearest")
         else:
             self._image.set_data(frame)
         canvas = self.figure.canvas
-        # An interactive canvas names its GUI framework; Agg and the file backends name none,
-        # and there plt.pause would warn that the figure cannot be shown.
-        if getattr(canvas, "required_interactive_framework", None):
-            plt.pause(1.0 / self.fps)
+        if self._manager is not None:
+            canvas.draw_idle()
+            canvas.start_event_loop(1.0 / self.fps)  # lets the window repaint, at the env's fps
         else:
             canvas.draw()
 
     def close(self) -> None:
-        if self.figure is not None:
-            import matplotlib.pyplot as plt
-
-            plt.close(self.figure)
-            self.figure = self._image = None
+        if self._manager is not None:
+            self._manager.destroy()
+        self.figure = self._image = self._manager = None
