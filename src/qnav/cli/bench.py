@@ -247,8 +247,11 @@ def run_plan_bench(args: argparse.Namespace) -> int:
         grid = load_map_arg(args)
     check_model_fits(model, grid)
     pairs = far_pairs(grid, args.pairs, args.seed, model.config.learning.corner_cutting)
-    progress = None if args.json else lambda i: print(f"  pair {i}/{len(pairs)}", file=sys.stderr, end="\r")
-    result = bench_plan(grid, model, pairs, progress=progress, seed=args.seed, rounds=args.rounds)
+    from qnav.progress import meter_for
+
+    meter = meter_for(enabled=not (args.log_quiet or args.json), prefix="bench: ")
+    with meter.stage(f"plan timing on {grid.name}", len(pairs), "pairs") as stage:
+        result = bench_plan(grid, model, pairs, progress=stage.update, seed=args.seed, rounds=args.rounds)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:

@@ -19,9 +19,8 @@ import numpy as np
 
 from qnav.learn.dynamics import Rules, allowed, sense_toward, transition_toward
 from qnav.learn.encoders import network_key
-from qnav.learn.geodesic import Field, settle
+from qnav.learn.geodesic import Field, path_shaping, settle
 from qnav.learn.network import scores_into
-from qnav.learn.reward import Shaping
 from qnav.learn.rng import rand_below, rand_unit
 from qnav.learn.scp import FORWARD_ONLY
 from qnav.learn.table import find_or_insert
@@ -283,25 +282,6 @@ def _untried(mask: int, visits: np.ndarray, row: int) -> bool:
     return True
 
 
-_POTENTIAL, _DIFFERENCE = int(Shaping.POTENTIAL), int(Shaping.DIFFERENCE)
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _geodesic_shaping(  # type: ignore[no-untyped-def]
-    shaping, gamma, weight, dist, bound, cell, cell2, terminal
-) -> float:
-    """The path-distance term of the step's shaping: its potential is ``-weight`` times the path
-    distance to the goal (a cell past the search's bound reads as the bound), 0 at the end of an
-    episode under potential shaping, as the rest of the potential (:mod:`qnav.learn.reward`)."""
-    g1 = min(dist[cell], bound)
-    g2 = min(dist[cell2], bound)
-    if shaping == _POTENTIAL:
-        return weight * g1 - (0.0 if terminal else gamma * weight * g2)
-    if shaping == _DIFFERENCE:
-        return weight * (g1 - g2)
-    return 0.0
-
-
 # Without numba's reference counting (``_nrt=False``, numba's own switch): the counts it puts
 # around arrays handed to helpers inside the loop are atomic instructions it cannot prune in
 # branching code (numba issue #2350), and they took a third of the time of a step. The loop
@@ -453,7 +433,7 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
             )
             terminal = reached or hit
             if geodesic:
-                r += _geodesic_shaping(
+                r += path_shaping(
                     shaping, gamma, w_geodesic, field_dist, bound, y * w + x, y2 * w + x2, terminal
                 )
             row2 = row if hit else find_or_insert(keys, size, key2)

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from qnav.learn.reward import Shaping
 from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS
 from qnav.robot.motion import DIAGONAL_COST
 
@@ -132,3 +133,22 @@ def settle(view, field, gx: int, gy: int, bound: float) -> int:  # type: ignore[
             dist[touched[i]] = np.inf
     count[0], count[1] = settled, n_touched
     return settled
+
+
+_POTENTIAL, _DIFFERENCE = int(Shaping.POTENTIAL), int(Shaping.DIFFERENCE)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def path_shaping(  # type: ignore[no-untyped-def]
+    shaping, gamma, weight, dist, bound, cell, cell2, terminal
+) -> float:
+    """The path-distance term of the step's shaping: its potential is ``-weight`` times the path
+    distance to the goal (a cell past the search's bound reads as the bound), 0 at the end of an
+    episode under potential shaping, as the rest of the potential (:mod:`qnav.learn.reward`)."""
+    g1 = min(dist[cell], bound)
+    g2 = min(dist[cell2], bound)
+    if shaping == _POTENTIAL:
+        return weight * g1 - (0.0 if terminal else gamma * weight * g2)
+    if shaping == _DIFFERENCE:
+        return weight * (g1 - g2)
+    return 0.0

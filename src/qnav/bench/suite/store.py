@@ -23,15 +23,18 @@ from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
 
 
+#: Map and regime settings added after the first suites: left out of a key when unset.
+_LATER_MAP = ("obstacles", "generate")
+_LATER_REGIME = ("preset", "model")
+
+
 def job_key(spec: MapSpec, regime: Regime, seed: int) -> str:
     """A file-safe key of a job: ``LABEL__REGIME__sSEED-DIGEST`` (8 hex digits of SHA-1 over the
     map's and regime's settings and the seed)."""
-    fields = dataclasses.asdict(spec)
-    if spec.obstacles is None:  # absent, not null: the keys of suites without obstacles stay as they were
-        del fields["obstacles"]
-    training = dataclasses.asdict(regime)
-    if regime.preset is None:  # the same: absent, not null
-        del training["preset"]
+    # A setting added after a suite was first run is absent, not null, when unset, so the keys of
+    # suites that do not use it stay as they were (and their result folders resume).
+    fields = {k: v for k, v in dataclasses.asdict(spec).items() if v is not None or k not in _LATER_MAP}
+    training = {k: v for k, v in dataclasses.asdict(regime).items() if v is not None or k not in _LATER_REGIME}
     settings = json.dumps([fields, training, seed], sort_keys=True)
     safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in f"{spec.label}__{regime.name}__s{seed}")
     return f"{safe}-{hashlib.sha1(settings.encode()).hexdigest()[:8]}"
