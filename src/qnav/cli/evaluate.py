@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from qnav.cli.args import (
     add_map_options,
@@ -105,16 +104,11 @@ def run(args: argparse.Namespace) -> int:
         cc = model.config.learning.corner_cutting if model is not None else False
         pairs = random_pairs(grid, args.pairs, args.seed, cc)
     planners = [make_planner(name, model, spacing=spacing, model_file=args.model) for name in names]
-    bar = None
-    if not args.json:
-        from tqdm import tqdm
+    from qnav.progress import meter_for
 
-        bar = tqdm(
-            total=len(pairs), unit="pair", file=sys.stderr, desc="evaluating", leave=False, disable=None
-        )
-    result = evaluate(grid, planners, pairs, progress=(lambda i: bar.update(i - bar.n)) if bar else None)
-    if bar is not None:
-        bar.close()
+    meter = meter_for(enabled=not (args.log_quiet or args.json), prefix="evaluate: ")
+    with meter.stage(f"{len(pairs)} pairs x {len(planners)} planners", len(pairs), "pairs") as stage:
+        result = evaluate(grid, planners, pairs, progress=stage.update)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:

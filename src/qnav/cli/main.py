@@ -17,9 +17,9 @@ EXIT_USAGE = 2
 EXIT_BROKEN_PIPE = 141
 
 #: Options whose value may start with a minus sign, e.g. ``--start -1.5,2`` (metres with --world).
-_SIGNED_OPTIONS = ("--start", "--goal")
-# A value like "-1.5,2" or "-3,-4": argparse would take it for an option and say "expected one
-# argument", since only a lone number such as "-1" counts as negative to it.
+_SIGNED_OPTIONS = ("--start", "--goal", "--yaw")
+# A value like "-1.5,2", "-3,-4" or "-1e-3": argparse would take it for an option and say
+# "expected one argument", since only a plain number such as "-1" counts as negative to it.
 _SIGNED_VALUE = re.compile(r"-[\d.][^=]*")
 
 

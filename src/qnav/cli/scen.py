@@ -10,7 +10,7 @@ from pathlib import Path
 from qnav.cli.args import add_map_options, bounded_int, file_name, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
-from qnav.planners.registry import planner_names
+from qnav.planners.registry import SEARCH_PLANNERS
 from qnav.world.builtin import BUILTINS, PREFIX, builtin_entry, builtin_scen_path
 from qnav.world.movingai import MAX_SCEN_LINES, check_one_map, check_scen_fits, read_scen
 
@@ -24,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="scenario file, or builtin:NAME for a built-in map's own scenarios",
     )
     add_map_options(p, required=False)
-    p.add_argument("--planner", choices=planner_names(static=True, needs_model=False), default="astar")
+    p.add_argument("--planner", choices=SEARCH_PLANNERS, default="astar")
     p.add_argument(
         "--limit", type=bounded_int(1, MAX_SCEN_LINES), metavar="N", help="run only the first N lines"
     )

@@ -22,10 +22,13 @@ from qnav.bench.suite.schema import MapSpec, Regime, Suite
 from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
 
-
 #: Map and regime settings added after the first suites: left out of a key when unset.
 _LATER_MAP = ("obstacles", "generate")
 _LATER_REGIME = ("preset", "model")
+
+
+def _set(settings: dict[str, object], later: tuple[str, ...]) -> dict[str, object]:
+    return {k: v for k, v in settings.items() if v is not None or k not in later}
 
 
 def job_key(spec: MapSpec, regime: Regime, seed: int) -> str:
@@ -33,8 +36,8 @@ def job_key(spec: MapSpec, regime: Regime, seed: int) -> str:
     map's and regime's settings and the seed)."""
     # A setting added after a suite was first run is absent, not null, when unset, so the keys of
     # suites that do not use it stay as they were (and their result folders resume).
-    fields = {k: v for k, v in dataclasses.asdict(spec).items() if v is not None or k not in _LATER_MAP}
-    training = {k: v for k, v in dataclasses.asdict(regime).items() if v is not None or k not in _LATER_REGIME}
+    fields = _set(dataclasses.asdict(spec), _LATER_MAP)
+    training = _set(dataclasses.asdict(regime), _LATER_REGIME)
     settings = json.dumps([fields, training, seed], sort_keys=True)
     safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in f"{spec.label}__{regime.name}__s{seed}")
     return f"{safe}-{hashlib.sha1(settings.encode()).hexdigest()[:8]}"
