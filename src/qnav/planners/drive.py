@@ -316,6 +316,36 @@ def _start(mem, view, x: int, y: int, h: int, gx: int, gy: int) -> None:
 
 
 @numba.njit(cache=True, nogil=True)
+def start_entered(mem, view, x: int, y: int, h: int, gx: int, gy: int) -> None:
+    """Start a drive from ``(x, y, h)`` toward ``(gx, gy)`` on ``mem`` whose entered-pose table
+    is already empty (:func:`forget_entered`): what the first call of :func:`drive_steps` does,
+    without clearing the whole table, for a caller that drives many short legs."""
+    ints = mem.ints
+    ints[:] = 0
+    ints[X], ints[Y], ints[H] = x, y, h
+    mem.floats[LENGTH] = 0.0
+    mem.floats[BEST] = goal_distance(x, y, gx, gy)
+    _put(mem.poses, 0, x, y, h)
+    _enter(mem, _pose_key(view, x, y, h))
+    ints[STARTED] = 1
+
+
+@numba.njit(cache=True, nogil=True)
+def forget_entered(mem, view) -> None:
+    """Empty the entered-pose table of the drive in ``mem`` by clearing only the poses it entered
+    (its ``poses[: STEPS + 1]``, every one entered), after the caller has read them: their rows
+    are overwritten (first every slot is found, then cleared, as clearing one can hide another
+    further along the probe chain)."""
+    n = mem.ints[STEPS] + 1
+    poses = mem.poses
+    for s in range(n):
+        poses[s, 0] = _slot(mem.seen, _pose_key(view, poses[s, 0], poses[s, 1], poses[s, 2]))
+    for s in range(n):
+        mem.seen[poses[s, 0]] = _EMPTY
+        mem.counts[poses[s, 0]] = 0
+
+
+@numba.njit(cache=True, nogil=True)
 def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-untyped-def]
     """Up to ``n_steps`` steps of the drive whose state is ``mem`` (on the first call, from the
     pose in its ``X``, ``Y``, ``H`` slots); returns a :class:`Status`."""

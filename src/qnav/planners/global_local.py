@@ -75,16 +75,11 @@ import numpy as np
 from qnav.errors import ArgumentError
 from qnav.learn.model import Model
 from qnav.planners.astar import AStar
+from qnav.planners.gl_loop import LEG_I, LEG_SLACK, LENGTH, SINCE, LegLoop, LegStatus
 from qnav.planners.learned import Drive, LearnedPlanner, check_query
 from qnav.planners.result import Decisions, PlanResult
 from qnav.planners.route_follow import RECOVERY_ACTIONS_PER_CELL, Pose3, align, follow_route, pose_text
-from qnav.planners.waypoints import (
-    WaypointRule,
-    clearance,
-    next_waypoint,
-    route_waypoints,
-    waypoint_indices,
-)
+from qnav.planners.waypoints import WaypointRule, clearance, route_waypoints, waypoint_indices
 from qnav.robot.actions import Action
 from qnav.robot.headings import Heading
 from qnav.robot.motion import DIAGONAL_COST
@@ -93,6 +88,7 @@ from qnav.world.grid import Cell, Grid
 NAME = "global-local"
 
 __all__ = [
+    "LEG_SLACK",
     "NAME",
     "RECOVERY_ACTIONS_PER_CELL",
     "GlobalLocalPlanner",
@@ -110,8 +106,6 @@ STEPS_PER_ROUTE_CELL = 8
 #: moves without getting nearer is leaving the line, and a replan costs less length than the
 #: detour it starts (docs/measurements.md).
 STALL_BUDGET = 2
-#: Actions a leg may take on top of ``detour`` per route cell: a half turn and a few turns more.
-LEG_SLACK = 8
 
 
 @dataclass
@@ -292,118 +286,44 @@ class GlobalLocalPlanner:
             return self._finish(out, t0)
         if max_steps is None:
             budget = max(budget, math.ceil(STEPS_PER_ROUTE_CELL * found.length))
-        free = grid.free
-        route, to_go = found.cells, _to_go(found.cells)
-        at = 0  # the robot stands on route[at] at the start of every leg
-        spacing = self.spacing  # the current spacing: halved on a stall, k again past it
-        stalled_at = math.inf  # the least distance to go of a waypoint it stalled on
-        best = to_go[0]  # the least A* distance to the goal the robot has stood at
-        since = 0  # replans since the robot last got nearer the goal than ``best``
-        failed: dict[tuple[Pose3, Cell], tuple[float, str]] = {}  # (pose, waypoint): budget, reason
-        length = 0.0
-        while (pose[0], pose[1]) != goal:
-            i = next_waypoint(self.waypoints, route, at, spacing, free, room)
-            target = route[i]
-            stall_budget = self.leg_stall_budget(spacing, i - at)
-            leg_start = pose  # a failed drive is remembered by where its leg began
-            before = failed.get((pose, target))
-            repeat = before is not None and stall_budget <= before[0]  # it would fail again
-            if repeat and not self.recover:
-                out.reason = (
-                    f"stuck: the drive from {pose_text(pose)} toward waypoint {target} failed "
-                    f"before and would fail the same way ({before[1]})"
-                )
-                break
-            out.waypoints.append(target)
-            left = budget - len(out.actions)
-            if repeat or (self.recover and self.recover_after and since >= self.recover_after):
-                out.recoveries += 1
-                out.recovery_cells.append((pose[0], pose[1]))
-                leg = self._follow(grid, pose, route[at : i + 1], left)
-                out.recovery_steps += len(leg.actions)
-                leg.decisions = Decisions(route=len(leg.actions))
-            else:
-                if self.align:
-                    turn = self._align(grid, pose, target, left)
-                    if turn.actions:
-                        out.aligned_steps += len(turn.actions)
-                        turn.decisions = Decisions(route=len(turn.actions))
-                        self._add(out, turn)
-                        pose, left = turn.poses[-1], left - len(turn.actions)
-                cap = self.detour * (i - at) + LEG_SLACK if self.detour else left
-                leg = self.local.drive(grid, pose, target, min(left, cap), stall_budget)
-                if cap < left and leg.reason.startswith("step budget"):
-                    leg.reason = f"detour: {cap} steps toward a waypoint {i - at} route cells on"
-            self._add(out, leg)
-            length += leg.length
-            pose = leg.poses[-1]
-            if (pose[0], pose[1]) == goal:  # there, even if it stalled there on its way on
-                break
-            if leg.arrived:
-                at = i
-                if to_go[i] < best - 1e-6:
-                    best, since = to_go[i], 0
-                if stalled_at < math.inf and to_go[i] < stalled_at - 1e-6:  # past the hard stretch
-                    stalled_at, spacing = math.inf, self.spacing
-                continue
-            if leg.reason.startswith(("step budget", "stuck")):
-                out.reason = (
-                    f"step budget: {budget} steps without reaching the goal"
-                    if leg.reason.startswith("step budget")
-                    else leg.reason
-                )
-                break
-            failed[(leg_start, target)] = (
-                # A loop ends the drive whatever its stall budget, so any budget would repeat it.
-                stall_budget if leg.reason.startswith("stall") else math.inf,
-                leg.reason,
-            )
-            if since >= self.max_replans:  # stalled or looped, and no replans left
+        loop = LegLoop(self, grid, astar, room, pose, budget, found.cells, _to_go(found.cells), out)
+        while True:
+            status = loop.drive(goal)
+            if status in (LegStatus.COLLISION, LegStatus.NOT_CONNECTED):  # a bug in qnav, not bad input
+                raise RuntimeError(f"global-local: {status.name.lower()} at {loop.pose()}")
+            if status == LegStatus.OUT_OF_STEPS:
+                out.reason = f"step budget: {budget} steps without reaching the goal"
+            elif status == LegStatus.REPLANS:
+                since, reason = int(loop.st[SINCE]), loop.leg_reason()
                 out.reason = (
                     f"replans: stalled again after {since} replans in a row without progress, "
-                    f"the limit ({leg.reason})"
+                    f"the limit ({reason})"
                     if self.max_replans
-                    else f"replans: stalled, and replanning is off (max_replans 0) ({leg.reason})"
+                    else f"replans: stalled, and replanning is off (max_replans 0) ({reason})"
                 )
-                break
-            out.replans += 1
-            since += 1
-            stalled_at = min(stalled_at, to_go[i])
-            here = (pose[0], pose[1])
-            out.replan_cells.append(here)
-            # A local repair: A* back to the route ``spacing`` cells past the stalled waypoint,
-            # then the rest of the route (its tail is still A*-shortest to the goal). Joined:
-            # the robot moved by legal steps only.
-            spacing = max(1, min(spacing, i - at) // 2)
-            on = _index(route, here, at, i)
-            if on is not None:  # still on the route (it turned, or went back): no search needed
-                at = on
-            else:
-                join = min(i + self.spacing, len(route) - 1)
-                fresh = astar.plan(here, route[join])
-                out.expansions += fresh.expansions
-                tail = to_go[join]
-                to_go = [d + tail for d in _to_go(fresh.cells)] + to_go[join + 1 :]
-                route, at = [*fresh.cells, *route[join + 1 :]], 0
-            if to_go[0] < best - 1e-6:  # the stalled drive still brought it nearer
-                best, since = to_go[0], 0
+            elif status == LegStatus.REPEAT and not self.recover:
+                i = int(loop.st[LEG_I])
+                out.reason = (
+                    f"stuck: the drive from {pose_text(loop.pose())} toward waypoint "
+                    f"{tuple(loop.route[i].tolist())} failed before and would fail the same way "
+                    f"({loop.failure()})"
+                )
+            elif status in (LegStatus.REPEAT, LegStatus.FOLLOW):  # the route follower takes the leg
+                reason = loop.follow()
+                if not reason or loop.pose()[:2] == goal:
+                    if loop.pose()[:2] == goal:
+                        break
+                    continue
+                over = reason.startswith("step budget")
+                out.reason = f"step budget: {budget} steps without reaching the goal" if over else reason
+            break
+        loop.finish(out)
         out.success = not out.reason
         if out.success:
-            out.length = length
+            out.length = float(loop.fl[LENGTH])
             out.actions.append(int(Action.STOP))
         out.steps = len(out.actions) - out.success
         return self._finish(out, t0)
-
-    @staticmethod
-    def _add(out: GlobalLocalResult, leg: Drive) -> None:
-        """Append ``leg``'s steps to the run (its length is summed by the caller)."""
-        out.poses.extend(leg.poses[1:])
-        out.cells.extend(leg.cells()[1:])
-        out.actions.extend(leg.actions)
-        out.turns += leg.turns
-        out.fallbacks += leg.fallbacks
-        out.loops += leg.loops
-        out.decisions = (out.decisions or Decisions(route=0)) + leg.decisions
 
     def _align(self, grid: Grid, pose: Pose3, target: Cell, max_steps: int) -> Drive:
         """The turns toward ``target`` before a policy drive (:func:`~qnav.planners.route_follow.align`)."""
@@ -418,10 +338,3 @@ class GlobalLocalPlanner:
         out.seconds = time.perf_counter() - t0
         return out
 
-
-def _index(route: Sequence[Cell], cell: Cell, first: int, last: int) -> int | None:
-    """The index of ``cell`` in ``route[first : last + 1]`` (the last such), else ``None``."""
-    for j in range(last, first - 1, -1):
-        if route[j] == cell:
-            return j
-    return None

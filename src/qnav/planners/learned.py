@@ -60,6 +60,8 @@ from qnav.planners.drive import (
     Policy,
     Source,
     Status,
+    fits,
+    new_memory,
     rank,
 )
 from qnav.planners.replanning import finish_run, static_optimum
@@ -146,10 +148,15 @@ class LearnedPlanner:
         # drive's arrays (a drive's results are copied out before the next one starts).
         self._rules: tuple[object, Rules] | None = None
         self._memory: Memory | None = None
+        self._policy: tuple[tuple[object, ...], Policy] | None = None
 
     # -- what the compiled drive reads -----------------------------------------------------------
     def policy(self) -> Policy:
-        """The planner as the compiled drive reads it (the table's arrays as they are now)."""
+        """The planner as the compiled drive reads it (the table's arrays as they are now).
+
+        Kept while the arrays it reads are the same objects (a table that grows, or a hybrid
+        cycle that refits the network, makes new ones; the table's values change in place,
+        which the kept arrays see)."""
         table = self.model.table
         source, net = {
             "qlearning": (Source.TABLE_THEN_RULE, None),
@@ -157,8 +164,17 @@ class LearnedPlanner:
             "ann": (Source.NETWORK, self.model.ann),
             RULE: (Source.RULE, None),
         }[self.name]
+        arrays = (table.keys, table.q, table.visits)
+        # The objects themselves (held, so no id is reused), compared by identity.
+        read = (*arrays, net) + (() if net is None else (net.w1, net.b1, net.w2, net.b2, net.rule))
+        kept = self._policy
+        same = kept is not None and len(kept[0]) == len(read)
+        if kept is not None and same and all(a is b for a, b in zip(kept[0], read, strict=True)):
+            return kept[1]
         w1, b1, w2, b2, paper_rule = _weights(net)
-        return Policy(int(source), table.keys, table.q, table.visits, w1, b1, w2, b2, paper_rule)
+        policy = Policy(int(source), *arrays, w1, b1, w2, b2, paper_rule)
+        self._policy = (read, policy)
+        return policy
 
     def rules(self) -> Rules:
         """The model's rules; a drive scores nothing, so with gamma 1."""
@@ -166,6 +182,18 @@ class LearnedPlanner:
         if self._rules is None or self._rules[0] is not cfg:
             self._rules = (cfg, make_rules(cfg.state, cfg.reward, 1.0))
         return self._rules[1]
+
+    def map_view(self, grid: Grid) -> MapView:
+        """``grid`` as the compiled drive reads it (built once per map)."""
+        return self._mapset(grid).view()
+
+    def leg_memory(self, max_steps: int) -> Memory:
+        """The planner's drive arrays, big enough for drives of up to ``max_steps`` steps (for a
+        caller that runs its own compiled loop of drives; the next drive reuses them)."""
+        hidden = self.policy().w1.shape[0]
+        if self._memory is None or not fits(self._memory, max_steps, hidden):
+            self._memory = new_memory(max_steps, hidden)
+        return self._memory
 
     def _mapset(self, grid: Grid) -> MapSet:
         key = grid.digest()
