@@ -41,6 +41,8 @@ from qnav.world.ascii import parse_ascii
 from qnav.world.generators import perfect_maze
 from qnav.world.load import load_map
 
+from .gl_reference import PythonLoop
+
 PAPER = load_map("builtin:paper-20x20")
 MAZE = load_map("builtin:maze-32-32-2")  # MovingAI maze, corridors 2 wide
 FIELD = load_map("builtin:random-64-64-20")
@@ -105,6 +107,22 @@ class Spy:
         planner.local.drive = spy_drive  # type: ignore[method-assign]
         planner._align = spy_align  # type: ignore[method-assign]
         planner._follow = spy_follow  # type: ignore[method-assign]
+        self.planner = planner
+
+    def plan(self, grid, start, goal, heading=Heading.EAST, max_steps=None) -> GlobalLocalResult:  # type: ignore[no-untyped-def]
+        """The planner's (compiled) plan, after the Python reference loop (:mod:`.gl_reference`)
+        planned the same query leg by leg into ``legs`` and gave the very same result."""
+        r = self.planner.plan(grid, start, goal, heading, max_steps)
+        self.legs.clear()
+        assert_same(PythonLoop(self.planner).plan(grid, start, goal, heading, max_steps), r)
+        return r
+
+
+def assert_same(reference: GlobalLocalResult, r: GlobalLocalResult) -> None:
+    """Two results of one query agree in everything but the time they took."""
+    a, b = reference.to_dict(), r.to_dict()
+    a.pop("seconds"), b.pop("seconds")
+    assert a == b
 
 
 def check_run(
@@ -222,7 +240,7 @@ def run_pairs(planner, grid, pairs):
     out = []
     for s, g, h in pairs:
         spy = Spy(planner)
-        r = planner.plan(grid, s, g, h)
+        r = spy.plan(grid, s, g, h)
         check_run(grid, s, g, h, r, planner, spy.legs)
         out.append(r)
     return out
@@ -304,7 +322,7 @@ def test_a_stall_is_replanned_from_where_the_robot_stands(model):
     start, goal = (3, 4), (26, 4)
     planner = GlobalLocalPlanner(model, spacing=8, stall_budget=1, align=False)
     spy = Spy(planner)
-    r = planner.plan(HALL, start, goal, Heading.WEST)
+    r = spy.plan(HALL, start, goal, Heading.WEST)
     check_run(HALL, start, goal, 4, r, planner, spy.legs)
     assert r.success and r.replans >= 1
     assert r.waypoints[0] == (11, 4)
@@ -346,7 +364,7 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     start, goal, heading = SHUTTLE
     planner = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False)
     spy = Spy(planner)
-    r = planner.plan(FIELD, start, goal, heading)
+    r = spy.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, planner, spy.legs)
     assert r.success and r.replans == 38 and r.recoveries == 1 and r.recovery_cells == [(59, 18)]
     assert r.recovery_steps == 2 and r.steps == 290 and r.length == pytest.approx(131.195959, abs=1e-6)
@@ -360,7 +378,7 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     assert aligned.success and aligned.recoveries == 0 and aligned.length < r.length
     off = GlobalLocalPlanner(model, stall_budget=None, spacing=1, recover=False, align=False)
     spy = Spy(off)
-    r = off.plan(FIELD, start, goal, heading)
+    r = spy.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, off, spy.legs)
     assert not r.success and r.replans == 38 and r.recoveries == 0 and r.steps == 288
     assert r.reason.startswith("stuck: the drive from (59, 18, north) toward waypoint (58, 18)")
@@ -458,7 +476,7 @@ def test_a_huge_spacing_still_notices_a_stall(model):
     assert r.reason.endswith("(stall: 32 steps without getting nearer the goal)")
     planner = GlobalLocalPlanner(model, stall_budget=None, spacing=100000, waypoints="fixed", align=False)
     spy = Spy(planner)
-    r = planner.plan(MAZE, start, goal, heading)
+    r = spy.plan(MAZE, start, goal, heading)
     check_run(MAZE, start, goal, heading, r, planner, spy.legs)
     assert r.success and r.replans >= 1
     fresh = astar(MAZE, r.replan_cells[0], goal).cells

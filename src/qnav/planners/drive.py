@@ -46,6 +46,10 @@ from qnav.learn.encoders import N_FEATURES, network_key
 from qnav.learn.network import scores_into
 from qnav.learn.scp import seek_goal
 from qnav.learn.table import find
+from qnav.planners.entered import EMPTY as _EMPTY
+from qnav.planners.entered import enter as _enter
+from qnav.planners.entered import entered as _entered
+from qnav.planners.entered import pose_key as _pose_key
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.kinematics import step_geometry
 from qnav.robot.maps import MapView
@@ -122,9 +126,6 @@ STARTED = 13
 N_SLOTS = 14
 # Slots of its float state.
 LENGTH, BEST = range(2)
-
-_EMPTY = np.int64(-1)
-_FIB = np.uint64(0x9E3779B97F4A7C15)
 
 
 class Memory(NamedTuple):
@@ -255,40 +256,6 @@ def rank(policy, key, paper, rel, mask, mem):  # type: ignore[no-untyped-def]
     return _sort_allowed(mask, scores, order), _BY_NET, first
 
 
-# -- the entered poses ------------------------------------------------------------------------
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _pose_key(view, x, y, h):  # type: ignore[no-untyped-def]
-    cell = np.int64(y) * view.width + x
-    return ((cell * 8 + h) << 24) | np.int64(view.windows[view.base + cell])
-
-
-@numba.njit(cache=True, nogil=True)
-def _slot(seen: np.ndarray, k: np.int64) -> np.int64:
-    mask = np.int64(seen.size - 1)
-    i = np.int64((np.uint64(k) * _FIB) >> np.uint64(20)) & mask
-    while seen[i] != k and seen[i] != _EMPTY:
-        i = (i + 1) & mask
-    return i
-
-
-@numba.njit(cache=True, nogil=True)
-def _entered(mem, k: np.int64) -> np.int64:
-    """How often the pose ``k`` was entered."""
-    i = _slot(mem.seen, k)
-    return mem.counts[i] if mem.seen[i] == k else np.int64(0)
-
-
-@numba.njit(cache=True, nogil=True)
-def _enter(mem, k: np.int64) -> np.int64:
-    """Count one more entry of the pose ``k``; returns its entries."""
-    i = _slot(mem.seen, k)
-    mem.seen[i] = k
-    mem.counts[i] += 1
-    return mem.counts[i]
-
-
 # -- the drive ------------------------------------------------------------------------------
 
 _RUNNING, _ARRIVED, _STEP_BUDGET = int(Status.RUNNING), int(Status.ARRIVED), int(Status.STEP_BUDGET)
@@ -318,7 +285,7 @@ def _start(mem, view, x: int, y: int, h: int, gx: int, gy: int) -> None:
 @numba.njit(cache=True, nogil=True)
 def start_entered(mem, view, x: int, y: int, h: int, gx: int, gy: int) -> None:
     """Start a drive from ``(x, y, h)`` toward ``(gx, gy)`` on ``mem`` whose entered-pose table
-    is already empty (:func:`forget_entered`): what the first call of :func:`drive_steps` does,
+    is already empty (:func:`~qnav.planners.entered.forget`): what the first call of :func:`drive_steps` does,
     without clearing the whole table, for a caller that drives many short legs."""
     ints = mem.ints
     ints[:] = 0
@@ -328,21 +295,6 @@ def start_entered(mem, view, x: int, y: int, h: int, gx: int, gy: int) -> None:
     _put(mem.poses, 0, x, y, h)
     _enter(mem, _pose_key(view, x, y, h))
     ints[STARTED] = 1
-
-
-@numba.njit(cache=True, nogil=True)
-def forget_entered(mem, view) -> None:
-    """Empty the entered-pose table of the drive in ``mem`` by clearing only the poses it entered
-    (its ``poses[: STEPS + 1]``, every one entered), after the caller has read them: their rows
-    are overwritten (first every slot is found, then cleared, as clearing one can hide another
-    further along the probe chain)."""
-    n = mem.ints[STEPS] + 1
-    poses = mem.poses
-    for s in range(n):
-        poses[s, 0] = _slot(mem.seen, _pose_key(view, poses[s, 0], poses[s, 1], poses[s, 2]))
-    for s in range(n):
-        mem.seen[poses[s, 0]] = _EMPTY
-        mem.counts[poses[s, 0]] = 0
 
 
 @numba.njit(cache=True, nogil=True)

@@ -1,14 +1,17 @@
 """``global-local``'s waypoint loop, compiled (:mod:`qnav.planners.global_local` states the rules).
 
-A plan of ``global-local`` is some hundred short legs, and Python around each compiled drive
-cost more than the drive and A* together. So one call of :func:`drive_legs` does the legs: the
-next waypoint on the route (:func:`next_waypoint`, the ``sight`` rule's line of sight in
-:func:`visible`), the turns toward it first (:func:`align_turns`), the policy's drive to it
+A plan of ``global-local`` is some hundred short legs and tens of replans, and Python around
+each compiled drive cost more than the drive and A* together. So one call of
+:func:`drive_legs` does a whole plan: the next waypoint on the route (:func:`next_waypoint`,
+the ``sight`` rule's line of sight by :func:`~qnav.planners.waypoints.visible_xy`), the turns
+toward it first (:func:`align_turns`), the policy's drive to it
 (:func:`~qnav.planners.drive.drive_steps` on one reused :class:`~qnav.planners.drive.Memory`)
-with its stall test, and on arrival the progress bookkeeping. It returns to Python only where
-Python decides (:class:`LegStatus`): a drive that stopped short (a stall, a loop, the step
-budget: a replan, an A* search), a leg the route follower must take (a repeated stall), or the
-goal. The Python implementation it replaces gave the same cells, actions and counts.
+with its stall test, the progress rules, the failed drives remembered, and the replans with
+their local A* repair (:func:`_repair`, on the map's :class:`~qnav.planners.astar.AStar`
+arrays). It hands back to Python (:class:`LegStatus`) only at the end of the run or where the
+route follower (Python, :mod:`qnav.planners.route_follow`) must take a leg, a repeated stall.
+The Python loop it replaced (tests/planners/gl_reference.py, the tests' reference) gives the
+same result on every query.
 """
 
 from __future__ import annotations
@@ -22,8 +25,10 @@ import numpy as np
 from qnav.learn.scp import scp_mask
 from qnav.planners import drive as dr
 from qnav.planners.astar import _search
-from qnav.planners.drive import Limits, Status, drive_steps, forget_entered, start_entered
+from qnav.planners.drive import Limits, Status, drive_steps, start_entered
+from qnav.planners.entered import forget
 from qnav.planners.result import Decisions
+from qnav.planners.waypoints import visible_xy
 from qnav.robot.actions import ACTION_ROTATION, Action
 from qnav.robot.headings import Heading
 from qnav.robot.kinematics import ahead_free
@@ -65,8 +70,8 @@ N_FAILED_COLS = 5 + N_STATE - LEG_STATUS
 # Slots of its float state ``fl``.
 STALLED_AT, BEST, LENGTH = range(3)
 # Settings ``cfg``: the rule, k, stall budget (-1: per leg), detour, recover, recover_after,
-# align, max_revisits, the step budget, max_replans.
-RULE, K, STALL, DETOUR, RECOVER, RECOVER_AFTER, ALIGN, MAX_REVISITS, BUDGET, MAX_REPLANS = range(10)
+# align, max_revisits, the step budget, max_replans, the goal.
+RULE, K, STALL, DETOUR, RECOVER, RECOVER_AFTER, ALIGN, MAX_REVISITS, BUDGET, MAX_REPLANS, GX, GY = range(12)
 
 #: Actions a leg may take on top of ``detour`` per route cell: a half turn and a few turns more.
 LEG_SLACK = 8
@@ -102,39 +107,6 @@ _N_COUNTS = len(_COUNTED)
 
 
 @numba.njit(cache=True, nogil=True)
-def visible(free: np.ndarray, ax: int, ay: int, bx: int, by: int) -> bool:
-    """Whether the straight segment between the centres of cells ``(ax, ay)`` and ``(bx, by)``
-    crosses free cells of ``free`` (``[y, x]``, True = free) only: a supercover walk, and
-    through a cell corner both cells beside it must be free (the robot may not cut a corner)."""
-    x, y = ax, ay
-    dx, dy = abs(bx - x), abs(by - y)
-    sx = 1 if bx > x else -1
-    sy = 1 if by > y else -1
-    error = dx - dy
-    left = dx + dy
-    dx, dy = 2 * dx, 2 * dy
-    while left > 0:
-        if error > 0:
-            x += sx
-            error -= dy
-            left -= 1
-        elif error < 0:
-            y += sy
-            error += dx
-            left -= 1
-        else:  # through a corner: both cells beside it
-            if not (free[y + sy, x] and free[y, x + sx]):
-                return False
-            x += sx
-            y += sy
-            error += dx - dy
-            left -= 2
-        if not free[y, x]:
-            return False
-    return True
-
-
-@numba.njit(cache=True, nogil=True)
 def next_waypoint(rule, route, at, spacing, free, room):  # type: ignore[no-untyped-def]
     """The route index (``route`` int64 ``(n, 2)``) of the next waypoint for a robot on
     ``route[at]`` (``at`` < last); ``room`` is the clearance (the ``clearance`` rule only)."""
@@ -146,7 +118,7 @@ def next_waypoint(rule, route, at, spacing, free, room):  # type: ignore[no-unty
     if rule == _CLEARANCE:
         return min(at + max(1, min(spacing, np.int64(room[y, x]))), last)
     for j in range(far, at + 1, -1):
-        if visible(free, x, y, route[j, 0], route[j, 1]):
+        if visible_xy(free, x, y, route[j, 0], route[j, 1]):
             return j
     return at + 1
 
@@ -247,19 +219,22 @@ def _repair(search, st, route, to_go, i, here_x, here_y, k):  # type: ignore[no-
 
 
 @numba.njit(cache=True, nogil=True)
-def drive_legs(  # type: ignore[no-untyped-def]
-    policy, rules, view, free, room, search, route, to_go, gx, gy, cfg, st, fl, failed, mem, out
-):
+def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ignore[no-untyped-def]
     """Drive leg after leg along ``route`` (int64 ``(n, 2)``, ``to_go`` its distances left) from
-    the state ``st``/``fl``, replanning where a drive stops short, until the goal or a leg for
-    Python (a :class:`LegStatus`); ``search`` is the map's A* arrays. The steps go into
+    the ``state`` (``cfg``, ``st``, ``fl``), replanning where a drive stops short, until the goal
+    or a leg for Python (a :class:`LegStatus`). ``drive`` is the policy, the rules and the map
+    view the compiled drive reads; ``world`` the free cells ``[y, x]``, the clearance (or a
+    dummy) and the map's A* arrays. The steps go into
     ``out`` (poses ``(budget + 1, 3)``, actions, waypoints and replan cells, rows of 2) at
     ``st[USED]``, ``st[N_WAYPOINTS]`` and ``st[REPLANS]``; ``failed`` holds the failure records
     (``st[N_FAILED]`` of them). ``mem``'s entered-pose table must be empty; it is left empty.
     Returns the status, the route and its distances to go, the waypoints and the records (new
     arrays where they grew)."""
+    policy, rules, view = drive
+    free, room, search = world
+    cfg, st, fl = state
     poses, actions, waypoints, replan_cells = out
-    k = cfg[K]
+    k, gx, gy = cfg[K], cfg[GX], cfg[GY]
     while not (st[X] == gx and st[Y] == gy):
         at, spacing = st[AT], st[SPACING]
         i = next_waypoint(cfg[RULE], route, at, spacing, free, room)
@@ -305,7 +280,7 @@ def drive_legs(  # type: ignore[no-untyped-def]
         st[LEG_STATUS], st[LEG_STALL], st[LEG_MAX], st[LEG_CAPPED] = status, budget, most, cap < left
         st[LEG_CELLS], st[LEG_ENTERED] = i - at, ints[_ENTERED]
         st[LEG_EX], st[LEG_EY], st[LEG_EH] = x, y, h
-        forget_entered(mem, view)
+        forget(mem, view, steps + 1)
         if status == _COLLISION:
             return _LEG_COLLISION, route, to_go, waypoints, failed
         st[X], st[Y], st[H] = x, y, h
@@ -371,13 +346,13 @@ class LegLoop:
             its hybrid drive ``local`` and its route follower).
         grid, astar, room: the map, its :class:`~qnav.planners.astar.AStar` and, for the
             clearance rule, its clearance.
-        pose: the start ``(x, y, heading)``; budget: the plan's step budget.
+        pose, goal: the start ``(x, y, heading)`` and the goal; budget: the plan's step budget.
         route, to_go: the first A* route (cells) and its length left from each cell.
         out: the result whose ``waypoints``, ``recoveries`` and ``recovery_cells`` it fills as
             it goes (the rest at :meth:`finish`).
     """
 
-    def __init__(self, planner, grid, astar, room, pose, budget, route, to_go, out) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, planner, grid, astar, room, pose, goal, budget, route, to_go, out) -> None:  # type: ignore[no-untyped-def]
         local = planner.local
         self.planner, self.grid, self.astar, self.out = planner, grid, astar, out
         self.policy, self.rules, self.view = local.policy(), local.rules(), local.map_view(grid)
@@ -402,6 +377,8 @@ class LegLoop:
                 local.max_revisits,
                 self.budget,
                 planner.max_replans,
+                goal[0],
+                goal[1],
             ],
             dtype=np.int64,
         )
@@ -424,15 +401,20 @@ class LegLoop:
         x, y, h = self.st[X : H + 1].tolist()
         return (x, y, h)
 
-    def drive(self, goal: tuple[int, int]) -> LegStatus:
+    def drive(self) -> LegStatus:
         """:func:`drive_legs` from the current state (see :class:`LegStatus` for what it
         hands back)."""
         self.st[GEN] = self.astar._gen
         status, self.route, self.to_go, self.waypoints, self.failed = drive_legs(
-            self.policy, self.rules, self.view, self.free, self.room, self.search, self.route,
-            self.to_go, goal[0], goal[1], self.cfg, self.st, self.fl, self.failed, self.mem,
+            (self.policy, self.rules, self.view),
+            (self.free, self.room, self.search),
+            self.route,
+            self.to_go,
+            (self.cfg, self.st, self.fl),
+            self.failed,
+            self.mem,
             (self.poses, self.actions, self.waypoints, self.replan_cells),
-        )  # fmt: skip
+        )
         self.astar._gen = int(self.st[GEN])
         n = int(self.st[N_WAYPOINTS])
         self.out.waypoints.extend(map(tuple, self.waypoints[self._wrote : n].tolist()))
@@ -457,9 +439,7 @@ class LegLoop:
         """The reason the drive the last leg would repeat failed with."""
         st = self.st
         i = int(st[LEG_I])
-        row = failure_row(
-            self.failed, st[N_FAILED], st[X], st[Y], st[H], self.route[i, 0], self.route[i, 1]
-        )
+        row = failure_row(self.failed, st[N_FAILED], st[X], st[Y], st[H], self.route[i, 0], self.route[i, 1])
         return self.leg_reason(self.failed[row])
 
     def follow(self) -> str:

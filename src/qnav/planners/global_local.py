@@ -286,9 +286,9 @@ class GlobalLocalPlanner:
             return self._finish(out, t0)
         if max_steps is None:
             budget = max(budget, math.ceil(STEPS_PER_ROUTE_CELL * found.length))
-        loop = LegLoop(self, grid, astar, room, pose, budget, found.cells, _to_go(found.cells), out)
+        loop = LegLoop(self, grid, astar, room, pose, goal, budget, found.cells, _to_go(found.cells), out)
         while True:
-            status = loop.drive(goal)
+            status = loop.drive()
             if status in (LegStatus.COLLISION, LegStatus.NOT_CONNECTED):  # a bug in qnav, not bad input
                 raise RuntimeError(f"global-local: {status.name.lower()} at {loop.pose()}")
             if status == LegStatus.OUT_OF_STEPS:
@@ -337,4 +337,3 @@ class GlobalLocalPlanner:
     def _finish(out: GlobalLocalResult, t0: float) -> GlobalLocalResult:
         out.seconds = time.perf_counter() - t0
         return out
-

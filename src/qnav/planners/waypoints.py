@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from enum import StrEnum
 
+import numba
 import numpy as np
 from scipy import ndimage
 
@@ -43,15 +44,15 @@ def route_waypoints(route: Sequence[Cell], spacing: int) -> list[Cell]:
     return [tuple(route[i]) for i in waypoint_indices(len(route), spacing)]
 
 
-def visible(free: np.ndarray, a: Cell, b: Cell) -> bool:
-    """Whether the straight segment between the centres of cells ``a`` and ``b`` (``(x, y)``)
-    crosses free cells of ``free`` (``[y, x]``, True = free) only. Every cell the segment
-    touches counts (a supercover walk); where it passes exactly through a cell corner, both
-    cells beside the corner must be free, as the robot may not cut a corner."""
-    x, y = a
-    dx, dy = abs(b[0] - x), abs(b[1] - y)
-    sx = 1 if b[0] > x else -1
-    sy = 1 if b[1] > y else -1
+@numba.njit(cache=True, nogil=True)
+def visible_xy(free: np.ndarray, ax: int, ay: int, bx: int, by: int) -> bool:
+    """Whether the straight segment between the centres of cells ``(ax, ay)`` and ``(bx, by)``
+    crosses free cells of ``free`` (``[y, x]``, True = free) only: a supercover walk, and
+    through a cell corner both cells beside it must be free (the robot may not cut a corner)."""
+    x, y = ax, ay
+    dx, dy = abs(bx - x), abs(by - y)
+    sx = 1 if bx > x else -1
+    sy = 1 if by > y else -1
     error = dx - dy
     left = dx + dy
     dx, dy = 2 * dx, 2 * dy
@@ -74,6 +75,11 @@ def visible(free: np.ndarray, a: Cell, b: Cell) -> bool:
         if not free[y, x]:
             return False
     return True
+
+
+def visible(free: np.ndarray, a: Cell, b: Cell) -> bool:
+    """:func:`visible_xy` of the cells ``a`` and ``b`` (``(x, y)``)."""
+    return bool(visible_xy(free, int(a[0]), int(a[1]), int(b[0]), int(b[1])))
 
 
 def clearance(free: np.ndarray) -> np.ndarray:

@@ -1,0 +1,60 @@
+"""The entered-pose table of a drive (:mod:`qnav.planners.drive`): an open-addressing hash
+table of int64 pose keys (``seen``, :data:`EMPTY` where unused) and their entry ``counts``, in a
+:class:`~qnav.planners.drive.Memory`. A pose key is the cell, the heading and the 5x5 window
+seen there, so a live world's poses count with the window the robot acted in."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+EMPTY = np.int64(-1)
+_FIB = np.uint64(0x9E3779B97F4A7C15)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def pose_key(view, x, y, h):  # type: ignore[no-untyped-def]
+    """The key of pose ``(x, y, h)``: cell and heading, then the 24 window bits seen there."""
+    cell = np.int64(y) * view.width + x
+    return ((cell * 8 + h) << 24) | np.int64(view.windows[view.base + cell])
+
+
+@numba.njit(cache=True, nogil=True)
+def slot(seen: np.ndarray, k: np.int64) -> np.int64:
+    """Where ``k`` is in ``seen``, else the empty slot where it would go (linear probing)."""
+    mask = np.int64(seen.size - 1)
+    i = np.int64((np.uint64(k) * _FIB) >> np.uint64(20)) & mask
+    while seen[i] != k and seen[i] != EMPTY:
+        i = (i + 1) & mask
+    return i
+
+
+@numba.njit(cache=True, nogil=True)
+def entered(mem, k: np.int64) -> np.int64:
+    """How often the pose ``k`` was entered."""
+    i = slot(mem.seen, k)
+    return mem.counts[i] if mem.seen[i] == k else np.int64(0)
+
+
+@numba.njit(cache=True, nogil=True)
+def enter(mem, k: np.int64) -> np.int64:
+    """Count one more entry of the pose ``k``; returns its entries."""
+    i = slot(mem.seen, k)
+    mem.seen[i] = k
+    mem.counts[i] += 1
+    return mem.counts[i]
+
+
+@numba.njit(cache=True, nogil=True)
+def forget(mem, view, n: int) -> None:
+    """Empty the entered-pose table of a drive in ``mem`` whose poses are ``mem.poses[:n]`` (all
+    entered; the start and every step), clearing only those, once the caller has read them: the
+    rows are overwritten with their slots (every slot is found first, then cleared, as clearing
+    one could hide another further along its probe chain). For a caller that drives many short
+    legs on one table, where clearing all of it every leg would cost more than the legs."""
+    poses = mem.poses
+    for s in range(n):
+        poses[s, 0] = slot(mem.seen, pose_key(view, poses[s, 0], poses[s, 1], poses[s, 2]))
+    for s in range(n):
+        mem.seen[poses[s, 0]] = EMPTY
+        mem.counts[poses[s, 0]] = 0
