@@ -56,6 +56,9 @@ to the next, a goal a few cells away, which is what it was trained for.
 How the rules were chosen, with the measurements and the commands that repeat them:
 docs/measurements.md (global-local).
 
+All of it but the route follower runs as one compiled call per plan
+(:mod:`qnav.planners.gl_loop`), which hands back to Python only for a recovery and at the end.
+
 The path is the cells the robot drove (every move behind the shield, the policy's except the
 recovery steps), so it is a legal 8-neighbour path without corner cutting; A* chooses the goals
 and, in a recovery, the cells.
