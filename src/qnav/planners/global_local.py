@@ -313,9 +313,9 @@ class GlobalLocalPlanner:
                 )
             elif status in (LegStatus.REPEAT, LegStatus.FOLLOW):  # the route follower takes the leg
                 reason = loop.follow()
-                if not reason or loop.pose()[:2] == goal:
-                    if loop.pose()[:2] == goal:
-                        break
+                if loop.pose()[:2] == goal:  # there, even if it stopped short there
+                    break
+                if not reason:
                     continue
                 over = reason.startswith("step budget")
                 out.reason = f"step budget: {budget} steps without reaching the goal" if over else reason
@@ -329,7 +329,8 @@ class GlobalLocalPlanner:
         return self._finish(out, t0)
 
     def _align(self, grid: Grid, pose: Pose3, target: Cell, max_steps: int) -> Drive:
-        """The turns toward ``target`` before a policy drive (:func:`~qnav.planners.route_follow.align`)."""
+        """The turns toward ``target`` before a policy drive (:func:`~qnav.planners.route_follow.align`;
+        the compiled loop's :func:`~qnav.planners.gl_loop.align_turns` is the same rule)."""
         return align(grid, pose, target, max_steps, self._corner_cutting)
 
     def _follow(self, grid: Grid, pose: Pose3, cells: Sequence[Cell], max_steps: int) -> Drive:
