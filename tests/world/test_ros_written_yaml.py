@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from qnav.world.grid import Grid
@@ -30,6 +30,8 @@ floats = st.floats(allow_nan=False, allow_infinity=False)
 
 @settings(max_examples=60, deadline=None)
 @given(names, st.floats(1e-300, 1e300), floats, floats, st.floats(-math.pi, math.pi))
+@example("0\x85", 1.0, 0.0, 0.0, 0.0)  # NEL, a line break to YAML: folded unless double-quoted
+@example("a\u2028b c", 0.05, -1.0, 2.0, 0.5)
 def test_the_written_yaml_loads_back_as_written(name, resolution, ox, oy, yaw):
     grid = Grid(np.array([[True, False, True]]), name="g", resolution=resolution, origin=(ox, oy, yaw))
     with tempfile.TemporaryDirectory() as folder:

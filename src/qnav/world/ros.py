@@ -123,6 +123,20 @@ def read_ros(yaml_path: str | os.PathLike[str], *, unknown_free: bool = False, s
     )
 
 
+class _MapDumper(yaml.SafeDumper):
+    """``yaml.safe_dump``'s dumper, except that a string holding a character outside printable
+    ASCII is written double-quoted, with escapes: in a plain or single-quoted scalar YAML folds
+    line-break characters such as U+0085, so an image named with one would read back as another."""
+
+
+def _quoted_if_needed(dumper: yaml.SafeDumper, value: str) -> yaml.ScalarNode:
+    plain = all(c.isascii() and c.isprintable() for c in value)
+    return dumper.represent_scalar("tag:yaml.org,2002:str", value, style=None if plain else '"')
+
+
+_MapDumper.add_representer(str, _quoted_if_needed)
+
+
 def write_ros(
     grid: Grid,
     yaml_path: str | os.PathLike[str],
@@ -179,7 +193,7 @@ def write_ros(
     }
     # PyYAML writes each float as its repr (made a YAML 1.1 float), so it reads back exactly;
     # the origin stays a one-line flow list as map_saver writes it.
-    text = yaml.safe_dump(meta, sort_keys=False, default_flow_style=None, allow_unicode=True)
+    text = yaml.dump(meta, Dumper=_MapDumper, sort_keys=False, default_flow_style=None, allow_unicode=True)
     header = pgm_header(grid.width, grid.height, 255, comment=f"CREATOR: qnav {float(resolution)!r} m/pix")
     # Both files were checked above; the image goes first so the YAML never names a missing one.
     atomic_write_bytes(image_file, header + raster.tobytes(), force=True, error=MapFormatError)
