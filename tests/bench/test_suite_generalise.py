@@ -7,7 +7,7 @@ import pytest
 
 from qnav.bench.suite import load_suite, parse_suite, run_suite
 from qnav.errors import ArgumentError
-from qnav.report.generalise import Figure, beats, figure, map_kind, read_rows, tables
+from qnav.report.generalise import Figure, beats, draw_kinds, figure, map_kind, read_rows, tables
 from qnav.world.kinds import generate
 
 SUITE = """
@@ -67,6 +67,8 @@ def test_a_model_regime_runs_on_generated_maps_and_writes_its_tables(tmp_path) -
     text = tables(rows)
     assert "| four-rooms | rooms |" in text and "hybrid against the rule" in text
     assert "global-local" in text.splitlines()[2]
+    png = draw_kinds(rows, tmp_path / "kinds.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
 
 
 def _fig(rate, lo, hi, ratio, rlo, rhi) -> Figure:

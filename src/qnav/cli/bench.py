@@ -179,10 +179,11 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
     )
     figures = draw_suite_figures(run, out)
     if suite.report == "generalise":
-        from qnav.report.generalise import read_rows, tables
+        from qnav.report.generalise import draw_kinds, read_rows, tables
 
-        (out / "generalise.md").write_text(tables(read_rows(out / "results.csv")))
-        figures.append(out / "generalise.md")
+        rows = read_rows(out / "results.csv")
+        (out / "generalise.md").write_text(tables(rows))
+        figures += [out / "generalise.md", draw_kinds(rows, out / "generalise.png")]
     summary = json.loads((out / "summary.json").read_text())
     if args.json:
         print(json.dumps({**summary, "ran": run.ran, "skipped": run.skipped, "failed": run.failed}))

@@ -206,3 +206,25 @@ def _check(name: str, f: Figure, success: float, ratio: float) -> str:
     if not f.ratio <= ratio:
         off.append(f"ratio {f.ratio - ratio:+.2f}")
     return f"{name} ok" if not off else f"{name} " + ", ".join(off)
+
+
+def draw_kinds(
+    rows: Sequence[dict[str, str]], path: Path, planners: Sequence[str] = ("hybrid", "global-local", "rule")
+) -> Path:
+    """The picture of :func:`tables`' per-kind figures (:func:`qnav.plot.generalise.plot_kinds`)
+    into ``path`` (a PNG; replaced: it is part of the suite's results folder)."""
+    from qnav.plot.generalise import plot_kinds
+    from qnav.plot.maps import save_figure
+
+    by_kind = _group(rows, lambda r: (map_kind(r["map"]), r["planner"]))
+    kinds = list(dict.fromkeys(map_kind(r["map"]) for r in rows))
+    success: dict[str, dict[str, tuple[float, float, float]]] = {k: {} for k in kinds}
+    ratio: dict[str, dict[str, tuple[float, float, float]]] = {k: {} for k in kinds}
+    for k in kinds:
+        for p in planners:
+            if (k, p) in by_kind:
+                f = figure(by_kind[(k, p)])
+                success[k][p] = (f.rate, f.lo, f.hi)
+                ratio[k][p] = (f.ratio, f.ratio_lo, f.ratio_hi)
+    targets = [("global-local", GLOBAL_LOCAL_SUCCESS, GLOBAL_LOCAL_RATIO)]
+    return save_figure(plot_kinds(success, ratio, targets), path, force=True)
