@@ -66,13 +66,13 @@ PRESETS: dict[str, Preset] = {
             "every kind (random fields of 3 densities and 2 sizes, rooms with doors, mazes of corridor "
             "widths 1-3, corridors, open halls), the ego-near state (window turned with the robot, "
             "the 13 nearest cells, a signed bearing), the path distance as the reward's potential, "
-            "goals at most 10 cells away along the free cells, 150,000 episodes and 2 hybrid cycles"
+            "goals at most 10 cells away along the free cells, 300,000 episodes and 2 hybrid cycles"
         ),
         # Why each choice: docs/measurements.md ("The general preset").
         state={"encoder": "ego-near", "distance_edges": GENERAL_DISTANCE_EDGES},
         reward={"w_geodesic": 1.0, "w_distance": 0.0, "w_bearing": 0.0, "w_clearance": 0.0, "turn_cost": 0.5},
         learning={
-            "episodes": 150_000,
+            "episodes": 300_000,
             "stop_rule": "dq",
             "epsilon": 0.2,
             "start_goal": "random",
