@@ -6,9 +6,11 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from qnav.errors import ArgumentError
 from qnav.learn.geodesic import new_field, settle
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.reward import RewardConfig
@@ -106,3 +108,9 @@ def test_path_potential_scores_a_shortest_step_as_its_turns_only() -> None:
     finals = trace[:, 4] == 1
     assert np.all(rewards[~finals] <= 1e-9)
     assert np.isclose(rewards[~finals].max(), 0.0, atol=1e-9)
+
+
+def test_a_goal_radius_no_start_can_meet_is_refused() -> None:
+    for bad in (0.5, -1.0, float("inf"), float("nan")):
+        with pytest.raises(ArgumentError, match="goal_radius"):
+            QLearningConfig(goal_radius=bad)

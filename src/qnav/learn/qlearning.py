@@ -169,7 +169,11 @@ class QLearningConfig:
                 "start_goal must be 'auto', 'random' or 'fixed'",
             ),
             (math.isfinite(self.q_init), "q_init must be finite"),
-            (math.isfinite(self.goal_radius) and self.goal_radius >= 0, "goal_radius must be a number >= 0"),
+            (
+                # 1.5 so that every start region holds a cell that near (a diagonal step away)
+                math.isfinite(self.goal_radius) and (self.goal_radius == 0 or self.goal_radius >= 1.5),
+                "goal_radius must be 0 (off) or at least 1.5 cells",
+            ),
         ]
         for ok, message in checks:
             if not ok:
