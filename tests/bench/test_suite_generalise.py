@@ -6,8 +6,9 @@ from __future__ import annotations
 import pytest
 
 from qnav.bench.suite import load_suite, parse_suite, run_suite
+from qnav.bench.suite.rows import read_rows
 from qnav.errors import ArgumentError
-from qnav.report.generalise import Figure, beats, draw_kinds, figure, map_kind, read_rows, tables
+from qnav.report.generalise import Figure, beats, draw_kinds, figure, map_kind, tables
 from qnav.world.kinds import generate
 
 SUITE = """
@@ -60,9 +61,9 @@ def test_a_model_regime_runs_on_generated_maps_and_writes_its_tables(tmp_path) -
     assert maps == {"four-rooms", "rooms-24x24"}
     # each seed draws its own rooms map: the A* lengths of seed 0 and 1 differ
     by_seed = {
-        s: [r["astar_length"] for r in rows if r["map"] == "rooms-24x24" and r["seed"] == s] for s in "01"
+        s: [r["astar_length"] for r in rows if r["map"] == "rooms-24x24" and r["seed"] == s] for s in (0, 1)
     }
-    assert by_seed["0"] != by_seed["1"]
+    assert by_seed[0] and by_seed[0] != by_seed[1]
     assert generate("rooms", 24, 24, 17).width == 24
     text = tables(rows)
     assert "| four-rooms | rooms |" in text and "hybrid against the rule" in text
@@ -85,8 +86,8 @@ def test_beats_needs_the_margin_and_separated_intervals() -> None:
 
 
 def test_figure_pools_plans_with_wilson_and_bootstrap_intervals() -> None:
-    rows = [{"success": "1", "length_ratio": str(1 + i / 100), "collisions": "0"} for i in range(40)]
-    rows += [{"success": "0", "length_ratio": "", "collisions": "0"} for _ in range(10)]
+    rows = [{"success": 1, "length_ratio": 1 + i / 100, "collisions": 0} for i in range(40)]
+    rows += [{"success": 0, "length_ratio": None, "collisions": 0} for _ in range(10)]
     f = figure(rows)
     assert f.plans == 50 and f.rate == 0.8 and f.lo < 0.8 < f.hi
     assert f.ratio == pytest.approx(1.195) and f.ratio_lo <= f.ratio <= f.ratio_hi

@@ -179,7 +179,8 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
     )
     figures = draw_suite_figures(run, out)
     if suite.report == "generalise":
-        from qnav.report.generalise import draw_kinds, read_rows, tables
+        from qnav.bench.suite.rows import read_rows
+        from qnav.report.generalise import draw_kinds, tables
 
         rows = read_rows(out / "results.csv")
         (out / "generalise.md").write_text(tables(rows))

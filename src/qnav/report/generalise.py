@@ -13,12 +13,12 @@ better with intervals apart; "open" when every interval overlaps.
 
 from __future__ import annotations
 
-import csv
 import math
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy import stats as sps
@@ -85,12 +85,13 @@ class Figure:
         return f"{100 * self.rate:.1f}% [{100 * self.lo:.0f}, {100 * self.hi:.0f}] / {ratio}"
 
 
-def figure(rows: Sequence[dict[str, str]], seed: int = 0) -> Figure:
-    """The :class:`Figure` of result rows (``success``, ``length_ratio``, ``collisions``)."""
+def figure(rows: Sequence[dict[str, Any]], seed: int = 0) -> Figure:
+    """The :class:`Figure` of result rows (``success``, ``length_ratio``, ``collisions``, as
+    :func:`~qnav.bench.suite.rows.read_rows` reads them)."""
     n = len(rows)
-    wins = sum(r["success"] == "1" for r in rows)
+    wins = sum(bool(r["success"]) for r in rows)
     ci = sps.binomtest(wins, n).proportion_ci(LEVEL, method="wilson") if n else None
-    ratios = np.array([float(r["length_ratio"]) for r in rows if r["success"] == "1" and r["length_ratio"]])
+    ratios = np.array([r["length_ratio"] for r in rows if r["success"] and r["length_ratio"] is not None])
     if ratios.size >= 2 and np.ptp(ratios) > 0:
         boot = sps.bootstrap(
             (ratios,),
@@ -111,17 +112,12 @@ def figure(rows: Sequence[dict[str, str]], seed: int = 0) -> Figure:
         float(np.median(ratios)) if ratios.size else math.nan,
         rlo,
         rhi,
-        sum(int(r["collisions"] or 0) for r in rows),
+        sum(r["collisions"] or 0 for r in rows),
     )
 
 
-def read_rows(path: Path) -> list[dict[str, str]]:
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def _group(rows: Iterable[dict[str, str]], key) -> dict[tuple[str, ...], list[dict[str, str]]]:  # type: ignore[no-untyped-def]
-    out: dict[tuple[str, ...], list[dict[str, str]]] = defaultdict(list)
+def _group(rows: Iterable[dict[str, Any]], key) -> dict[tuple[str, ...], list[dict[str, Any]]]:  # type: ignore[no-untyped-def]
+    out: dict[tuple[str, ...], list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
         out[key(r)].append(r)
     return out
@@ -144,7 +140,7 @@ def beats(hybrid: Figure, rule: Figure) -> str:
 
 
 def tables(
-    rows: Sequence[dict[str, str]], planners: Sequence[str] = ("hybrid", "global-local", "rule")
+    rows: Sequence[dict[str, Any]], planners: Sequence[str] = ("hybrid", "global-local", "rule")
 ) -> str:
     """The markdown tables: per map (success [95%] / median ratio [95%] per planner, and whether
     the targets hold), then per map kind the hybrid against the rule."""
@@ -209,7 +205,7 @@ def _check(name: str, f: Figure, success: float, ratio: float) -> str:
 
 
 def draw_kinds(
-    rows: Sequence[dict[str, str]], path: Path, planners: Sequence[str] = ("hybrid", "global-local", "rule")
+    rows: Sequence[dict[str, Any]], path: Path, planners: Sequence[str] = ("hybrid", "global-local", "rule")
 ) -> Path:
     """The picture of :func:`tables`' per-kind figures (:func:`qnav.plot.generalise.plot_kinds`)
     into ``path`` (a PNG; replaced: it is part of the suite's results folder)."""
