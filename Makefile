@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-stamp
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,bench,distributed,rl]'
+	$(PY) -m pip install --quiet -e '.[test,bench,distributed,rl,ros]'
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -80,7 +80,7 @@ def test_learned_poses_are_exported_as_driven_turns_included():
 
 def test_bad_exports(tmp_path):
     result = _tb3_plan()
-    with pytest.raises(ArgumentError, match=r"\.csv, \.json or \.yaml"):
+    with pytest.raises(ArgumentError, match=r"\.csv, \.json, \.yaml or \.mcap"):
         export_path(result, TB3, tmp_path / "p.txt")
     failed = PlanResult("astar", False, reason="not connected: no path")
     with pytest.raises(ArgumentError, match="no path to export"):

@@ -26,8 +26,8 @@ from qnav.world.grid import Grid
 from qnav.world.load import load_map_file, sniff_kind
 
 
-def test_the_registry_holds_the_four_formats_in_sniffing_order():
-    assert list(FORMATS) == ["movingai", "ros", "ascii", "image"]
+def test_the_registry_holds_the_five_formats_in_sniffing_order():
+    assert list(FORMATS) == ["movingai", "ros", "mcap", "ascii", "image"]
     assert FORMATS[FALLBACK].sniff is None
     assert {k for k, f in FORMATS.items() if f.writer is None} == {"image"}
 
@@ -62,6 +62,7 @@ def _reader(kind: str):
         (".yml", "ros"),
         (".txt", "ascii"),
         (".PNG", "image"),
+        (".MCAP", "mcap"),
         (".x", None),
     ],
 )
@@ -78,6 +79,7 @@ def test_suffixes_choose_a_kind(suffix: str, kind: str | None):
         (b"mode: trinary\nresolution: 1", "ros"),
         (b"P5\n2 2\n255\n", "image"),
         (b"\x89PNG\r\n", "image"),
+        (b"\x89MCAP0\r\n\x01", "mcap"),
         (b"....\n.##.\n", "ascii"),
     ],
 )
@@ -102,7 +104,7 @@ def test_each_writer_round_trips_through_its_reader(tmp_path: Path, kind: str):
 
 
 def test_unknown_kind_option_and_writer_are_one_line_errors(tmp_path: Path):
-    with pytest.raises(ArgumentError, match="map kind 'svg' is not one of movingai, ros, ascii, image"):
+    with pytest.raises(ArgumentError, match="map kind 'svg' is not one of movingai, ros, mcap, ascii, image"):
         map_format("svg")
     with pytest.raises(ArgumentError, match="unknown map option"):
         read_as("ascii", tmp_path / "m.txt", {"bogus": 1})
@@ -121,6 +123,7 @@ def test_cli_flags_come_from_the_registry():
             "--swamp",
             "--water",
             "--unknown-free",
+            "--map-topic",
             "--threshold",
             "--negate",
         }

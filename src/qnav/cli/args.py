@@ -89,7 +89,7 @@ def add_map_options(parser: argparse.ArgumentParser, required: bool = True) -> N
         "--map",
         required=required,
         metavar="MAP",
-        help="map file (.map, .yaml, .txt, image) or builtin:NAME (see 'qnav maps')",
+        help="map file (.map, .yaml, .txt, image, .mcap bag) or builtin:NAME (see 'qnav maps')",
     )
     add_loader_options(parser)
 
@@ -103,6 +103,8 @@ def add_loader_options(parser: argparse.ArgumentParser) -> None:
     for option in cli_options():
         if option.words is not None:
             group.add_argument(option.flag, choices=option.words, default=None, help=option.help)
+        elif option.metavar is not None:
+            group.add_argument(option.flag, metavar=option.metavar, default=None, help=option.help)
         elif isinstance(option.default, bool):
             group.add_argument(option.flag, action="store_true", default=None, help=option.help)
         else:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 
 from qnav.cli.args import (
     add_endpoint_options,
@@ -69,7 +70,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--export",
         metavar="FILE",
         help="write the path for a robot: .csv, .json or .yaml (nav_msgs/Path); metres and "
-        "radians in the map frame for ROS maps, cells otherwise",
+        "radians in the map frame for ROS maps, cells otherwise; or the whole run as a ROS 2 bag "
+        ".mcap (/map, /plan, /robot/pose; docs/ros.md), at 1 m a cell on maps without a resolution",
     )
     p.add_argument("--force", action="store_true", help="overwrite --plot / --export if they exist")
     p.set_defaults(run=run)
@@ -85,11 +87,11 @@ def run(args: argparse.Namespace) -> int:
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
     if args.export:
-        from qnav.planners.export import FORMATS
+        from qnav.planners.export import FORMATS, NAMES
 
         suffix = "." + args.export.rsplit(".", 1)[-1].lower() if "." in args.export else ""
         if suffix not in FORMATS:
-            raise ArgumentError(f"--export: {args.export}: give a name ending in .csv, .json or .yaml")
+            raise ArgumentError(f"--export: {args.export}: give a name ending in {NAMES}")
         check_force(args.export, args.force, "--export", suffix=suffix)
     start, goal = endpoints(args, grid)
     if args.yaw is not None:
@@ -136,6 +138,12 @@ def run(args: argparse.Namespace) -> int:
         from qnav.planners.export import export_path
 
         export_path(result, grid, args.export, start_heading=heading, force=args.force)
+        if args.export.lower().endswith(".mcap") and grid.resolution is None:
+            print(
+                f"qnav: note: {args.export}: the map {grid.name} has no resolution; the bag is "
+                "written at 1 m a cell, lower-left corner at (0, 0)",
+                file=sys.stderr,
+            )
     if args.json:
         out = {
             "map": grid.name,

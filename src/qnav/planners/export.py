@@ -1,4 +1,5 @@
-"""Robot-ready paths: a plan written as CSV, JSON or a ``nav_msgs/Path``-shaped YAML.
+"""Robot-ready paths: a plan written as CSV, JSON, a ``nav_msgs/Path``-shaped YAML, or a whole
+run as a ROS 2 bag in MCAP (:mod:`qnav.planners.mcap_export`).
 
 For a map with a metric frame (ROS maps) every pose is in metres and radians in the map frame:
 the cell centre through :meth:`~qnav.world.Grid.cell_to_world` (resolution, lower-left origin and
@@ -16,30 +17,24 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import yaml
 
 from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
+from qnav.planners.poses import path_poses, travel_poses
 from qnav.planners.result import PlanResult
-from qnav.robot.headings import heading_towards
 from qnav.world.grid import Grid
 
-FORMATS = {".csv": "csv", ".json": "json", ".yaml": "yaml", ".yml": "yaml"}
+if TYPE_CHECKING:
+    from qnav.world.obstacles import ObstacleSchedule
 
+__all__ = ["FORMATS", "NAMES", "export_path", "export_rows", "load_exported", "path_poses", "travel_poses"]
 
-def path_poses(result: PlanResult, start_heading: int = 0) -> list[tuple[int, int, int]]:
-    """The ``(x, y, heading)`` poses of a plan: a learned planner's own, else one per cell facing
-    the direction of travel (the last cell keeps the last direction)."""
-    if result.poses:
-        return [tuple(p) for p in result.poses]  # type: ignore[misc]
-    poses, h = [], int(start_heading)
-    for i, (x, y) in enumerate(result.cells):
-        if i + 1 < len(result.cells):
-            nx, ny = result.cells[i + 1]
-            h = int(heading_towards(nx - x, ny - y))
-        poses.append((int(x), int(y), h))
-    return poses
+FORMATS = {".csv": "csv", ".json": "json", ".yaml": "yaml", ".yml": "yaml", ".mcap": "mcap"}
+#: What ``--export`` takes, for its messages.
+NAMES = ".csv, .json, .yaml or .mcap"
 
 
 def export_rows(result: PlanResult, grid: Grid, start_heading: int = 0) -> tuple[str, list[dict[str, float]]]:
@@ -65,14 +60,20 @@ def export_path(
     *,
     start_heading: int = 0,
     force: bool = False,
+    schedule: ObstacleSchedule | None = None,
 ) -> Path:
-    """Write ``result``'s poses to ``path``; the format follows its suffix (.csv, .json, .yaml)."""
+    """Write ``result``'s poses to ``path``; the format follows its suffix (.csv, .json, .yaml,
+    .mcap). ``schedule``: the moving obstacles of the run, which only an MCAP bag records."""
     p = Path(path)
     fmt = FORMATS.get(p.suffix.lower())
     if fmt is None:
-        raise ArgumentError(f"--export: {p}: give a name ending in .csv, .json or .yaml")
+        raise ArgumentError(f"--export: {p}: give a name ending in {NAMES}")
     if not result.success and not result.cells:
         raise ArgumentError(f"--export: the plan failed ({result.reason}); there is no path to export")
+    if fmt == "mcap":
+        from qnav.planners.mcap_export import export_mcap
+
+        return export_mcap(result, grid, p, start_heading=start_heading, schedule=schedule, force=force)
     frame, rows = export_rows(result, grid, start_heading)
     if fmt == "csv":
         buf = io.StringIO()

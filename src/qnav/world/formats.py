@@ -32,15 +32,18 @@ class LoaderOption:
     ``words`` makes a boolean a two-word choice (``--swamp free|blocked``: the first word means
     ``True``); a boolean without words is a switch (``--negate``), which must default to false.
     ``bounds`` ``(low, high)`` refuses a number outside ``(low, high]`` before any file is read.
-    ``flag`` ``None``: the option is for library callers only.
+    ``metavar`` makes the flag take a string (``--map-topic NAME``; default ``None``).
+    ``flag`` ``None``: the option is for library callers only. Two formats may share an option
+    (the same object): the CLI then has one flag for both.
     """
 
     keyword: str
-    default: bool | float
+    default: bool | float | str | None
     help: str
     flag: str | None = None
     words: tuple[str, str] | None = None
     bounds: tuple[float, float] | None = None
+    metavar: str | None = None
 
     @property
     def dest(self) -> str:
@@ -101,6 +104,10 @@ def _is_ros(head: bytes) -> bool:
     return text.startswith(b"image:") or b"resolution:" in text
 
 
+def _is_mcap(head: bytes) -> bool:
+    return head.startswith(b"\x89MCAP0\r\n")
+
+
 def _is_image(head: bytes) -> bool:
     return (
         head[:2] in (b"P1", b"P2", b"P3", b"P4", b"P5", b"P6", b"BM")
@@ -116,6 +123,14 @@ def is_scen(head: bytes) -> bool:
 
 #: Extensions of scenario files, which are refused as maps with a pointer to ``qnav scen``.
 SCEN_SUFFIXES = (".scen",)
+
+#: ``--unknown-free``: read by ROS maps and MCAP bags alike.
+UNKNOWN_FREE = LoaderOption(
+    "unknown_free",
+    False,
+    "ROS maps and MCAP bags: treat unknown cells as free (default: blocked)",
+    flag="--unknown-free",
+)
 
 #: The formats, in sniffing order (the first whose ``sniff`` accepts a file wins); the one
 #: without ``sniff`` or with the :data:`FALLBACK` kind takes what no other claims.
@@ -154,13 +169,26 @@ FORMATS: dict[str, MapFormat] = {
             writer="qnav.world.ros:write_ros",
             sniff=_is_ros,
             options=(
-                LoaderOption(
-                    "unknown_free",
-                    False,
-                    "ROS maps: treat unknown cells as free (default: blocked)",
-                    flag="--unknown-free",
-                ),
+                UNKNOWN_FREE,
                 LoaderOption("strict", False, "ROS maps: compare with > and < as nav2 does, not >= and <="),
+            ),
+        ),
+        MapFormat(
+            "mcap",
+            "ROS 2 bag (.mcap): its last nav_msgs/OccupancyGrid",
+            "qnav.world.bag:read_mcap",
+            (".mcap",),
+            writer="qnav.world.bag:write_mcap",
+            sniff=_is_mcap,
+            options=(
+                UNKNOWN_FREE,
+                LoaderOption(
+                    "topic",
+                    None,
+                    "MCAP bags: the OccupancyGrid topic to read (default: the bag's first)",
+                    flag="--map-topic",
+                    metavar="TOPIC",
+                ),
             ),
         ),
         MapFormat(
@@ -224,8 +252,10 @@ def loader_options() -> dict[str, set[str]]:
 
 
 def cli_options() -> list[LoaderOption]:
-    """The loader options that have a CLI flag, in the order the CLI lists them."""
-    return [o for f in FORMATS.values() for o in f.options if o.flag is not None]
+    """The loader options that have a CLI flag, in the order the CLI lists them (an option two
+    formats share, once)."""
+    every = [o for f in FORMATS.values() for o in f.options if o.flag is not None]
+    return list(dict.fromkeys(every))
 
 
 def read_as(kind: str, path: str | os.PathLike[str], options: Mapping[str, object]) -> Grid:

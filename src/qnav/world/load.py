@@ -54,7 +54,8 @@ def load_map_file(path: str | os.PathLike[str], kind: str | None = None, **optio
     """Load the map file ``path`` of the given ``kind`` (guessed when ``None``).
 
     ``options`` are the loader's keyword options (``swamp_free``, ``water_free`` for MovingAI;
-    ``unknown_free``, ``strict`` for ROS; ``threshold``, ``negate`` for images). An option that
+    ``unknown_free``, ``strict`` for ROS; ``unknown_free``, ``topic`` for MCAP bags;
+    ``threshold``, ``negate`` for images). An option that
     applies to another kind of map is ignored; one no loader knows is an :class:`ArgumentError`.
     """
     p = Path(path)
