@@ -32,12 +32,15 @@ from qnav.learn.model import Model, load_model, save_model
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable
 from qnav.world.ascii import read_ascii
+from qnav.world.bag import read_mcap
 from qnav.world.grid import Grid
 from qnav.world.image import read_image
 from qnav.world.load import load_map
 from qnav.world.movingai import read_map, read_scen
 from qnav.world.pgm import read_pnm
 from qnav.world.ros import read_ros
+
+from ..bags import grid_message, write_bag
 
 #: Examples per loader (random bytes and mutations together).
 EXAMPLES = 100
@@ -138,6 +141,27 @@ def _model(compressed: bool = True) -> bytes:
     return data
 
 
+@functools.cache
+def _bag(compression: str) -> bytes:
+    """A small bag written by the mcap libraries: a 6x5 grid of every kind of cell on /map and a
+    Point topic; without CRCs, so that mutations reach the records and the grid's bytes."""
+    from mcap.writer import CompressionType
+
+    folder = Path(tempfile.mkdtemp(prefix="qnav-fuzz-bag-"))
+    values = np.array([0, 100, -1, 50, 25, 65] * 5, dtype=np.int8).reshape(5, 6)
+    message = grid_message(values, resolution=0.1, origin=(1.0, 2.0, 0.5))
+    path = write_bag(
+        folder / "seed.mcap",
+        [("/map", message, 5), ("/map", message, 9)],
+        points=[("/odom", 1)],
+        compression=CompressionType[compression],
+        crcs=False,
+    )
+    data = path.read_bytes()
+    shutil.rmtree(folder)
+    return data
+
+
 MOVINGAI = (DATA / "movingai" / "empty-16-16.map").read_bytes()
 SCEN = b"".join((DATA / "movingai" / "empty-16-16-even-10.scen").read_bytes().splitlines(True)[:12])
 ROS_YAML = (DATA / "ros" / "TenByTen.yaml").read_bytes()
@@ -184,6 +208,18 @@ def test_image(folder: Path, data: bytes) -> None:
 @given(data=inputs(ASCII))
 def test_ascii(folder: Path, data: bytes) -> None:
     check(read_ascii, folder / "a.txt", data)
+
+
+@FUZZ
+@given(data=st.data())
+def test_mcap_bag(folder: Path, data: st.DataObject) -> None:
+    check(read_mcap, folder / "b.mcap", data.draw(inputs(_bag("NONE"), max_size=1024)))
+
+
+@FUZZ
+@given(data=st.data())
+def test_mcap_bag_compressed(folder: Path, data: st.DataObject) -> None:
+    check(read_mcap, folder / "z.mcap", data.draw(mutated(_bag("ZSTD"))))
 
 
 @FUZZ

@@ -177,6 +177,9 @@ def _read_records(stream: _Bounded, size: int, where: str, scan: _Scan) -> None:
     """Every record of the bag into ``scan``, chunks unpacked; faults as one-line errors."""
     m = _mcap()
     records_mod, errors = m.records, m.exceptions
+    if stream.fh.read(len(MAGIC)) != MAGIC:
+        raise MapFormatError(f"{where}: not an MCAP file (it does not start with the MCAP magic bytes)")
+    stream.fh.seek(0)
     reader = m.stream_reader.StreamReader(
         stream, emit_chunks=True, validate_crcs=True, record_size_limit=size
     )
@@ -187,24 +190,20 @@ def _read_records(stream: _Bounded, size: int, where: str, scan: _Scan) -> None:
                     _take(inner, where, scan, records_mod)
             else:
                 _take(record, where, scan, records_mod)
-    except errors.InvalidMagic:
-        if stream.fh.tell() >= size and size >= len(MAGIC):
-            raise MapFormatError(
-                f"{where}: corrupt MCAP: it does not end with the MCAP magic bytes"
-            ) from None
-        raise MapFormatError(
-            f"{where}: not an MCAP file (it does not start with the MCAP magic bytes)"
-        ) from None
+    except errors.InvalidMagic:  # the start was checked: the magic after the footer is wrong
+        raise MapFormatError(f"{where}: corrupt MCAP: it does not end with the MCAP magic bytes") from None
     except (errors.EndOfFile, struct.error):
         raise MapFormatError(
             f"{where}: truncated MCAP: it ends at byte {size} inside a record, before the footer "
             "(`mcap recover` can rebuild a cut bag)"
         ) from None
     except errors.RecordLengthLimitExceeded as exc:
-        raise MapFormatError(f"{where}: corrupt or truncated MCAP: {exc} (the file's size)") from None
+        raise MapFormatError(
+            f"{where}: truncated or corrupt MCAP: a record is longer than the file ({exc})"
+        ) from None
     except m.stream_reader.CRCValidationError as exc:
         raise MapFormatError(f"{where}: corrupt MCAP: {exc}") from None
-    except (errors.McapError, ValueError, UnicodeDecodeError, KeyError) as exc:
+    except (errors.McapError, ValueError, UnicodeDecodeError, KeyError, OverflowError) as exc:
         raise MapFormatError(f"{where}: corrupt MCAP record: {exc}".splitlines()[0]) from None
 
 
