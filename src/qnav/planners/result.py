@@ -118,6 +118,10 @@ class PlanResult:
         decisions: who decided each step, and the shield's vetoes (:class:`Decisions`): the
             learned planners and ``global-local``; ``None`` for the others. Its keys
             (``decisions``, ``decision_steps``, ``shield_vetoes``) join :meth:`to_dict`'s.
+        seen: the share of the true map's free cells the robot had sensed by the end (a robot
+            driving on what it knows, :mod:`qnav.planners.sensed`; 1.0 on a known map), else
+            ``None``. Such a run also fills ``astar_length`` on a static map, and
+            :meth:`to_dict` then gives ``seen``, ``astar_length`` and ``length_ratio``.
     """
 
     planner: str
@@ -140,6 +144,7 @@ class PlanResult:
     extra_length: float | None = None
     waits: int = 0
     decisions: Decisions | None = None
+    seen: float | None = None
 
     @property
     def length_ratio(self) -> float | None:
@@ -175,9 +180,13 @@ class PlanResult:
                 **self._decision_keys(),
             }
         d = asdict(self)
-        for key in ("moving", "astar_length", "extra_length", "waits", "decisions"):
+        for key in ("moving", "astar_length", "extra_length", "waits", "decisions", "seen"):
             del d[key]
         d.update(self._decision_keys())
+        if self.seen is not None:
+            finite = math.isfinite(self.astar_length)
+            d.update(seen=self.seen, astar_length=self.astar_length if finite else None)
+            d["length_ratio"] = self.length_ratio
         d["path"] = [list(c) for c in d.pop("cells")]
         d["poses"] = [list(p) for p in d["poses"]]
         if d["length"] == float("inf"):
