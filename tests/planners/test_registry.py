@@ -8,6 +8,7 @@ import pytest
 from qnav.errors import ArgumentError
 from qnav.planners.registry import (
     ALL_DYNAMIC,
+    PLANNERS,
     SEARCH_PLANNERS,
     SEARCH_ROBOTS,
     make_moving_planner,
@@ -16,6 +17,7 @@ from qnav.planners.registry import (
     planner_spec,
 )
 from qnav.planners.replanning import AStarRobot
+from qnav.planners.sensed import DStarLitePlanner
 from qnav.world.load import load_map
 from qnav.world.obstacles import Obstacle, ObstacleSchedule
 
@@ -35,7 +37,22 @@ def test_the_astar_robots_are_dynamic_planners_without_a_model():
     assert "astar-replan" not in planner_names(static=True)
     assert SEARCH_PLANNERS == ("astar", "dijkstra")
     # The rule planner needs no model but is no search: it drives.
-    assert planner_names(static=True, needs_model=False) == ("rule", "astar", "dijkstra")
+    assert planner_names(static=True, needs_model=False) == ("rule", "astar", "dijkstra", "dstar-lite")
+
+
+def test_what_a_planner_may_know_comes_from_its_spec():
+    assert [s.name for s in PLANNERS.values() if "sensed" in s.known] == ["dstar-lite"]
+    assert all("full" in s.known for s in PLANNERS.values())
+    dstar = make_planner("dstar-lite", known="sensed", sense_radius=3, corner_cutting=True)
+    assert isinstance(dstar, DStarLitePlanner)
+    assert (dstar.known, dstar.sense_radius, dstar.corner_cutting) == ("sensed", 3, True)
+    # astar is the yardstick: it plans on the true map whatever it is told
+    assert planner_spec("astar").yardstick and make_planner("astar", known="sensed").name == "astar"
+    for name in ("rule", "dijkstra"):
+        with pytest.raises(ArgumentError, match=f"planner {name} cannot run with --known sensed.*dstar-lite"):
+            make_planner(name, known="sensed")
+    with pytest.raises(ArgumentError, match="full, sensed"):
+        make_planner("dstar-lite", known="partly")
 
 
 def test_moving_planners_need_what_their_spec_says():

@@ -21,8 +21,11 @@ from qnav.planners.global_local import GlobalLocalPlanner
 from qnav.planners.learned import LearnedPlanner, untrained_model
 from qnav.planners.replanning import AStarRobot
 from qnav.planners.result import PlanResult
+from qnav.planners.sensed import DStarLitePlanner
 from qnav.robot.headings import Heading
+from qnav.robot.knowledge import check_known
 from qnav.robot.motion import path_turns
+from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule
 
@@ -96,6 +99,10 @@ class PlannerSpec:
         static: it plans on a static map (``plan``).
         dynamic: it can run among moving obstacles.
         replans: its results count replans (a ``replans`` column).
+        known: what it may know of a static map at the start (``--known``): ``"full"``, and
+            ``"sensed"`` for a planner that learns the map through its window as it drives.
+        yardstick: it is the reference lengths are judged by, so it plans on the true map
+            whatever ``known`` says (``astar``).
     """
 
     name: str
@@ -105,6 +112,8 @@ class PlannerSpec:
     static: bool = True
     dynamic: bool = False
     replans: bool = False
+    known: tuple[str, ...] = ("full",)
+    yardstick: bool = False
 
 
 def _learned(name: str, model: Model, *, steps_per_side: int = 4, **_: Any) -> LearnedPlanner:
@@ -128,6 +137,20 @@ def _search(name: str, model: Model | None, *, connectivity: int = 8, corner_cut
     return SearchPlanner(name, connectivity, corner_cutting)
 
 
+def _dstar(
+    name: str,
+    model: Model | None,
+    *,
+    connectivity: int = 8,
+    corner_cutting: bool = False,
+    known: str = "full",
+    sense_radius: int = WINDOW_RADIUS,
+    steps_per_side: int = 4,
+    **_: Any,
+) -> Planner:
+    return DStarLitePlanner(known, sense_radius, connectivity, corner_cutting, steps_per_side)
+
+
 def _robot(
     name: str, model: Model | None, *, corner_cutting: bool = False, steps_per_side: int = 4, **_: Any
 ) -> MovingPlanner:
@@ -143,8 +166,9 @@ PLANNERS: dict[str, PlannerSpec] = {
         PlannerSpec("ann", _learned, needs_model=True, networks=("ann",), dynamic=True),
         PlannerSpec("global-local", _global_local, needs_model=True, networks=("network",), replans=True),
         PlannerSpec("rule", _rule, dynamic=True),
-        PlannerSpec("astar", _search),
+        PlannerSpec("astar", _search, yardstick=True),
         PlannerSpec("dijkstra", _search),
+        PlannerSpec("dstar-lite", _dstar, replans=True, known=("full", "sensed")),
         PlannerSpec("astar-replan", _robot, static=False, dynamic=True),
         PlannerSpec("astar-once", _robot, static=False, dynamic=True),
     )
@@ -190,16 +214,32 @@ def make_planner(
     corner_cutting: bool = False,
     spacing: int = 8,
     model_file: str | None = None,
+    known: str = "full",
+    sense_radius: int = WINDOW_RADIUS,
 ) -> Planner:
     """The planner called ``name``; learned planners need ``model`` (``model_file``, where it was
     read from, only names it in errors); ``spacing`` is ``global-local``'s cells between
-    waypoints."""
+    waypoints; ``known`` what it knows of the map at the start (a planner that cannot run so is
+    refused, the yardstick plans on the true map anyway: :attr:`PlannerSpec.known`) and
+    ``sense_radius`` its window's radius when it senses."""
     spec = planner_spec(name)
     if not spec.static:
         raise ArgumentError(f"planner {name} runs only among moving obstacles (a map with obstacles)")
+    if check_known(known) not in spec.known and not spec.yardstick:
+        can = ", ".join(s.name for s in PLANNERS.values() if known in s.known)
+        raise ArgumentError(
+            f"planner {name} cannot run with --known {known}: it reads the whole map "
+            f"(planners that can: {can})"
+        )
     _check_model(spec, model, model_file, " (--model FILE.npz)")
     return spec.factory(
-        name, model, connectivity=connectivity, corner_cutting=corner_cutting, spacing=spacing
+        name,
+        model,
+        connectivity=connectivity,
+        corner_cutting=corner_cutting,
+        spacing=spacing,
+        known=known,
+        sense_radius=sense_radius,
     )
 
 
