@@ -194,7 +194,8 @@ def test_evaluate_json_is_keyed_by_planner(qnav, model_file):
 
 def test_evaluate_help_says_when_global_local_runs(qnav):
     run = qnav("evaluate", "--help")
-    assert "global-local only when the model has a network" in " ".join(run.out.split())
+    text = " ".join(run.out.split()).replace("- ", "-")  # argparse may wrap a line after a hyphen
+    assert "global-local only when the model has a network" in text
 
 
 def test_evaluate_rule_and_astar_need_no_model_and_a_ros_map_reports_metres(qnav):

@@ -172,6 +172,37 @@ def spacing_arg(args: argparse.Namespace) -> int:
     return int(args.spacing)
 
 
+def add_known_options(parser: argparse.ArgumentParser) -> None:
+    """``--known full|sensed`` and ``--sense-radius R``: what the robot knows of the map."""
+    from qnav.robot.knowledge import KNOWN_MODES, MAX_SENSE_RADIUS
+    from qnav.robot.sensing import WINDOW_RADIUS
+
+    parser.add_argument(
+        "--known",
+        choices=KNOWN_MODES,
+        default="full",
+        help="full: the planner reads the whole map (default); sensed: the robot starts knowing "
+        "nothing and learns the map through its window as it drives (dstar-lite; astar stays "
+        "the yardstick on the true map)",
+    )
+    parser.add_argument(
+        "--sense-radius",
+        type=bounded_int(1, MAX_SENSE_RADIUS),
+        metavar="R",
+        help=f"with --known sensed: the window's radius, (2R+1)x(2R+1) cells (default {WINDOW_RADIUS}: 5x5)",
+    )
+
+
+def known_args(args: argparse.Namespace) -> tuple[str, int]:
+    """``(known, sense_radius)`` from :func:`add_known_options`' flags; ``--sense-radius`` without
+    ``--known sensed`` is refused (it would be ignored)."""
+    from qnav.robot.sensing import WINDOW_RADIUS
+
+    if args.sense_radius is not None and args.known != "sensed":
+        raise ArgumentError("--sense-radius: applies only with --known sensed")
+    return args.known, WINDOW_RADIUS if args.sense_radius is None else int(args.sense_radius)
+
+
 def add_endpoint_options(parser: argparse.ArgumentParser, required: bool) -> None:
     """``--start``, ``--goal`` and ``--world``."""
     parser.add_argument("--start", required=required, metavar="X,Y", help="start cell (column,row)")

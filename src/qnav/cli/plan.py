@@ -8,11 +8,13 @@ import math
 
 from qnav.cli.args import (
     add_endpoint_options,
+    add_known_options,
     add_map_options,
     add_spacing_option,
     check_force,
     endpoints,
     file_name,
+    known_args,
     load_map_arg,
     load_model_arg,
     parse_heading,
@@ -54,6 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="A*: allow diagonal steps past a blocked side cell (off: the MovingAI rule)",
     )
     add_spacing_option(p)
+    add_known_options(p)
     p.add_argument(
         "--json",
         action="store_true",
@@ -78,10 +81,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from qnav.learn.model import check_model_fits
     from qnav.planners.global_local import GlobalLocalResult
-    from qnav.planners.registry import make_planner
+    from qnav.planners.registry import make_planner, planner_spec
 
     heading = parse_heading(args.heading or "e")
     spacing = spacing_arg(args)
+    known, sense_radius = known_args(args)
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
     if args.export:
@@ -106,7 +110,12 @@ def run(args: argparse.Namespace) -> int:
         corner_cutting=args.corner_cutting,
         spacing=spacing,
         model_file=args.model,
+        known=known,
+        sense_radius=sense_radius,
     )
+    # The yardstick (astar) plans on the true map whatever --known says, and says so.
+    yardstick = known not in planner_spec(args.planner).known
+    used = "full" if yardstick else known
     result = planner.plan(grid, start, goal, heading)
     if args.plot and isinstance(result, GlobalLocalResult):
         from qnav.plot.global_local import plot_global_local
@@ -144,6 +153,9 @@ def run(args: argparse.Namespace) -> int:
             "heading": heading,
             "yaw": args.yaw,
             "heading_yaw": grid.heading_yaw(heading),
+            "known": used,
+            "sense_radius": sense_radius if used == "sensed" else None,
+            "yardstick": yardstick,
             **result.to_dict(),
             **world_keys(result, grid),
         }
@@ -156,11 +168,13 @@ def run(args: argparse.Namespace) -> int:
             f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
             + _decided(result)
             + _global_counts(result)
+            + _sensed_counts(result)
+            + (f"; the yardstick: planned on the true map, not --known {known}" if yardstick else "")
         )
     else:
         print(
             f"{args.planner} on {grid.name}: {start} -> {goal}{_facing(args.yaw, heading, grid)}: "
-            f"FAILED: {result.reason}" + _decided(result) + _global_counts(result)
+            f"FAILED: {result.reason}" + _decided(result) + _global_counts(result) + _sensed_counts(result)
         )
     return 0 if result.success else 1
 
@@ -208,6 +222,16 @@ def _global_counts(result: PlanResult) -> str:
     if not isinstance(result, GlobalLocalResult):
         return ""
     return f"; {result.replans} replans, {result.recoveries} recoveries ({result.recovery_steps} steps); policy {100 * (result.policy_share or 0):.1f}% of steps, recovery {100 * (result.recovery_share or 0):.1f}%, alignment {100 * (result.align_share or 0):.1f}%"  # noqa: E501
+
+
+def _sensed_counts(result: PlanResult) -> str:
+    """A robot driving on what it knows (``dstar-lite``): its replans, the share of the map it saw
+    and its length over the true optimum, for the text line; else ""."""
+    if result.seen is None:
+        return ""
+    ratio = result.length_ratio
+    against = "" if ratio is None else f", {ratio:.3f} x the true optimum {result.astar_length:.3f}"
+    return f"; {result.replans} replans, saw {100 * result.seen:.1f}% of the free cells{against}"
 
 
 def _decided(result: PlanResult) -> str:
