@@ -27,7 +27,7 @@ from qnav.planners.astar import _OX, _OY, AStar
 from qnav.planners.dstar_lite import SQRT2, DStarLite
 from qnav.planners.sensed import AStarRoute, DStarLitePlanner, drive
 from qnav.robot.headings import heading_towards
-from qnav.robot.knowledge import BLOCKED, Knowledge
+from qnav.robot.knowledge import Knowledge
 from qnav.robot.motion import path_length, turn_actions, validate_path
 from qnav.world.grid import Cell, Grid
 from qnav.world.load import load_map
@@ -121,7 +121,7 @@ def test_repairs_after_any_change_match_a_search_from_scratch(
         changed = np.flatnonzero(new.ravel() != free.ravel())
         free = new
         dstar.move_to(start)
-        dstar.update(changed, free.ravel()[changed])
+        dstar.update(changed, free)
         dstar.compute()
         grid = Grid(free)
         reference = AStar(grid, conn, corner_cutting).plan(start, goal)
@@ -168,7 +168,7 @@ def test_told_what_an_astar_robot_senses_it_plans_astar_s_length_at_every_step(c
         cell = plan.cells[1]
         changed = know.sense(grid.free, cell)
         dstar.move_to(cell)
-        dstar.update(changed, know.known.ravel()[changed] != BLOCKED)
+        dstar.update(changed, know.known)  # free and unseen cells are nonzero
         dstar.compute()
     else:
         pytest.fail("the A* robot did not arrive")

@@ -63,6 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.set_defaults(run=run_train)
     bench_scaling.register(bsub)
     _register_plan(bsub)
+    _register_dstar(bsub)
     bench_rl.register(bsub)
 
 
@@ -259,4 +260,61 @@ def run_plan_bench(args: argparse.Namespace) -> int:
     else:
         print(file=sys.stderr)
         print(format_plan_bench(result))
+    return 0
+
+
+def _register_dstar(bsub: argparse._SubParsersAction) -> None:
+    from qnav.bench.dstar import DEFAULT_MAPS
+    from qnav.cli.args import add_seed_option, bounded_int
+    from qnav.robot.knowledge import MAX_SENSE_RADIUS
+    from qnav.robot.sensing import WINDOW_RADIUS
+
+    d = bsub.add_parser(
+        "dstar",
+        help="sensed drives: dstar-lite against A* from scratch and python-motion-planning's D* Lite",
+    )
+    d.add_argument(
+        "--maps", nargs="+", metavar="NAME", help=f"built-in maps (default: {', '.join(DEFAULT_MAPS)})"
+    )
+    d.add_argument(
+        "--pairs", type=bounded_int(1, 10_000), default=20, metavar="N", help="pairs per map (default 20)"
+    )
+    d.add_argument(
+        "--rounds",
+        type=bounded_int(1, 100),
+        default=3,
+        metavar="R",
+        help="rounds; each pair's fastest counts (default 3)",
+    )
+    d.add_argument(
+        "--sense-radius",
+        type=bounded_int(1, MAX_SENSE_RADIUS),
+        default=WINDOW_RADIUS,
+        metavar="R",
+        help=f"the window's radius (default {WINDOW_RADIUS}: 5x5)",
+    )
+    add_seed_option(d, "seed of the pairs (default 0)")
+    d.add_argument("--json", action="store_true", help="print JSON")
+    d.set_defaults(run=run_dstar_bench)
+
+
+def run_dstar_bench(args: argparse.Namespace) -> int:
+    from qnav.bench.dstar import DEFAULT_MAPS, bench_dstar, format_dstar, to_json
+    from qnav.world.builtin import BUILTINS
+
+    maps = [m.removeprefix("builtin:") for m in (args.maps or DEFAULT_MAPS)]
+    unknown = [m for m in maps if m not in BUILTINS]
+    if unknown:
+        raise ArgumentError(
+            f"--maps: {', '.join(unknown)} not among the built-in maps: {', '.join(BUILTINS)}"
+        )
+    results = bench_dstar(
+        maps,
+        args.pairs,
+        args.seed,
+        args.rounds,
+        args.sense_radius,
+        progress=None if args.json else lambda n: print(f"  timing {n} ...", file=sys.stderr),
+    )
+    print(json.dumps(to_json(results), indent=2) if args.json else format_dstar(results))
     return 0

@@ -246,10 +246,12 @@ def apply_changes(
     st: np.ndarray,
     off: np.ndarray,
     cells: np.ndarray,
-    values: np.ndarray,
+    state: np.ndarray,
 ) -> int:
-    """Set padded cell ``cells[j]`` passable or not (``values[j]``) and repair the edges whose cost
-    that changed; returns the cells whose passability flipped. Before the first flip ``km``
+    """Cells ``cells`` (flat indices ``y * width + x`` of the unpadded map) changed: each is now
+    passable where ``state`` (the whole map, flat) is nonzero (a ``bool`` map, or a known map:
+    free and unseen are nonzero). Repair the edges whose cost that changed; returns the cells
+    whose passability flipped. Before the first flip ``km``
     catches up with the robot's moves (the paper's main loop)."""
     pw = st[PW]
     corner_rule = st[RULE] & 1 and not st[RULE] & 2
@@ -261,9 +263,10 @@ def apply_changes(
     corner_from = (1, -pw, -1, pw)
     corner_move = (5, 6, 7, 4)
     flips = 0
+    w = pw - 2
     for j in range(cells.size):
-        c = cells[j]
-        v = 1 if values[j] else 0
+        v = 1 if state[cells[j]] != 0 else 0
+        c = cells[j] + pw + 1 + 2 * (cells[j] // w)  # padded
         if pas[c] == v:
             continue
         if flips == 0:
@@ -384,16 +387,14 @@ class DStarLite:
         """The robot now stands on ``cell``."""
         self._st[START] = self._index(cell)
 
-    def update(self, changed: np.ndarray, passable: np.ndarray) -> int:
-        """Cells ``changed`` (flat indices ``y * width + x``) are now passable or not
-        (``passable``, ``bool``, one per cell); repair their edges. Returns the cells whose
+    def update(self, changed: np.ndarray, state: np.ndarray) -> int:
+        """Cells ``changed`` (``int64`` flat indices ``y * width + x``) changed state: each is now
+        passable where ``state`` (``(H, W)``, ``bool``, or a known map whose free and unseen
+        cells are nonzero) is nonzero. Repairs their edges; returns the cells whose
         passability flipped (0: the plan stands as it was)."""
-        changed = np.asarray(changed, dtype=np.int64)
-        ys = changed // self._w
-        padded = changed + self._pw + 1 + 2 * ys
         return apply_changes(
             self._pas, self._gr, self._hkey, self._hnode, self._pos, self._st, self._off,
-            padded, np.asarray(passable, dtype=np.bool_),
+            changed, state.reshape(-1),
         )  # fmt: skip
 
     def compute(self) -> int:

@@ -90,7 +90,7 @@ class DStarRoute:
         self._dstar: DStarLite | None = None
 
     def begin(self, knowledge: Knowledge, start: Cell, goal: Cell) -> Route | None:
-        self._known = knowledge.known.ravel()
+        self._known = knowledge.known
         self._dstar = DStarLite(knowledge.passable(), start, goal, self.connectivity, self.corner_cutting)
         self._dstar.compute()
         self.expansions = self._dstar.expansions
@@ -99,7 +99,7 @@ class DStarRoute:
     def repair(self, cell: Cell, changed: np.ndarray, rest: Route) -> Route | None:
         assert self._dstar is not None and self._known is not None  # begin() came first
         self._dstar.move_to(cell)
-        if not self._dstar.update(changed, self._known[changed] != BLOCKED):
+        if not self._dstar.update(changed, self._known):  # free and unseen are nonzero
             return rest  # only unseen cells seen free: the graph is the same
         self._dstar.compute()
         self.expansions = self._dstar.expansions
