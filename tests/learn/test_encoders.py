@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import sense
 from qnav.learn.encoders import (
     ENCODERS,
     HEADING_SHIFT,
@@ -20,6 +19,7 @@ from qnav.learn.encoders import (
 )
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.state import ROTATION_NAMES, StateConfig, describe
+from qnav.learn.transition import sense
 from qnav.robot.maps import MapSet
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.generators import random_field

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from qnav.errors import ArgumentError, InvalidPose
-from qnav.learn.dynamics import allowed, sense, transition
 from qnav.learn.qlearning import STAT_FIELDS, QLearningConfig, TrainConfig, train
 from qnav.learn.state import StateConfig
+from qnav.learn.transition import allowed, sense, transition
 from qnav.planners.astar import AStar
 from qnav.robot.maps import MapSet
 from qnav.world.ascii import parse_ascii

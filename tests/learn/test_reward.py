@@ -11,10 +11,10 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import make_rules, sense, transition
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.reward import RING_BITS, RewardConfig, potential, step_reward
 from qnav.learn.state import StateConfig
+from qnav.learn.transition import make_rules, sense, transition
 from qnav.planners.astar import AStar
 from qnav.robot import Action, Heading, Pose, heading_towards, step
 from qnav.robot.maps import MapSet
@@ -29,7 +29,7 @@ SQRT2 = math.sqrt(2.0)
 
 
 class Driver:
-    """Steps a robot with :func:`qnav.learn.dynamics.transition`, the learner's own rules."""
+    """Steps a robot with :func:`qnav.learn.transition.transition`, the learner's own rules."""
 
     def __init__(self, grid: Grid, reward: RewardConfig, gamma: float = 1.0) -> None:
         self.view = MapSet.build([grid]).view()

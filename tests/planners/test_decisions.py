@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from qnav.evaluate.compare import random_pairs
-from qnav.learn.dynamics import allowed, sense
 from qnav.learn.encoders import features, network_key
 from qnav.learn.scp import seek_goal
+from qnav.learn.transition import allowed, sense
 from qnav.planners.global_local import GlobalLocalPlanner
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.result import Decisions

@@ -16,9 +16,9 @@ import pytest
 
 from qnav.evaluate.compare import random_pairs
 from qnav.evaluate.dynamic import evaluate_dynamic
-from qnav.learn.dynamics import allowed, sense
 from qnav.learn.encoders import features, network_key
 from qnav.learn.scp import seek_goal
+from qnav.learn.transition import allowed, sense
 from qnav.planners.astar import AStar
 from qnav.planners.drive import Status
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner

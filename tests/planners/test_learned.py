@@ -15,12 +15,12 @@ import pytest
 from qnav.env import ENV_ID
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import random_pairs
-from qnav.learn.dynamics import sense
 from qnav.learn.model import Model, load_model, save_model
 from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.scp import allowed_actions
 from qnav.learn.table import QTable, find_or_insert
+from qnav.learn.transition import sense
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.registry import make_planner
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path

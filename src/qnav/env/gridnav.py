@@ -1,6 +1,6 @@
 """``qnav/GridNav-v0``: the paper's navigation task as a Gymnasium environment.
 
-The rules are the compiled ones of :mod:`qnav.learn.dynamics` (on :mod:`qnav.robot.kinematics`),
+The rules are the compiled ones of :mod:`qnav.learn.transition` (on :mod:`qnav.robot.kinematics`),
 the same the training loop runs, so an agent trained here and the built-in learner see one problem.
 The class docstring of :class:`GridNavEnv` has the tables (action, observation, reward, starting
 state, episode end, information, arguments) in the layout of Gymnasium's toy-text environments.

@@ -32,7 +32,7 @@ gives the paper key of a state under any encoder. To add an encoder: a member of
 
 The compiled functions take ``rules``: any namedtuple with fields ``kind`` (an :class:`Encoder`
 value), ``distance_edges`` and ``angle_edges`` (arrays or tuples of 5 thresholds), such as
-:class:`qnav.learn.dynamics.Rules`, and ``view``: a :class:`qnav.robot.maps.MapView`.
+:class:`qnav.learn.transition.Rules`, and ``view``: a :class:`qnav.robot.maps.MapView`.
 """
 
 from __future__ import annotations

@@ -17,13 +17,13 @@ import numba
 import numba.core.cpu
 import numpy as np
 
-from qnav.learn.dynamics import Rules, allowed, sense_toward, transition_toward
 from qnav.learn.encoders import network_key
 from qnav.learn.geodesic import Field, path_shaping, settle
 from qnav.learn.network import scores_into
 from qnav.learn.rng import rand_below, rand_unit
 from qnav.learn.scp import FORWARD_ONLY
 from qnav.learn.table import find_or_insert
+from qnav.learn.transition import Rules, allowed, sense_toward, transition_toward
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS
 from qnav.robot.maps import MapView
@@ -124,7 +124,7 @@ class TableArrays(NamedTuple):
 class Learning(NamedTuple):
     """The learning settings as the loop reads them.
 
-    ``rules``: the :class:`~qnav.learn.dynamics.Rules`; ``alpha_table`` float64: alpha_n for the
+    ``rules``: the :class:`~qnav.learn.transition.Rules`; ``alpha_table`` float64: alpha_n for the
     first counts n; ``alpha_mode`` :data:`ALPHA_CONSTANT` for a constant rate, else 0, with ``alpha_power``,
     ``alpha_scale``, ``alpha_constant`` (see :func:`learning_rate`); then ``epsilon``,
     ``use_scp``, ``tolerance`` and ``patience`` as in the config, and ``stop_rule`` a

@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import Rules, make_rules
 from qnav.learn.episodes import (
     ALPHA_CONSTANT,
     STAT_FIELDS,
@@ -56,6 +55,7 @@ from qnav.learn.reward import RewardConfig
 from qnav.learn.rng import make_state
 from qnav.learn.state import StateConfig
 from qnav.learn.table import QTable
+from qnav.learn.transition import Rules, make_rules
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
 from qnav.robot.maps import MapSet
@@ -211,7 +211,7 @@ class TrainConfig:
     learning: QLearningConfig = field(default_factory=QLearningConfig)
 
     def rules(self) -> Rules:
-        """The compiled rules' view of this config (:class:`~qnav.learn.dynamics.Rules`)."""
+        """The compiled rules' view of this config (:class:`~qnav.learn.transition.Rules`)."""
         return make_rules(self.state, self.reward, self.learning.gamma)
 
 

@@ -41,11 +41,11 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from qnav.learn.dynamics import Rules, allowed, sense
 from qnav.learn.encoders import N_FEATURES, network_key
 from qnav.learn.network import scores_into
 from qnav.learn.scp import seek_goal
 from qnav.learn.table import find
+from qnav.learn.transition import Rules, allowed, sense
 from qnav.planners.entered import EMPTY as _EMPTY
 from qnav.planners.entered import enter as _enter
 from qnav.planners.entered import entered as _entered

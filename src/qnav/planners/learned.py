@@ -40,12 +40,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import Rules, make_rules
 from qnav.learn.encoders import paper_key
 from qnav.learn.model import Model
 from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable
+from qnav.learn.transition import Rules, make_rules
 from qnav.planners.drive import (
     BY_NETWORK,
     BY_RULE,

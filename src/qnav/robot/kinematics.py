@@ -2,7 +2,7 @@
 leads, whether it is blocked, the length moved, the new heading, and the goal's direction and
 distance from where the robot ends up. The move rule itself is :mod:`qnav.robot.motion`; this
 is its form on the precomputed arrays, which the training loop, the Gymnasium environment and
-the learned planners share (:mod:`qnav.learn.dynamics` adds the state key, the SCP and the
+the learned planners share (:mod:`qnav.learn.transition` adds the state key, the SCP and the
 reward on top).
 """
 

@@ -1,6 +1,6 @@
 """The per-cell arrays of one map kept in step with moving obstacles.
 
-The compiled rules (:mod:`qnav.robot.kinematics`, :mod:`qnav.learn.dynamics`) read a map
+The compiled rules (:mod:`qnav.robot.kinematics`, :mod:`qnav.learn.transition`) read a map
 through two precomputed arrays from :class:`~qnav.robot.maps.MapSet`: ``moves`` (legal-forward bits per
 heading) and ``windows`` (the 24 bits of the 5x5 window). When an obstacle covers or uncovers a
 cell, only the cells near it change: the window bit of that cell in the 24 cells around it (the

@@ -5,7 +5,7 @@ For each map this holds, per cell, the legal-forward bits (:func:`qnav.robot.mot
 and the 24 window bits (:func:`qnav.robot.sensing.window_masks`), both computed once, and the
 free cells grouped by connected region so that a random start and goal are always joined.
 
-The compiled rules (:mod:`qnav.robot.kinematics`, :mod:`qnav.learn.dynamics`) read one map
+The compiled rules (:mod:`qnav.robot.kinematics`, :mod:`qnav.learn.transition`) read one map
 through a :class:`MapView`: its two flat arrays and where the map sits in them.
 """
 
