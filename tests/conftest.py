@@ -67,7 +67,7 @@ SLOW: tuple[str, ...] = (
     "bench/test_scaling.py::test_tiny_run_is_sane",
     "bench/test_scaling.py::test_cli_writes_png_and_json",
     # a model of its own, trained with corner cutting (5 s)
-    "evaluate/test_dynamic.py::test_with_corner_cutting_no_robot_beats_the_static_reference",
+    "evaluate/test_moving.py::test_with_corner_cutting_no_robot_beats_the_static_reference",
     # hostile inputs run as real processes: a second training, kill -9 of a suite, big-map demos (7-60 s)
     "cli/test_outputs_hostile.py::test_the_loser_of_two_trainings_into_one_out_is_told_at_once",
     "bench/test_suite_hostile.py::test_kill_9_of_a_suite_leaves_no_worker_or_resource_tracker",

@@ -17,9 +17,9 @@ from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.learn.scp import allowed_mask
 from qnav.planners.astar import AStar
 from qnav.robot import Action, Heading, Pose
-from qnav.robot.live import LiveMaps
 from qnav.robot.maps import MapSet
 from qnav.robot.motion import can_advance, move_masks
+from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import window_masks
 from qnav.world.grid import Grid
 from qnav.world.load import load_map

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from qnav.evaluate.compare import random_pairs
-from qnav.evaluate.dynamic import evaluate_dynamic
+from qnav.evaluate.moving import evaluate_dynamic
 from qnav.learn.encoders import features, network_key
 from qnav.learn.scp import seek_goal
 from qnav.learn.transition import allowed, sense
@@ -23,8 +23,8 @@ from qnav.planners.astar import AStar
 from qnav.planners.drive import Status
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.robot.kinematics import step_geometry
-from qnav.robot.live import LiveMaps
 from qnav.robot.maps import MapSet
+from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import goal_direction, goal_distance
 from qnav.world.generators import random_field
 from qnav.world.load import load_map
@@ -159,7 +159,7 @@ def test_a_drive_runs_step_by_step_as_in_one_call(model):
 
 #: A regression pin: per run of the seeded evaluation below, its steps, last pose, reason tag and
 #: the first 12 hex digits of the SHA-1 of its poses as JSON. First recorded before the drive was
-#: compiled (the Python loops of planners/learned.py and evaluate/dynamic.py); re-recorded from
+#: compiled (the Python loops of planners/learned.py and evaluate/moving.py); re-recorded from
 #: the code as of the trained-network change (the paper rule and backprop trained to
 #: convergence, the tests' model fitting its networks to early stopping), which changed every
 #: run that goes through a network: the hybrid arrives in 4 of 6 (36, 13, 21 and 36 steps),

@@ -13,7 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from qnav.evaluate.compare import random_pairs
-from qnav.evaluate.dynamic import evaluate_dynamic
+from qnav.evaluate.moving import evaluate_dynamic
 from qnav.learn.model import Model
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable

@@ -17,10 +17,10 @@ from qnav.planners.global_local import GlobalLocalResult
 from qnav.planners.registry import make_planner
 from qnav.planners.result import PlanResult
 from qnav.plot.curves import plot_curves
-from qnav.plot.dynamic import animate_dynamic
 from qnav.plot.figure import new_figure, save_figure
 from qnav.plot.global_local import plot_global_local
 from qnav.plot.maps import draw_map, plot_map
+from qnav.plot.moving import animate_dynamic
 from qnav.plot.paths import animate_run, plot_side_by_side
 from qnav.plot.scaling import plot_scaling, save_scaling
 from qnav.plot.suite import plot_gallery, plot_seed_curves, plot_summary

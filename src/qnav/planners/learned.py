@@ -68,8 +68,8 @@ from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import Decisions, PlanResult
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS, Heading
-from qnav.robot.live import LiveMaps
 from qnav.robot.maps import MapSet, MapView
+from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacles import ObstacleSchedule

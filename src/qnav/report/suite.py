@@ -48,7 +48,7 @@ def write_moving_gif(spec: MapSpec, record: dict[str, Any], path: Path) -> Path:
     """``moving.gif``: one pair of a job among its moving obstacles (the one with the longest static
     A* path, as the job's record keeps it), every robot side by side."""
     from qnav.planners.astar import AStar
-    from qnav.plot.dynamic import animate_dynamic
+    from qnav.plot.moving import animate_dynamic
 
     assert spec.obstacles is not None
     grid = job_map(spec, record["seed"])

@@ -240,7 +240,7 @@ def _moving_job_parts(
     - ``moving``: the run the animation shows: the pair with the longest static A* path (the
       most room for obstacles), its schedule seed, and every planner's poses and outcome.
     """
-    from qnav.evaluate.dynamic import evaluate_dynamic, schedule_seed
+    from qnav.evaluate.moving import evaluate_dynamic, schedule_seed
 
     assert spec.obstacles is not None
     evaluation = evaluate_dynamic(grid, planners, pairs, spec.obstacles, model=model, seed=seed)

@@ -12,7 +12,7 @@ import pytest
 from qnav.env import GridNavEnv
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import random_pairs
-from qnav.evaluate.dynamic import (
+from qnav.evaluate.moving import (
     DYNAMIC_PLANNERS,
     evaluate_dynamic,
     format_dynamic,
@@ -26,7 +26,7 @@ from qnav.planners.learned import LearnedPlanner
 from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import SearchPlanner
 from qnav.planners.replanning import run_astar, turn_toward
-from qnav.plot.dynamic import OBSTACLE, ROBOT, TITLE_PX, frame_times, render_frames, replay_layouts
+from qnav.plot.moving import OBSTACLE, ROBOT, TITLE_PX, frame_times, render_frames, replay_layouts
 from qnav.robot import Action
 from qnav.robot.motion import can_advance, turn_actions
 from qnav.world.load import load_map
