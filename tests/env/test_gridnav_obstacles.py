@@ -17,7 +17,7 @@ from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.learn.scp import allowed_mask
 from qnav.planners.astar import AStar
 from qnav.robot import Action, Heading, Pose
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.robot.motion import can_advance, move_masks
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import window_masks

@@ -20,7 +20,7 @@ from qnav.learn.encoders import (
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.state import ROTATION_NAMES, StateConfig, describe
 from qnav.learn.transition import sense
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.generators import random_field
 

@@ -15,7 +15,7 @@ from qnav.learn.geodesic import new_field, settle
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.reward import RewardConfig
 from qnav.planners.dijkstra import Dijkstra
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.world.builtin import load_builtin
 from qnav.world.generators import random_field
 

@@ -11,7 +11,7 @@ from qnav.learn.qlearning import STAT_FIELDS, QLearningConfig, TrainConfig, trai
 from qnav.learn.state import StateConfig
 from qnav.learn.transition import allowed, sense, transition
 from qnav.planners.astar import AStar
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import random_field
 from qnav.world.grid import Grid

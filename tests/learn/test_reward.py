@@ -17,7 +17,7 @@ from qnav.learn.state import StateConfig
 from qnav.learn.transition import make_rules, sense, transition
 from qnav.planners.astar import AStar
 from qnav.robot import Action, Heading, Pose, heading_towards, step
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import random_field
 from qnav.world.grid import Grid

@@ -17,7 +17,7 @@ from qnav.learn.transition import allowed, sense
 from qnav.planners.global_local import GlobalLocalPlanner
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.result import Decisions
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.robot.sensing import goal_distance
 from qnav.world.generators import random_field
 from qnav.world.load import load_map

@@ -23,7 +23,7 @@ from qnav.planners.astar import AStar
 from qnav.planners.drive import Status
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.robot.kinematics import step_geometry
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import goal_direction, goal_distance
 from qnav.world.generators import random_field

@@ -24,7 +24,7 @@ from qnav.learn.transition import sense
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.registry import make_planner
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import perfect_maze, random_field
 from qnav.world.load import load_map

@@ -24,7 +24,8 @@ names = [m.name for m in pkgutil.walk_packages(qnav.__path__, "qnav.") if m.name
 for name in names:
     __import__(name)
 after_import = matplotlib.get_backend()
-from qnav.plot.maps import plot_map, save_figure
+from qnav.plot.figure import save_figure
+from qnav.plot.map_drawing import plot_map
 from qnav.world.load import load_map
 save_figure(plot_map(load_map("builtin:empty-room")), sys.argv[1])
 import matplotlib.pyplot as plt

@@ -11,7 +11,7 @@ from PIL import Image
 from qnav.errors import ArgumentError
 from qnav.planners.registry import make_planner
 from qnav.planners.result import PlanResult
-from qnav.plot.maps import MAX_IMAGE_CELLS, plot_map
+from qnav.plot.map_drawing import MAX_IMAGE_CELLS, plot_map
 from qnav.plot.paths import MAX_FRAME_PIXELS, MAX_GIF_FRAMES, animate_run, frame_poses, frame_window
 from qnav.world.grid import Grid
 from qnav.world.load import load_map

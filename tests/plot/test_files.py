@@ -19,7 +19,7 @@ from qnav.planners.result import PlanResult
 from qnav.plot.curves import plot_curves
 from qnav.plot.figure import new_figure, save_figure
 from qnav.plot.global_local import plot_global_local
-from qnav.plot.maps import draw_map, plot_map
+from qnav.plot.map_drawing import draw_map, plot_map
 from qnav.plot.moving import animate_dynamic
 from qnav.plot.paths import animate_run, plot_side_by_side
 from qnav.plot.scaling import plot_scaling, save_scaling

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from qnav.plot.maps import plot_map
+from qnav.plot.map_drawing import plot_map
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 

@@ -14,7 +14,7 @@ import pytest
 from qnav.cli.main import main
 from qnav.plot.curves import plot_curves
 from qnav.plot.figure import png_bytes
-from qnav.plot.maps import plot_map
+from qnav.plot.map_drawing import plot_map
 from qnav.plot.suite import plot_gallery, plot_seed_curves, plot_summary
 from qnav.plot.text import MISSING_GLYPH, with_glyphs
 from qnav.world.builtin import data_path

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import qnav.robot
 from qnav.robot import Action, Heading, Pose, step
 from qnav.robot.kinematics import STEP_LENGTH, ahead_free, step_geometry
-from qnav.robot.maps import MapSet, MapView
+from qnav.robot.map_arrays import MapSet, MapView
 from qnav.robot.motion import can_advance, move_masks
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import goal_direction, goal_distance, window_masks
@@ -44,7 +44,7 @@ def test_the_robot_floor_imports_nothing_above_it() -> None:
         "headings",
         "motion",
         "sensing",
-        "maps",
+        "map_arrays",
         "moving_map_arrays",
         "kinematics",
     }

@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         if value > most:
             raise ArgumentError(f"{option}: {value} is more than the maximum of {most:,}")
     out = Path(args.out)
-    from qnav.robot.maps import MapSet
+    from qnav.robot.map_arrays import MapSet
 
     try:  # a bad or unusable --map fails before anything is written
         MapSet.build([load_map(args.map)])

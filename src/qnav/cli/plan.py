@@ -109,12 +109,13 @@ def run(args: argparse.Namespace) -> int:
     )
     result = planner.plan(grid, start, goal, heading)
     if args.plot and isinstance(result, GlobalLocalResult):
+        from qnav.plot.figure import save_figure
         from qnav.plot.global_local import plot_global_local
-        from qnav.plot.maps import save_figure
 
         save_figure(plot_global_local(grid, result, start, goal), args.plot, force=args.force)
     elif args.plot:
-        from qnav.plot.maps import plot_map, save_figure
+        from qnav.plot.figure import save_figure
+        from qnav.plot.map_drawing import plot_map
 
         verdict = (
             f"length {_length(result.length, grid, digits=2)}"

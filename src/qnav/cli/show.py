@@ -25,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from qnav.plot.maps import plot_map, save_figure
+    from qnav.plot.figure import save_figure
+    from qnav.plot.map_drawing import plot_map
 
     if (args.map_file is None) == (args.map is None):
         raise ArgumentError("show: give the map once, as MAP or as --map MAP")

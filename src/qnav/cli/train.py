@@ -205,7 +205,7 @@ def _refuse_unjoined(grids: list[Grid], learning: Any, start: Any, goal: Any) ->
     (training would run every episode without ever reaching the goal)."""
     import numpy as np
 
-    from qnav.robot.maps import MapSet
+    from qnav.robot.map_arrays import MapSet
 
     mode = learning.start_goal
     given = start is not None or goal is not None
@@ -323,7 +323,7 @@ def _train(args: argparse.Namespace) -> int:
     path = save_model(model, args.out, force=args.force)
     if args.curves:
         from qnav.plot.curves import plot_curves
-        from qnav.plot.maps import save_figure
+        from qnav.plot.figure import save_figure
 
         names = ", ".join(g.name for g in grids[:3]) + (" ..." if len(grids) > 3 else "")
         save_figure(plot_curves(result.stats, f"Q-learning on {names}"), args.curves, force=args.force)

@@ -24,7 +24,7 @@ from qnav.learn.encoders import N_FEATURES
 from qnav.learn.qlearning import TrainConfig
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.world.grid import Cell, Grid, as_cell
 from qnav.world.load import load_map

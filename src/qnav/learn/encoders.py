@@ -32,7 +32,7 @@ gives the paper key of a state under any encoder. To add an encoder: a member of
 
 The compiled functions take ``rules``: any namedtuple with fields ``kind`` (an :class:`Encoder`
 value), ``distance_edges`` and ``angle_edges`` (arrays or tuples of 5 thresholds), such as
-:class:`qnav.learn.transition.Rules`, and ``view``: a :class:`qnav.robot.maps.MapView`.
+:class:`qnav.learn.transition.Rules`, and ``view``: a :class:`qnav.robot.map_arrays.MapView`.
 """
 
 from __future__ import annotations
@@ -286,7 +286,7 @@ def network_key(  # type: ignore[no-untyped-def]
     """The paper key (what the network reads) of a state whose key under ``rules.kind`` is
     ``key``: the key itself for ``paper``, its low 32 bits for ``paper-heading``, and for
     ``full`` the paper key computed again from the pose's window in ``view`` (a
-    :class:`~qnav.robot.maps.MapView`), bearing ``rel`` and goal ``distance``."""
+    :class:`~qnav.robot.map_arrays.MapView`), bearing ``rel`` and goal ``distance``."""
     if rules.kind == Encoder.PAPER or rules.kind == Encoder.EGO or rules.kind == Encoder.EGO_NEAR:
         return key
     if rules.kind == Encoder.PAPER_HEADING:

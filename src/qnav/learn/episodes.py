@@ -2,7 +2,7 @@
 the stopping rule are :mod:`qnav.learn.qlearning`'s docstring).
 
 Everything per step runs in one compiled function with the state as an integer, the Q-table as
-numpy arrays (:mod:`qnav.learn.table`) and the maps precomputed (:mod:`qnav.robot.maps`): no
+numpy arrays (:mod:`qnav.learn.table`) and the maps precomputed (:mod:`qnav.robot.map_arrays`): no
 Python work per step. Its inputs come in five bundles (namedtuples of arrays and scalars):
 :class:`EpisodeMaps`, :class:`TableArrays`, :class:`Learning`, :class:`NetArrays` and
 :class:`EpisodeBuffers`; the loop unpacks them once, before its first step.
@@ -26,7 +26,7 @@ from qnav.learn.table import find_or_insert
 from qnav.learn.transition import Rules, allowed, sense_toward, transition_toward
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS
-from qnav.robot.maps import MapView
+from qnav.robot.map_arrays import MapView
 from qnav.robot.sensing import goal_direction, goal_distance
 
 
@@ -91,7 +91,7 @@ class Stop(IntEnum):
 
 
 class EpisodeMaps(NamedTuple):
-    """The training maps (:class:`~qnav.robot.maps.MapSet`'s arrays) and each map's episode set-up.
+    """The training maps (:class:`~qnav.robot.map_arrays.MapSet`'s arrays) and each map's episode set-up.
 
     ``fixed_start`` int64 ``(n_maps, 3)`` (x, y, heading or -1 for random) and ``fixed_goal``
     ``(n_maps, 2)``; x < 0 draws a random joined start and goal every episode. ``max_steps``

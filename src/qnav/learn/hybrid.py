@@ -38,7 +38,7 @@ from qnav.learn.qlearning import TrainConfig, TrainResult, train
 from qnav.learn.scp import scp_mask, seek_goal
 from qnav.learn.table import QTable
 from qnav.progress import Meter
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
 

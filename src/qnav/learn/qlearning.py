@@ -58,7 +58,7 @@ from qnav.learn.table import QTable
 from qnav.learn.transition import Rules, make_rules
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.world.grid import Cell, Grid
 
 log = logging.getLogger(__name__)

@@ -3,7 +3,7 @@ learning adds: the state key (:mod:`qnav.learn.encoders`), the SCP's mask and th
 single definition of the rules that the compiled training loop, the Gymnasium environment and
 the learned planners all call; ``inline="always"`` keeps each caller one compiled body.
 
-A map enters as a :class:`~qnav.robot.maps.MapView` (its per-cell ``moves`` and ``windows``,
+A map enters as a :class:`~qnav.robot.map_arrays.MapView` (its per-cell ``moves`` and ``windows``,
 flat, the map's cells at ``base + y * width + x``); the learning settings as :class:`Rules`.
 """
 

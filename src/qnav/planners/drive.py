@@ -52,7 +52,7 @@ from qnav.planners.entered import entered as _entered
 from qnav.planners.entered import pose_key as _pose_key
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.kinematics import step_geometry
-from qnav.robot.maps import MapView
+from qnav.robot.map_arrays import MapView
 from qnav.robot.sensing import goal_direction, goal_distance
 
 #: The moving actions (``stop`` is the rule "stop at the goal", never ranked).

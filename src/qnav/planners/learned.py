@@ -68,7 +68,7 @@ from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import Decisions, PlanResult
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS, Heading
-from qnav.robot.maps import MapSet, MapView
+from qnav.robot.map_arrays import MapSet, MapView
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid

@@ -7,6 +7,6 @@ sets the user's backend and leaves no figure open in pyplot.
 from __future__ import annotations
 
 from qnav.plot.figure import new_figure, save_figure
-from qnav.plot.maps import draw_map, plot_map
+from qnav.plot.map_drawing import draw_map, plot_map
 
 __all__ = ["draw_map", "new_figure", "plot_map", "save_figure"]

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from qnav.plot.figure import finish, legend, new_figure
-from qnav.plot.maps import PATH_COLOURS
+from qnav.plot.map_drawing import PATH_COLOURS
 
 #: ``(value, low, high)`` of one figure.
 Band = tuple[float, float, float]

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 from qnav.planners.global_local import GlobalLocalResult
 from qnav.plot.figure import finish, legend, new_figure
-from qnav.plot.maps import draw_map
+from qnav.plot.map_drawing import draw_map
 from qnav.world.grid import Cell, Grid
 
 

@@ -15,7 +15,7 @@ from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes
 from qnav.planners.result import PlanResult
 from qnav.plot.figure import finish, new_figure
-from qnav.plot.maps import draw_map
+from qnav.plot.map_drawing import draw_map
 from qnav.world.grid import Cell, Grid
 
 

@@ -14,7 +14,7 @@ from matplotlib.ticker import NullLocator
 
 from qnav.bench.scaling import PLANNERS, Fit, ScalingResult, fit_loglog
 from qnav.plot.figure import finish, legend, new_figure, save_figure
-from qnav.plot.maps import PATH_COLOURS
+from qnav.plot.map_drawing import PATH_COLOURS
 
 
 def _label(fit: Fit | None) -> str:

@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 
 from qnav.plot.curves import moving_average
 from qnav.plot.figure import finish, legend, new_figure
-from qnav.plot.maps import PATH_COLOURS, draw_map
+from qnav.plot.map_drawing import PATH_COLOURS, draw_map
 from qnav.world.grid import Grid
 
 

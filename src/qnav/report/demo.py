@@ -144,7 +144,7 @@ def run_demo(
 ) -> DemoResult:
     """Run the demo into the folder ``out`` (which the caller has checked may be written)."""
     from qnav.plot.curves import plot_curves
-    from qnav.plot.maps import save_figure
+    from qnav.plot.figure import save_figure
     from qnav.plot.paths import animate_run, plot_side_by_side
 
     say = progress or (lambda _m: None)

@@ -209,8 +209,8 @@ def draw_kinds(
 ) -> Path:
     """The picture of :func:`tables`' per-kind figures (:func:`qnav.plot.generalise.plot_kinds`)
     into ``path`` (a PNG; replaced: it is part of the suite's results folder)."""
+    from qnav.plot.figure import save_figure
     from qnav.plot.generalise import plot_kinds
-    from qnav.plot.maps import save_figure
 
     by_kind = _group(rows, lambda r: (map_kind(r["map"]), r["planner"]))
     kinds = list(dict.fromkeys(map_kind(r["map"]) for r in rows))

@@ -16,7 +16,7 @@ from qnav.bench.suite import MapSpec, SuiteRun, job_map
 def draw_suite_figures(run: SuiteRun, out_dir: Path | None = None) -> list[Path]:
     """Write the figures of ``run`` into ``out_dir`` (default: the run's folder), overwriting
     earlier ones; returns the files written, in the order above."""
-    from qnav.plot.maps import save_figure
+    from qnav.plot.figure import save_figure
     from qnav.plot.suite import plot_gallery, plot_seed_curves, plot_summary
 
     out = run.out if out_dir is None else Path(out_dir)

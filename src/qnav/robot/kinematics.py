@@ -1,4 +1,4 @@
-"""The geometry of one step on a :class:`~qnav.robot.maps.MapView`, compiled: where forward
+"""The geometry of one step on a :class:`~qnav.robot.map_arrays.MapView`, compiled: where forward
 leads, whether it is blocked, the length moved, the new heading, and the goal's direction and
 distance from where the robot ends up. The move rule itself is :mod:`qnav.robot.motion`; this
 is its form on the precomputed arrays, which the training loop, the Gymnasium environment and

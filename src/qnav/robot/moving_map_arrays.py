@@ -1,7 +1,7 @@
 """The per-cell arrays of one map kept in step with moving obstacles.
 
 The compiled rules (:mod:`qnav.robot.kinematics`, :mod:`qnav.learn.transition`) read a map
-through two precomputed arrays from :class:`~qnav.robot.maps.MapSet`: ``moves`` (legal-forward bits per
+through two precomputed arrays from :class:`~qnav.robot.map_arrays.MapSet`: ``moves`` (legal-forward bits per
 heading) and ``windows`` (the 24 bits of the 5x5 window). When an obstacle covers or uncovers a
 cell, only the cells near it change: the window bit of that cell in the 24 cells around it (the
 5x5 neighbourhood) and the move bits of the 3x3 cells around it (a diagonal step also needs both side cells).
@@ -17,7 +17,7 @@ import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.robot.headings import N_HEADINGS
-from qnav.robot.maps import MapSet, MapView
+from qnav.robot.map_arrays import MapSet, MapView
 from qnav.robot.motion import can_advance
 from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid

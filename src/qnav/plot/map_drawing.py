@@ -1,5 +1,5 @@
-"""Draw a grid with its start, goal and any number of paths. (:func:`save_figure` lives in
-:mod:`qnav.plot.figure`; it is imported here too, where callers have always found it.)"""
+"""Draw a grid with its start, goal and any number of paths (saving a figure:
+:func:`qnav.plot.figure.save_figure`)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, Locator, MaxNLocator
 
-from qnav.plot.figure import finish, legend, new_figure, save_figure
+from qnav.plot.figure import finish, legend, new_figure
 from qnav.world.grid import Cell, Grid
 
-__all__ = ["PATH_COLOURS", "draw_map", "metric_ticks", "plot_map", "save_figure"]
+__all__ = ["PATH_COLOURS", "draw_map", "metric_ticks", "plot_map"]
 
 #: A map longer than this many cells is drawn subsampled (every ``k``-th cell): a figure has
 #: about a thousand pixels across, and the full image of a huge map would take gigabytes.
