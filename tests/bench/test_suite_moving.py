@@ -24,7 +24,7 @@ from qnav.bench.suite import (
 from qnav.bench.suite.rows import DECISION_FIELDS
 from qnav.errors import ArgumentError
 from qnav.report.suite import draw_suite_figures
-from qnav.world.obstacles import ObstacleSpec
+from qnav.world.obstacle_schedule import ObstacleSpec
 
 GIF = b"GIF89a"
 #: The columns a learned planner's rows add (who decided its steps; no route follower here).

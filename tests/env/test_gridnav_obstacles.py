@@ -23,7 +23,7 @@ from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import window_masks
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
-from qnav.world.obstacles import Obstacle, ObstacleSchedule
+from qnav.world.obstacle_schedule import Obstacle, ObstacleSchedule
 
 RANDOM = load_map("builtin:random-32-32-10")
 ROOM = load_map("builtin:empty-room")

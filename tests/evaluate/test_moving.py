@@ -30,7 +30,7 @@ from qnav.plot.moving import OBSTACLE, ROBOT, TITLE_PX, frame_times, render_fram
 from qnav.robot import Action
 from qnav.robot.motion import can_advance, turn_actions
 from qnav.world.load import load_map
-from qnav.world.obstacles import Obstacle, ObstacleSchedule, ObstacleSpec
+from qnav.world.obstacle_schedule import Obstacle, ObstacleSchedule, ObstacleSpec
 
 PAPER = load_map("builtin:paper-20x20")
 ROOM = load_map("builtin:empty-room")

@@ -28,7 +28,7 @@ from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import goal_direction, goal_distance
 from qnav.world.generators import random_field
 from qnav.world.load import load_map
-from qnav.world.obstacles import ObstacleSpec
+from qnav.world.obstacle_schedule import ObstacleSpec
 
 PAPER = load_map("builtin:paper-20x20")
 FIELD = random_field(24, 24, 0.2, seed=5, single_component=True)

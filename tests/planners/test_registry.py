@@ -17,7 +17,7 @@ from qnav.planners.registry import (
 )
 from qnav.planners.replanning import AStarRobot
 from qnav.world.load import load_map
-from qnav.world.obstacles import Obstacle, ObstacleSchedule
+from qnav.world.obstacle_schedule import Obstacle, ObstacleSchedule
 
 
 def test_the_astar_robots_are_dynamic_planners_without_a_model():

@@ -23,7 +23,7 @@ from qnav.robot import validate_path
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import random_field
 from qnav.world.load import load_map
-from qnav.world.obstacles import ObstacleSpec
+from qnav.world.obstacle_schedule import ObstacleSpec
 
 PAPER = load_map("builtin:paper-20x20")
 FIELD = random_field(40, 40, 0.2, seed=3, single_component=True)

@@ -25,7 +25,7 @@ from qnav.plot.paths import animate_run, plot_side_by_side
 from qnav.plot.scaling import plot_scaling, save_scaling
 from qnav.plot.suite import plot_gallery, plot_seed_curves, plot_summary
 from qnav.world.load import load_map
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 PNG = b"\x89PNG\r\n\x1a\n"
 ROOM = load_map("builtin:empty-room")  # 16x16

@@ -139,7 +139,7 @@ def test_importing_the_world_pulls_in_no_heavy_dependency():
     import sys
 
     code = (
-        "import sys, qnav.world, qnav.world.formats, qnav.world.obstacles\n"
+        "import sys, qnav.world, qnav.world.formats, qnav.world.obstacle_schedule\n"
         "heavy = ('PIL', 'yaml', 'numba', 'gymnasium', 'matplotlib',\n"
         "         'qnav.env', 'qnav.learn', 'qnav.planners')\n"
         "print(sorted(m for m in sys.modules if m.startswith(heavy)))"

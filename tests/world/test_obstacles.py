@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.planners.astar import AStar
 from qnav.world.load import load_map
-from qnav.world.obstacles import (
+from qnav.world.obstacle_schedule import (
     SCHEDULE_KINDS,
     Obstacle,
     ObstacleSchedule,
@@ -385,7 +385,10 @@ def test_the_obstacle_modules_import_no_planner():
     import subprocess
     import sys
 
-    code = "import sys, qnav.world.obstacles; print(any(m.startswith('qnav.planners') for m in sys.modules))"
+    code = (
+        "import sys, qnav.world.obstacle_schedule; "
+        "print(any(m.startswith('qnav.planners') for m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

@@ -28,7 +28,7 @@ from qnav.robot.map_arrays import MapSet
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.world.grid import Cell, Grid, as_cell
 from qnav.world.load import load_map
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 HEADING_ARROWS = "→↗↑↖←↙↓↘"
 #: The keys ``reset(options=...)`` understands.
@@ -129,7 +129,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     - ``scale``: pixels per cell of a frame, an integer in ``1..MAX_SCALE``, kept while the long
       side stays within 4096 pixels; by default (``None``) up to 12, lowered so the long side
       stays within 1024 pixels. A map longer than the limit shows every ``k``-th cell.
-    - ``obstacles``: an :class:`~qnav.world.obstacles.ObstacleSchedule` of moving obstacles.
+    - ``obstacles``: an :class:`~qnav.world.obstacle_schedule.ObstacleSchedule` of moving obstacles.
 
     ``reset(seed=..., options={"map": MAP, "start": (x, y), "goal": (x, y), "heading": h,
     "obstacles": SCHEDULE})``: a new map; with neither start nor goal given a joined pair is drawn

@@ -4,7 +4,7 @@ schedules, one robot action per time step, and the per-planner summary and table
 
 Every robot starts on the schedule's start with the same heading and acts once per step (a move,
 a turn of 45 or 90 degrees or a reverse, or a wait), then the obstacles take their step
-(:class:`~qnav.world.obstacles.ObstacleWorld`; they never move onto the robot). A robot senses
+(:class:`~qnav.world.obstacle_schedule.ObstacleWorld`; they never move onto the robot). A robot senses
 the obstacles only through its 5x5 window.
 
 - ``hybrid`` (and ``qlearning``, ``ann``): the learned planner closed-loop, the same compiled
@@ -42,7 +42,7 @@ from qnav.planners.registry import MovingPlanner, make_moving_planner, planner_n
 from qnav.planners.replanning import default_budget, static_optimum
 from qnav.planners.result import PlanResult
 from qnav.world.grid import Cell, Grid
-from qnav.world.obstacles import ObstacleSchedule, ObstacleSpec
+from qnav.world.obstacle_schedule import ObstacleSchedule, ObstacleSpec
 
 #: The planners the moving-obstacle comparison runs by default.
 DYNAMIC_PLANNERS = ("hybrid", "astar-replan", "astar-once")

@@ -72,7 +72,7 @@ from qnav.robot.map_arrays import MapSet, MapView
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 #: The planners that read what was learned.
 PLANNER_NAMES = ("hybrid", "qlearning", "ann")

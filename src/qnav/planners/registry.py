@@ -24,7 +24,7 @@ from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
 from qnav.robot.motion import path_turns
 from qnav.world.grid import Cell, Grid
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 
 class Planner(Protocol):

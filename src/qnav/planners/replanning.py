@@ -33,7 +33,7 @@ from qnav.robot.headings import N_HEADINGS, heading_towards
 from qnav.robot.motion import DIAGONAL_COST, can_advance
 from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 #: The two robots' names, ``replan`` true and false.
 REPLAN, ONCE = "astar-replan", "astar-once"

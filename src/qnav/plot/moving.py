@@ -2,7 +2,7 @@
 
 Every panel replays the schedule's obstacles along its own robot's trajectory (obstacles wait
 for the robot, so two robots can meet slightly different layouts), exactly as the run met them:
-:class:`~qnav.world.obstacles.ObstacleWorld` stepped with the robot's cell after each action.
+:class:`~qnav.world.obstacle_schedule.ObstacleWorld` stepped with the robot's cell after each action.
 Frames are drawn as pixels (as :func:`qnav.plot.paths.animate_run` does) and written with
 Pillow's GIF writer: a few milliseconds a frame, so a suite can make one on every run.
 """
@@ -20,7 +20,7 @@ from PIL import Image, ImageDraw, ImageFont
 from qnav.errors import ArgumentError
 from qnav.fileio import atomic_write_bytes, check_writable
 from qnav.robot.headings import HEADING_DX, HEADING_DY
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 Pose = tuple[int, int, int]
 

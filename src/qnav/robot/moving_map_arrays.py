@@ -7,7 +7,7 @@ cell, only the cells near it change: the window bit of that cell in the 24 cells
 5x5 neighbourhood) and the move bits of the 3x3 cells around it (a diagonal step also needs both side cells).
 :func:`patch_masks` rewrites exactly those, so a step with obstacles costs a few hundred
 operations, not a pass over the map; :class:`LiveMaps` holds the arrays and the
-:class:`~qnav.world.obstacles.ObstacleWorld`.
+:class:`~qnav.world.obstacle_schedule.ObstacleWorld`.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from qnav.robot.map_arrays import MapSet, MapView
 from qnav.robot.motion import can_advance
 from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
-from qnav.world.obstacles import ObstacleSchedule, ObstacleWorld
+from qnav.world.obstacle_schedule import ObstacleSchedule, ObstacleWorld
 
 
 @numba.njit(cache=True, nogil=True)

@@ -21,7 +21,7 @@ from qnav.fileio import load_toml, read_text
 from qnav.learn.config import validate_section
 from qnav.planners.registry import PLANNERS
 from qnav.world.movingai import MAX_SCEN_LINES
-from qnav.world.obstacles import ObstacleSpec
+from qnav.world.obstacle_schedule import ObstacleSpec
 
 #: The suites shipped in ``qnav/bench/suites/NAME.toml``.
 SHIPPED = ("smoke", "paper", "movingai", "moving", "large", "generalise")
@@ -82,7 +82,7 @@ class MapSpec:
 class MapEntry:
     """The plain keys of one ``[[maps]]`` table, as written (a :class:`MapSpec` is what a job
     reads). Its two sub-tables, ``random = {size, density}`` (:class:`RandomField`) and
-    ``obstacles = {...}`` (:class:`~qnav.world.obstacles.ObstacleSpec`), are checked on their own."""
+    ``obstacles = {...}`` (:class:`~qnav.world.obstacle_schedule.ObstacleSpec`), are checked on their own."""
 
     map: str | None = None
     generate: str | None = None

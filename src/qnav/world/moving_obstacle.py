@@ -1,6 +1,6 @@
 """One moving obstacle: its kind, block and motion settings at ``t = 0``, each checked.
 
-A schedule of them, and how they move as a run goes on, is :mod:`qnav.world.obstacles`.
+A schedule of them, and how they move as a run goes on, is :mod:`qnav.world.obstacle_schedule`.
 Cells are ``(x, y)`` = (column, row) with ``(0, 0)`` top-left; ``span``, ``on``, ``off`` and
 ``phase`` count cells or ticks as that module explains.
 """

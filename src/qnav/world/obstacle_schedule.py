@@ -36,7 +36,7 @@ import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.world.grid import Cell, Grid, as_cell
-from qnav.world.obstacle import MAX_BLOCK, OBSTACLE_KINDS, Obstacle, checked_int
+from qnav.world.moving_obstacle import MAX_BLOCK, OBSTACLE_KINDS, Obstacle, checked_int
 
 __all__ = [
     "MAX_BLOCK",
