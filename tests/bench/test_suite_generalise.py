@@ -9,7 +9,7 @@ from qnav.bench.suite import load_suite, parse_suite, run_suite
 from qnav.bench.suite.rows import read_rows
 from qnav.errors import ArgumentError
 from qnav.report.generalise import Figure, beats, draw_kinds, figure, map_kind, tables
-from qnav.world.kinds import generate
+from qnav.world.generators.registry import generate
 
 SUITE = """
 name = "g"

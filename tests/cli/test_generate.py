@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from qnav.world.kinds import MAP_KINDS, generate
+from qnav.world.generators.registry import MAP_KINDS, generate
 from qnav.world.load import load_map
 
 

@@ -38,7 +38,7 @@ from qnav.planners.waypoints import visible
 from qnav.plot.global_local import plot_global_local, zoom_window
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators import perfect_maze
+from qnav.world.generators.maze import perfect_maze
 from qnav.world.load import load_map
 
 from .gl_reference import PythonLoop

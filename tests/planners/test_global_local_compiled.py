@@ -20,7 +20,7 @@ from qnav.planners.global_local import GlobalLocalPlanner
 from qnav.planners.learned import LearnedPlanner
 from qnav.planners.waypoints import WaypointRule, clearance
 from qnav.planners.waypoints import next_waypoint as python_next_waypoint
-from qnav.world.kinds import generate
+from qnav.world.generators.registry import generate
 from qnav.world.load import load_map
 
 from ..strategies import grids_with_pair

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from qnav.errors import ArgumentError
 from qnav.planners.astar import AStar
-from qnav.world.generators import connected, largest_component, perfect_maze, random_field
+from qnav.world.generators.maze import connected, largest_component, perfect_maze, random_field
 
 
 def test_same_seed_same_map_other_seed_other_map() -> None:

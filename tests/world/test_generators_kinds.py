@@ -12,8 +12,8 @@ from scipy import ndimage
 
 from qnav.errors import ArgumentError
 from qnav.planners.astar import AStar
-from qnav.world.floorplans import room_layout
-from qnav.world.kinds import MAP_KINDS, generate, generate_spec, kind_names, parse_kind_spec
+from qnav.world.generators.registry import MAP_KINDS, generate, generate_spec, kind_names, parse_kind_spec
+from qnav.world.generators.rooms import room_layout
 
 KINDS = st.sampled_from(sorted(MAP_KINDS))
 SIDES = st.integers(16, 80)

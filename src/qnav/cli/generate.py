@@ -7,7 +7,14 @@ import json
 
 from qnav.cli.args import add_seed_option, check_force, file_name
 from qnav.errors import ArgumentError
-from qnav.world.kinds import MAP_KINDS, check_params, generate, map_kind, parse_kind_spec, parse_size
+from qnav.world.generators.registry import (
+    MAP_KINDS,
+    check_params,
+    generate,
+    map_kind,
+    parse_kind_spec,
+    parse_size,
+)
 
 
 def _epilog() -> str:

@@ -4,7 +4,7 @@ A preset overrides fields of the sections ``state`` (:class:`~qnav.learn.state.S
 ``reward`` (:class:`~qnav.learn.reward.RewardConfig`), ``learning``
 (:class:`~qnav.learn.qlearning.QLearningConfig`) and ``hybrid``
 (:class:`~qnav.learn.hybrid.HybridConfig`), and may name its own training maps (``maps``:
-generated map kinds, :mod:`qnav.world.kinds`, used when no map is given). It is applied after a
+generated map kinds, :mod:`qnav.world.generators.registry`, used when no map is given). It is applied after a
 ``--config`` file and before single command-line flags, so ``qnav train --preset paper --episodes
 300`` is the paper's preset with a smaller cap. The presets are listed in docs/method.md
 ("Presets").
@@ -126,7 +126,7 @@ def apply_preset(
 def preset_maps(name: str, seed: int) -> list[Grid]:
     """The training maps of preset ``name`` for ``seed`` (none if it names none): map ``i`` of
     an entry is generated with seed ``seed * 1_000_003 + 1_009 * entry + i``."""
-    from qnav.world.kinds import generate_spec
+    from qnav.world.generators.registry import generate_spec
 
     return [
         generate_spec(spec, seed * 1_000_003 + 1_009 * e + i)

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from qnav.world.builtin import builtin_entry, builtin_names, builtin_scen_path, load_builtin
 from qnav.world.formats import FORMATS, LoaderOption, MapFormat
-from qnav.world.generators import perfect_maze, random_field
+from qnav.world.generators.maze import perfect_maze, random_field
+from qnav.world.generators.registry import MAP_KINDS, MapKind, generate, parse_kind_spec
 from qnav.world.grid import Cell, Grid
-from qnav.world.kinds import MAP_KINDS, MapKind, generate, parse_kind_spec
 from qnav.world.load import load_map, load_map_file
 from qnav.world.movingai import ScenarioLine, read_map, read_scen, write_map
 

@@ -27,13 +27,13 @@ Pair = tuple[Cell, Cell, int]
 
 def job_map(spec: MapSpec, seed: int) -> Grid:
     """The test map of ``spec`` for ``seed``: the map file, or a seeded random field."""
-    from qnav.world.generators import random_field
+    from qnav.world.generators.maze import random_field
     from qnav.world.load import load_map
 
     if spec.map is not None:
         return load_map(spec.map)
     if spec.generate is not None:
-        from qnav.world.kinds import generate_spec
+        from qnav.world.generators.registry import generate_spec
 
         return generate_spec(spec.generate, 10_007 * seed + 17)
     w, h = parse_size(spec.random_size or "20x20", spec.label)
@@ -64,7 +64,7 @@ def job_pairs(spec: MapSpec, grid: Grid, seed: int) -> list[Pair]:
 
 
 def _training_maps(regime: Regime, grid: Grid, seed: int) -> list[Grid]:
-    from qnav.world.generators import random_field
+    from qnav.world.generators.maze import random_field
 
     if regime.kind == "self":
         return [grid]

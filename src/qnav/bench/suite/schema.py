@@ -68,7 +68,7 @@ class MapSpec:
     limit: int | None = None
     map_pair: bool = False
     obstacles: ObstacleSpec | None = None
-    generate: str | None = None  # a generated map kind, "rooms:48x48" (qnav.world.kinds), seeded per seed
+    generate: str | None = None  # a map kind spec, "rooms:48x48" (qnav.world.generators), seeded per seed
 
     def planners(self, planners: Sequence[str]) -> list[str]:
         """Those of ``planners`` that run on this map: with obstacles, the ones that can drive
@@ -219,7 +219,7 @@ def _map(table: object, label: str) -> MapSpec:
         name = f"random-{field.size}-{field.density:g}" if entry.label is None else entry.label
         return MapSpec(name, None, field.size, field.density, entry.pairs, obstacles=obstacles)
     if entry.generate is not None:
-        from qnav.world.kinds import parse_kind_spec
+        from qnav.world.generators.registry import parse_kind_spec
 
         kind, w, h, params = parse_kind_spec(entry.generate)
         extra = "".join(f"-{k}{v}" for k, v in sorted(params.items()))

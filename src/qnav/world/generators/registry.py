@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.world.floorplans import corridors, rooms
-from qnav.world.generators import fitted_maze, one_region, random_field, require_size
+from qnav.world.generators.hall import DENSITY_RANGE, HALL_STYLES, hall
+from qnav.world.generators.maze import fitted_maze, one_region, random_field, require_size
+from qnav.world.generators.rooms import corridors, rooms
 from qnav.world.grid import Grid
-from qnav.world.halls import DENSITY_RANGE, HALL_STYLES, hall
 
 ParamValue = int | float | bool | str | None
 Generator = Callable[..., Grid]

@@ -12,7 +12,7 @@ from enum import StrEnum
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.world.generators import one_region, require_size
+from qnav.world.generators.maze import one_region, require_size
 from qnav.world.grid import Grid
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.world.generators import one_region, require_size
+from qnav.world.generators.maze import one_region, require_size
 from qnav.world.grid import Grid
 
 #: A rectangle of cells ``(x, y, w, h)``: columns ``x..x+w-1``, rows ``y..y+h-1``.

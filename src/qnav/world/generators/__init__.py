@@ -1,0 +1,1 @@
+"""Map generation: one module per kind and the registry that names them."""
