@@ -14,7 +14,7 @@ from qnav.cli.main import main
 from qnav.errors import ArgumentError
 from qnav.learn.model import save_model
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 
 FIELD = random_field(40, 40, 0.2, seed=2, single_component=True)
 

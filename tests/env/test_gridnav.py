@@ -20,7 +20,7 @@ from qnav.learn.scp import allowed_mask
 from qnav.learn.state import StateConfig, features
 from qnav.robot import Action, Heading, Pose
 from qnav.world.ascii import format_ascii, parse_ascii
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 
 ROOM = parse_ascii(

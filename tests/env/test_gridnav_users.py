@@ -13,7 +13,7 @@ import pytest
 from qnav.env import ENV_ID, GridNavEnv
 from qnav.robot import Action, Heading
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 
 ROOM = parse_ascii(
     """

@@ -18,7 +18,7 @@ from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.registry import SearchPlanner
 from qnav.robot import path_turns
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 
 PAPER = load_map("builtin:paper-20x20")

@@ -22,7 +22,7 @@ from qnav.learn.state import ROTATION_NAMES, StateConfig, describe
 from qnav.learn.transition import sense
 from qnav.robot.map_arrays import MapSet
 from qnav.robot.sensing import bearing, goal_distance
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 
 GRID = random_field(12, 9, 0.25, seed=5)
 

@@ -17,7 +17,7 @@ from qnav.learn.reward import RewardConfig
 from qnav.planners.dijkstra import Dijkstra
 from qnav.robot.map_arrays import MapSet
 from qnav.world.builtin import load_builtin
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 
 
 @settings(max_examples=15, deadline=None)

@@ -22,7 +22,7 @@ from qnav.planners.learned import LearnedPlanner
 from qnav.planners.pipeline import hybrid_probe, run_pipeline
 from qnav.robot import Heading, Pose
 from qnav.robot.sensing import bearing, window_masks
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 
 PAPER = load_map("builtin:paper-20x20")

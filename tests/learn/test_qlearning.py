@@ -13,7 +13,7 @@ from qnav.learn.transition import allowed, sense, transition
 from qnav.planners.astar import AStar
 from qnav.robot.map_arrays import MapSet
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 

@@ -19,7 +19,7 @@ from qnav.planners.astar import AStar
 from qnav.robot import Action, Heading, Pose, heading_towards, step
 from qnav.robot.map_arrays import MapSet
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 
 from ..strategies import grids_with_pair

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from qnav.learn.scp import allowed_actions, allowed_mask
 from qnav.robot import Action, Heading, Pose, step
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 
 from ..strategies import grids_with_pair
 

@@ -19,7 +19,7 @@ from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.result import Decisions
 from qnav.robot.map_arrays import MapSet
 from qnav.robot.sensing import goal_distance
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 
 PAPER = load_map("builtin:paper-20x20")

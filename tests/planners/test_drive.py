@@ -26,7 +26,7 @@ from qnav.robot.kinematics import step_geometry
 from qnav.robot.map_arrays import MapSet
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import goal_direction, goal_distance
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 from qnav.world.obstacle_schedule import ObstacleSpec
 

@@ -26,7 +26,8 @@ from qnav.planners.registry import make_planner
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
 from qnav.robot.map_arrays import MapSet
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators.maze import perfect_maze, random_field
+from qnav.world.generators.maze import perfect_maze
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 
 PAPER = load_map("builtin:paper-20x20")

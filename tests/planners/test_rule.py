@@ -21,7 +21,7 @@ from qnav.planners.learned import LearnedPlanner, untrained_model
 from qnav.planners.registry import make_moving_planner, make_planner, planner_spec
 from qnav.robot import validate_path
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 from qnav.world.obstacle_schedule import ObstacleSpec
 

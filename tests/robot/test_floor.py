@@ -17,7 +17,7 @@ from qnav.robot.map_arrays import MapSet, MapView
 from qnav.robot.motion import can_advance, move_masks
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import goal_direction, goal_distance, window_masks
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 
 from ..strategies import grids
 

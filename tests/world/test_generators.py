@@ -9,7 +9,9 @@ from hypothesis import strategies as st
 
 from qnav.errors import ArgumentError
 from qnav.planners.astar import AStar
-from qnav.world.generators.maze import connected, largest_component, perfect_maze, random_field
+from qnav.world.generators.maze import perfect_maze
+from qnav.world.generators.random_field import random_field
+from qnav.world.generators.regions import connected, largest_component
 
 
 def test_same_seed_same_map_other_seed_other_map() -> None:

@@ -37,7 +37,7 @@ from qnav.bench.stats import Interval, mean_interval
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import Pair, random_pairs
 from qnav.planners.registry import SearchPlanner
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 
 AGENTS = ("qnav-hybrid", "maskable-ppo", "ppo", "dqn")

@@ -44,7 +44,7 @@ from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import make_planner
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 
 DEFAULT_SIDES = (16, 32, 64, 128, 256, 512)

@@ -238,7 +238,7 @@ def run_plan_bench(args: argparse.Namespace) -> int:
     from qnav.bench.plan import DEFAULT_DENSITY, DEFAULT_SIDE, bench_plan, far_pairs, format_plan_bench
     from qnav.cli.args import load_map_arg, load_model_arg
     from qnav.learn.model import check_model_fits
-    from qnav.world.generators.maze import random_field
+    from qnav.world.generators.random_field import random_field
 
     model = load_model_arg(args.model)
     assert model is not None  # --model is required

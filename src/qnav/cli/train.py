@@ -145,7 +145,7 @@ def _parse_size(text: str) -> tuple[int, int]:
 def training_maps(args: argparse.Namespace) -> list[Grid]:
     """The maps named by ``--map`` (folders expanded) and ``--random-maps``; with neither, the
     ``--preset``'s own maps."""
-    from qnav.world.generators.maze import random_field
+    from qnav.world.generators.random_field import random_field
 
     grids: list[Grid] = []
     for spec in args.map:

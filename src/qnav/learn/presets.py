@@ -4,10 +4,10 @@ A preset overrides fields of the sections ``state`` (:class:`~qnav.learn.state.S
 ``reward`` (:class:`~qnav.learn.reward.RewardConfig`), ``learning``
 (:class:`~qnav.learn.qlearning.QLearningConfig`) and ``hybrid``
 (:class:`~qnav.learn.hybrid.HybridConfig`), and may name its own training maps (``maps``:
-generated map kinds, :mod:`qnav.world.generators.registry`, used when no map is given). It is applied after a
-``--config`` file and before single command-line flags, so ``qnav train --preset paper --episodes
-300`` is the paper's preset with a smaller cap. The presets are listed in docs/method.md
-("Presets").
+generated map kinds, :mod:`qnav.world.generators.registry`, used when no map is given). It is
+applied after a ``--config`` file and before single command-line flags, so ``qnav train --preset
+paper --episodes 300`` is the paper's preset with a smaller cap. The presets are listed in
+docs/method.md ("Presets").
 """
 
 from __future__ import annotations

@@ -42,7 +42,7 @@ from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.pipeline import HybridConfig, PipelineResult, run_pipeline
 from qnav.planners.registry import make_planner
 from qnav.planners.result import PlanResult
-from qnav.world.generators.maze import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from qnav.world.builtin import builtin_entry, builtin_names, builtin_scen_path, load_builtin
 from qnav.world.formats import FORMATS, LoaderOption, MapFormat
-from qnav.world.generators.maze import perfect_maze, random_field
+from qnav.world.generators.maze import perfect_maze
+from qnav.world.generators.random_field import random_field
 from qnav.world.generators.registry import MAP_KINDS, MapKind, generate, parse_kind_spec
 from qnav.world.grid import Cell, Grid
 from qnav.world.load import load_map, load_map_file

@@ -27,7 +27,7 @@ Pair = tuple[Cell, Cell, int]
 
 def job_map(spec: MapSpec, seed: int) -> Grid:
     """The test map of ``spec`` for ``seed``: the map file, or a seeded random field."""
-    from qnav.world.generators.maze import random_field
+    from qnav.world.generators.random_field import random_field
     from qnav.world.load import load_map
 
     if spec.map is not None:
@@ -64,7 +64,7 @@ def job_pairs(spec: MapSpec, grid: Grid, seed: int) -> list[Pair]:
 
 
 def _training_maps(regime: Regime, grid: Grid, seed: int) -> list[Grid]:
-    from qnav.world.generators.maze import random_field
+    from qnav.world.generators.random_field import random_field
 
     if regime.kind == "self":
         return [grid]

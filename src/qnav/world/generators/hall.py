@@ -2,7 +2,8 @@
 
 Every obstacle is a rectangle kept at least one cell (diagonals included) from every other
 obstacle and from the outer wall, so no obstacle group can wall off a pocket of floor: the free
-cells stay one 4-connected region by construction (the final :func:`one_region` only confirms it).
+cells stay one 4-connected region by construction (the final
+:func:`~qnav.world.generators.regions.one_region` only confirms it).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from enum import StrEnum
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.world.generators.maze import one_region, require_size
+from qnav.world.generators.regions import one_region, require_size
 from qnav.world.grid import Grid
 
 

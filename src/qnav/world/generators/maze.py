@@ -1,4 +1,4 @@
-"""Seeded map generators: random obstacle fields and perfect mazes.
+"""Seeded mazes: the perfect maze of :func:`perfect_maze` and the ``maze`` kind (:func:`fitted_maze`).
 
 Every random choice flows from ``seed`` through :func:`numpy.random.default_rng`, so the same
 arguments always give the same map.
@@ -7,111 +7,10 @@ arguments always give the same map.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from qnav.errors import ArgumentError
-from qnav.world.grid import Cell, Grid, check_size
-
-#: 4-connectivity: without corner cutting, two free cells are joined by an 8-connected path
-#: exactly when they are joined by a 4-connected one (each legal diagonal has a free side).
-_FOUR = ndimage.generate_binary_structure(2, 1)
-_EIGHT = ndimage.generate_binary_structure(2, 2)
-
-
-def connected(free: np.ndarray, a: Cell, b: Cell, corner_cutting: bool = False) -> bool:
-    """True if free cells ``a`` and ``b`` are joined by a legal path on ``free`` (H, W)."""
-    if not (free[a[1], a[0]] and free[b[1], b[0]]):
-        return False
-    labels, _ = ndimage.label(free, structure=_EIGHT if corner_cutting else _FOUR)
-    return bool(labels[a[1], a[0]] == labels[b[1], b[0]])
-
-
-def largest_component(free: np.ndarray, corner_cutting: bool = False) -> np.ndarray:
-    """``free`` with every cell outside its largest connected free region blocked."""
-    labels, n = ndimage.label(free, structure=_EIGHT if corner_cutting else _FOUR)
-    if n <= 1:
-        return free.copy()
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    return labels == int(np.argmax(sizes))
-
-
-def random_field(
-    width: int,
-    height: int,
-    density: float,
-    seed: int = 0,
-    *,
-    start: Cell | None = None,
-    goal: Cell | None = None,
-    ensure_connected: bool = True,
-    single_component: bool = False,
-    border: bool = False,
-    max_tries: int = 100,
-) -> Grid:
-    """A ``width`` x ``height`` grid whose cells are blocked independently with probability
-    ``density`` (0 <= density < 1).
-
-    If ``start`` and ``goal`` are given they are kept free and, with ``ensure_connected``, the
-    field is redrawn (up to ``max_tries`` times, then a seeded corridor is carved) until they are
-    joined. ``single_component`` blocks every free cell outside the largest free region, so any
-    two free cells are joined. ``border`` walls the outer ring.
-    """
-    check_size(height, width, "random_field")
-    if not 0.0 <= density < 1.0:
-        raise ArgumentError(f"density {density} must be in [0, 1)")
-    rng = np.random.default_rng(seed)
-    for cell, label in ((start, "start"), (goal, "goal")):
-        if cell is not None and not (0 <= cell[0] < width and 0 <= cell[1] < height):
-            raise ArgumentError(f"{label} {cell} is outside a {width}x{height} map")
-
-    def draw() -> np.ndarray:
-        free = rng.random((height, width)) >= density
-        if border:
-            free[0, :] = free[-1, :] = False
-            free[:, 0] = free[:, -1] = False
-        for cell in (start, goal):
-            if cell is not None:
-                free[cell[1], cell[0]] = True
-        return free
-
-    free = draw()
-    if start is not None and goal is not None and ensure_connected:
-        tries = 1
-        while not connected(free, start, goal) and tries < max_tries:
-            free = draw()
-            tries += 1
-        if not connected(free, start, goal):
-            _carve(free, start, goal, rng)
-    if single_component:
-        keep = largest_component(free)
-        for cell in (start, goal):
-            if cell is not None and not keep[cell[1], cell[0]]:
-                raise ArgumentError(f"{cell} is not in the largest free region; pick another cell")
-        free = keep
-    desc = f"random_field({width}x{height}, density={density}, seed={seed})"
-    return Grid(
-        free,
-        name=f"random-{width}x{height}-{density:g}-s{seed}",
-        source=desc,
-        start=start,
-        goal=goal,
-    )
-
-
-def _carve(free: np.ndarray, a: Cell, b: Cell, rng: np.random.Generator) -> None:
-    """Clear a seeded monotone 4-connected corridor from ``a`` to ``b`` (in place)."""
-    x, y = a
-    free[y, x] = True
-    while (x, y) != tuple(b):
-        moves = []
-        if x != b[0]:
-            moves.append((int(np.sign(b[0] - x)), 0))
-        if y != b[1]:
-            moves.append((0, int(np.sign(b[1] - y))))
-        dx, dy = moves[int(rng.integers(len(moves)))]
-        x, y = x + dx, y + dy
-        free[y, x] = True
+from qnav.world.generators.regions import one_region, require_size
+from qnav.world.grid import Grid, check_size
 
 
 def perfect_maze(
@@ -176,27 +75,6 @@ def perfect_maze(
         start=start,
         goal=goal,
     )
-
-
-def require_size(kind: str, width: int, height: int, min_width: int, min_height: int) -> None:
-    """Refuse a ``width`` x ``height`` map smaller than ``min_width`` x ``min_height`` for ``kind``."""
-    for value, label in ((width, "width"), (height, "height")):
-        if isinstance(value, bool) or not isinstance(value, int | np.integer):
-            raise ArgumentError(f"{kind}: {label} {value!r} must be an integer")
-    if width < min_width or height < min_height:
-        raise ArgumentError(
-            f"{kind}: size {width}x{height} is too small; this kind needs at least {min_width}x{min_height}"
-        )
-    check_size(int(height), int(width), kind)
-
-
-def one_region(free: np.ndarray, kind: str, width: int, height: int, seed: int, source: str) -> Grid:
-    """``free`` (H, W) cut to its largest 4-connected free region, as a Grid named
-    ``KIND-WxH-sSEED``; refused if fewer than two free cells remain (no start and goal fit)."""
-    free = largest_component(free)
-    if np.count_nonzero(free) < 2:
-        raise ArgumentError(f"{kind}: size {width}x{height} with these settings leaves under 2 free cells")
-    return Grid(free, name=f"{kind}-{width}x{height}-s{seed}", source=source)
 
 
 def fitted_maze(

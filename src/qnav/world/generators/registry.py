@@ -16,9 +16,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
+from qnav.world.generators.corridors import corridors
 from qnav.world.generators.hall import DENSITY_RANGE, HALL_STYLES, hall
-from qnav.world.generators.maze import fitted_maze, one_region, random_field, require_size
-from qnav.world.generators.rooms import corridors, rooms
+from qnav.world.generators.maze import fitted_maze
+from qnav.world.generators.random_field import random_map
+from qnav.world.generators.rooms import rooms
 from qnav.world.grid import Grid
 
 ParamValue = int | float | bool | str | None
@@ -101,25 +103,12 @@ class MapKind:
         return {k: p.default for k, p in self.params.items()}
 
 
-def _random(width: int, height: int, seed: int, *, density: float = 0.2) -> Grid:
-    """A random field cut to its largest free region (:func:`random_field`); if that holds
-    under two cells (a dense field on a small map), redrawn from seeds derived from ``seed``."""
-    require_size("random", width, height, 4, 4)
-    for attempt in range(100):
-        sub = seed if attempt == 0 else int(np.random.default_rng([seed, attempt]).integers(2**62))
-        grid = random_field(width, height, density, sub, single_component=True)
-        if grid.free_count >= 2:
-            source = f"random_field({width}x{height}, density={density:g}, seed={sub})"
-            return one_region(grid.free.copy(), "random", width, height, seed, source)
-    raise ArgumentError(f"random: density {density:g} leaves under 2 joined free cells on {width}x{height}")
-
-
 MAP_KINDS: dict[str, MapKind] = {
     kind.name: kind
     for kind in (
         MapKind(
             "random",
-            _random,
+            random_map,
             "random obstacle field, cut to its largest free region",
             {"density": Param(float, 0.2, "share of cells blocked before the cut", 0.0, 0.9)},
         ),
