@@ -19,7 +19,7 @@ from qnav.bench.suite import parse_suite, run_job, run_suite
 from qnav.bench.suite.manifest import MANIFEST, suite_identity
 from qnav.cli.main import main
 from qnav.errors import ArgumentError
-from qnav.outputs import claim_folder
+from qnav.fileio.writing import claim_folder
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = """

@@ -24,7 +24,7 @@ from qnav.bench.suite.schema import parse_suite
 from qnav.cli.main import main
 from qnav.errors import MapFormatError, ModelFileError, QnavError, ScenarioError
 from qnav.evaluate.compare import MAX_PAIRS
-from qnav.fileio import MAX_YAML_BYTES, check_regular, load_yaml, read_bytes
+from qnav.fileio.reading import MAX_YAML_BYTES, check_regular, load_yaml, read_bytes
 from qnav.learn.model import Model, check_model_fits, load_model, save_model
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.state import StateConfig

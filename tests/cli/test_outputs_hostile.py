@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from qnav.errors import ArgumentError
-from qnav.outputs import check_output, claim_folder, claim_outputs, lock_path
+from qnav.fileio.writing import check_output, claim_folder, claim_outputs, lock_path
 
 ROOT = Path(__file__).resolve().parents[2]
 SPLIT = "S..#...\n...#...\n...#..G\n"  # start and goal on two sides of a wall
@@ -39,11 +39,11 @@ def test_an_unwritable_folder_is_refused(tmp_path, monkeypatch):
     locked = tmp_path / "ro"
     locked.mkdir(mode=0o500)
     if os.geteuid() == 0:  # root may write anywhere: the folder reads as unwritable to the check
-        import qnav.outputs
+        import qnav.fileio.writing
 
         real = os.access
         monkeypatch.setattr(
-            qnav.outputs.os, "access", lambda p, mode: False if Path(p) == locked else real(p, mode)
+            qnav.fileio.writing.os, "access", lambda p, mode: False if Path(p) == locked else real(p, mode)
         )
     with pytest.raises(ArgumentError, match="not writable"):
         check_output(locked / "m.npz", False, "--out")

@@ -144,7 +144,7 @@ def run_train(args: argparse.Namespace) -> int:
 def check_results_out(out: Path) -> None:
     """Refuse, before any work, a ``--out`` that is a file, lies under a file, cannot be written,
     or holds files that are not a suite run."""
-    from qnav.outputs import check_parent, folder_entries
+    from qnav.fileio.writing import check_parent, folder_entries
 
     if out.exists() and not out.is_dir():
         raise ArgumentError(f"--out: {out} exists and is not a folder")

@@ -62,7 +62,7 @@ def _num(value: float, fmt: str) -> str:
 
 def run_scaling(args: argparse.Namespace) -> int:
     """Check and claim ``--out`` (locked against a second writer), then measure."""
-    from qnav.outputs import claim_outputs
+    from qnav.fileio.writing import claim_outputs
 
     sides = _check(args)
     with claim_outputs([("--out", args.out)], args.force):

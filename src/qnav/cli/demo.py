@@ -8,8 +8,7 @@ from pathlib import Path
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
-from qnav.fileio import atomic_write_bytes
-from qnav.outputs import OutputClaim, claim_folder, folder_entries
+from qnav.fileio.writing import OutputClaim, atomic_write_bytes, claim_folder, folder_entries
 
 MARKER = ".qnav-demo"
 #: The largest ``--pairs`` accepted (each pair is planned by four planners, twice).

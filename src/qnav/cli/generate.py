@@ -84,7 +84,7 @@ def _request(args: argparse.Namespace) -> tuple[str, int, int, dict[str, object]
 
 
 def run(args: argparse.Namespace) -> int:
-    from qnav.outputs import claim_outputs
+    from qnav.fileio.writing import claim_outputs
     from qnav.world.movingai import write_map
 
     if args.list:

@@ -192,7 +192,7 @@ MAX_CYCLES = 10_000
 
 def run(args: argparse.Namespace) -> int:
     """Claim ``--out`` and ``--curves`` (checked, locked against a second writer), then train."""
-    from qnav.outputs import claim_outputs
+    from qnav.fileio.writing import claim_outputs
 
     check_force(args.out, args.force, "--out", suffix=".npz")
     check_force(args.curves, args.force, "--curves")

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from qnav.errors import ArgumentError, QnavError
-from qnav.fileio import load_toml, read_text
+from qnav.fileio.reading import load_toml, read_text
 from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig

@@ -27,7 +27,8 @@ import numpy as np
 
 from qnav._version import __version__
 from qnav.errors import ModelFileError, QnavError
-from qnav.fileio import atomic_write_bytes, check_writable, read_bytes
+from qnav.fileio.reading import read_bytes
+from qnav.fileio.writing import atomic_write_bytes, check_writable
 from qnav.learn.config import RunConfig, config_to_dict, run_config_from_dict
 from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.network import Network

@@ -20,7 +20,7 @@ from pathlib import Path
 import yaml
 
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import heading_towards
 from qnav.world.grid import Grid

@@ -18,7 +18,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes, check_writable
+from qnav.fileio.writing import atomic_write_bytes, check_writable
 from qnav.robot.headings import HEADING_DX, HEADING_DY
 from qnav.world.obstacle_schedule import ObstacleSchedule
 

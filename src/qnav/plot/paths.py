@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.planners.result import PlanResult
 from qnav.plot.figure import finish, new_figure
 from qnav.plot.map_drawing import draw_map

@@ -36,7 +36,7 @@ from qnav.evaluate.compare import (
     format_table,
     random_pairs,
 )
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.learn.model import save_model
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.pipeline import HybridConfig, PipelineResult, run_pipeline

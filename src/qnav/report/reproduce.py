@@ -25,7 +25,7 @@ import numpy as np
 
 from qnav.bench.stats import Interval, compare_intervals, mean_interval
 from qnav.bench.suite import collect_rows, load_records, load_suite, run_suite
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.report.suite import draw_suite_figures
 
 COMMAND = "qnav bench reproduce --out {out}"

@@ -21,7 +21,8 @@ import os
 import numpy as np
 
 from qnav.errors import MapFormatError
-from qnav.fileio import atomic_write_bytes, read_text
+from qnav.fileio.reading import read_text
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.world.grid import Cell, Grid, check_size
 
 ASCII_FREE = frozenset(". SG")

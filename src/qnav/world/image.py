@@ -19,7 +19,7 @@ import numpy as np
 from PIL import Image
 
 from qnav.errors import MapFormatError
-from qnav.fileio import check_regular
+from qnav.fileio.reading import check_regular
 from qnav.world.grid import Grid, check_size
 from qnav.world.pgm import read_pnm
 

@@ -10,7 +10,7 @@ import os
 from pathlib import Path
 
 from qnav.errors import ArgumentError, MapFormatError
-from qnav.fileio import check_regular
+from qnav.fileio.reading import check_regular
 from qnav.world.builtin import PREFIX, load_builtin
 from qnav.world.formats import (
     FORMATS,

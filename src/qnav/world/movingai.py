@@ -31,7 +31,8 @@ from pathlib import Path, PurePosixPath
 import numpy as np
 
 from qnav.errors import MapFormatError, ScenarioError
-from qnav.fileio import atomic_write_bytes, read_text
+from qnav.fileio.reading import read_text
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.world.grid import Cell, Grid, check_size
 
 FREE_CHARS = frozenset(".G")

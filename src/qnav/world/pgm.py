@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from qnav.errors import MapFormatError
-from qnav.fileio import atomic_write_bytes, read_bytes
+from qnav.fileio.reading import read_bytes
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.world.grid import check_size
 
 __all__ = ["pgm_header", "read_pgm", "read_pnm", "write_pgm"]

@@ -53,7 +53,8 @@ import numpy as np
 import yaml
 
 from qnav.errors import MapFormatError
-from qnav.fileio import MAX_YAML_BYTES, atomic_write_bytes, load_yaml, read_text
+from qnav.fileio.reading import MAX_YAML_BYTES, load_yaml, read_text
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.world.grid import Grid
 from qnav.world.image import Pixels, read_pixels
 from qnav.world.pgm import pgm_header

@@ -17,7 +17,7 @@ from typing import Any
 from qnav.bench.suite.schema import Suite
 from qnav.bench.suite.store import suite_keys
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 
 MANIFEST = "suite.json"
 

@@ -22,8 +22,7 @@ from qnav.bench.suite.rows import csv_text
 from qnav.bench.suite.schema import Suite
 from qnav.bench.suite.store import collect_rows, is_finished, job_key, load_records, save_job
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes
-from qnav.outputs import claim_folder
+from qnav.fileio.writing import atomic_write_bytes, claim_folder
 from qnav.progress import Meter
 
 log = logging.getLogger(__name__)

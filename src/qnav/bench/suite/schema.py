@@ -17,7 +17,7 @@ from typing import Any
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
-from qnav.fileio import load_toml, read_text
+from qnav.fileio.reading import load_toml, read_text
 from qnav.learn.config import validate_section
 from qnav.planners.registry import PLANNERS
 from qnav.world.movingai import MAX_SCEN_LINES

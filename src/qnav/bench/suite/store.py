@@ -20,7 +20,7 @@ from typing import Any
 from qnav.bench.suite.rows import csv_text, read_rows
 from qnav.bench.suite.schema import MapSpec, Regime, Suite
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 
 #: Map and regime settings added after the first suites: left out of a key when unset.
 _LATER_MAP = ("obstacles", "generate")

@@ -1,4 +1,5 @@
-"""Claiming a command's outputs before it works: every file checked, then locked against a second writer.
+"""Writing files safely: atomic writes, no silent overwrite, and a command's outputs claimed before
+it works (every file checked, then locked against a second writer).
 
 A command that trains for an hour must not learn only at the end that its ``--out`` lies under a
 file, sits in a read-only folder, would replace a saved file, or is being written by another run.
@@ -6,13 +7,14 @@ file, sits in a read-only folder, would replace a saved file, or is being writte
 (``fcntl.flock`` on a hidden ``.NAME.lock`` beside it), so the loser of two writers is told at
 once; the lock is released, and its file removed, when the claim is released (or the process
 ends: the kernel drops a dead process's locks). The files themselves are still written
-atomically, by :func:`qnav.fileio.atomic_write_bytes`.
+atomically, by :func:`atomic_write_bytes`.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from types import TracebackType
@@ -27,6 +29,54 @@ except ImportError:  # pragma: no cover - Windows
 
 #: A folder's lock is ``FOLDER/.qnav.lock``.
 FOLDER_LOCK_STEM = "qnav"
+
+
+def check_writable(path: str | os.PathLike[str], force: bool, error: type[QnavError] = QnavError) -> Path:
+    """Raise ``error`` if ``path`` exists and ``force`` is false; return it as a :class:`Path`."""
+    p = Path(path)
+    if p.exists() and not force:
+        raise error(f"{p}: file exists; pass force=True (CLI: --force) to overwrite it")
+    if p.exists() and p.is_dir():
+        raise error(f"{p}: is a folder")
+    return p
+
+
+def atomic_write_bytes(
+    path: str | os.PathLike[str],
+    data: bytes,
+    *,
+    force: bool = False,
+    error: type[QnavError] = QnavError,
+) -> Path:
+    """Write ``data`` to ``path`` through a temporary file and a rename, so a crash never leaves
+    a half-written file. Refuses to replace an existing file unless ``force``."""
+    p = check_writable(path, force, error)
+    folder = p.parent if str(p.parent) else Path(".")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
+    except (FileExistsError, NotADirectoryError):
+        # mkdir's own "File exists" would not say which part of the path is in the way.
+        raise error(f"{p}: cannot write: part of {folder} is a file, not a folder") from None
+    except OSError as exc:
+        raise error(f"{p}: cannot write: {exc.strerror or exc}") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        # mkstemp makes the file private (0600); give it the usual permissions instead.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, p)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise error(f"{p}: cannot write: {exc.strerror or exc}") from None
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return p
 
 
 def lock_path(path: Path) -> Path:

@@ -1,10 +1,10 @@
-"""Reading and writing files safely: clear one-line errors, atomic writes, no silent overwrite."""
+"""Reading files safely: regular files only, size limits, and TOML/YAML parsed with clear one-line
+errors (writing them: :mod:`qnav.fileio.writing`)."""
 
 from __future__ import annotations
 
 import os
 import stat
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -190,51 +190,3 @@ def yaml_problem(exc: Exception) -> str:
     if mark is not None:
         return f"line {mark.line + 1}, column {mark.column + 1}: {problem}"
     return str(problem)
-
-
-def check_writable(path: str | os.PathLike[str], force: bool, error: type[QnavError] = QnavError) -> Path:
-    """Raise ``error`` if ``path`` exists and ``force`` is false; return it as a :class:`Path`."""
-    p = Path(path)
-    if p.exists() and not force:
-        raise error(f"{p}: file exists; pass force=True (CLI: --force) to overwrite it")
-    if p.exists() and p.is_dir():
-        raise error(f"{p}: is a folder")
-    return p
-
-
-def atomic_write_bytes(
-    path: str | os.PathLike[str],
-    data: bytes,
-    *,
-    force: bool = False,
-    error: type[QnavError] = QnavError,
-) -> Path:
-    """Write ``data`` to ``path`` through a temporary file and a rename, so a crash never leaves
-    a half-written file. Refuses to replace an existing file unless ``force``."""
-    p = check_writable(path, force, error)
-    folder = p.parent if str(p.parent) else Path(".")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
-    except (FileExistsError, NotADirectoryError):
-        # mkdir's own "File exists" would not say which part of the path is in the way.
-        raise error(f"{p}: cannot write: part of {folder} is a file, not a folder") from None
-    except OSError as exc:
-        raise error(f"{p}: cannot write: {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        # mkstemp makes the file private (0600); give it the usual permissions instead.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, p)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise error(f"{p}: cannot write: {exc.strerror or exc}") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return p
