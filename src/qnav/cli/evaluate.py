@@ -21,7 +21,7 @@ from qnav.planners.registry import planner_names
 from qnav.world.movingai import MAX_SCEN_LINES
 
 #: The planners ``evaluate`` runs unless told: the learned ones, global-local (when the model
-#: can drive it), their floor ``rule`` and the yardstick ``astar``.
+#: has its network), their floor ``rule`` and the yardstick ``astar``.
 DEFAULT_PLANNERS = ("hybrid", "qlearning", "ann", "global-local", "rule", "astar")
 
 
@@ -59,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=planner_names(static=True),
         metavar="PLANNER",
         help=f"any of {', '.join(planner_names(static=True))} (default: {', '.join(DEFAULT_PLANNERS)}; "
-        "global-local only when the model has a network trained on its table, which drives it)",
+        "global-local only when the model has a network trained on its table, which it needs)",
     )
     add_spacing_option(p)
     add_seed_option(p, "seed of the pairs and start headings (default 0)")
@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         raise ArgumentError(f"--model: the planners {', '.join(needing)} need a trained model (.npz)")
     model = load_model_arg(args.model)
     if given is None and model is not None and model.network is None:
-        names.remove("global-local")  # it drives the network; the hybrid's refusal names why
+        names.remove("global-local")  # it needs the network; the hybrid's refusal names why
     grid = load_map_arg(args)
     if model is not None:
         check_model_fits(model, grid)

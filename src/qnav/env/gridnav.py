@@ -39,11 +39,11 @@ MAX_EPISODE_STEPS = 1_000_000_000
 
 
 class GridNavEnv(gym.Env[np.ndarray, np.int64]):
-    """Drive a robot on a grid map to a goal, sensing only the paper's local state.
+    """Move a robot on a grid map to a goal, sensing only the paper's local state.
 
     ## Description
     A robot on one cell of a grid map, facing one of 8 headings (0 east, 2 north, counter-clockwise),
-    drives to a goal cell. It sees only a 5x5 window around itself and where the goal lies, so one
+    moves to a goal cell. It sees only a 5x5 window around itself and where the goal lies, so one
     policy can serve any map. The paper's SCP ("supplied control policy", a shield) says at every
     step which actions cannot collide: it is the action mask.
 

@@ -4,7 +4,7 @@ convergence, the network trained on the converged table, then hybrid cycles.
 A cycle runs more episodes (paper: 15) guided by the network in states the table has not tried,
 keeps updating the Q-table, retrains the network on it, and plans the probe route with the hybrid
 planner, which the caller passes in (``probe_route``: learning knows no planner;
-:func:`qnav.planners.pipeline.run_pipeline` passes the hybrid's drive). The cycles stop when,
+:func:`qnav.planners.pipeline.run_pipeline` passes the hybrid planner's route). The cycles stop when,
 for ``stable_cycles`` (paper: 3) cycles in a row, the size of the state table, the Q-table and
 the shortest route stayed the same (the paper's words); or at ``max_cycles``. "The Q-table
 stayed the same" is read as: no state was added and no state's greedy action a*(s) changed.
@@ -215,7 +215,7 @@ def run_pipeline(
     meter: Meter | None = None,
 ) -> PipelineResult:
     """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``;
-    each cycle drives ``probe_route`` on the first map from the probe start to its goal.
+    each cycle runs ``probe_route`` on the first map from the probe start to its goal.
 
     ``progress`` is told each stage's name as it starts; ``meter`` counts within the stages:
     Q-learning episodes, each network's epochs, hybrid cycles (each against its cap)."""

@@ -19,7 +19,7 @@ consecutive cycles", read on the table's states and its optimal actions); ``stat
 was added (the paper's "the size of the state table ... was same", alone).
 
 Everything per step runs in one compiled function, :func:`qnav.learn.episodes.run_episodes`;
-this module holds the settings and :func:`train`, which drives it.
+this module holds the settings and :func:`train`, which calls it.
 """
 
 from __future__ import annotations
@@ -218,7 +218,7 @@ class TrainConfig:
 # -- the compiled loop -------------------------------------------------------------------------
 
 
-# -- the Python driver -------------------------------------------------------------------------
+# -- the Python side ---------------------------------------------------------------------------
 
 
 @dataclass

@@ -19,9 +19,9 @@ potential only speeds learning. ``"difference"`` is the paper's plain R(s') - R(
 the policy when gamma < 1; ``"none"`` drops the potential.
 
 The collision penalty (default 1000) must exceed the goal bonus plus the cost of any path the
-robot may have to drive: the shaping telescopes to the same total whether an episode ends at
+robot may have to take: the shaping telescopes to the same total whether an episode ends at
 the goal or against a wall, so with a small penalty crashing early is cheaper than a long
-drive, and an agent trained without the SCP learns to crash. (Measured with 10: every episode
+path, and an agent trained without the SCP learns to crash. (Measured with 10: every episode
 on the paper map ended in a collision.)
 """
 

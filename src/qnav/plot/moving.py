@@ -168,7 +168,7 @@ def animate_dynamic(
     toward its heading, its trail blue, the start dark green and the goal green; ``scale``
     pixels a cell (default: about 320 pixels a panel). ``outcomes`` (name -> text such as
     ``"arrived"`` or ``"collision"``) shows in a panel's title once its run has ended, a
-    collision also as a red cross on the cell driven into (drawn over the layout the robot drove
+    collision also as a red cross on the cell run into (drawn over the layout the robot ran
     into); a run that ends early stays on its last frame. At most ``max_frames`` frames: a
     longer run is shown at evenly spaced steps, so the last frames always show how every run
     ended. Written atomically; refuses to overwrite unless ``force``."""

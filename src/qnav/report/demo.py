@@ -5,7 +5,7 @@ Two training settings are run:
 - the paper's: one fixed start and goal (the map's ``S`` and ``G``), Q-learning until the table
   converges (the paper reports 83 cycles and 1021 states), then the network and hybrid cycles;
 - a random one: a new start and goal every episode, the same episode cap, so the table covers
-  the whole map. This model drives the four-planner comparison and is the one saved.
+  the whole map. The four-planner comparison uses this model, and it is the one saved.
 
 Then one seeded random start and goal is planned by ``hybrid``, ``qlearning``, ``ann`` and
 ``astar``, drawn side by side, and the hybrid's run is animated. ``metrics.json`` holds every

@@ -17,7 +17,7 @@ kinds:
 The rules that keep a run fair: the static map's walls never change (obstacles only cover free
 cells); no obstacle ever covers the start or the goal; and no obstacle moves or appears onto
 the robot's current cell: it waits for the tick after (a walk or patrol keeps its place, a
-blink stays absent). So a collision is only ever the robot driving into something.
+blink stays absent). So a collision is only ever the robot moving into something.
 
 Obstacles may overlap one another. What the obstacles do depends on where the robot is (the
 waiting rule), so the layout over time is kept by an :class:`ObstacleWorld` that is stepped

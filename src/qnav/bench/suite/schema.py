@@ -71,7 +71,7 @@ class MapSpec:
     generate: str | None = None  # a map kind spec, "rooms:48x48" (qnav.world.generators), seeded per seed
 
     def planners(self, planners: Sequence[str]) -> list[str]:
-        """Those of ``planners`` that run on this map: with obstacles, the ones that can drive
+        """Those of ``planners`` that run on this map: with obstacles, the ones that can run
         among them; without, the ones that plan on a static map."""
         if self.obstacles is None:
             return [p for p in planners if PLANNERS[p].static]
