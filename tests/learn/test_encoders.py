@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import sense
 from qnav.learn.encoders import (
     ENCODERS,
     HEADING_SHIFT,
@@ -20,9 +19,10 @@ from qnav.learn.encoders import (
 )
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.state import ROTATION_NAMES, StateConfig, describe
-from qnav.robot.maps import MapSet
+from qnav.learn.transition import sense
+from qnav.robot.map_arrays import MapSet
 from qnav.robot.sensing import bearing, goal_distance
-from qnav.world.generators import random_field
+from qnav.world.generators.random_field import random_field
 
 GRID = random_field(12, 9, 0.25, seed=5)
 

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from qnav.errors import ArgumentError, InvalidPose
-from qnav.learn.dynamics import allowed, sense, transition
 from qnav.learn.qlearning import STAT_FIELDS, QLearningConfig, TrainConfig, train
 from qnav.learn.state import StateConfig
+from qnav.learn.transition import allowed, sense, transition
 from qnav.planners.astar import AStar
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 

@@ -11,15 +11,15 @@ import numpy as np
 import pytest
 
 from qnav.evaluate.compare import random_pairs
-from qnav.learn.dynamics import allowed, sense
 from qnav.learn.encoders import features, network_key
 from qnav.learn.scp import seek_goal
+from qnav.learn.transition import allowed, sense
 from qnav.planners.global_local import GlobalLocalPlanner
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.result import Decisions
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.robot.sensing import goal_distance
-from qnav.world.generators import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 
 PAPER = load_map("builtin:paper-20x20")

@@ -15,18 +15,19 @@ import pytest
 from qnav.env import ENV_ID
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import random_pairs
-from qnav.learn.dynamics import sense
 from qnav.learn.model import Model, load_model, save_model
 from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.scp import allowed_actions
 from qnav.learn.table import QTable, find_or_insert
+from qnav.learn.transition import sense
 from qnav.planners.learned import PLANNER_NAMES, LearnedPlanner
 from qnav.planners.registry import make_planner
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators import perfect_maze, random_field
+from qnav.world.generators.maze import perfect_maze
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
 
 PAPER = load_map("builtin:paper-20x20")

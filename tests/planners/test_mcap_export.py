@@ -19,13 +19,13 @@ from mcap_ros2.decoder import DecoderFactory
 
 from qnav.cli.main import main
 from qnav.errors import ArgumentError
-from qnav.evaluate.dynamic import run_dynamic
+from qnav.evaluate.moving import run_dynamic
 from qnav.learn.model import load_model
 from qnav.planners.astar import AStar
 from qnav.planners.mcap_export import START_NS, export_mcap
 from qnav.world import load_map
 from qnav.world.bag import read_mcap
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 STEP_NS = 100_000_000
 

@@ -13,7 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from qnav.evaluate.compare import random_pairs
-from qnav.evaluate.dynamic import evaluate_dynamic
+from qnav.evaluate.moving import evaluate_dynamic
 from qnav.learn.model import Model
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable
@@ -21,9 +21,9 @@ from qnav.planners.learned import LearnedPlanner, untrained_model
 from qnav.planners.registry import make_moving_planner, make_planner, planner_spec
 from qnav.robot import validate_path
 from qnav.world.ascii import parse_ascii
-from qnav.world.generators import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.load import load_map
-from qnav.world.obstacles import ObstacleSpec
+from qnav.world.obstacle_schedule import ObstacleSpec
 
 PAPER = load_map("builtin:paper-20x20")
 FIELD = random_field(40, 40, 0.2, seed=3, single_component=True)

@@ -9,7 +9,7 @@ from qnav.errors import ArgumentError
 from qnav.planners.astar import astar
 from qnav.planners.mcap_export import export_mcap
 from qnav.plot.bag import plot_bag
-from qnav.plot.maps import save_figure
+from qnav.plot.figure import save_figure
 from qnav.world import load_map
 from qnav.world.bag import write_mcap
 from qnav.world.grid import Grid

@@ -145,7 +145,7 @@ def run_train(args: argparse.Namespace) -> int:
 def check_results_out(out: Path) -> None:
     """Refuse, before any work, a ``--out`` that is a file, lies under a file, cannot be written,
     or holds files that are not a suite run."""
-    from qnav.outputs import check_parent, folder_entries
+    from qnav.fileio.writing import check_parent, folder_entries
 
     if out.exists() and not out.is_dir():
         raise ArgumentError(f"--out: {out} exists and is not a folder")
@@ -239,7 +239,7 @@ def run_plan_bench(args: argparse.Namespace) -> int:
     from qnav.bench.plan import DEFAULT_DENSITY, DEFAULT_SIDE, bench_plan, far_pairs, format_plan_bench
     from qnav.cli.args import load_map_arg, load_model_arg
     from qnav.learn.model import check_model_fits
-    from qnav.world.generators import random_field
+    from qnav.world.generators.random_field import random_field
 
     model = load_model_arg(args.model)
     assert model is not None  # --model is required

@@ -8,8 +8,7 @@ from pathlib import Path
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
-from qnav.fileio import atomic_write_bytes
-from qnav.outputs import OutputClaim, claim_folder, folder_entries
+from qnav.fileio.writing import OutputClaim, atomic_write_bytes, claim_folder, folder_entries
 
 MARKER = ".qnav-demo"
 #: The largest ``--pairs`` accepted (each pair is planned by four planners, twice).
@@ -72,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         if value > most:
             raise ArgumentError(f"{option}: {value} is more than the maximum of {most:,}")
     out = Path(args.out)
-    from qnav.robot.maps import MapSet
+    from qnav.robot.map_arrays import MapSet
 
     try:  # a bad or unusable --map fails before anything is written
         MapSet.build([load_map(args.map)])

@@ -7,7 +7,14 @@ import json
 
 from qnav.cli.args import add_seed_option, check_force, file_name
 from qnav.errors import ArgumentError
-from qnav.world.kinds import MAP_KINDS, check_params, generate, map_kind, parse_kind_spec, parse_size
+from qnav.world.generators.registry import (
+    MAP_KINDS,
+    check_params,
+    generate,
+    map_kind,
+    parse_kind_spec,
+    parse_size,
+)
 
 
 def _epilog() -> str:
@@ -77,7 +84,7 @@ def _request(args: argparse.Namespace) -> tuple[str, int, int, dict[str, object]
 
 
 def run(args: argparse.Namespace) -> int:
-    from qnav.outputs import claim_outputs
+    from qnav.fileio.writing import claim_outputs
     from qnav.world.movingai import write_map
 
     if args.list:

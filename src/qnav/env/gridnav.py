@@ -1,6 +1,6 @@
 """``qnav/GridNav-v0``: the paper's navigation task as a Gymnasium environment.
 
-The rules are the compiled ones of :mod:`qnav.learn.dynamics` (on :mod:`qnav.robot.kinematics`),
+The rules are the compiled ones of :mod:`qnav.learn.transition` (on :mod:`qnav.robot.kinematics`),
 the same the training loop runs, so an agent trained here and the built-in learner see one problem.
 The class docstring of :class:`GridNavEnv` has the tables (action, observation, reward, starting
 state, episode end, information, arguments) in the layout of Gymnasium's toy-text environments.
@@ -24,11 +24,11 @@ from qnav.learn.encoders import N_FEATURES
 from qnav.learn.qlearning import TrainConfig
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
-from qnav.robot.live import LiveMaps
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
+from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.world.grid import Cell, Grid, as_cell
 from qnav.world.load import load_map
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 HEADING_ARROWS = "→↗↑↖←↙↓↘"
 #: The keys ``reset(options=...)`` understands.
@@ -39,11 +39,11 @@ MAX_EPISODE_STEPS = 1_000_000_000
 
 
 class GridNavEnv(gym.Env[np.ndarray, np.int64]):
-    """Drive a robot on a grid map to a goal, sensing only the paper's local state.
+    """Move a robot on a grid map to a goal, sensing only the paper's local state.
 
     ## Description
     A robot on one cell of a grid map, facing one of 8 headings (0 east, 2 north, counter-clockwise),
-    drives to a goal cell. It sees only a 5x5 window around itself and where the goal lies, so one
+    moves to a goal cell. It sees only a 5x5 window around itself and where the goal lies, so one
     policy can serve any map. The paper's SCP ("supplied control policy", a shield) says at every
     step which actions cannot collide: it is the action mask.
 
@@ -129,7 +129,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     - ``scale``: pixels per cell of a frame, an integer in ``1..MAX_SCALE``, kept while the long
       side stays within 4096 pixels; by default (``None``) up to 12, lowered so the long side
       stays within 1024 pixels. A map longer than the limit shows every ``k``-th cell.
-    - ``obstacles``: an :class:`~qnav.world.obstacles.ObstacleSchedule` of moving obstacles.
+    - ``obstacles``: an :class:`~qnav.world.obstacle_schedule.ObstacleSchedule` of moving obstacles.
 
     ``reset(seed=..., options={"map": MAP, "start": (x, y), "goal": (x, y), "heading": h,
     "obstacles": SCHEDULE})``: a new map; with neither start nor goal given a joined pair is drawn

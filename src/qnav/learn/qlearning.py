@@ -19,7 +19,7 @@ consecutive cycles", read on the table's states and its optimal actions); ``stat
 was added (the paper's "the size of the state table ... was same", alone).
 
 Everything per step runs in one compiled function, :func:`qnav.learn.episodes.run_episodes`;
-this module holds the settings and :func:`train`, which drives it.
+this module holds the settings and :func:`train`, which calls it.
 """
 
 from __future__ import annotations
@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import Rules, make_rules
 from qnav.learn.episodes import (
     ALPHA_CONSTANT,
     STAT_FIELDS,
@@ -56,9 +55,10 @@ from qnav.learn.reward import RewardConfig
 from qnav.learn.rng import make_state
 from qnav.learn.state import StateConfig
 from qnav.learn.table import QTable
+from qnav.learn.transition import Rules, make_rules
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
-from qnav.robot.maps import MapSet
+from qnav.robot.map_arrays import MapSet
 from qnav.world.grid import Cell, Grid
 
 log = logging.getLogger(__name__)
@@ -211,14 +211,14 @@ class TrainConfig:
     learning: QLearningConfig = field(default_factory=QLearningConfig)
 
     def rules(self) -> Rules:
-        """The compiled rules' view of this config (:class:`~qnav.learn.dynamics.Rules`)."""
+        """The compiled rules' view of this config (:class:`~qnav.learn.transition.Rules`)."""
         return make_rules(self.state, self.reward, self.learning.gamma)
 
 
 # -- the compiled loop -------------------------------------------------------------------------
 
 
-# -- the Python driver -------------------------------------------------------------------------
+# -- the Python side ---------------------------------------------------------------------------
 
 
 @dataclass

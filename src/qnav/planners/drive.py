@@ -41,18 +41,18 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from qnav.learn.dynamics import Rules, allowed, sense
 from qnav.learn.encoders import N_FEATURES, network_key
 from qnav.learn.network import scores_into
 from qnav.learn.scp import seek_goal
 from qnav.learn.table import find
+from qnav.learn.transition import Rules, allowed, sense
 from qnav.planners.entered import EMPTY as _EMPTY
 from qnav.planners.entered import enter as _enter
 from qnav.planners.entered import entered as _entered
 from qnav.planners.entered import pose_key as _pose_key
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.kinematics import step_geometry
-from qnav.robot.maps import MapView
+from qnav.robot.map_arrays import MapView
 from qnav.robot.sensing import goal_direction, goal_distance
 
 #: The moving actions (``stop`` is the rule "stop at the goal", never ranked).

@@ -22,13 +22,13 @@ from typing import TYPE_CHECKING
 import yaml
 
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.planners.poses import path_poses, travel_poses
 from qnav.planners.result import PlanResult
 from qnav.world.grid import Grid
 
 if TYPE_CHECKING:
-    from qnav.world.obstacles import ObstacleSchedule
+    from qnav.world.obstacle_schedule import ObstacleSchedule
 
 __all__ = ["FORMATS", "NAMES", "export_path", "export_rows", "load_exported", "path_poses", "travel_poses"]
 

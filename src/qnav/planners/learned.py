@@ -40,12 +40,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.learn.dynamics import Rules, make_rules
 from qnav.learn.encoders import paper_key
 from qnav.learn.model import Model
 from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable
+from qnav.learn.transition import Rules, make_rules
 from qnav.planners.drive import (
     BY_NETWORK,
     BY_RULE,
@@ -68,11 +68,11 @@ from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import Decisions, PlanResult
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS, Heading
-from qnav.robot.live import LiveMaps
-from qnav.robot.maps import MapSet, MapView
+from qnav.robot.map_arrays import MapSet, MapView
+from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 #: The planners that read what was learned.
 PLANNER_NAMES = ("hybrid", "qlearning", "ann")

@@ -21,7 +21,7 @@ A map without a resolution (not a ROS map) is written at 1 m a cell with its low
 at (0, 0): :func:`metric_grid` says so, and ``qnav plan`` prints it.
 
 The obstacles of step ``i`` are the layout after the obstacles' ``i``-th step, replayed from the
-schedule with the robot's cells (:class:`~qnav.world.obstacles.ObstacleWorld` never moves onto
+schedule with the robot's cells (:class:`~qnav.world.obstacle_schedule.ObstacleWorld` never moves onto
 the robot, so the same poses give the same layouts the run met); a run that ends in a collision
 keeps, at its last step, the layout it drove into. Needs the ``ros`` extra.
 """
@@ -37,11 +37,11 @@ from typing import Any
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.planners.poses import path_poses, travel_poses
 from qnav.planners.result import PlanResult
 from qnav.world.grid import Grid
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 from qnav.world.occupancy import occupancy_grid_message, ros_time
 from qnav.world.rosmsg import MARKER, msgdef
 

@@ -27,7 +27,7 @@ from qnav.robot.knowledge import check_known
 from qnav.robot.motion import path_turns
 from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 
 class Planner(Protocol):

@@ -5,7 +5,7 @@ Two training settings are run:
 - the paper's: one fixed start and goal (the map's ``S`` and ``G``), Q-learning until the table
   converges (the paper reports 83 cycles and 1021 states), then the network and hybrid cycles;
 - a random one: a new start and goal every episode, the same episode cap, so the table covers
-  the whole map. This model drives the four-planner comparison and is the one saved.
+  the whole map. The four-planner comparison uses this model, and it is the one saved.
 
 Then one seeded random start and goal is planned by ``hybrid``, ``qlearning``, ``ann`` and
 ``astar``, drawn side by side, and the hybrid's run is animated. ``metrics.json`` holds every
@@ -36,13 +36,13 @@ from qnav.evaluate.compare import (
     format_table,
     random_pairs,
 )
-from qnav.fileio import atomic_write_bytes
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.learn.model import save_model
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.pipeline import HybridConfig, PipelineResult, run_pipeline
 from qnav.planners.registry import make_planner
 from qnav.planners.result import PlanResult
-from qnav.world.generators import random_field
+from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 
@@ -144,7 +144,7 @@ def run_demo(
 ) -> DemoResult:
     """Run the demo into the folder ``out`` (which the caller has checked may be written)."""
     from qnav.plot.curves import plot_curves
-    from qnav.plot.maps import save_figure
+    from qnav.plot.figure import save_figure
     from qnav.plot.paths import animate_run, plot_side_by_side
 
     say = progress or (lambda _m: None)

@@ -28,7 +28,8 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 from qnav.errors import MapFormatError
-from qnav.fileio import atomic_write_bytes, check_regular
+from qnav.fileio.reading import check_regular
+from qnav.fileio.writing import atomic_write_bytes
 from qnav.world.grid import MAX_CELLS, Grid
 from qnav.world.occupancy import decode_occupancy_grid, grid_from_message, occupancy_grid_message
 from qnav.world.rosmsg import MESSAGE_ENCODING, msgdef

@@ -17,11 +17,11 @@ from typing import Any
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
-from qnav.fileio import load_toml, read_text
+from qnav.fileio.reading import load_toml, read_text
 from qnav.learn.config import validate_section
 from qnav.planners.registry import PLANNERS
 from qnav.world.movingai import MAX_SCEN_LINES
-from qnav.world.obstacles import ObstacleSpec
+from qnav.world.obstacle_schedule import ObstacleSpec
 
 #: The suites shipped in ``qnav/bench/suites/NAME.toml``.
 SHIPPED = ("smoke", "paper", "movingai", "moving", "large", "generalise")
@@ -68,10 +68,10 @@ class MapSpec:
     limit: int | None = None
     map_pair: bool = False
     obstacles: ObstacleSpec | None = None
-    generate: str | None = None  # a generated map kind, "rooms:48x48" (qnav.world.kinds), seeded per seed
+    generate: str | None = None  # a map kind spec, "rooms:48x48" (qnav.world.generators), seeded per seed
 
     def planners(self, planners: Sequence[str]) -> list[str]:
-        """Those of ``planners`` that run on this map: with obstacles, the ones that can drive
+        """Those of ``planners`` that run on this map: with obstacles, the ones that can run
         among them; without, the ones that plan on a static map."""
         if self.obstacles is None:
             return [p for p in planners if PLANNERS[p].static]
@@ -82,7 +82,7 @@ class MapSpec:
 class MapEntry:
     """The plain keys of one ``[[maps]]`` table, as written (a :class:`MapSpec` is what a job
     reads). Its two sub-tables, ``random = {size, density}`` (:class:`RandomField`) and
-    ``obstacles = {...}`` (:class:`~qnav.world.obstacles.ObstacleSpec`), are checked on their own."""
+    ``obstacles = {...}`` (:class:`~qnav.world.obstacle_schedule.ObstacleSpec`), are checked on their own."""
 
     map: str | None = None
     generate: str | None = None
@@ -219,7 +219,7 @@ def _map(table: object, label: str) -> MapSpec:
         name = f"random-{field.size}-{field.density:g}" if entry.label is None else entry.label
         return MapSpec(name, None, field.size, field.density, entry.pairs, obstacles=obstacles)
     if entry.generate is not None:
-        from qnav.world.kinds import parse_kind_spec
+        from qnav.world.generators.registry import parse_kind_spec
 
         kind, w, h, params = parse_kind_spec(entry.generate)
         extra = "".join(f"-{k}{v}" for k, v in sorted(params.items()))

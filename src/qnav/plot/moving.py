@@ -2,7 +2,7 @@
 
 Every panel replays the schedule's obstacles along its own robot's trajectory (obstacles wait
 for the robot, so two robots can meet slightly different layouts), exactly as the run met them:
-:class:`~qnav.world.obstacles.ObstacleWorld` stepped with the robot's cell after each action.
+:class:`~qnav.world.obstacle_schedule.ObstacleWorld` stepped with the robot's cell after each action.
 Frames are drawn as pixels (as :func:`qnav.plot.paths.animate_run` does) and written with
 Pillow's GIF writer: a few milliseconds a frame, so a suite can make one on every run.
 """
@@ -18,9 +18,9 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from qnav.errors import ArgumentError
-from qnav.fileio import atomic_write_bytes, check_writable
+from qnav.fileio.writing import atomic_write_bytes, check_writable
 from qnav.robot.headings import HEADING_DX, HEADING_DY
-from qnav.world.obstacles import ObstacleSchedule
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 Pose = tuple[int, int, int]
 
@@ -168,7 +168,7 @@ def animate_dynamic(
     toward its heading, its trail blue, the start dark green and the goal green; ``scale``
     pixels a cell (default: about 320 pixels a panel). ``outcomes`` (name -> text such as
     ``"arrived"`` or ``"collision"``) shows in a panel's title once its run has ended, a
-    collision also as a red cross on the cell driven into (drawn over the layout the robot drove
+    collision also as a red cross on the cell run into (drawn over the layout the robot ran
     into); a run that ends early stays on its last frame. At most ``max_frames`` frames: a
     longer run is shown at evenly spaced steps, so the last frames always show how every run
     ended. Written atomically; refuses to overwrite unless ``force``."""
