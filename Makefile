@@ -24,7 +24,7 @@ test: $(STAMP)
 	@cache=$$(mktemp -d "$${TMPDIR:-/tmp}/qnav-numba-XXXXXX") && trap 'rm -rf "$$cache"' EXIT && \
 	  echo "NUMBA_CACHE_DIR=$$cache $(PY) -m pytest -q" && NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q
 
-# The inner loop: everything but the tests marked slow (the demo, suites, Ray; see tests/conftest.py).
+# The inner loop: everything but the tests marked @pytest.mark.slow (the demo, suites, Ray).
 test-fast: $(STAMP)
 	$(PY) -m pytest -q -m "not slow"
 

@@ -36,6 +36,7 @@ def test_bad_options_exit_2_naming_the_option(argv, fault, capsys):
     assert fault in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_quick_run_trains_and_judges_every_agent(capsys):
     pytest.importorskip("torch")
     pytest.importorskip("sb3_contrib")

@@ -23,6 +23,7 @@ def tiny() -> ScalingResult:
     return bench_scaling([32, 16, 16], steps=5000, episodes=150, pairs=3, seed=1)
 
 
+@pytest.mark.slow
 def test_tiny_run_is_sane(tiny: ScalingResult) -> None:
     assert tiny.sides == [16, 32]  # sorted, duplicates dropped
     assert [s.side for s in tiny.sizes] == [16, 32]
@@ -71,6 +72,7 @@ def _run(capsys: pytest.CaptureFixture[str], *argv: object) -> tuple[int, str, s
     return code, out, err
 
 
+@pytest.mark.slow
 def test_cli_writes_png_and_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     png = tmp_path / "s.png"
     code, out, err = _run(capsys, "bench", "scaling", *TINY, "--out", png, "--json")

@@ -44,6 +44,7 @@ def test_shipped_suites_parse():
     assert all(m.scen == "builtin" for m in movingai.maps if m.map and "turtlebot3" not in m.map)
 
 
+@pytest.mark.slow
 def test_smoke_suite_writes_a_tidy_table_summary_and_figures(smoke_run):
     suite, out, run = smoke_run
     assert not run.failed and len(run.ran) == len(suite.jobs()) == 8
@@ -73,6 +74,7 @@ def test_smoke_suite_writes_a_tidy_table_summary_and_figures(smoke_run):
         assert (out / name).read_bytes()[:8] == PNG
 
 
+@pytest.mark.slow
 def test_a_rerun_skips_every_finished_job(smoke_run):
     suite, out, _ = smoke_run
     calls = []
@@ -85,6 +87,7 @@ def test_a_rerun_skips_every_finished_job(smoke_run):
     assert calls == [] and len(again.skipped) == len(suite.jobs()) and not again.ran
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_resumes_only_the_missing_jobs(tmp_path):
     suite = load_suite("smoke")
     done = []
@@ -109,6 +112,7 @@ def test_an_interrupted_run_resumes_only_the_missing_jobs(tmp_path):
     assert len(resumed) == len(suite.jobs()) - 3
 
 
+@pytest.mark.slow
 def test_a_failing_job_is_recorded_and_the_others_go_on(tmp_path):
     suite = load_suite("smoke")
     bad = job_key(*suite.jobs()[1][:3])
@@ -128,6 +132,7 @@ def test_a_failing_job_is_recorded_and_the_others_go_on(tmp_path):
     assert rerun.ran == [bad] and not rerun.failed
 
 
+@pytest.mark.slow
 def test_the_cli_runs_a_suite_file_and_prints_its_table(tmp_path, capsys):
     suite_file = tmp_path / "tiny.toml"
     suite_file.write_text(
@@ -250,6 +255,7 @@ def test_editing_a_suite_never_reuses_results_made_under_the_old_settings():
     )
 
 
+@pytest.mark.slow
 def test_files_of_jobs_the_suite_no_longer_has_are_left_out(smoke_run, tmp_path):
     import shutil
 
@@ -273,6 +279,7 @@ def _table(folder: Path) -> list[dict[str, str]]:
         return [{k: v for k, v in r.items() if k != "seconds"} for r in csv.DictReader(fh)]
 
 
+@pytest.mark.slow
 def test_the_process_pool_and_in_process_runs_give_the_same_table(smoke_run, tmp_path):
     suite, out, _ = smoke_run  # the fixture ran on the default backend: a local process pool
     serial = run_suite(suite, tmp_path / "serial", backend="serial")
@@ -280,6 +287,7 @@ def test_the_process_pool_and_in_process_runs_give_the_same_table(smoke_run, tmp
     assert _table(tmp_path / "serial") == _table(out)
 
 
+@pytest.mark.slow
 def test_ray_runs_the_same_jobs_with_the_same_table(smoke_run, tmp_path):
     """A local Ray with 2 CPUs: the same keys and the same results as the local backend."""
     suite, out, _ = smoke_run

@@ -172,6 +172,7 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
+@pytest.mark.slow
 def test_kill_9_of_a_suite_leaves_no_worker_or_resource_tracker(tmp_path):
     suite = tmp_path / "slow.toml"
     suite.write_text(

@@ -124,6 +124,7 @@ def test_a_static_job_has_no_moving_columns():
     assert "moving" not in record and all(set(r) == set(ROW_FIELDS) for r in record["rows"])
 
 
+@pytest.mark.slow
 def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tmp_path):
     suite = parse_suite(TINY, str(tmp_path / "tiny.toml"))
     out = tmp_path / "out"

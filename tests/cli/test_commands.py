@@ -270,6 +270,7 @@ def _check_demo_output(folder) -> dict:  # type: ignore[no-untyped-def]
     return metrics
 
 
+@pytest.mark.slow
 def test_the_default_demo_meets_its_promises(tmp_path, qnav):
     """The full default pipeline on the paper's map: zero collisions, the hybrid arrives, and its
     path is no longer than the ANN-only planner's."""
@@ -287,6 +288,7 @@ def test_the_default_demo_meets_its_promises(tmp_path, qnav):
     assert "paper (Dubey et al. 2012)" in run.out and "83" in run.out and "1021" in run.out
 
 
+@pytest.mark.slow
 def test_demo_runs_again_into_its_own_folder_with_the_same_figures(tmp_path, qnav):
     out = tmp_path / "demo"
     first = qnav("demo", "--out", out, *QUICK_DEMO)
@@ -301,6 +303,7 @@ def test_demo_runs_again_into_its_own_folder_with_the_same_figures(tmp_path, qna
         assert second["planners"][name]["path"] == metrics["planners"][name]["path"]
 
 
+@pytest.mark.slow
 def test_demo_refuses_a_folder_it_did_not_make(tmp_path, qnav):
     out = tmp_path / "mine"
     out.mkdir()
@@ -314,11 +317,13 @@ def test_demo_refuses_a_folder_it_did_not_make(tmp_path, qnav):
     assert keep.read_text() == "do not touch"
 
 
+@pytest.mark.slow
 def test_demo_into_an_empty_existing_folder(tmp_path, qnav):
     assert qnav("demo", "--out", tmp_path, *QUICK_DEMO).code == 0
     _check_demo_output(tmp_path)
 
 
+@pytest.mark.slow
 def test_demo_on_a_map_without_a_stored_start_and_goal(tmp_path, qnav):
     run = qnav("demo", "--map", "builtin:arena", "--out", tmp_path / "d", "--json", *QUICK_DEMO)
     assert run.code == 0, run.err

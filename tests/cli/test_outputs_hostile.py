@@ -118,6 +118,7 @@ def test_train_with_random_starts_on_a_split_map_still_trains(qnav, tmp_path):
     assert not list(tmp_path.glob(".*.lock"))  # the lock went with the run
 
 
+@pytest.mark.slow
 def test_the_loser_of_two_trainings_into_one_out_is_told_at_once(tmp_path):
     out = tmp_path / "m.npz"
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}

@@ -10,6 +10,8 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
+import pytest
+
 from .cli_helpers import Run
 
 TRAIN = ("train", "--map", "builtin:corridor", "--episodes", "150", "--stop-rule", "dq", "--seed", "2")
@@ -75,6 +77,7 @@ pairs = 2
 """
 
 
+@pytest.mark.slow
 def test_a_resumed_suite_counts_only_the_jobs_left(qnav: Callable[..., Run], tmp_path: Path):
     suite, out = tmp_path / "tiny.toml", tmp_path / "out"
     suite.write_text(TINY_SUITE)

@@ -86,6 +86,7 @@ def test_the_docstring_has_the_toy_text_sections():
         assert f"{int(name)}    {name.name.lower()}" in doc  # one row per action
 
 
+@pytest.mark.slow
 def test_maskable_ppo_trains_on_gym_make_with_no_wrapper():
     """The ``rl`` extra: MaskablePPO finds the mask itself on a made (wrapped) environment, and
     a short training run only ever takes actions the SCP allows."""

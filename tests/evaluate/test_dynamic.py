@@ -167,6 +167,7 @@ def test_astar_once_waits_for_a_first_plan_then_follows_it_blindly():
         assert cut.reason.startswith("not connected") and cut.steps == 0
 
 
+@pytest.mark.slow
 def test_with_corner_cutting_no_robot_beats_the_static_reference():
     config = TrainConfig(learning=QLearningConfig(episodes=2000, start_goal="random", corner_cutting=True))
     hybrid = HybridConfig(max_cycles=2, network=NetworkConfig(epochs=40), ann_samples=2000)

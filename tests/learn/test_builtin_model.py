@@ -31,6 +31,7 @@ def test_an_unknown_builtin_model_is_refused_naming_the_known_ones() -> None:
         load_model("builtin:nope")
 
 
+@pytest.mark.slow
 def test_the_recipe_gives_the_shipped_model_back(tmp_path) -> None:
     """``qnav train --preset general --seed 0`` again: the Q-table exactly, the network's weights
     to 1e-6 (the fit's matrix products go through BLAS, whose kernels differ between processors in

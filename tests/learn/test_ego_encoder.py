@@ -4,6 +4,7 @@ the same, and a signed bearing sector."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -62,6 +63,7 @@ def test_bearing_sectors_are_signed_and_ordered() -> None:
     assert describe(int(FAR_BITS) | (4 << 29), "ego-near")["bearing_sector"] == 4
 
 
+@pytest.mark.slow
 def test_ego_near_keeps_13_cells_and_has_fewer_states() -> None:
     assert bin(int(EGO_NEAR_BITS)).count("1") == 13
     grid = load_builtin("random-64-64-20")

@@ -20,6 +20,7 @@ from qnav.world.builtin import load_builtin
 from qnav.world.generators import random_field
 
 
+@pytest.mark.slow
 @settings(max_examples=15, deadline=None)
 @given(
     st.integers(4, 14),
@@ -52,6 +53,7 @@ def test_settle_gives_dijkstra_distances(w, h, density, seed, data) -> None:
     assert np.all(np.diff(order) >= 0) and field.order[0] == goal[1] * grid.width + goal[0]
 
 
+@pytest.mark.slow
 def test_settle_stops_at_its_bound() -> None:
     grid = load_builtin("random-64-64-20")
     view = MapSet.build([grid], False).view(0)
@@ -72,6 +74,7 @@ def _config(**learning) -> TrainConfig:
     return TrainConfig(learning=QLearningConfig(episodes=300, start_goal="random", **learning))
 
 
+@pytest.mark.slow
 def test_goal_radius_draws_starts_that_near_the_goal() -> None:
     grid = random_field(40, 40, 0.25, seed=5, single_component=True)
     result = train([grid], _config(goal_radius=6.0), seed=3)
@@ -83,6 +86,7 @@ def test_goal_radius_draws_starts_that_near_the_goal() -> None:
     assert np.median(far) > 12  # without the radius the pairs spread over the map
 
 
+@pytest.mark.slow
 def test_options_off_leave_training_unchanged_and_on_change_it() -> None:
     grid = load_builtin("paper-20x20")
     base = train([grid], _config(), seed=1)
@@ -94,6 +98,7 @@ def test_options_off_leave_training_unchanged_and_on_change_it() -> None:
     assert not np.array_equal(base.stats["return"], shaped.stats["return"])  # ... scored anew
 
 
+@pytest.mark.slow
 def test_path_potential_scores_a_shortest_step_as_its_turns_only() -> None:
     # With the path distance as the only potential, gamma 1 and no turn cost, a forward step
     # along a shortest path is rewarded exactly -move + (g(s) - g(s')) = 0.
@@ -110,6 +115,7 @@ def test_path_potential_scores_a_shortest_step_as_its_turns_only() -> None:
     assert np.isclose(rewards[~finals].max(), 0.0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_a_goal_radius_no_start_can_meet_is_refused() -> None:
     for bad in (0.5, -1.0, float("inf"), float("nan")):
         with pytest.raises(ArgumentError, match="goal_radius"):

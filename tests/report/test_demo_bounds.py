@@ -38,6 +38,7 @@ def _big_map(folder: Path) -> Path:
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["maze512", "big1000"])
 def test_the_demo_on_a_big_map_writes_every_file_in_bounded_memory(tmp_path, which):
     spec = "builtin:maze512-32-9" if which == "maze512" else str(_big_map(tmp_path))
