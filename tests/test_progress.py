@@ -12,11 +12,10 @@ import sys
 import numpy as np
 import pytest
 
-from qnav.learn.hybrid import run_pipeline
 from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.network import NetworkConfig, fit
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
-from qnav.planners.pipeline import hybrid_probe
+from qnav.planners.pipeline import run_pipeline
 from qnav.progress import (
     BarMeter,
     LineMeter,
@@ -174,9 +173,7 @@ def pipeline_stages() -> tuple[list[Stage], object]:
     meter = Recording()
     config = TrainConfig(learning=QLearningConfig(episodes=300, start_goal="random"))
     hybrid = HybridConfig(max_cycles=2, ann_samples=200, network=NetworkConfig(epochs=60))
-    result = run_pipeline(
-        load_map("builtin:corridor"), config, hybrid, 0, probe_route=hybrid_probe, meter=meter
-    )
+    result = run_pipeline(load_map("builtin:corridor"), config, hybrid, 0, meter=meter)
     return meter.stages, result
 
 

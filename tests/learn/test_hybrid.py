@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from qnav.errors import ArgumentError
-from qnav.learn.hybrid import CycleRecord, HybridConfig, rule_dataset, table_dataset
-from qnav.learn.hybrid import run_pipeline as learn_pipeline
+from qnav.learn.hybrid import CycleRecord, HybridConfig, rule_dataset, table_dataset, train_pipeline
 from qnav.learn.network import RULES, NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.scp import allowed_mask, seek_goal
@@ -181,14 +180,14 @@ def test_the_probe_route_is_the_callers_and_decides_the_cycles(pipeline):
         calls.append((model.network is not None, grid.name, start, goal))
         return hybrid_probe(model, grid, start, goal)
 
-    again = learn_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=probe)
+    again = train_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=probe)
     assert calls == [(True, PAPER.name, *pipeline.probe)] * len(pipeline.cycles)
     assert again.cycles == pipeline.cycles and weights(again.model.network) == weights(pipeline.model.network)
 
     class Never:  # a probe that never arrives: no cycle is calm, so all of them run
         success, length, cells = False, math.inf, []
 
-    stuck = learn_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=lambda *_: Never())
+    stuck = train_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=lambda *_: Never())
     assert len(stuck.cycles) == FAST.max_cycles and not any(c.route_success for c in stuck.cycles)
 
 

@@ -59,7 +59,7 @@ def prepare_out_dir(out: Path, force: bool) -> OutputClaim:
 
 def run(args: argparse.Namespace) -> int:
 
-    from qnav.cli.train import MAX_CYCLES, MAX_EPISODES
+    from qnav.learn.settings import MAX_CYCLES, MAX_EPISODES
     from qnav.world.load import load_map
 
     if args.seed < 0 or args.episodes < 1 or args.pairs < 1 or args.cycles < 1:

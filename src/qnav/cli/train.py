@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from qnav.cli.args import add_endpoint_options, add_loader_options, check_force, load_map_arg
 from qnav.errors import ArgumentError
 from qnav.progress import meter_for
 from qnav.world.grid import Grid
 from qnav.world.load import IMAGE_SUFFIXES
+
+if TYPE_CHECKING:
+    from qnav.learn.settings import TrainSettings
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -102,30 +104,6 @@ def _preset_help() -> dict[str, str]:
     return {name: p.description for name, p in PRESETS.items()}
 
 
-#: ``qnav train``'s stopping rule when neither a flag, the preset nor the config file names one:
-#: of the three rules it is the one that ends training on 32x32 MovingAI maps with random starts
-#: and goals (docs/measurements.md). The library's default stays ``dq``.
-DEFAULT_STOP_RULE = "states"
-
-
-def _names_stop_rule(path: str | None) -> bool:
-    """Whether the TOML file at ``path`` sets ``[learning] stop_rule``."""
-    if path is None:
-        return False
-    import tomllib
-
-    with open(path, "rb") as fh:
-        learning = tomllib.load(fh).get("learning", {})
-    return isinstance(learning, dict) and "stop_rule" in learning
-
-
-def _preset_rule(name: str | None) -> dict[str, object]:
-    """The ``learning`` fields that preset ``name`` sets (none for ``None``)."""
-    from qnav.learn.presets import preset
-
-    return dict(preset(name).learning) if name is not None else {}
-
-
 def _stop_rules() -> list[str]:
     from qnav.learn.qlearning import STOP_RULES
 
@@ -165,6 +143,10 @@ def training_maps(args: argparse.Namespace) -> list[Grid]:
             grids.append(load_map_arg(args, spec))
     if args.random_maps < 0:
         raise ArgumentError("--random-maps must be >= 0")
+    if args.random_maps > MAX_RANDOM_MAPS:
+        raise ArgumentError(
+            f"--random-maps: {args.random_maps} is more than the maximum of {MAX_RANDOM_MAPS:,}"
+        )
     if args.random_maps:
         w, h = _parse_size(args.size)
         if not 0 <= args.density < 1:
@@ -182,12 +164,8 @@ def training_maps(args: argparse.Namespace) -> list[Grid]:
     return grids
 
 
-#: The largest ``--episodes`` (or config ``episodes``) accepted: the per-episode statistics alone
-#: take about 70 bytes an episode, so this bounds them near 0.7 GB before anything is allocated.
-MAX_EPISODES = 10_000_000
-#: The largest ``--random-maps`` and ``--cycles`` accepted.
+#: The largest ``--random-maps`` accepted.
 MAX_RANDOM_MAPS = 100_000
-MAX_CYCLES = 10_000
 
 
 def run(args: argparse.Namespace) -> int:
@@ -200,126 +178,39 @@ def run(args: argparse.Namespace) -> int:
         return _train(args)
 
 
-def _refuse_unjoined(grids: list[Grid], learning: Any, start: Any, goal: Any) -> None:
-    """With a fixed start and goal, refuse before training if they are not joined on a map
-    (training would run every episode without ever reaching the goal)."""
-    import numpy as np
+def settings_from_args(args: argparse.Namespace) -> TrainSettings:
+    """The flags' :class:`~qnav.learn.settings.TrainSettings` (merged and checked by the library)."""
+    from qnav.learn.settings import TrainSettings
 
-    from qnav.robot.maps import MapSet
-
-    mode = learning.start_goal
-    given = start is not None or goal is not None
-    if mode == "random" or (
-        mode == "auto" and not given and not all(g.start is not None and g.goal is not None for g in grids)
-    ):
-        return
-    for g in grids:
-        s = start if start is not None else g.start
-        t = goal if goal is not None else g.goal
-        if s is None or t is None or s == t or not (g.is_free(s) and g.is_free(t)):
-            continue  # the trainer refuses these with its own message
-        m = MapSet.build([g], learning.corner_cutting)
-        i = np.flatnonzero(m.free == s[1] * g.width + s[0])
-        j = np.flatnonzero(m.free == t[1] * g.width + t[0])
-        if i.size == 0 or j.size == 0 or not m.region_start[i[0]] <= j[0] < m.region_end[i[0]]:
-            raise ArgumentError(
-                f"map {g.name}: start {tuple(s)} and goal {tuple(t)} are not joined by free cells; "
-                "training could never reach the goal"
-            )
+    return TrainSettings(
+        config=args.config,
+        preset=args.preset,
+        episodes=args.episodes,
+        stop_rule=args.stop_rule,
+        patience=args.patience,
+        encoder=args.encoder,
+        start_goal=args.start_goal,
+        hybrid=args.hybrid,
+        cycles=args.cycles,
+        network=args.network,
+    )
 
 
 def _train(args: argparse.Namespace) -> int:
     from qnav.cli.args import endpoints
-    from qnav.learn.config import RunConfig, load_run_config
-    from qnav.learn.model import Model, save_model
-    from qnav.learn.network import WIDE
-    from qnav.learn.presets import apply_preset, preset
-    from qnav.learn.qlearning import train
+    from qnav.learn.model import save_model
+    from qnav.planners.pipeline import train_model
 
-    settings = load_run_config(args.config) if args.config else RunConfig()
-    config = settings.train
-    if not (_names_stop_rule(args.config) or "stop_rule" in _preset_rule(args.preset)):
-        config = dataclasses.replace(
-            config, learning=dataclasses.replace(config.learning, stop_rule=DEFAULT_STOP_RULE)
-        )
-    config, hybrid_config = apply_preset(args.preset, config, settings.hybrid)
-    if args.preset is not None and preset(args.preset).pipeline:
-        args.hybrid = True  # the preset's model is the whole pipeline's (network, cycles)
-    if args.network == "wide":
-        hybrid_config = dataclasses.replace(hybrid_config, network=WIDE)
-    learning = config.learning
-    if args.episodes is not None:
-        if args.episodes < 1:
-            raise ArgumentError(f"--episodes: {args.episodes} must be at least 1")
-        learning = dataclasses.replace(learning, episodes=args.episodes)
-    if learning.episodes > MAX_EPISODES:
-        raise ArgumentError(f"--episodes: {learning.episodes} is more than the maximum of {MAX_EPISODES:,}")
-    if args.random_maps > MAX_RANDOM_MAPS:
-        raise ArgumentError(
-            f"--random-maps: {args.random_maps} is more than the maximum of {MAX_RANDOM_MAPS:,}"
-        )
-    if args.hybrid and args.cycles is not None and args.cycles > MAX_CYCLES:
-        raise ArgumentError(f"--cycles: {args.cycles} is more than the maximum of {MAX_CYCLES:,}")
-    if args.start_goal:
-        learning = dataclasses.replace(learning, start_goal=args.start_goal)
-    if args.stop_rule:
-        learning = dataclasses.replace(learning, stop_rule=args.stop_rule)
-    if args.patience is not None:
-        if args.patience < 1:
-            raise ArgumentError(f"--patience: {args.patience} must be at least 1")
-        learning = dataclasses.replace(learning, patience=args.patience)
-    state = dataclasses.replace(config.state, encoder=args.encoder) if args.encoder else config.state
-    config = dataclasses.replace(config, learning=learning, state=state)
+    settings = settings_from_args(args)
     grids = training_maps(args)
     start = goal = None
     if args.start or args.goal:
         if len(grids) != 1:
             raise ArgumentError("--start/--goal need exactly one training map")
         start, goal = endpoints(args, grids[0])
-    _refuse_unjoined(grids, learning, start, goal)
-
     meter = meter_for(enabled=not (args.log_quiet or args.quiet or args.json), prefix="train: ")
-    extra: dict[str, object] = {}
-    if args.hybrid:
-        from qnav.learn.hybrid import run_pipeline
-        from qnav.planners.pipeline import hybrid_probe
-
-        if args.cycles is not None and args.cycles < 1:
-            raise ArgumentError(f"--cycles: {args.cycles} must be at least 1")
-        if args.cycles is not None:
-            hybrid_config = dataclasses.replace(hybrid_config, max_cycles=args.cycles)
-        pipeline = run_pipeline(
-            grids,
-            config,
-            hybrid_config,
-            args.seed,
-            probe_route=hybrid_probe,
-            start=start,
-            goal=goal,
-            meter=meter,
-        )
-        result, model = pipeline.training, pipeline.model
-        extra = {
-            "agreement": {rule: a.train for rule, a in pipeline.agreement.items()},
-            "agreement_held_out": {rule: a.held_out for rule, a in pipeline.agreement.items()},
-            "agreement_majority": pipeline.agreement_majority,
-            "label_optimality": pipeline.label_optimality,
-            "network": args.network,
-            "cycles": len(pipeline.cycles),
-            "cycles_stable": pipeline.stable,
-            "states_after_cycles": len(model.table),
-        }
-    else:
-        with meter.stage("q-learning", learning.episodes, "episodes", until="converged") as stage:
-
-            def progress(done: int, recent: dict[str, float]) -> None:
-                stage.update(done, f"{int(recent['states'])} states, success {recent['success']:.2f}")
-
-            result = train(grids, config, seed=args.seed, start=start, goal=goal, progress=progress)
-            stage.close("converged" if result.converged else "episode cap reached")
-        model = Model.from_training(result)
-    if args.preset is not None:  # the model says how to make it again
-        model.meta["preset"] = args.preset
+    run = train_model(grids, settings, args.seed, start=start, goal=goal, meter=meter)
+    result, model = run.training, run.model
     path = save_model(model, args.out, force=args.force)
     if args.curves:
         from qnav.plot.curves import plot_curves
@@ -327,7 +218,7 @@ def _train(args: argparse.Namespace) -> int:
 
         names = ", ".join(g.name for g in grids[:3]) + (" ..." if len(grids) > 3 else "")
         save_figure(plot_curves(result.stats, f"Q-learning on {names}"), args.curves, force=args.force)
-    summary = {**result.summary(), **extra, "preset": args.preset, "model": str(path), "maps": len(grids)}
+    summary = {**run.summary(), "preset": args.preset, "model": str(path), "maps": len(grids)}
     if args.json:
         print(json.dumps(summary))
         return 0
@@ -341,10 +232,10 @@ def _train(args: argparse.Namespace) -> int:
         f"{result.steps} steps in {result.seconds:.2f} s ({result.steps_per_second:,.0f} steps/s); "
         f"model -> {path}"
     )
-    if extra:
-        agree = ", ".join(f"{rule} {100 * v:.1f}%" for rule, v in extra["agreement"].items())  # type: ignore[union-attr]
+    if run.pipeline is not None:
+        agree = ", ".join(f"{rule} {100 * a.train:.1f}%" for rule, a in run.pipeline.agreement.items())
         print(
-            f"network agreement with the table: {agree}; {extra['cycles']} hybrid cycles "
-            f"({'stable' if extra['cycles_stable'] else 'cap reached'})"
+            f"network agreement with the table: {agree}; {len(run.pipeline.cycles)} hybrid cycles "
+            f"({'stable' if run.pipeline.stable else 'cap reached'})"
         )
     return 0

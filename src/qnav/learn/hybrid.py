@@ -3,13 +3,13 @@ convergence, the network trained on the converged table, then hybrid cycles.
 
 A cycle runs more episodes (paper: 15) guided by the network in states the table has not tried,
 keeps updating the Q-table, retrains the network on it, and plans the probe route with the hybrid
-planner, which the caller passes in (``probe_route``: learning knows no planner;
-:func:`qnav.planners.pipeline.run_pipeline` passes the hybrid's drive). The cycles stop when,
-for ``stable_cycles`` (paper: 3) cycles in a row, the size of the state table, the Q-table and
-the shortest route stayed the same (the paper's words); or at ``max_cycles``. "The Q-table
-stayed the same" is read as: no state was added and no state's greedy action a*(s) changed.
-(Every exploring episode nudges some Q-values, and a first update of a pair moves it by the
-whole TD error, so asking that no value moves at all never ends.)
+planner, which the caller passes in (``probe_route``: learning knows no planner; the public
+:func:`qnav.run_pipeline` passes the hybrid's drive). The cycles stop when, for
+``stable_cycles`` (paper: 3) cycles in a row, the size of the state table, the Q-table and the
+shortest route stayed the same (the paper's words); or at ``max_cycles``. "The Q-table stayed
+the same" is read as: no state was added and no state's greedy action a*(s) changed. (Every
+exploring episode nudges some Q-values, and a first update of a pair moves it by the whole TD
+error, so asking that no value moves at all never ends.)
 
 Beside it, the ANN-only network of the paper's Fig. 2 is trained without Q-learning, on states of
 the same maps labelled by the SCP's goal-seeking rule.
@@ -202,7 +202,7 @@ def _probe(grids: Sequence[Grid], maps: MapSet, seed: int) -> tuple[Cell, Cell]:
     return (int(maps.free[i] % w), int(maps.free[i] // w)), (int(maps.free[j] % w), int(maps.free[j] // w))
 
 
-def run_pipeline(
+def train_pipeline(
     grids: Grid | Sequence[Grid],
     config: TrainConfig | None = None,
     hybrid: HybridConfig | None = None,
@@ -215,7 +215,8 @@ def run_pipeline(
     meter: Meter | None = None,
 ) -> PipelineResult:
     """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``;
-    each cycle drives ``probe_route`` on the first map from the probe start to its goal.
+    each cycle drives ``probe_route`` on the first map from the probe start to its goal (the
+    planner-free half of :func:`qnav.run_pipeline`, which passes the hybrid planner).
 
     ``progress`` is told each stage's name as it starts; ``meter`` counts within the stages:
     Q-learning episodes, each network's epochs, hybrid cycles (each against its cap)."""
