@@ -35,6 +35,8 @@ def test_plan_prints_the_documented_keys_for_a_search_and_a_learned_planner(caps
     rule = _json(capsys, *PLAN, "--planner", "rule")
     assert set(rule) == _documented("`qnav plan --json`", "always", "learned")
     assert set(rule["shield_vetoes"]) == {"count", "share"}
+    sensed = _json(capsys, *PLAN, "--planner", "dstar-lite", "--known", "sensed")
+    assert set(sensed) == _documented("`qnav plan --json`", "always", "sensed")
 
 
 def test_evaluate_prints_the_documented_keys_per_planner(capsys):
