@@ -25,23 +25,19 @@ from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.learn.scp import allowed_actions
 from qnav.planners.astar import astar
-from qnav.planners.global_local import (
-    RECOVERY_ACTIONS_PER_CELL,
-    GlobalLocalPlanner,
-    GlobalLocalResult,
-    route_waypoints,
-)
+from qnav.planners.global_local import RECOVERY_ACTIONS_PER_CELL, GlobalLocalPlanner, GlobalLocalResult
+from qnav.planners.global_local.recovery import follow_route
+from qnav.planners.global_local.waypoints import WaypointCode, next_waypoint, visible
 from qnav.planners.learned import Drive, LearnedPlanner, check_query
 from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import ALL_PLANNERS, make_planner
-from qnav.planners.waypoints import visible
 from qnav.plot.global_local import plot_global_local, zoom_window
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators import perfect_maze
 from qnav.world.load import load_map
 
-from .gl_reference import PythonLoop
+from .gl_reference import PythonLoop, leg_stall_budget
 
 PAPER = load_map("builtin:paper-20x20")
 MAZE = load_map("builtin:maze-32-32-2")  # MovingAI maze, corridors 2 wide
@@ -82,11 +78,13 @@ class Leg:
 
 
 class Spy:
-    """Records every leg a planner runs: each policy drive and each recovery, with its inputs."""
+    """Records every leg the reference loop (:mod:`.gl_reference`) runs for a planner: each
+    policy drive, each turn first and each recovery, with its inputs."""
 
     def __init__(self, planner: GlobalLocalPlanner) -> None:
         self.legs: list[Leg] = []
-        drive, follow, align = planner.local.drive, planner._follow, planner._align
+        self.loop = loop = PythonLoop(planner)
+        drive, follow, turn = loop.drive, loop.follow, loop.turn
 
         def spy_drive(grid, pose, goal, max_steps, stall_budget=None):  # type: ignore[no-untyped-def]
             out = drive(grid, pose, goal, max_steps, stall_budget)
@@ -99,22 +97,20 @@ class Spy:
             return out
 
         def spy_align(grid, pose, target, max_steps):  # type: ignore[no-untyped-def]
-            out = align(grid, pose, target, max_steps)
+            out = turn(grid, pose, target, max_steps)
             if out.actions:
                 self.legs.append(Leg("align", tuple(pose), tuple(target), None, out))
             return out
 
-        planner.local.drive = spy_drive  # type: ignore[method-assign]
-        planner._align = spy_align  # type: ignore[method-assign]
-        planner._follow = spy_follow  # type: ignore[method-assign]
+        loop.drive, loop.follow, loop.turn = spy_drive, spy_follow, spy_align  # type: ignore[method-assign]
         self.planner = planner
 
     def plan(self, grid, start, goal, heading=Heading.EAST, max_steps=None) -> GlobalLocalResult:  # type: ignore[no-untyped-def]
-        """The planner's (compiled) plan, after the Python reference loop (:mod:`.gl_reference`)
-        planned the same query leg by leg into ``legs`` and gave the very same result."""
+        """The planner's (compiled) plan, after the Python reference loop planned the same query
+        leg by leg into ``legs`` and gave the very same result."""
         r = self.planner.plan(grid, start, goal, heading, max_steps)
         self.legs.clear()
-        assert_same(PythonLoop(self.planner).plan(grid, start, goal, heading, max_steps), r)
+        assert_same(self.loop.plan(grid, start, goal, heading, max_steps), r)
         return r
 
 
@@ -224,9 +220,8 @@ def check_run(
                 stalled = leg.drive.reason.startswith("stall")
                 failed[(began, leg.waypoint)] = leg.stall_budget if stalled else math.inf
         elif leg.kind == "recovery":
-            # A recovery replaces a drive known to fail (or, with recover_after, one after as
-            # many stalls in a row), and follows the route to its end.
-            assert planner.recover and ((leg.pose, leg.waypoint) in failed or planner.recover_after)
+            # A recovery replaces a drive known to fail, and follows the route to its end.
+            assert planner.recover and (leg.pose, leg.waypoint) in failed
             assert leg.drive.arrived or leg.drive.reason.startswith("step budget")
             assert len(leg.drive.actions) <= RECOVERY_ACTIONS_PER_CELL * planner.spacing
         if j in replanned:
@@ -404,8 +399,6 @@ def test_the_route_follower_takes_only_shielded_actions():
     """The recovery on a constructed route: forward where it faces the next cell, forward where
     the shield forces it (the cell 45 degrees off and the cell ahead free) and back, turns
     that never leave the cell 45 degrees off with forward forced."""
-    planner = GlobalLocalPlanner.__new__(GlobalLocalPlanner)
-    planner._corner_cutting = False
     route = [(3, 4), (4, 3), (5, 3), (6, 4)]
     cases = {
         # facing north: forward is forced to (3, 3) (the diagonal cell 45 degrees off), right90
@@ -419,7 +412,7 @@ def test_the_route_follower_takes_only_shielded_actions():
         int(Heading.SOUTHWEST): [5, 0, 0, 2, 4, 0, 0, 3, 0],  # reverse first
     }
     for heading, expected in cases.items():
-        run = planner._follow(HALL, (3, 4, heading), route, 100)
+        run = follow_route(HALL, (3, 4, heading), route, 100)
         assert run.arrived and run.poses[-1][:2] == (6, 4) and run.actions == expected, heading
         # Every action is one the SCP allows toward the route cell the robot is heading for.
         todo = list(route[1:])
@@ -429,7 +422,7 @@ def test_the_route_follower_takes_only_shielded_actions():
             if (nxt.x, nxt.y) == todo[0]:
                 todo.pop(0)
         assert todo == []
-    short = planner._follow(HALL, (3, 4, int(Heading.WEST)), route, 2)
+    short = follow_route(HALL, (3, 4, int(Heading.WEST)), route, 2)
     assert short.reason.startswith("step budget") and len(short.actions) == 2
 
 
@@ -453,10 +446,12 @@ def test_drive_stops_on_a_stall_and_otherwise_is_plan(model):
 
 
 def test_the_stall_budget_follows_the_leg(model):
+    """The reference's per-leg budget (the compiled loop's is checked against it leg by leg, in
+    :func:`check_run` through a :class:`Spy`)."""
     planner = GlobalLocalPlanner(model, stall_budget=None, spacing=100000)
-    assert planner.leg_stall_budget(8, 8) == 12 and planner.leg_stall_budget(4, 8) == 8
-    assert planner.leg_stall_budget(100000, 23) == 27 and planner.leg_stall_budget(1, 1) == 5
-    assert GlobalLocalPlanner(model, stall_budget=3).leg_stall_budget(100000, 23) == 3
+    assert leg_stall_budget(planner, 8, 8) == 12 and leg_stall_budget(planner, 4, 8) == 8
+    assert leg_stall_budget(planner, 100000, 23) == 27 and leg_stall_budget(planner, 1, 1) == 5
+    assert leg_stall_budget(GlobalLocalPlanner(model, stall_budget=3), 100000, 23) == 3
 
 
 def test_a_huge_spacing_still_notices_a_stall(model):
@@ -496,6 +491,16 @@ def test_a_huge_spacing_still_notices_a_stall(model):
 
 
 # -- the spacing option ----------------------------------------------------------------------------
+
+
+def route_waypoints(route, spacing):  # type: ignore[no-untyped-def]
+    """The waypoints of a robot that reaches each one, by the compiled fixed rule."""
+    cells, at, out = np.array(route, dtype=np.int64).reshape(-1, 2), 0, []
+    free = np.ones((1, 1), dtype=np.bool_)
+    while at < len(route) - 1:
+        at = next_waypoint(int(WaypointCode.FIXED), cells, at, spacing, free, np.zeros((1, 1)))
+        out.append(tuple(route[at]))
+    return out or [tuple(route[-1])]
 
 
 def test_route_waypoints_are_every_kth_cell_and_the_goal():

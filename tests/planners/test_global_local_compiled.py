@@ -1,4 +1,4 @@
-"""global-local's compiled waypoint loop (:mod:`qnav.planners.gl_loop`): the very same runs as
+"""global-local's compiled waypoint loop (:mod:`qnav.planners.global_local.kernel`): the very same runs as
 the Python loop it replaced (tests/planners/gl_reference.py) on shipped and generated maps under
 every setting, the compiled sight rule equal to the Python one, the drive's entered-pose table
 left empty between legs, and the hybrid's policy kept while its arrays are the same."""
@@ -15,16 +15,15 @@ from hypothesis import strategies as st
 from qnav.evaluate.compare import random_pairs
 from qnav.learn.model import Model
 from qnav.planners.astar import astar
-from qnav.planners.gl_loop import WaypointCode, next_waypoint
 from qnav.planners.global_local import GlobalLocalPlanner
+from qnav.planners.global_local.waypoints import WaypointCode, WaypointRule, clearance, next_waypoint
 from qnav.planners.learned import LearnedPlanner
-from qnav.planners.waypoints import WaypointRule, clearance
-from qnav.planners.waypoints import next_waypoint as python_next_waypoint
 from qnav.world.kinds import generate
 from qnav.world.load import load_map
 
 from ..strategies import grids_with_pair
 from .gl_reference import PythonLoop
+from .gl_reference import next_waypoint as python_next_waypoint
 
 MAPS = {
     "room": load_map("builtin:room-32-32-4"),
@@ -34,13 +33,13 @@ MAPS = {
     "corridors": generate("corridors", 40, 40, seed=2),
 }
 #: Settings that take every branch of the loop: the three waypoint rules, the per-leg stall
-#: budget, the detour cap with the follower after stalls in a row, recovery off (``stuck``),
+#: budget, small waypoint steps with few replans, recovery off (``stuck``),
 #: no turn first with few replans, and a step budget that runs out.
 SETTINGS = [
     {},
     {"waypoints": "fixed", "stall_budget": None, "align": False},
     {"waypoints": "clearance"},
-    {"detour": 1, "recover_after": 2},
+    {"spacing": 2, "max_replans": 5},
     {"recover": False, "spacing": 1, "stall_budget": None, "align": False},
     {"align": False, "max_replans": 3, "spacing": 3},
 ]

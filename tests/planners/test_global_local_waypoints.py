@@ -1,4 +1,4 @@
-"""global-local's newer rules: the line-of-sight waypoints (:mod:`qnav.planners.waypoints`),
+"""global-local's newer rules: the line-of-sight waypoints (:mod:`qnav.planners.global_local.waypoints`),
 replans counted since the last progress, the turn toward each waypoint, and the shares of the
 steps by who took them."""
 
@@ -17,11 +17,12 @@ from qnav.evaluate.compare import random_pairs
 from qnav.learn.model import Model
 from qnav.planners.astar import astar
 from qnav.planners.global_local import GlobalLocalPlanner
-from qnav.planners.waypoints import WaypointRule, clearance, next_waypoint, visible
+from qnav.planners.global_local.waypoints import WaypointRule, clearance, visible
 from qnav.world.ascii import parse_ascii
 from qnav.world.load import load_map
 
 from ..strategies import grids_with_pair
+from .gl_reference import next_waypoint
 
 MAZE = load_map("builtin:maze-32-32-2")
 FIELD = load_map("builtin:random-64-64-20")
@@ -92,9 +93,9 @@ def test_the_next_waypoint_is_the_farthest_route_cell_in_view():
 def test_a_bad_waypoint_rule_is_refused(model):
     with pytest.raises(ArgumentError, match="waypoints must be one of sight, fixed, clearance"):
         GlobalLocalPlanner(model, waypoints="zigzag")
-    for label in ("detour", "recover_after"):
-        with pytest.raises(ArgumentError, match=label):
-            GlobalLocalPlanner(model, **{label: -1})
+    for label in ("recover", "align"):
+        with pytest.raises(ArgumentError, match=f"{label} must be true or false"):
+            GlobalLocalPlanner(model, **{label: 1})
 
 
 def test_replans_are_counted_since_the_last_progress(model):

@@ -46,7 +46,7 @@ import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.robot.headings import N_HEADINGS
+from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS
 from qnav.robot.sensing import WINDOW_CELLS
 
 N_FEATURES = 28
@@ -147,8 +147,9 @@ def _ego_sources() -> np.ndarray:
         i = (dy + 2) * 5 + (dx + 2)
         return i - (i > 12)
 
-    # The two rings counter-clockwise from east (rows grow downward, so up is -y), as headings go.
-    inner = [(1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1)]
+    # The two rings counter-clockwise from east (rows grow downward, so up is -y), as headings go:
+    # the inner one is the heading steps themselves.
+    inner = list(zip(HEADING_DX.tolist(), HEADING_DY.tolist(), strict=True))
     outer = [(2, 0), (2, -1), (2, -2), (1, -2), (0, -2), (-1, -2), (-2, -2), (-2, -1)]
     outer += [(-dx, -dy) for dx, dy in outer]
     out = np.empty((N_HEADINGS, WINDOW_CELLS), dtype=np.int64)

@@ -40,7 +40,7 @@ from qnav.learn.scp import MOVING, scp_mask
 from qnav.learn.state import encode
 from qnav.learn.table import QTable
 from qnav.robot.actions import ACTION_ROTATION, N_ACTIONS
-from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS
+from qnav.robot.headings import DIAGONAL_COST, HEADING_DX, HEADING_DY, N_HEADINGS
 from qnav.robot.motion import move_masks
 from qnav.robot.sensing import bearing, window_masks
 from qnav.world.grid import Cell, Grid
@@ -107,7 +107,7 @@ def pose_graph(
     costs = np.array(
         [
             reward.move_cost + reward.step_cost,
-            reward.move_cost * np.sqrt(2.0) + reward.step_cost,
+            reward.move_cost * DIAGONAL_COST + reward.step_cost,
             reward.turn_cost + reward.step_cost,
         ]
     )

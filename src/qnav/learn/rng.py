@@ -11,12 +11,14 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from qnav.robot.hashing import GOLDEN
+
 _MUL = np.uint64(2685821657736338717)
 
 
 def make_state(seed: int) -> np.ndarray:
     """A generator state for ``seed`` (any Python int), as a ``uint64`` array of length 1."""
-    z = (int(seed) + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
+    z = (int(seed) + int(GOLDEN)) & 0xFFFFFFFFFFFFFFFF  # splitmix64's increment
     z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
     z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
     z ^= z >> 31

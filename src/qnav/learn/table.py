@@ -3,8 +3,8 @@
 Numpy arrays, so the compiled training loop can read and grow-check it without Python:
 ``keys[cap]`` (``EMPTY`` where unused), ``q[cap, 7]`` and ``visits[cap, 7]`` (the paper's n,
 the number of updates of each state-action pair), views into one buffer of 128-byte records per
-slot. Linear probing with a Fibonacci hash; the capacity is a power of two and the load is kept
-at or below one half.
+slot; the hash is :mod:`qnav.robot.hashing` (the capacity a power of two, the load kept at or below
+one half).
 """
 
 from __future__ import annotations
@@ -13,44 +13,26 @@ import numba
 import numpy as np
 
 from qnav.robot.actions import N_ACTIONS
+from qnav.robot.hashing import EMPTY, probe
 
-EMPTY = np.int64(-1)
-_FIB = np.uint64(0x9E3779B97F4A7C15)
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _slot(key: np.int64, mask: np.int64) -> np.int64:
-    return np.int64((np.uint64(key) * _FIB) >> np.uint64(20)) & mask
+__all__ = ["EMPTY", "QTable", "find", "find_or_insert"]
 
 
 @numba.njit(cache=True, nogil=True)
 def find(keys: np.ndarray, key: np.int64) -> np.int64:
     """Row of ``key`` in ``keys``, or -1 if absent."""
-    mask = np.int64(keys.size - 1)
-    i = _slot(key, mask)
-    while True:
-        k = keys[i]
-        if k == key:
-            return i
-        if k == EMPTY:
-            return np.int64(-1)
-        i = (i + 1) & mask
+    i = probe(keys, key)
+    return i if keys[i] == key else np.int64(-1)
 
 
 @numba.njit(cache=True, nogil=True)
 def find_or_insert(keys: np.ndarray, size: np.ndarray, key: np.int64) -> np.int64:
     """Row of ``key``, inserting it (``size[0] += 1``) if absent. The caller keeps load <= 1/2."""
-    mask = np.int64(keys.size - 1)
-    i = _slot(key, mask)
-    while True:
-        k = keys[i]
-        if k == key:
-            return i
-        if k == EMPTY:
-            keys[i] = key
-            size[0] += 1
-            return i
-        i = (i + 1) & mask
+    i = probe(keys, key)
+    if keys[i] == EMPTY:
+        keys[i] = key
+        size[0] += 1
+    return i
 
 
 @numba.njit(cache=True, nogil=True)

@@ -27,15 +27,16 @@ Why it is fast: the search is one compiled (numba) function over flat arrays.
 from __future__ import annotations
 
 import time
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
 from qnav.planners.result import PlanResult
+from qnav.robot.headings import DIAGONAL_COST as SQRT2
+from qnav.robot.headings import HEADING_DX, HEADING_DY
 from qnav.world.grid import Cell, Grid
-
-SQRT2 = 1.4142135623730951
 
 #: Index of the lowest set bit of each byte, to walk a move mask bit by bit (public numba has no
 #: count-trailing-zeros, and its internal one may move).
@@ -45,10 +46,12 @@ _LOWEST_BIT = np.array([(b & -b).bit_length() - 1 if b else 0 for b in range(256
 # the critical path of every heap step; the hot loops index as ``a[U(i)]``.
 U = np.uint64
 
-# Move k: (dx, dy); 0-3 straight, 4-7 diagonal. Entry 8 is "no move", the parent entry of the
-# start cell.
-_OX = np.array([1, 0, -1, 0, 1, -1, -1, 1, 0], dtype=np.int64)
-_OY = np.array([0, -1, 0, 1, -1, -1, 1, 1, 0], dtype=np.int64)
+# Move k: the heading steps reordered, 0-3 straight (east, north, west, south), 4-7 diagonal
+# (north-east, north-west, south-west, south-east); the order decides ties between equal paths.
+# Entry 8 is "no move", the parent entry of the start cell.
+_MOVE_HEADINGS = np.array([0, 2, 4, 6, 1, 3, 5, 7])
+_OX = np.append(HEADING_DX[_MOVE_HEADINGS], 0)
+_OY = np.append(HEADING_DY[_MOVE_HEADINGS], 0)
 
 
 def _prune_table() -> np.ndarray:
@@ -284,6 +287,46 @@ def _search(
     return 0, expansions, np.inf
 
 
+class SearchSpace(NamedTuple):
+    """One map's A* work arrays, as compiled code reads them (:meth:`AStar.search_space`; a
+    caller's own compiled loop passes it to :func:`find_path`).
+
+    ``cellb`` uint8 (2 per padded cell: legal moves, the move that reached it), ``pw`` the
+    padded width, ``eight`` 8-connected, ``cell`` int64 (2 per padded cell: g, info),
+    ``heap_f`` float64, ``heap_node`` and ``stack`` int32 (a free cell's room each, + 8),
+    ``path`` int64 (``x, y`` pairs of the last path found, start first), ``gen`` int64 ``(1,)``
+    the generation of the last query (marks the per-cell arrays as this query's).
+    """
+
+    cellb: np.ndarray
+    pw: int
+    eight: bool
+    cell: np.ndarray
+    heap_f: np.ndarray
+    heap_node: np.ndarray
+    stack: np.ndarray
+    path: np.ndarray
+    gen: np.ndarray
+
+
+@numba.njit(cache=True, nogil=True)
+def find_path(space: SearchSpace, sx: int, sy: int, gx: int, gy: int) -> tuple[int, int, float]:
+    """A* on ``space`` from cell ``(sx, sy)`` to ``(gx, gy)`` (both free); returns ``(cells,
+    expansions, length)``, ``cells`` 0 if no path exists, the path in ``space.path[: 2 * cells]``
+    as ``x, y`` pairs, start first. Each query takes the next generation, so the per-cell arrays
+    need no clearing; only when the generation would overflow its bits are they cleared."""
+    gen = space.gen[0] + 1
+    if gen >= 1 << 29:  # the mark would overflow info: forget every query so far
+        space.cell[:] = 0
+        gen = 1
+    space.gen[0] = gen
+    pw = space.pw
+    return _search(
+        space.cellb, pw, (sy + 1) * pw + sx + 1, (gy + 1) * pw + gx + 1, space.eight, space.cell,
+        space.heap_f, space.heap_node, space.stack, gen, space.path,
+    )  # fmt: skip
+
+
 class AStar:
     """A* on one map, reusing its work arrays across queries.
 
@@ -311,14 +354,24 @@ class AStar:
         self._free = padded.tobytes()  # for the fast validity test in plan()
         self._eight = connectivity == 8
         # Grid caps maps at 2^28 cells, so padded indices and heap positions fit int32.
-        self._cellb = _cell_bytes(padded.ravel(), self._pw, self._eight, corner_cutting)
-        self._cell = np.zeros(2 * padded.size, dtype=np.int64)
         cap = int(np.count_nonzero(grid.free)) + 8  # + the heap's sentinel slots
-        self._heap_f = np.empty(cap, dtype=np.float64)
-        self._heap_node = np.empty(cap, dtype=np.int32)
-        self._stack = np.empty(cap, dtype=np.int32)
-        self._path = np.empty(2 * cap, dtype=np.int64)
-        self._gen = 0
+        self._space = SearchSpace(
+            _cell_bytes(padded.ravel(), self._pw, self._eight, corner_cutting),
+            self._pw,
+            self._eight,
+            np.zeros(2 * padded.size, dtype=np.int64),
+            np.empty(cap, dtype=np.float64),
+            np.empty(cap, dtype=np.int32),
+            np.empty(cap, dtype=np.int32),
+            np.empty(2 * cap, dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
+        )
+
+    def search_space(self) -> SearchSpace:
+        """The map's work arrays, for a compiled caller's own queries (:func:`find_path`) that
+        must share the generations of this object's (a caller that repairs a route in a
+        compiled loop on this map)."""
+        return self._space
 
     def plan(self, start: Cell, goal: Cell) -> PlanResult:
         """The optimal path from ``start`` to ``goal`` (both free cells, else :class:`InvalidPose`)."""
@@ -331,15 +384,7 @@ class AStar:
             self.grid.require_free(start, "start")  # raises, with the reason
         if not (0 <= gx < w and 0 <= gy < h and free[g]):
             self.grid.require_free(goal, "goal")
-        gen = self._gen + 1
-        if gen >= 1 << 29:  # the mark would overflow info: forget every query so far
-            self._cell[:] = 0
-            gen = 1
-        self._gen = gen
-        n, expansions, length = _search(
-            self._cellb, pw, s, g, self._eight, self._cell,
-            self._heap_f, self._heap_node, self._stack, gen, self._path,
-        )  # fmt: skip
+        n, expansions, length = find_path(self._space, sx, sy, gx, gy)
         if n == 0:
             return PlanResult(
                 self.name,
@@ -348,7 +393,7 @@ class AStar:
                 seconds=time.perf_counter() - t0,
                 reason=f"not connected: no path from {(sx, sy)} to {(gx, gy)}",
             )
-        xy = iter(self._path[: 2 * n].tolist())
+        xy = iter(self._space.path[: 2 * n].tolist())
         cells = list(zip(xy, xy, strict=True))
         return PlanResult(self.name, True, cells, length, expansions, time.perf_counter() - t0)
 

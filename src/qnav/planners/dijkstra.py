@@ -13,9 +13,12 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from qnav.planners.result import PlanResult
+from qnav.robot.headings import DIAGONAL_COST, HEADING_DX, HEADING_DY
 from qnav.world.grid import Cell, Grid
 
-SQRT2 = float(np.sqrt(2.0))
+#: The heading steps in the order of the graph's edges (east, south, west, north, then south-east,
+#: north-east, south-west, north-west); the diagonal four only when 8-connected.
+_EDGE_HEADINGS = (0, 6, 4, 2, 7, 1, 5, 3)
 
 
 def grid_graph(grid: Grid, connectivity: int = 8, corner_cutting: bool = False) -> csr_matrix:
@@ -28,10 +31,8 @@ def grid_graph(grid: Grid, connectivity: int = 8, corner_cutting: bool = False) 
     free = grid.free
     ids = np.arange(h * w).reshape(h, w)
     rows, cols, weights = [], [], []
-    moves = [(1, 0), (0, 1), (-1, 0), (0, -1)]
-    if connectivity == 8:
-        moves += [(1, 1), (1, -1), (-1, 1), (-1, -1)]
-    for dx, dy in moves:
+    for heading in _EDGE_HEADINGS[: 8 if connectivity == 8 else 4]:
+        dx, dy = int(HEADING_DX[heading]), int(HEADING_DY[heading])
         ys0, ys1 = max(0, -dy), h - max(0, dy)
         xs0, xs1 = max(0, -dx), w - max(0, dx)
         ok = free[ys0:ys1, xs0:xs1] & free[ys0 + dy : ys1 + dy, xs0 + dx : xs1 + dx]
@@ -41,7 +42,7 @@ def grid_graph(grid: Grid, connectivity: int = 8, corner_cutting: bool = False) 
         dst = ids[ys0 + dy : ys1 + dy, xs0 + dx : xs1 + dx][ok]
         rows.append(src)
         cols.append(dst)
-        weights.append(np.full(src.size, SQRT2 if dx and dy else 1.0))
+        weights.append(np.full(src.size, DIAGONAL_COST if dx and dy else 1.0))
     return csr_matrix(
         (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
         shape=(h * w, h * w),

@@ -50,6 +50,24 @@ from qnav.planners.entered import EMPTY as _EMPTY
 from qnav.planners.entered import enter as _enter
 from qnav.planners.entered import entered as _entered
 from qnav.planners.entered import pose_key as _pose_key
+from qnav.planners.slots import (
+    BEST,
+    BY_TABLE,
+    ENTERED,
+    FALLBACKS,
+    LENGTH,
+    LOOPS,
+    N_DRIVE,
+    N_DRIVE_FLOATS,
+    SINCE_BEST,
+    STARTED,
+    STEPS,
+    TURNS,
+    VETOES,
+    H,
+    X,
+    Y,
+)
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.kinematics import step_geometry
 from qnav.robot.maps import MapView
@@ -116,21 +134,9 @@ class Limits(NamedTuple):
     max_revisits: int
 
 
-# Slots of a run's integer state. ``BY_TABLE + d`` counts the steps whose ranking's first action
-# was taken and :class:`Decider` ``d`` ranked; ``LOOPS`` the steps the loop breaker took another
-# (the escapes); ``VETOES`` the steps whose first choice before the mask the shield refused.
-X, Y, H, STEPS, TURNS, FALLBACKS, LOOPS, SINCE_BEST, ENTERED = range(9)
-BY_TABLE, BY_NETWORK, BY_RULE, VETOES = range(9, 13)
-# ``STARTED``: the start pose is entered (the first call does it, so a drive is one compiled call).
-STARTED = 13
-N_SLOTS = 14
-# Slots of its float state.
-LENGTH, BEST = range(2)
-
-
 class Memory(NamedTuple):
-    """A run's arrays: ``ints`` (the slots ``X`` .. ``VETOES``), ``floats`` (``LENGTH``,
-    ``BEST``), ``poses`` int64 ``(max_steps + 1, 3)``, ``actions`` int64 ``(max_steps,)``, the
+    """A run's arrays: ``ints`` and ``floats`` (a drive's slots, :mod:`qnav.planners.slots`),
+    ``poses`` int64 ``(max_steps + 1, 3)``, ``actions`` int64 ``(max_steps,)``, the
     entered-pose table (``seen`` keys, ``-1`` empty, and ``counts``, a power-of-two capacity at
     least twice the poses a run can enter), the ranking's ``order`` int64 ``(7,)`` and
     ``scores`` float64 ``(7,)``, and ``buffers`` float64 ``(3, n)`` (the network's scratch)."""
@@ -371,8 +377,8 @@ def new_memory(max_steps: int, hidden: int) -> Memory:
     unset: a drive's first call sets what it reads)."""
     steps = max(int(max_steps), 0)
     return Memory(
-        np.zeros(N_SLOTS, dtype=np.int64),
-        np.zeros(2, dtype=np.float64),
+        np.zeros(N_DRIVE, dtype=np.int64),
+        np.zeros(N_DRIVE_FLOATS, dtype=np.float64),
         np.empty((steps + 1, 3), dtype=np.int64),
         np.empty(max(steps, 1), dtype=np.int64),
         np.empty(_capacity(steps), dtype=np.int64),

@@ -1,5 +1,6 @@
-"""The entered-pose table of a drive (:mod:`qnav.planners.drive`): an open-addressing hash
-table of int64 pose keys (``seen``, :data:`EMPTY` where unused) and their entry ``counts``, in a
+"""The entered-pose table of a drive (:mod:`qnav.planners.drive`): int64 pose keys in the
+open-addressing hash of :mod:`qnav.robot.hashing` (``seen``, ``EMPTY`` where unused) and their
+entry ``counts``, in a
 :class:`~qnav.planners.drive.Memory`. A pose key is the cell, the heading and the 5x5 window
 seen there, so a live world's poses count with the window the robot acted in."""
 
@@ -8,8 +9,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-EMPTY = np.int64(-1)
-_FIB = np.uint64(0x9E3779B97F4A7C15)
+from qnav.robot.hashing import EMPTY, probe
+
+__all__ = ["EMPTY", "enter", "entered", "forget", "pose_key"]
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -20,26 +22,16 @@ def pose_key(view, x, y, h):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True, nogil=True)
-def slot(seen: np.ndarray, k: np.int64) -> np.int64:
-    """Where ``k`` is in ``seen``, else the empty slot where it would go (linear probing)."""
-    mask = np.int64(seen.size - 1)
-    i = np.int64((np.uint64(k) * _FIB) >> np.uint64(20)) & mask
-    while seen[i] != k and seen[i] != EMPTY:
-        i = (i + 1) & mask
-    return i
-
-
-@numba.njit(cache=True, nogil=True)
 def entered(mem, k: np.int64) -> np.int64:
     """How often the pose ``k`` was entered."""
-    i = slot(mem.seen, k)
+    i = probe(mem.seen, k)
     return mem.counts[i] if mem.seen[i] == k else np.int64(0)
 
 
 @numba.njit(cache=True, nogil=True)
 def enter(mem, k: np.int64) -> np.int64:
     """Count one more entry of the pose ``k``; returns its entries."""
-    i = slot(mem.seen, k)
+    i = probe(mem.seen, k)
     mem.seen[i] = k
     mem.counts[i] += 1
     return mem.counts[i]
@@ -54,7 +46,7 @@ def forget(mem, view, n: int) -> None:
     legs on one table, where clearing all of it every leg would cost more than the legs."""
     poses = mem.poses
     for s in range(n):
-        poses[s, 0] = slot(mem.seen, pose_key(view, poses[s, 0], poses[s, 1], poses[s, 2]))
+        poses[s, 0] = probe(mem.seen, pose_key(view, poses[s, 0], poses[s, 1], poses[s, 2]))
     for s in range(n):
         mem.seen[poses[s, 0]] = EMPTY
         mem.counts[poses[s, 0]] = 0

@@ -47,14 +47,6 @@ from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable
 from qnav.planners.drive import (
-    BY_NETWORK,
-    BY_RULE,
-    BY_TABLE,
-    ENTERED,
-    FALLBACKS,
-    LOOPS,
-    TURNS,
-    VETOES,
     DriveRun,
     Memory,
     Policy,
@@ -66,6 +58,7 @@ from qnav.planners.drive import (
 )
 from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import Decisions, PlanResult
+from qnav.planners.slots import BY_NETWORK, BY_RULE, BY_TABLE, ENTERED, FALLBACKS, LOOPS, TURNS, VETOES
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS, Heading
 from qnav.robot.live import LiveMaps

@@ -7,6 +7,7 @@ heading and a right turn subtracts, as on a compass rose read anticlockwise.
 
 from __future__ import annotations
 
+import math
 from enum import IntEnum
 
 import numpy as np
@@ -47,9 +48,14 @@ class Heading(IntEnum):
 
 N_HEADINGS = 8
 
-#: Column and row steps per heading, as arrays the compiled code can index.
+#: Column and row steps per heading, as arrays the compiled code can index: the move rule's one
+#: encoding of the 8 steps (A*'s and Dijkstra's move lists are these, reordered).
 HEADING_DX = np.array([1, 1, 0, -1, -1, -1, 0, 1], dtype=np.int64)
 HEADING_DY = np.array([0, -1, -1, -1, 0, 1, 1, 1], dtype=np.int64)
+#: The length of a diagonal step, cells (a straight one is 1): sqrt(2), the one definition.
+DIAGONAL_COST = math.sqrt(2.0)
+#: Length of a forward step by heading (1 straight, sqrt 2 diagonal), cells.
+STEP_LENGTH = np.where((HEADING_DX == 0) | (HEADING_DY == 0), 1.0, DIAGONAL_COST)
 
 
 def heading_towards(dx: int, dy: int) -> Heading:

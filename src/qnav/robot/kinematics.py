@@ -9,16 +9,10 @@ reward on top).
 from __future__ import annotations
 
 import numba
-import numpy as np
 
 from qnav.robot.actions import ACTION_ROTATION, Action
-from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS
+from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS, STEP_LENGTH
 from qnav.robot.sensing import goal_direction, goal_distance
-
-SQRT2 = 1.4142135623730951
-
-#: Length of a forward step by heading (1 straight, sqrt 2 diagonal), cells.
-STEP_LENGTH = np.where((HEADING_DX == 0) | (HEADING_DY == 0), 1.0, SQRT2)
 
 #: Masks a heading sum back into 0..7 (``N_HEADINGS`` is a power of two).
 HEADING_MASK = N_HEADINGS - 1

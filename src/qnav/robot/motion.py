@@ -10,7 +10,6 @@ cost time (a step) but no distance, and are counted separately.
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -18,10 +17,10 @@ import numba
 import numpy as np
 
 from qnav.robot.actions import ACTION_ROTATION, Action
-from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS, Heading
+from qnav.robot.headings import DIAGONAL_COST, HEADING_DX, HEADING_DY, N_HEADINGS, STEP_LENGTH, Heading
 from qnav.world.grid import Cell, Grid
 
-DIAGONAL_COST = math.sqrt(2.0)
+__all__ = ["DIAGONAL_COST"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -77,10 +76,7 @@ def step_raw(
     if action == 0:  # forward
         if not can_advance(free, x, y, heading, corner_cutting):
             return x, y, heading, 0.0, True
-        dx = HEADING_DX[heading]
-        dy = HEADING_DY[heading]
-        dist = 1.0 if (dx == 0 or dy == 0) else 1.4142135623730951
-        return x + dx, y + dy, heading, dist, False
+        return x + HEADING_DX[heading], y + HEADING_DY[heading], heading, STEP_LENGTH[heading], False
     new_heading = (heading + ACTION_ROTATION[action]) % N_HEADINGS
     return x, y, new_heading, 0.0, False
 

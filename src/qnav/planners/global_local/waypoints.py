@@ -9,13 +9,13 @@ from the robot's cell stays in free cells (:func:`visible`): in open space the f
 corridor round a corner the cell before the corner. The ``fixed`` rule is every ``spacing``-th
 cell whatever lies between (how the planner first worked), the ``clearance`` rule spaces the
 waypoints by the distance to the nearest wall (``min(spacing, max(1, clearance))``, the cell's
-Euclidean distance transform). docs/measurements.md (global-local) compares them.
+Euclidean distance transform). docs/measurements.md (global-local) compares them. The rule
+is compiled (:func:`next_waypoint`): the plan's loop (:mod:`.kernel`) calls it every leg.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from enum import StrEnum
+from enum import IntEnum, StrEnum
 
 import numba
 import numpy as np
@@ -32,16 +32,15 @@ class WaypointRule(StrEnum):
     CLEARANCE = "clearance"
 
 
-def waypoint_indices(n: int, spacing: int, after: int = 0) -> list[int]:
-    """Indices into a route of ``n`` cells: every ``spacing``-th one after ``after``, then the
-    last (never ``after`` itself, unless it is the last)."""
-    return [*range(after + spacing, n - 1, spacing), n - 1]
+class WaypointCode(IntEnum):
+    """The waypoint rules as compiled code reads them (:class:`WaypointRule` by name)."""
+
+    SIGHT = 0
+    FIXED = 1
+    CLEARANCE = 2
 
 
-def route_waypoints(route: Sequence[Cell], spacing: int) -> list[Cell]:
-    """The waypoints of ``route`` by the fixed rule: every ``spacing``-th cell after the first,
-    then the last."""
-    return [tuple(route[i]) for i in waypoint_indices(len(route), spacing)]
+_FIXED, _CLEARANCE = int(WaypointCode.FIXED), int(WaypointCode.CLEARANCE)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -88,27 +87,20 @@ def clearance(free: np.ndarray) -> np.ndarray:
     return ndimage.distance_transform_edt(np.pad(free, 1, constant_values=False))[1:-1, 1:-1]
 
 
-def next_waypoint(
-    rule: WaypointRule,
-    route: Sequence[Cell],
-    at: int,
-    spacing: int,
-    free: np.ndarray,
-    room: np.ndarray | None = None,
-) -> int:
-    """The route index of the next waypoint for a robot on ``route[at]`` (``at`` < last): at
-    most ``spacing`` cells on, never past the route's end; ``room`` is :func:`clearance` of
-    ``free`` (the ``clearance`` rule only)."""
-    last = len(route) - 1
+@numba.njit(cache=True, nogil=True)
+def next_waypoint(rule, route, at, spacing, free, room):  # type: ignore[no-untyped-def]
+    """The route index (``route`` int64 ``(n, 2)``) of the next waypoint for a robot on
+    ``route[at]`` (``at`` < last) by the :class:`WaypointCode` ``rule``: at most ``spacing``
+    cells on, never past the route's end; ``free`` is the map's free cells ``[y, x]``, ``room``
+    their :func:`clearance` (read by the ``clearance`` rule only)."""
+    last = route.shape[0] - 1
     far = min(at + spacing, last)
-    if rule is WaypointRule.FIXED or far == at + 1:
+    if rule == _FIXED or far == at + 1:
         return far
-    if rule is WaypointRule.CLEARANCE:
-        assert room is not None
-        x, y = route[at]
-        return min(at + max(1, min(spacing, int(room[y, x]))), last)
-    here = route[at]
+    x, y = route[at, 0], route[at, 1]
+    if rule == _CLEARANCE:
+        return min(at + max(1, min(spacing, np.int64(room[y, x]))), last)
     for j in range(far, at + 1, -1):
-        if visible(free, here, route[j]):
+        if visible_xy(free, x, y, route[j, 0], route[j, 1]):
             return j
     return at + 1

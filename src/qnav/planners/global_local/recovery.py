@@ -1,17 +1,23 @@
 """The two non-learned parts of ``global-local``'s drive (:mod:`qnav.planners.global_local`):
-the turn toward a waypoint before the policy drives (:func:`align`, as Nav2's rotation shim)
-and the route follower that takes over from a repeated stall (:func:`follow_route`). Both act
-only through the SCP shield's allowed actions, so their steps are as legal as the policy's.
+the turn toward a waypoint before the policy drives (:func:`align_turns`, compiled, as Nav2's
+rotation shim) and the route follower that takes over from a repeated stall
+(:func:`follow_route`, Python: it runs only on a recovery). Both act only through the SCP
+shield's allowed actions, so their steps are as legal as the policy's.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
-from qnav.learn.scp import allowed_mask
+import numba
+import numpy as np
+
+from qnav.learn.scp import allowed_mask, scp_mask
 from qnav.planners.learned import Drive
-from qnav.robot.actions import Action
-from qnav.robot.headings import HEADING_DX, HEADING_DY, Heading
+from qnav.robot.actions import ACTION_ROTATION, Action
+from qnav.robot.headings import Heading, heading_towards
+from qnav.robot.kinematics import ahead_free
 from qnav.robot.motion import Pose, step_raw
 from qnav.robot.sensing import bearing
 from qnav.world.grid import Cell, Grid
@@ -22,16 +28,22 @@ Pose3 = tuple[int, int, int]
 #: two turns back to it, forward.
 RECOVERY_ACTIONS_PER_CELL = 4
 
-_ALIGN_TURN = {  # rotation to the heading nearest a bearing (45-degree steps) -> the next turn
-    1: Action.LEFT45,
-    -1: Action.RIGHT45,
-    2: Action.LEFT90,
-    -2: Action.RIGHT90,
-    3: Action.LEFT90,
-    -3: Action.RIGHT90,
-    4: Action.REVERSE,
-    -4: Action.REVERSE,
-}
+#: Rotation to the heading nearest a waypoint's bearing (45-degree steps, CCW positive, index
+#: + 4) -> the turn first: the nearest turn toward it (90 degrees for 135, reverse for 180).
+ALIGN_TURN = np.array(
+    [
+        Action.REVERSE,
+        Action.RIGHT90,
+        Action.RIGHT90,
+        Action.RIGHT45,
+        -1,
+        Action.LEFT45,
+        Action.LEFT90,
+        Action.LEFT90,
+        Action.REVERSE,
+    ],
+    dtype=np.int64,
+)
 
 _TURN_TOWARD = {  # rotation still needed (45-degree steps, CCW positive) -> the recovery's turn
     1: Action.LEFT45,
@@ -44,25 +56,39 @@ _TURN_TOWARD = {  # rotation still needed (45-degree steps, CCW positive) -> the
 }
 
 
-def align(grid: Grid, pose: Pose3, target: Cell, max_steps: int, corner_cutting: bool = False) -> Drive:
-    """Turn in place toward ``target`` (to the heading nearest its bearing) with the turns
-    the SCP shield allows, before the policy drives (as Nav2's rotation shim): at most two
-    turns, none where the shield already forces ``forward``."""
-    x, y, h = pose
-    run = Drive(poses=[(x, y, h)], actions=[])
-    while len(run.actions) < min(2, max_steps):
-        need = round(bearing(x, y, h, target[0], target[1]) / 45.0)
+@numba.njit(cache=True, nogil=True, inline="always")
+def _round_half_even(v: float) -> np.int64:
+    """Python's ``round`` of a float (ties to even)."""
+    r = math.floor(v)
+    d = v - r
+    if d > 0.5 or (d == 0.5 and r % 2 != 0):
+        r += 1
+    return np.int64(r)
+
+
+@numba.njit(cache=True, nogil=True)
+def align_turns(view, x, y, h, tx, ty, most, poses, actions, used):  # type: ignore[no-untyped-def]
+    """Turn in place toward ``(tx, ty)`` (to the heading nearest its bearing) with the turns the
+    SCP shield allows, before the policy drives: at most ``min(2, most)`` turns, none where the
+    shield already forces ``forward``. Writes each turn at ``actions[used]`` and its pose at
+    ``poses[used + 1]``; returns the new heading and the turns."""
+    n = 0
+    while n < min(2, most):
+        rel = bearing(x, y, h, tx, ty)
+        need = _round_half_even(rel / 45.0)
         if need == 0:
             break
-        mask = allowed_mask(grid, Pose(x, y, Heading(h)), target, corner_cutting)
-        action = _ALIGN_TURN[need]
-        if not mask[action]:
+        mask = np.int64(scp_mask(ahead_free(view, x, y, h), rel))
+        action = ALIGN_TURN[need + 4]
+        if (mask >> action) & 1 == 0:
             break
-        h = (h + int(action.rotation)) % 8
-        run.actions.append(int(action))
-        run.turns += 1
-        run.poses.append((x, y, h))
-    return run
+        h = (h + ACTION_ROTATION[action]) % 8
+        actions[used + n] = action
+        poses[used + n + 1, 0] = x
+        poses[used + n + 1, 1] = y
+        poses[used + n + 1, 2] = h
+        n += 1
+    return h, n
 
 
 def follow_route(
@@ -88,7 +114,7 @@ def follow_route(
                 )
                 return run
             mask = allowed_mask(grid, Pose(x, y, Heading(h)), (tx, ty), corner_cutting)
-            need = (_direction(tx - x, ty - y) - h) % 8
+            need = (int(heading_towards(tx - x, ty - y)) - h) % 8
             need = need - 8 if need > 4 else need  # -3..4
             # Facing the cell, or 45 degrees off it with the cell ahead free: forward is all
             # the shield allows (and, 45 degrees off, leaves the route cell beside the robot).
@@ -109,13 +135,6 @@ def follow_route(
     return run
 
 
-def _direction(dx: int, dy: int) -> int:
-    """The heading (0-7) of the step ``(dx, dy)`` to a neighbouring cell."""
-    for h in range(8):
-        if HEADING_DX[h] == dx and HEADING_DY[h] == dy:
-            return h
-    raise ValueError(f"({dx}, {dy}) is not a step to a neighbouring cell")
-
-
 def pose_text(pose: Pose3) -> str:
+    """``(x, y, heading)`` with the heading's name, for reasons."""
     return f"({pose[0]}, {pose[1]}, {Heading(pose[2] % 8).name.lower()})"
