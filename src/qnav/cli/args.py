@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.robot.headings import Heading
@@ -156,15 +156,58 @@ def add_spacing_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--spacing",
         type=int,
-        default=8,
+        default=None,
         metavar="K",
         help="global-local: cells between waypoints, at least 1 (default 8)",
     )
+    parser.add_argument(
+        "--planner-option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a planner setting, repeatable; global-local: spacing, stall_budget (or none: per "
+        "leg), max_replans, steps_per_side, max_revisits, recover, waypoints (sight, fixed, "
+        "clearance), align (true/false)",
+    )
+
+
+def planner_options_arg(args: argparse.Namespace, names: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``--planner-option NAME=VALUE`` for each of the planners ``names``: the checked settings
+    of each planner that takes them. An option no planner among ``names`` takes, a malformed
+    one, one given twice, or ``spacing`` both here and as ``--spacing``, is refused."""
+    from qnav.planners.registry import planner_settings, setting_names
+
+    options: dict[str, str] = {}
+    for text in args.planner_option:
+        key, sep, value = text.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ArgumentError(f"--planner-option: {text!r} is not NAME=VALUE")
+        if key in options:
+            raise ArgumentError(f"--planner-option: {key} given more than once")
+        if key == "spacing" and args.spacing is not None:
+            raise ArgumentError("--planner-option: spacing given twice (here and as --spacing)")
+        options[key] = value
+    out: dict[str, dict[str, Any]] = {}
+    for key, value in options.items():
+        takers = [n for n in names if key in setting_names(n)]
+        if not takers:
+            having = [f"{n}: {', '.join(setting_names(n))}" for n in names if setting_names(n)]
+            known = f" ({'; '.join(having)})" if having else ""
+            raise ArgumentError(
+                f"--planner-option {key}: none of the planners {', '.join(names)} has a setting "
+                f"{key!r}{known}"
+            )
+        for name in takers:
+            out.setdefault(name, {})[key] = value
+    return {name: planner_settings(name, given, "--planner-option") for name, given in out.items()}
 
 
 def spacing_arg(args: argparse.Namespace) -> int:
-    """``--spacing``, refused below 1 whichever planner runs (a value no planner could use is a
-    mistake even where it goes unused)."""
+    """``--spacing`` (default 8), refused below 1 whichever planner runs (a value no planner
+    could use is a mistake even where it goes unused)."""
+    if args.spacing is None:
+        return 8
     if args.spacing < 1:
         raise ArgumentError(f"--spacing: {args.spacing} must be at least 1")
     if args.spacing > MAX_SPACING:

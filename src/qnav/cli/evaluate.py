@@ -13,6 +13,7 @@ from qnav.cli.args import (
     file_name,
     load_map_arg,
     load_model_arg,
+    planner_options_arg,
     spacing_arg,
 )
 from qnav.errors import ArgumentError
@@ -90,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_model_arg(args.model)
     if given is None and model is not None and model.network is None:
         names.remove("global-local")  # it drives the network; the hybrid's refusal names why
+    settings = planner_options_arg(args, names)
     grid = load_map_arg(args)
     if model is not None:
         check_model_fits(model, grid)
@@ -103,7 +105,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         cc = model.config.learning.corner_cutting if model is not None else False
         pairs = random_pairs(grid, args.pairs, args.seed, cc)
-    planners = [make_planner(name, model, spacing=spacing, model_file=args.model) for name in names]
+    planners = [
+        make_planner(name, model, spacing=spacing, model_file=args.model, settings=settings.get(name))
+        for name in names
+    ]
     from qnav.progress import meter_for
 
     meter = meter_for(enabled=not (args.log_quiet or args.json), prefix="evaluate: ")

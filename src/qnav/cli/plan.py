@@ -16,6 +16,7 @@ from qnav.cli.args import (
     load_map_arg,
     load_model_arg,
     parse_heading,
+    planner_options_arg,
     spacing_arg,
 )
 from qnav.errors import ArgumentError
@@ -82,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
 
     heading = parse_heading(args.heading or "e")
     spacing = spacing_arg(args)
+    settings = planner_options_arg(args, [args.planner]).get(args.planner)
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
     if args.export:
@@ -106,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
         corner_cutting=args.corner_cutting,
         spacing=spacing,
         model_file=args.model,
+        settings=settings,
     )
     result = planner.plan(grid, start, goal, heading)
     if args.plot and isinstance(result, GlobalLocalResult):

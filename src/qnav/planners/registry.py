@@ -9,7 +9,8 @@ planner is one module plus one entry here.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import dataclasses
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -17,7 +18,7 @@ from qnav.errors import ArgumentError
 from qnav.learn.model import Model
 from qnav.planners.astar import AStar
 from qnav.planners.dijkstra import Dijkstra
-from qnav.planners.global_local import GlobalLocalPlanner
+from qnav.planners.global_local import GlobalLocalPlanner, GlobalLocalSettings
 from qnav.planners.learned import LearnedPlanner, untrained_model
 from qnav.planners.replanning import AStarRobot
 from qnav.planners.result import PlanResult
@@ -96,6 +97,8 @@ class PlannerSpec:
         static: it plans on a static map (``plan``).
         dynamic: it can run among moving obstacles.
         replans: its results count replans (a ``replans`` column).
+        settings: the dataclass of its settings (``--planner-option NAME=VALUE``, a suite's
+            ``[settings.NAME]``; :func:`planner_settings`), or ``None`` for none.
     """
 
     name: str
@@ -105,6 +108,7 @@ class PlannerSpec:
     static: bool = True
     dynamic: bool = False
     replans: bool = False
+    settings: type | None = None
 
 
 def _learned(name: str, model: Model, *, steps_per_side: int = 4, **_: Any) -> LearnedPlanner:
@@ -120,8 +124,10 @@ def _rule(
     return LearnedPlanner(settings, name, steps_per_side=steps_per_side)
 
 
-def _global_local(name: str, model: Model, *, spacing: int = 8, **_: Any) -> Planner:
-    return GlobalLocalPlanner(model, spacing)
+def _global_local(
+    name: str, model: Model, *, spacing: int = 8, settings: Mapping[str, Any] | None = None, **_: Any
+) -> Planner:
+    return GlobalLocalPlanner(model, **{"spacing": spacing, **(settings or {})})
 
 
 def _search(name: str, model: Model | None, *, connectivity: int = 8, corner_cutting: bool = False, **_: Any):
@@ -141,7 +147,14 @@ PLANNERS: dict[str, PlannerSpec] = {
         PlannerSpec("hybrid", _learned, needs_model=True, networks=("network",), dynamic=True),
         PlannerSpec("qlearning", _learned, needs_model=True, dynamic=True),
         PlannerSpec("ann", _learned, needs_model=True, networks=("ann",), dynamic=True),
-        PlannerSpec("global-local", _global_local, needs_model=True, networks=("network",), replans=True),
+        PlannerSpec(
+            "global-local",
+            _global_local,
+            needs_model=True,
+            networks=("network",),
+            replans=True,
+            settings=GlobalLocalSettings,
+        ),
         PlannerSpec("rule", _rule, dynamic=True),
         PlannerSpec("astar", _search),
         PlannerSpec("dijkstra", _search),
@@ -190,17 +203,70 @@ def make_planner(
     corner_cutting: bool = False,
     spacing: int = 8,
     model_file: str | None = None,
+    settings: Mapping[str, Any] | None = None,
 ) -> Planner:
     """The planner called ``name``; learned planners need ``model`` (``model_file``, where it was
     read from, only names it in errors); ``spacing`` is ``global-local``'s cells between
-    waypoints."""
+    waypoints; ``settings`` the planner's own (:func:`planner_settings`, which checks them;
+    a ``spacing`` among them wins)."""
     spec = planner_spec(name)
     if not spec.static:
         raise ArgumentError(f"planner {name} runs only among moving obstacles (a map with obstacles)")
     _check_model(spec, model, model_file, " (--model FILE.npz)")
+    chosen = planner_settings(name, settings or {})
+    extra = {"settings": chosen} if chosen else {}
     return spec.factory(
-        name, model, connectivity=connectivity, corner_cutting=corner_cutting, spacing=spacing
+        name, model, connectivity=connectivity, corner_cutting=corner_cutting, spacing=spacing, **extra
     )
+
+
+def setting_names(name: str) -> tuple[str, ...]:
+    """The settings planner ``name`` takes (its :attr:`PlannerSpec.settings` fields; none: ``()``)."""
+    cls = planner_spec(name).settings
+    return () if cls is None else tuple(f.name for f in dataclasses.fields(cls))
+
+
+def planner_settings(name: str, options: Mapping[str, Any], where: str = "") -> dict[str, Any]:
+    """``options`` (setting name -> value) checked against planner ``name``'s settings: an
+    unknown name, or a value its settings refuse, is an :class:`ArgumentError` naming the
+    setting (prefixed by ``where``). Text values (the command line's ``NAME=VALUE``) are read
+    by the setting's type first: integers, ``true``/``false``, ``none`` for an optional
+    integer. Returns the checked values of the settings given."""
+    prefix = f"{where}: " if where else ""
+    known = setting_names(name)
+    cls = planner_spec(name).settings
+    for key in options:
+        if key not in known:
+            takes = f"its settings: {', '.join(known)}" if known else "it takes none"
+            raise ArgumentError(f"{prefix}planner {name} has no setting {key!r} ({takes})")
+    if cls is None or not options:
+        return {}
+    types = {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    values = {key: _read_text(value, types[key]) for key, value in options.items()}
+    try:
+        checked = cls(**values)
+    except ArgumentError as exc:
+        raise ArgumentError(f"{prefix}{exc}") from None
+    return {key: getattr(checked, key) for key in values}
+
+
+def _read_text(value: Any, kind: str) -> Any:
+    """A command line's text ``value`` as the setting type ``kind`` says (``"int"``,
+    ``"int | None"``, ``"bool"``; others stay text); a value not of the form stays as given, for
+    the settings' own check to refuse, naming it."""
+    if not isinstance(value, str):
+        return value
+    text = value.strip().lower()
+    if kind == "bool" and text in ("true", "false"):
+        return text == "true"
+    if kind == "int | None" and text == "none":
+        return None
+    if kind.startswith("int"):
+        try:
+            return int(text)
+        except ValueError:
+            return value
+    return value
 
 
 def make_moving_planner(

@@ -42,10 +42,14 @@ def run_jobs(
     backend: str,
     workers: int | None = None,
     address: str | None = None,
+    settings: dict[str, dict[str, Any]] | None = None,
 ) -> Results:
     """Run the jobs on ``backend`` (one of :data:`BACKENDS`); ``workers``: processes of the local
     pool (default one per core, at most one per job) or CPUs of a local Ray; ``address``: a Ray
-    cluster (default: start a local one)."""
+    cluster (default: start a local one). ``settings`` (the suite's per-planner settings) goes to
+    every job as ``settings=`` when there are any."""
+    if settings:
+        job = _Configured(job, settings)
     if backend == "serial" or not todo:
         return _serial(todo, planners, job)
     if backend == "local":
@@ -53,6 +57,21 @@ def run_jobs(
     if backend == "ray":
         return _ray(todo, planners, job, workers, address)
     raise ArgumentError(f"--backend: {backend!r} is not one of {', '.join(BACKENDS)}")
+
+
+class _Configured:
+    """``job`` with the suite's planner ``settings`` bound (a picklable object, not a closure, so
+    a process pool can send it)."""
+
+    def __init__(self, job: Job, settings: dict[str, dict[str, Any]]) -> None:
+        self.job, self.settings = job, settings
+
+    def __call__(self, spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -> dict[str, Any]:
+        return self.job(spec, regime, seed, planners, settings=self.settings)  # type: ignore[call-arg]
+
+
+def _call(job: Job, spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -> dict[str, Any]:
+    return job(spec, regime, seed, planners)
 
 
 def _serial(todo: Sequence[Todo], planners: Sequence[str], job: Job) -> Results:
@@ -143,9 +162,9 @@ def _ray(
             ignore_reinit_error=True,
         )
     try:
-        remote = ray.remote(job)
+        remote = ray.remote(_call)  # a plain function: Ray takes no callable object
         refs = {
-            remote.remote(spec, regime, seed, planners): (key, spec, regime, seed)
+            remote.remote(job, spec, regime, seed, planners): (key, spec, regime, seed)
             for key, spec, regime, seed in todo
         }
         pending = list(refs)

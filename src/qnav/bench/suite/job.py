@@ -7,7 +7,7 @@ any worker, which is what lets the backends run jobs anywhere and a run resume.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -127,8 +127,15 @@ def _train(regime: Regime, grid: Grid, seed: int) -> tuple[Model, dict[str, Any]
     return pipeline.model, training, curves
 
 
-def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -> dict[str, Any]:
-    """Train one model (if a planner of this map needs one) and plan every pair with every planner;
+def run_job(
+    spec: MapSpec,
+    regime: Regime,
+    seed: int,
+    planners: Sequence[str],
+    settings: Mapping[str, Mapping[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """Train one model (if a planner of this map needs one) and plan every pair with every planner
+    (with its ``settings``, the suite's checked ``[settings.NAME]``);
     returns the job record with its rows, its training curves and its ``gallery`` (every planner's
     cells on pair 0), plus ``moving`` on a map with obstacles. Pure: the same arguments give the
     same result."""
@@ -155,7 +162,8 @@ def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -
             **_moving_job_parts(spec, regime, seed, planners, grid, pairs, model),
             "curves": curves,
         }
-    evaluation = evaluate(grid, [make_planner(p, model) for p in planners], pairs)
+    made = [make_planner(p, model, settings=(settings or {}).get(p)) for p in planners]
+    evaluation = evaluate(grid, made, pairs)
     rows = []
     for name in planners:
         for i, (res, ref, query) in enumerate(

@@ -28,6 +28,8 @@ def suite_identity(suite: Suite) -> dict[str, str]:
     settings = dataclasses.asdict(suite)
     for cosmetic in ("description", "source"):
         settings.pop(cosmetic, None)
+    if not settings.get("settings"):  # absent, not empty, so the digests of suites without any stay
+        settings.pop("settings", None)
     text = json.dumps(settings, sort_keys=True, default=str)
     return {"name": suite.name, "digest": hashlib.sha1(text.encode()).hexdigest()[:12]}
 

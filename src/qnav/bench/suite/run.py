@@ -107,7 +107,7 @@ def _run(
         backend,
     )
     with meter.stage(f"suite {suite.name}", len(todo), "jobs") as stage:
-        for key, record in run_jobs(todo, suite.planners, job, backend, *where):
+        for key, record in run_jobs(todo, suite.planners, job, backend, *where, suite.settings):
             if progress:
                 progress(key)
             if record.get("status") == "done":

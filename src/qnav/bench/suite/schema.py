@@ -10,7 +10,7 @@ errors naming the table and the key); the planner names are the registry's
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -19,7 +19,7 @@ from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
 from qnav.fileio import load_toml, read_text
 from qnav.learn.config import validate_section
-from qnav.planners.registry import PLANNERS
+from qnav.planners.registry import PLANNERS, planner_settings
 from qnav.world.movingai import MAX_SCEN_LINES
 from qnav.world.obstacles import ObstacleSpec
 
@@ -29,7 +29,7 @@ SHIPPED = ("smoke", "paper", "movingai", "moving", "large", "generalise")
 REGIME_KINDS = ("self", "generated", "model")
 START_GOALS = ("auto", "fixed", "random")
 #: The keys of a suite file's top level.
-TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps", "report")
+TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps", "report", "settings")
 #: Extra reports a suite may ask for (``report = "generalise"``: :mod:`qnav.report.generalise`).
 REPORTS = ("generalise",)
 #: Stated maxima of a suite's counts (pairs: the evaluator's MAX_PAIRS), checked at parse so a typo
@@ -113,6 +113,8 @@ class Suite:
     maps: tuple[MapSpec, ...]
     source: str = ""
     report: str | None = None
+    #: Per planner, its checked settings (``[settings.NAME]`` tables; none: empty).
+    settings: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def jobs(self) -> list[tuple[MapSpec, Regime, int]]:
         """Every (map, regime, seed) of the suite, in run order."""
@@ -158,6 +160,7 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
     report = data.get("report")
     if report is not None and report not in REPORTS:
         raise ArgumentError(f"{where}: report must be one of {', '.join(REPORTS)}")
+    settings = _settings(data.get("settings", {}), planners, where)
     return Suite(
         str(data.get("name", Path(where).stem)),
         str(data.get("description", "")),
@@ -167,7 +170,21 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
         tuple(maps),
         where,
         report,
+        settings,
     )
+
+
+def _settings(tables: object, planners: Sequence[str], where: str) -> dict[str, dict[str, Any]]:
+    """The ``[settings.NAME]`` tables: one per planner of the suite, each checked against the
+    planner's settings (:func:`~qnav.planners.registry.planner_settings`)."""
+    if not isinstance(tables, dict) or not all(isinstance(t, dict) for t in tables.values()):
+        raise ArgumentError(f"{where}: settings must hold one table per planner, [settings.NAME]")
+    out = {}
+    for name, table in tables.items():
+        if name not in planners:
+            raise ArgumentError(f"{where}: settings.{name}: {name} is not one of the suite's planners")
+        out[name] = planner_settings(name, table, f"{where}: settings.{name}")
+    return out
 
 
 def _regime(table: object, label: str) -> Regime:
