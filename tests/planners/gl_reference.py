@@ -131,7 +131,7 @@ class PythonLoop:
         """Drive from ``start`` (facing ``heading``) to ``goal`` along A*'s waypoints."""
         t0 = time.perf_counter()
         start, goal, budget = check_query(grid, start, goal, self.steps_per_side, max_steps)
-        astar, room = self._search(grid)
+        astar, room = self.route_search(grid)
         found = astar.plan(start, goal)
         pose = (start[0], start[1], int(heading) % 8)
         out = GlobalLocalResult(
@@ -145,7 +145,7 @@ class PythonLoop:
         )
         if not found.success:
             out.reason = found.reason
-            return self._finish(out, t0)
+            return _finish(out, t0)
         if max_steps is None:
             budget = max(budget, math.ceil(STEPS_PER_ROUTE_CELL * found.length))
         free = grid.free
@@ -245,7 +245,7 @@ class PythonLoop:
             out.length = length
             out.actions.append(int(Action.STOP))
         out.steps = len(out.actions) - out.success
-        return self._finish(out, t0)
+        return _finish(out, t0)
 
     @staticmethod
     def _add(out: GlobalLocalResult, leg: Drive) -> None:
@@ -257,6 +257,11 @@ class PythonLoop:
         out.fallbacks += leg.fallbacks
         out.loops += leg.loops
         out.decisions = (out.decisions or Decisions(route=0)) + leg.decisions
+
+
+def _finish(out: GlobalLocalResult, t0: float) -> GlobalLocalResult:
+    out.seconds = time.perf_counter() - t0
+    return out
 
 
 def _index(route: list[Cell], cell: Cell, first: int, last: int) -> int | None:

@@ -121,9 +121,9 @@ class GlobalLocalPlanner:
         self.corner_cutting = model.config.learning.corner_cutting
         self._maps: dict[str, tuple[AStar, np.ndarray | None]] = {}
 
-    def _search(self, grid: Grid) -> tuple[AStar, np.ndarray | None]:
-        """The map's A* and, for the clearance rule, its clearance (one map at a time: A*'s
-        work arrays are map-sized)."""
+    def route_search(self, grid: Grid) -> tuple[AStar, np.ndarray | None]:
+        """The map's A* (kept for the next plan on the same map) and, for the clearance rule,
+        its clearance (one map at a time: A*'s work arrays are map-sized)."""
         key = grid.digest()
         if key not in self._maps:
             room = clearance(grid.free) if self.waypoints is WaypointRule.CLEARANCE else None
@@ -141,7 +141,7 @@ class GlobalLocalPlanner:
         """Drive from ``start`` (facing ``heading``) to ``goal`` along A*'s waypoints."""
         t0 = time.perf_counter()
         start, goal, budget = check_query(grid, start, goal, self.steps_per_side, max_steps)
-        astar, room = self._search(grid)
+        astar, room = self.route_search(grid)
         found = astar.plan(start, goal)
         pose = (start[0], start[1], int(heading) % 8)
         out = GlobalLocalResult(
