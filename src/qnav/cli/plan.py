@@ -19,6 +19,7 @@ from qnav.cli.args import (
     load_map_arg,
     load_model_arg,
     parse_heading,
+    planner_options_arg,
     spacing_arg,
 )
 from qnav.errors import ArgumentError
@@ -88,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     heading = parse_heading(args.heading or "e")
     spacing = spacing_arg(args)
     known, sense_radius = known_args(args)
+    settings = planner_options_arg(args, [args.planner]).get(args.planner)
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
     if args.export:
@@ -114,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
         model_file=args.model,
         known=known,
         sense_radius=sense_radius,
+        settings=settings,
     )
     # The yardstick (astar) plans on the true map whatever --known says, and says so.
     yardstick = known not in planner_spec(args.planner).known

@@ -42,11 +42,11 @@ import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.planners.astar import _OX, _OY
+from qnav.planners.astar import MOVE_DX, MOVE_DY
 from qnav.planners.keyed_heap import heap_remove, heap_set, key_less
+from qnav.robot.headings import DIAGONAL_COST as SQRT2
 from qnav.world.grid import Cell
 
-SQRT2 = 1.4142135623730951
 #: Infinity as a packed cost (no real cost comes near: a map has at most 2**28 cells).
 INF = np.int64(1) << np.int64(62)
 _LOW = (np.int64(1) << np.int64(32)) - np.int64(1)
@@ -94,11 +94,11 @@ def _cost(pas: np.ndarray, u: int, k: int, st: np.ndarray) -> np.int64:
     if k >= 4 and not rule & 1:
         return INF
     pw = st[PW]
-    if pas[u] == 0 or pas[u + _OY[k] * pw + _OX[k]] == 0:
+    if pas[u] == 0 or pas[u + MOVE_DY[k] * pw + MOVE_DX[k]] == 0:
         return INF
     if k < 4:
         return _STRAIGHT
-    if not rule & 2 and (pas[u + _OX[k]] == 0 or pas[u + _OY[k] * pw] == 0):
+    if not rule & 2 and (pas[u + MOVE_DX[k]] == 0 or pas[u + MOVE_DY[k] * pw] == 0):
         return INF
     return _DIAGONAL
 
@@ -362,7 +362,7 @@ class DStarLite:
         self._hkey = np.empty((n, 2), dtype=np.float64)
         self._hnode = np.empty(n, dtype=np.int64)
         self._pos = np.full(n, -1, dtype=np.int64)
-        self._off = np.array([_OY[k] * self._pw + _OX[k] for k in range(8)], dtype=np.int64)
+        self._off = np.array([MOVE_DY[k] * self._pw + MOVE_DX[k] for k in range(8)], dtype=np.int64)
         self._out = np.empty(n, dtype=np.int64)
         rule = (1 if connectivity == 8 else 0) | (2 if corner_cutting else 0)
         s, g = self._index(start), self._index(goal)

@@ -47,14 +47,6 @@ from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable
 from qnav.learn.transition import Rules, make_rules
 from qnav.planners.drive import (
-    BY_NETWORK,
-    BY_RULE,
-    BY_TABLE,
-    ENTERED,
-    FALLBACKS,
-    LOOPS,
-    TURNS,
-    VETOES,
     DriveRun,
     Memory,
     Policy,
@@ -66,6 +58,7 @@ from qnav.planners.drive import (
 )
 from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import Decisions, PlanResult
+from qnav.planners.slots import BY_NETWORK, BY_RULE, BY_TABLE, ENTERED, FALLBACKS, LOOPS, TURNS, VETOES
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS, Heading
 from qnav.robot.map_arrays import MapSet, MapView
@@ -316,7 +309,7 @@ class LearnedPlanner:
         """Drive on ``schedule`` among its moving obstacles, one action per time step (budget:
         ``max_steps``, else the planner's ``steps_per_side`` budget); the reference
         ``astar_length`` defaults to the static A* under the model's corner rule. The obstacles
-        take their step after each of the robot's (:meth:`~qnav.robot.live.LiveMaps.advance`)."""
+        take their step after each of the robot's (:meth:`~qnav.robot.moving_map_arrays.LiveMaps.advance`)."""
         t0 = time.perf_counter()
         grid = schedule.grid
         cc = self.model.config.learning.corner_cutting

@@ -1,7 +1,7 @@
 """The A* robots among moving obstacles: ``astar-replan`` and ``astar-once``.
 
 Every robot acts once per time step (a move, a turn of 45 or 90 degrees or a reverse, or a
-wait), then the obstacles take their step (:class:`~qnav.world.obstacles.ObstacleWorld`; they
+wait), then the obstacles take their step (:class:`~qnav.world.obstacle_schedule.ObstacleWorld`; they
 never move onto the robot). A robot senses the obstacles only through its 5x5 window.
 
 - ``astar-replan``: A* on what it knows (the static map plus the obstacles it has sensed; its

@@ -110,7 +110,7 @@ class PlanResult:
         loops: steps where the preferred action led back to a visited pose and another was taken.
         replans: fresh global paths asked for after the start (``global-local``; the A* robots:
             one per step on which they planned again), else 0.
-        moving: a run among moving obstacles (:mod:`qnav.evaluate.dynamic`); only such runs
+        moving: a run among moving obstacles (:mod:`qnav.evaluate.moving`); only such runs
             fill the three fields below, and :meth:`to_dict` gives their keys.
         astar_length: the static map's A* optimum from start to goal (``inf``: none).
         extra_length: ``length - astar_length`` on success, else ``None``.
