@@ -13,7 +13,7 @@ from qnav.errors import ArgumentError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bench", help="benchmarks against peer implementations")
+    p = sub.add_parser("bench")
     bsub = p.add_subparsers(dest="bench", metavar="BENCH", required=True)
     a = bsub.add_parser("astar", help="A* against pyastar2d and scipy's Dijkstra on .scen queries")
     a.add_argument("--maps", nargs="+", metavar="NAME", help="built-in maps with .scen files (default: all)")

@@ -15,7 +15,7 @@ MARKER = ".qnav-demo"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="run the demo on a built-in map and write its pictures")
+    p = sub.add_parser("demo")
     p.add_argument("--out", default="demo-out", metavar="DIR", help="output folder (default demo-out)")
     p.add_argument("--map", default="builtin:paper-20x20", help="map (default builtin:paper-20x20)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")

@@ -26,9 +26,7 @@ DEFAULT_PLANNERS = ("hybrid", "qlearning", "ann", "global-local", "rule", "astar
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "evaluate", help="all planners on many start/goal pairs: success, length ratio to A*, ..."
-    )
+    p = sub.add_parser("evaluate")
     p.add_argument(
         "--model",
         type=file_name,

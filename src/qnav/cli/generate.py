@@ -30,7 +30,6 @@ def _epilog() -> str:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "generate",
-        help="generate a map of a kind (rooms, maze, corridors, hall, random) as a MovingAI .map",
         epilog=_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 from qnav._version import __version__
 from qnav.errors import QnavError
@@ -29,19 +31,66 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {one_line(message)}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from qnav.cli import bench, demo, evaluate, generate, maps, plan, scen, show, train
+#: Every command: the module that defines its arguments and runs it, and its line in ``--help``.
+#: A command's module is imported only when that command runs (or asks for its own help), so
+#: ``qnav --help`` and ``qnav maps`` start without the numeric stacks of the others.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "maps": ("qnav.cli.maps", "list the built-in maps with their sizes"),
+    "generate": (
+        "qnav.cli.generate",
+        "generate a map of a kind (rooms, maze, corridors, hall, random) as a MovingAI .map",
+    ),
+    "show": ("qnav.cli.show", "draw a map (with an optional start and goal) to a PNG"),
+    "plan": ("qnav.cli.plan", "plan a path from --start to --goal on --map"),
+    "scen": ("qnav.cli.scen", "run a .scen file and compare lengths with its optima"),
+    "train": ("qnav.cli.train", "tabular Q-learning under the SCP until the Q-table converges"),
+    "evaluate": (
+        "qnav.cli.evaluate",
+        "all planners on many start/goal pairs: success, length ratio to A*, ...",
+    ),
+    "demo": ("qnav.cli.demo", "run the demo on a built-in map and write its pictures"),
+    "bench": ("qnav.cli.bench", "benchmarks against peer implementations"),
+}
 
+
+class _Commands:
+    """The ``COMMAND`` sub-parsers as a command module's ``register`` sees them: ``add_parser``
+    takes the command's ``--help`` line from :data:`COMMANDS` unless given one."""
+
+    def __init__(self, sub: argparse._SubParsersAction) -> None:
+        self._sub = sub
+
+    def add_parser(self, name: str, **kwargs: Any) -> argparse.ArgumentParser:
+        kwargs.setdefault("help", COMMANDS[name][1])
+        return self._sub.add_parser(name, **kwargs)
+
+
+def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+    """The ``qnav`` parser with ``commands`` defined in full (None: all of them); every other
+    command is a name and a help line, enough for ``qnav --help`` and for argparse to route."""
+    full = set(COMMANDS if commands is None else commands)
     parser = _Parser(prog="qnav", description="Mobile-robot path planning that learns, checked against A*.")
     parser.add_argument("--version", action="version", version=f"qnav {__version__}")
     _add_verbosity(parser, argparse.SUPPRESS)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
-    for module in (maps, generate, show, plan, scen, train, evaluate, demo, bench):
-        module.register(sub)
+    for name, (module, help_line) in COMMANDS.items():
+        if name in full:
+            importlib.import_module(module).register(_Commands(sub))
+        else:
+            sub.add_parser(name, help=help_line, add_help=False)
     for command in _subcommands(parser):
         _add_verbosity(command, argparse.SUPPRESS)
     parser.set_defaults(verbose=0, log_quiet=False)
     return parser
+
+
+def command_of(argv: Sequence[str]) -> str | None:
+    """The command ``argv`` names: its first word that is not an option (the options before a
+    command, ``-v``, ``-q``, ``--help`` and ``--version``, take no value), else None."""
+    for token in argv:
+        if not token.startswith("-"):
+            return token if token in COMMANDS else None
+    return None
 
 
 def _add_verbosity(parser: argparse.ArgumentParser, default: object) -> None:
@@ -109,9 +158,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    parser = build_parser()
+    words = _join_signed_values(sys.argv[1:] if argv is None else argv)
+    command = command_of(words)
+    parser = build_parser(() if command is None else (command,))
     try:
-        args = parser.parse_args(_join_signed_values(sys.argv[1:] if argv is None else argv))
+        args = parser.parse_args(words)
     except SystemExit as exc:
         # argparse exits on --help, --version and usage errors; callers get the code instead.
         code = exc.code

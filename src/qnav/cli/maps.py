@@ -9,7 +9,7 @@ from qnav.world.builtin import BUILTINS, load_builtin
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("maps", help="list the built-in maps with their sizes")
+    p = sub.add_parser("maps")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run)
 

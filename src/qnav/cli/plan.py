@@ -29,7 +29,7 @@ from qnav.world.grid import Grid
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("plan", help="plan a path from --start to --goal on --map")
+    p = sub.add_parser("plan")
     p.add_argument(
         "--planner", choices=planner_names(static=True), default="astar", help="planner (default: astar)"
     )

@@ -16,7 +16,7 @@ from qnav.world.movingai import MAX_SCEN_LINES, check_one_map, check_scen_fits, 
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("scen", help="run a .scen file and compare lengths with its optima")
+    p = sub.add_parser("scen")
     p.add_argument(
         "scen",
         type=file_name,

@@ -15,7 +15,7 @@ from qnav.errors import ArgumentError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("show", help="draw a map (with an optional start and goal) to a PNG")
+    p = sub.add_parser("show")
     p.add_argument("map_file", nargs="?", metavar="MAP", help="map file or builtin:NAME (or --map MAP)")
     add_map_options(p, required=False)
     add_endpoint_options(p, required=False)

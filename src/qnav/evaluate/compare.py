@@ -19,12 +19,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.timing import timed_plan
 from qnav.planners.registry import Planner, SearchPlanner
 from qnav.planners.result import Decisions, PlanResult
+from qnav.world.components import free_regions
 from qnav.world.grid import Cell, Grid
 
 Pair = tuple[Cell, Cell, int]  # start, goal, start heading
@@ -44,8 +44,7 @@ def random_pairs(grid: Grid, n: int, seed: int = 0, corner_cutting: bool = False
         raise ArgumentError(f"--pairs: {n} is more than the limit of {MAX_PAIRS}")
     if not 0 <= seed <= MAX_SEED:
         raise ArgumentError(f"--seed: {seed} must be in 0..{MAX_SEED}")
-    structure = ndimage.generate_binary_structure(2, 2 if corner_cutting else 1)
-    labels, _ = ndimage.label(grid.free, structure=structure)
+    labels, _ = free_regions(grid.free, corner_cutting)
     cells = grid.free_cells()
     sizes = np.bincount(labels.ravel())
     ok = sizes[labels[cells[:, 1], cells[:, 0]]] >= 2

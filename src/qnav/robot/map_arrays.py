@@ -16,15 +16,12 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from scipy import ndimage
 
 from qnav.errors import ArgumentError
 from qnav.robot.motion import move_masks
 from qnav.robot.sensing import window_masks
+from qnav.world.components import free_regions
 from qnav.world.grid import Grid
-
-_FOUR = ndimage.generate_binary_structure(2, 1)
-_EIGHT = ndimage.generate_binary_structure(2, 2)
 
 
 class MapView(NamedTuple):
@@ -69,7 +66,7 @@ class MapSet:
         for g in grids:
             moves.append(move_masks(g.free, corner_cutting).ravel())
             windows.append(window_masks(g.free).ravel())
-            labels, _ = ndimage.label(g.free, structure=_EIGHT if corner_cutting else _FOUR)
+            labels, _ = free_regions(g.free, corner_cutting)
             flat = labels.ravel()
             cells = np.flatnonzero(flat)
             lab = flat[cells]

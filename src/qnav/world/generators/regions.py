@@ -5,28 +5,23 @@ ends with, and the connectivity tests behind them. Arrays are ``(H, W)`` bool, `
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from qnav.errors import ArgumentError
+from qnav.world.components import free_regions
 from qnav.world.grid import Cell, Grid, check_size
-
-#: 4-connectivity: without corner cutting, two free cells are joined by an 8-connected path
-#: exactly when they are joined by a 4-connected one (each legal diagonal has a free side).
-_FOUR = ndimage.generate_binary_structure(2, 1)
-_EIGHT = ndimage.generate_binary_structure(2, 2)
 
 
 def connected(free: np.ndarray, a: Cell, b: Cell, corner_cutting: bool = False) -> bool:
     """True if free cells ``a`` and ``b`` are joined by a legal path on ``free`` (H, W)."""
     if not (free[a[1], a[0]] and free[b[1], b[0]]):
         return False
-    labels, _ = ndimage.label(free, structure=_EIGHT if corner_cutting else _FOUR)
+    labels, _ = free_regions(free, corner_cutting)
     return bool(labels[a[1], a[0]] == labels[b[1], b[0]])
 
 
 def largest_component(free: np.ndarray, corner_cutting: bool = False) -> np.ndarray:
     """``free`` with every cell outside its largest connected free region blocked."""
-    labels, n = ndimage.label(free, structure=_EIGHT if corner_cutting else _FOUR)
+    labels, n = free_regions(free, corner_cutting)
     if n <= 1:
         return free.copy()
     sizes = np.bincount(labels.ravel())
