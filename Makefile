@@ -10,6 +10,8 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test,bench,distributed,rl,ros]'
+	@# numba's cache filled now, once, so no later command waits for a compilation (~1-4 min)
+	$(VENV)/bin/qnav compile
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -11,6 +11,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from qnav._version import __version__
+from qnav.compiling import announce_compiling
 from qnav.errors import QnavError
 from qnav.progress import install_handler, log_level, remove_handler
 
@@ -50,6 +51,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "demo": ("qnav.cli.demo", "run the demo on a built-in map and write its pictures"),
     "bench": ("qnav.cli.bench", "benchmarks against peer implementations"),
+    "compile": ("qnav.cli.compile", "compile every kernel into numba's cache now (make install runs it)"),
 }
 
 
@@ -170,9 +172,13 @@ def _main(argv: Sequence[str] | None) -> int:
     # The log level follows -v and -q (each command turns its progress off on -q). The handler
     # is removed after the run, so in-process calls (tests, programs calling main) do not stack.
     handler = install_handler(log_level(args.verbose, args.log_quiet))
+    # The compile notice is for the command line (argv from sys.argv), not for programs calling
+    # main(argv) in-process, whose stderr is theirs; -q keeps stderr to warnings, so not then.
+    compiled = announce_compiling() if argv is None and not args.log_quiet else (lambda: None)
     try:
         return _run(args)
     finally:
+        compiled()
         remove_handler(handler)
 
 

@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import sys
+from typing import Any
 
 from qnav.cli.args import (
     add_endpoint_options,
@@ -25,7 +26,7 @@ from qnav.errors import ArgumentError
 from qnav.planners.registry import planner_names
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
-from qnav.world.grid import Grid
+from qnav.world.grid import Cell, Grid
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -118,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     # The yardstick (astar) plans on the true map whatever --known says, and says so.
     yardstick = known not in planner_spec(args.planner).known
     used = "full" if yardstick else known
-    result = planner.plan(grid, start, goal, heading)
+    result = _plan(planner, grid, start, goal, heading)
     if args.plot and isinstance(result, GlobalLocalResult):
         from qnav.plot.figure import save_figure
         from qnav.plot.global_local import plot_global_local
@@ -186,6 +187,19 @@ def run(args: argparse.Namespace) -> int:
             f"FAILED: {result.reason}" + _decided(result) + _global_counts(result) + _sensed_counts(result)
         )
     return 0 if result.success else 1
+
+
+def _plan(planner: Any, grid: Grid, start: Cell, goal: Cell, heading: int) -> PlanResult:
+    """``planner``'s plan, its ``seconds`` without compilation: the kernels are warmed on a small
+    map first, and any compiling left inside the plan is taken off its time."""
+    from qnav.compiling import compile_seconds
+    from qnav.evaluate.timing import warm_up
+
+    warm_up(planner)
+    c0 = compile_seconds()
+    result = planner.plan(grid, start, goal, heading)
+    result.seconds = max(result.seconds - (compile_seconds() - c0), 0.0)
+    return result
 
 
 def _yaw(text: str) -> float:
