@@ -138,7 +138,8 @@ def announce_compiling(stream: TextIO | None = None) -> Callable[[], None]:
 
     def first() -> None:
         print(
-            "qnav: compiling its kernels (first run only, ~10-60 s; `qnav compile` does it up front)...",
+            "qnav: compiling its kernels (first run only, up to a minute or two; "
+            "`qnav compile` does it up front)...",
             file=out,
             flush=True,
         )
