@@ -10,11 +10,12 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test,bench,distributed,rl,ros]'
-	@# numba's cache filled now, once, so no later command waits for a compilation (~1-4 min)
-	$(VENV)/bin/qnav compile
 	touch $(STAMP)
 
+# numba's cache filled up front, once, so no later command waits for a compilation (~1-4 min).
+# (`make test` compiles into a fresh cache of its own, so it does not need this.)
 install: $(STAMP)
+	$(VENV)/bin/qnav compile
 
 demo: $(STAMP)
 	$(VENV)/bin/qnav demo --out demo-out
