@@ -15,9 +15,10 @@ from qnav.planners.registry import (
     make_planner,
     planner_names,
     planner_spec,
+    unsupported,
 )
 from qnav.planners.replanning import AStarRobot
-from qnav.planners.sensed import DStarLitePlanner
+from qnav.planners.sensed import AStarReplanPlanner, DStarLitePlanner, WindowSensing
 from qnav.world.load import load_map
 from qnav.world.obstacle_schedule import Obstacle, ObstacleSchedule
 
@@ -28,31 +29,57 @@ def test_the_astar_robots_are_dynamic_planners_without_a_model():
     assert SEARCH_ROBOTS == ("astar-replan", "astar-once")
     for name in SEARCH_ROBOTS:
         spec = planner_spec(name)
-        assert spec.dynamic and not spec.static and not spec.needs_model
+        assert spec.dynamic and not spec.needs_model
         robot = make_moving_planner(name, corner_cutting=True, steps_per_side=2)
-        assert isinstance(robot, AStarRobot) and robot.name == name and robot.corner_cutting
-        assert robot.replan == (name == "astar-replan")
-        with pytest.raises(ArgumentError, match="only among moving obstacles"):
-            make_planner(name)
-    assert "astar-replan" not in planner_names(static=True)
+        assert robot.name == name and robot.corner_cutting and robot.steps_per_side == 2
+    assert isinstance(make_moving_planner("astar-once"), AStarRobot)
+    with pytest.raises(ArgumentError, match="only among moving obstacles"):
+        make_planner("astar-once")
+    # astar-replan also drives a still map, on what it senses: the freespace-assumption A* robot
+    assert "astar-replan" in planner_names(static=True) and "astar-once" not in planner_names(static=True)
+    assert isinstance(make_planner("astar-replan", known="sensed"), AStarReplanPlanner)
     assert SEARCH_PLANNERS == ("astar", "dijkstra")
     # The rule planner needs no model but is no search: it drives.
-    assert planner_names(static=True, needs_model=False) == ("rule", "astar", "dijkstra", "dstar-lite")
+    assert planner_names(static=True, needs_model=False) == (
+        "rule",
+        "astar",
+        "dijkstra",
+        "dstar-lite",
+        "astar-replan",
+    )
 
 
 def test_what_a_planner_may_know_comes_from_its_spec():
-    assert [s.name for s in PLANNERS.values() if "sensed" in s.known] == ["dstar-lite"]
+    sensed = [s.name for s in PLANNERS.values() if "sensed" in s.known]
+    assert sensed == ["hybrid", "qlearning", "ann", "rule", "dstar-lite", "astar-replan"]
     assert all("full" in s.known for s in PLANNERS.values())
     dstar = make_planner("dstar-lite", known="sensed", sense_radius=3, corner_cutting=True)
     assert isinstance(dstar, DStarLitePlanner)
     assert (dstar.known, dstar.sense_radius, dstar.corner_cutting) == ("sensed", 3, True)
     # astar is the yardstick: it plans on the true map whatever it is told
     assert planner_spec("astar").yardstick and make_planner("astar", known="sensed").name == "astar"
-    for name in ("rule", "dijkstra"):
+    for name in ("global-local", "dijkstra"):
         with pytest.raises(ArgumentError, match=f"planner {name} cannot run with --known sensed.*dstar-lite"):
             make_planner(name, known="sensed")
     with pytest.raises(ArgumentError, match="full, sensed"):
         make_planner("dstar-lite", known="partly")
+    # the reactive planners see only the paper's 5x5 window
+    assert isinstance(make_planner("rule", known="sensed"), WindowSensing)
+    with pytest.raises(ArgumentError, match="--sense-radius 3: planner rule senses only the paper's 5x5"):
+        make_planner("rule", known="sensed", sense_radius=3)
+
+
+def test_what_runs_among_moving_obstacles_and_what_it_may_know():
+    assert unsupported("astar-replan", "sensed", moving=True) == ""
+    assert unsupported("hybrid", "sensed", moving=True) == ""
+    assert "astar-once cannot run with --known sensed" in unsupported("astar-once", "sensed", moving=True)
+    assert "planners that can among moving obstacles: hybrid, qlearning, ann, rule, astar-replan" in (
+        unsupported("astar-once", "sensed", moving=True)
+    )
+    assert unsupported("dstar-lite", moving=True).startswith("planner dstar-lite cannot run among moving")
+    assert "every robot among moving obstacles senses only" in unsupported(
+        "astar-replan", "sensed", 4, moving=True
+    )
 
 
 def test_moving_planners_need_what_their_spec_says():

@@ -22,7 +22,7 @@ from qnav.planners.global_local import GlobalLocalPlanner, GlobalLocalSettings
 from qnav.planners.learned import LearnedPlanner, untrained_model
 from qnav.planners.replanning import AStarRobot
 from qnav.planners.result import PlanResult
-from qnav.planners.sensed import DStarLitePlanner
+from qnav.planners.sensed import AStarReplanPlanner, DStarLitePlanner, WindowSensing
 from qnav.robot.headings import Heading
 from qnav.robot.knowledge import check_known
 from qnav.robot.motion import path_turns
@@ -100,12 +100,16 @@ class PlannerSpec:
         static: it plans on a static map (``plan``).
         dynamic: it can run among moving obstacles.
         replans: its results count replans (a ``replans`` column).
-        known: what it may know of a static map at the start (``--known``): ``"full"``, and
-            ``"sensed"`` for a planner that learns the map through its window as it drives.
+        known: what it may know of the static map at the start (``--known``), on a still map
+            and among moving obstacles alike: ``"full"``, and ``"sensed"`` for a planner that
+            learns the map through its window as it drives, or that sees it only through its
+            window anyway (the reactive learned planners and ``rule``).
         yardstick: it is the reference lengths are judged by, so it plans on the true map
             whatever ``known`` says (``astar``).
         settings: the dataclass of its settings (``--planner-option NAME=VALUE``, a suite's
             ``[settings.NAME]``; :func:`planner_settings`), or ``None`` for none.
+        fixed_window: it senses only the paper's 5x5 window (the reactive planners), so a
+            ``--sense-radius`` other than 2 is refused.
     """
 
     name: str
@@ -118,19 +122,33 @@ class PlannerSpec:
     known: tuple[str, ...] = ("full",)
     yardstick: bool = False
     settings: type | None = None
+    fixed_window: bool = False
 
 
-def _learned(name: str, model: Model, *, steps_per_side: int = 4, **_: Any) -> LearnedPlanner:
-    return LearnedPlanner(model, name, steps_per_side=steps_per_side)
+def _reactive(planner: LearnedPlanner, known: str) -> LearnedPlanner | WindowSensing:
+    """A reactive planner as it is, or under ``known="sensed"`` with its ``seen`` share."""
+    return WindowSensing(planner) if known == "sensed" else planner
+
+
+def _learned(
+    name: str, model: Model, *, steps_per_side: int = 4, known: str = "full", **_: Any
+) -> LearnedPlanner | WindowSensing:
+    return _reactive(LearnedPlanner(model, name, steps_per_side=steps_per_side), known)
 
 
 def _rule(
-    name: str, model: Model | None, *, corner_cutting: bool = False, steps_per_side: int = 4, **_: Any
-) -> LearnedPlanner:
+    name: str,
+    model: Model | None,
+    *,
+    corner_cutting: bool = False,
+    steps_per_side: int = 4,
+    known: str = "full",
+    **_: Any,
+) -> LearnedPlanner | WindowSensing:
     """The goal-seeking rule under a model's settings; without one, the defaults and the
     ``corner_cutting`` option."""
     settings = untrained_model(corner_cutting) if model is None else model
-    return LearnedPlanner(settings, name, steps_per_side=steps_per_side)
+    return _reactive(LearnedPlanner(settings, name, steps_per_side=steps_per_side), known)
 
 
 def _global_local(
@@ -158,18 +176,33 @@ def _dstar(
 
 
 def _robot(
-    name: str, model: Model | None, *, corner_cutting: bool = False, steps_per_side: int = 4, **_: Any
+    name: str,
+    model: Model | None,
+    *,
+    connectivity: int = 8,
+    corner_cutting: bool = False,
+    known: str = "full",
+    sense_radius: int = WINDOW_RADIUS,
+    steps_per_side: int = 4,
+    **_: Any,
 ) -> MovingPlanner:
+    """``astar-replan`` (a static drive on what it senses, and runs among moving obstacles) or
+    ``astar-once`` (runs among moving obstacles only)."""
+    if name == "astar-replan":
+        return AStarReplanPlanner(known, sense_radius, connectivity, corner_cutting, steps_per_side)
     return AStarRobot(name, corner_cutting, steps_per_side)
 
+
+#: The reactive planners see the map only through the paper's 5x5 window, known or not.
+_REACTIVE: dict[str, Any] = {"known": ("full", "sensed"), "fixed_window": True}
 
 #: Every planner, in the order the CLI and tables list them.
 PLANNERS: dict[str, PlannerSpec] = {
     spec.name: spec
     for spec in (
-        PlannerSpec("hybrid", _learned, needs_model=True, networks=("network",), dynamic=True),
-        PlannerSpec("qlearning", _learned, needs_model=True, dynamic=True),
-        PlannerSpec("ann", _learned, needs_model=True, networks=("ann",), dynamic=True),
+        PlannerSpec("hybrid", _learned, needs_model=True, networks=("network",), dynamic=True, **_REACTIVE),
+        PlannerSpec("qlearning", _learned, needs_model=True, dynamic=True, **_REACTIVE),
+        PlannerSpec("ann", _learned, needs_model=True, networks=("ann",), dynamic=True, **_REACTIVE),
         PlannerSpec(
             "global-local",
             _global_local,
@@ -178,11 +211,11 @@ PLANNERS: dict[str, PlannerSpec] = {
             replans=True,
             settings=GlobalLocalSettings,
         ),
-        PlannerSpec("rule", _rule, dynamic=True),
+        PlannerSpec("rule", _rule, dynamic=True, **_REACTIVE),
         PlannerSpec("astar", _search, yardstick=True),
         PlannerSpec("dijkstra", _search),
         PlannerSpec("dstar-lite", _dstar, replans=True, known=("full", "sensed")),
-        PlannerSpec("astar-replan", _robot, static=False, dynamic=True),
+        PlannerSpec("astar-replan", _robot, dynamic=True, replans=True, known=("full", "sensed")),
         PlannerSpec("astar-once", _robot, static=False, dynamic=True),
     )
 }
@@ -238,14 +271,9 @@ def make_planner(
     ``sense_radius`` its window's radius when it senses; ``settings`` the planner's own
     (:func:`planner_settings`, which checks them; a ``spacing`` among them wins)."""
     spec = planner_spec(name)
-    if not spec.static:
-        raise ArgumentError(f"planner {name} runs only among moving obstacles (a map with obstacles)")
-    if check_known(known) not in spec.known and not spec.yardstick:
-        can = ", ".join(s.name for s in PLANNERS.values() if known in s.known)
-        raise ArgumentError(
-            f"planner {name} cannot run with --known {known}: it reads the whole map "
-            f"(planners that can: {can})"
-        )
+    refused = unsupported(name, known, sense_radius)
+    if refused:
+        raise ArgumentError(refused)
     _check_model(spec, model, model_file, " (--model FILE.npz)")
     chosen = planner_settings(name, settings or {})
     extra = {"settings": chosen} if chosen else {}
@@ -317,15 +345,51 @@ def make_moving_planner(
     corner_cutting: bool = False,
     steps_per_side: int = 4,
     model_file: str | None = None,
+    known: str = "full",
 ) -> MovingPlanner:
     """The planner called ``name`` for runs among moving obstacles (:mod:`qnav.evaluate.moving`):
     learned ones need ``model``; the A* robots follow ``corner_cutting``; ``steps_per_side``
-    sets the step budget of a run given none."""
+    sets the step budget of a run given none; ``known`` what it knows of the static map at the
+    start (every robot senses the paper's 5x5 window there)."""
     spec = planner_spec(name)
-    if not spec.dynamic:
-        raise ArgumentError(f"planner {name} cannot run among moving obstacles")
+    refused = unsupported(name, known, moving=True)
+    if refused:
+        raise ArgumentError(refused)
     _check_model(spec, model, model_file)
-    return spec.factory(name, model, corner_cutting=corner_cutting, steps_per_side=steps_per_side)
+    options = {"corner_cutting": corner_cutting, "steps_per_side": steps_per_side, "known": known}
+    return spec.factory(name, model, **options)
+
+
+def unsupported(
+    name: str, known: str = "full", sense_radius: int = WINDOW_RADIUS, moving: bool = False
+) -> str:
+    """Why the planner ``name`` cannot run with ``known`` and ``sense_radius`` on a still map, or
+    among moving obstacles with ``moving`` (one line naming the planners that can), else ``""``.
+    The yardstick plans on the true map whatever ``known`` says, so it is never refused for it."""
+    spec = planner_spec(name)
+    check_known(known)
+
+    def can(ok: Callable[[PlannerSpec], bool]) -> str:
+        return ", ".join(s.name for s in PLANNERS.values() if ok(s))
+
+    if moving and not spec.dynamic:
+        dynamic = can(lambda s: s.dynamic)
+        return f"planner {name} cannot run among moving obstacles (planners that can: {dynamic})"
+    if not moving and not spec.static:
+        return f"planner {name} runs only among moving obstacles (a map with obstacles)"
+    if known not in spec.known and not spec.yardstick:
+
+        def where(s: PlannerSpec) -> bool:
+            return known in s.known and (s.dynamic if moving else s.static)
+
+        return (
+            f"planner {name} cannot run with --known {known}: it reads the whole map "
+            f"(planners that can{' among moving obstacles' if moving else ''}: {can(where)})"
+        )
+    if known == "sensed" and sense_radius != WINDOW_RADIUS and (spec.fixed_window or moving):
+        who = "every robot among moving obstacles senses" if moving else f"planner {name} senses"
+        return f"--sense-radius {sense_radius}: {who} only the paper's 5x5 window (radius {WINDOW_RADIUS})"
+    return ""
 
 
 def _check_model(spec: PlannerSpec, model: Model | None, model_file: str | None, hint: str = "") -> None:

@@ -30,6 +30,7 @@ from qnav.planners.astar import AStar
 from qnav.planners.result import PlanResult
 from qnav.robot.actions import Action
 from qnav.robot.headings import N_HEADINGS, heading_towards
+from qnav.robot.knowledge import check_known, seen_along
 from qnav.robot.motion import DIAGONAL_COST, can_advance
 from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
@@ -100,13 +101,17 @@ def run_astar(
     astar_length: float | None = None,
     corner_cutting: bool = False,
     steps_per_side: int = 4,
+    known: str = "full",
 ) -> PlanResult:
     """An A* robot on ``schedule``: ``astar-replan`` (``replan=True``) or ``astar-once``.
 
     ``max_steps``: the step budget (default :func:`default_budget` with ``steps_per_side``).
     ``wait_budget``: waits in a row allowed when no path exists (default: 4 ticks of obstacle
     motion, at least 8 steps). ``astar_length``: the reference (default: the static A* under
-    ``corner_cutting``).
+    ``corner_cutting``). ``known``: ``"full"``, the robot knows the static map; ``"sensed"``, it
+    knows nothing at the start and plans under the freespace assumption (unseen = free) on what
+    its window has shown, walls and obstacles alike (it cannot tell them apart); the result's
+    ``seen`` is then the share of the static map's free cells its window covered.
     """
     t0 = time.perf_counter()
     name = REPLAN if replan else ONCE
@@ -117,25 +122,31 @@ def run_astar(
     (x, y), goal, h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
     res = PlanResult(name, False, poses=[(x, y, h)], cells=[(x, y)], length=0.0, moving=True)
     ref = static_optimum(schedule, corner_cutting) if astar_length is None else astar_length
-    if not math.isfinite(ref):  # no waiting opens a path the walls close
-        return finish_run(
-            res, ref, f"not connected: no path from {schedule.start} to {goal} on the map {grid.name}", t0
-        )
-    known = grid.free.copy()
+    # What it knows before sensing: the static map, or nothing (every cell assumed free).
+    base = grid.free if check_known(known) == "full" else np.ones_like(grid.free)
+    known_map = base.copy()
     searches = 0
+
+    def end(reason: str) -> PlanResult:
+        if known != "full":
+            res.seen = seen_along(grid.free, res.cells)
+        return finish_run(res, ref, reason, t0)
+
+    if not math.isfinite(ref):  # no waiting opens a path the walls close
+        return end(f"not connected: no path from {schedule.start} to {goal} on the map {grid.name}")
 
     def search() -> list[Cell] | None:
         """A* from where the robot stands on what it knows; with no path, again on the static
         map plus its window only (what it remembered elsewhere may be gone)."""
-        nonlocal known, searches
+        nonlocal known_map, searches
         searches += 1
         if searches > 1:  # the first search is the plan, not a replan
             res.replans += 1
         for attempt in range(2):
             if attempt:
-                known = grid.free.copy()
-                _sense_window(known, world.free, x, y)
-            plan = AStar(grid.with_free(known.copy()), corner_cutting=corner_cutting).plan((x, y), goal)
+                known_map = base.copy()
+                _sense_window(known_map, world.free, x, y)
+            plan = AStar(grid.with_free(known_map.copy()), corner_cutting=corner_cutting).plan((x, y), goal)
             if plan.success:
                 return plan.cells
         return None
@@ -145,8 +156,8 @@ def run_astar(
     waited = 0
     while (x, y) != goal:
         if res.steps >= budget:
-            return finish_run(res, ref, f"step budget: {budget} steps without reaching the goal", t0)
-        _sense_window(known, world.free, x, y)
+            return end(f"step budget: {budget} steps without reaching the goal")
+        _sense_window(known_map, world.free, x, y)
         nxt = None if path is None else path[i + 1]
         # No plan yet (or, re-planning, none last time), or a re-planner's next move is blocked.
         if nxt is None or (replan and not can_advance(world.free, x, y, _heading(x, y, nxt), corner_cutting)):
@@ -162,7 +173,7 @@ def run_astar(
             if not can_advance(world.free, x, y, h, corner_cutting):
                 res.collisions += 1
                 res.poses.append((x, y, h))  # the crash took its step; the robot stayed put
-                return finish_run(res, ref, f"collision: forward from {(x, y)} into {(nx, ny)}", t0)
+                return end(f"collision: forward from {(x, y)} into {(nx, ny)}")
             res.length += DIAGONAL_COST if (nx != x and ny != y) else 1.0
             x, y, i = nx, ny, i + 1
             res.cells.append((x, y))
@@ -177,25 +188,29 @@ def run_astar(
         world.step((x, y))
         res.poses.append((x, y, h))
         if waited > patience:
-            return finish_run(res, ref, f"blocked: no path for {waited} steps in a row", t0)
-    return finish_run(res, ref, "", t0)
+            return end(f"blocked: no path for {waited} steps in a row")
+    return end("")
 
 
 class AStarRobot:
-    """``astar-replan`` or ``astar-once`` as a planner among moving obstacles (it has no static
-    ``plan``: on a static map it is A*).
+    """``astar-replan`` or ``astar-once`` as a planner among moving obstacles (``astar-replan``'s
+    static ``plan``, on what it senses, is :class:`~qnav.planners.sensed.AStarReplanPlanner`'s).
 
     Args:
         name: :data:`REPLAN` or :data:`ONCE`.
         corner_cutting: its corner rule (and the reference's).
         steps_per_side: the step budget when a run is given none.
+        known: what it knows of the static map at the start (:func:`run_astar`).
     """
 
-    def __init__(self, name: str = REPLAN, corner_cutting: bool = False, steps_per_side: int = 4) -> None:
+    def __init__(
+        self, name: str = REPLAN, corner_cutting: bool = False, steps_per_side: int = 4, known: str = "full"
+    ) -> None:
         self.name = name
         self.replan = name == REPLAN
         self.corner_cutting = bool(corner_cutting)
         self.steps_per_side = steps_per_side
+        self.known = check_known(known)
 
     def run(
         self,
@@ -214,4 +229,5 @@ class AStarRobot:
             astar_length=astar_length,
             corner_cutting=self.corner_cutting,
             steps_per_side=self.steps_per_side,
+            known=self.known,
         )

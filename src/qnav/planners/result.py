@@ -119,8 +119,9 @@ class PlanResult:
             learned planners and ``global-local``; ``None`` for the others. Its keys
             (``decisions``, ``decision_steps``, ``shield_vetoes``) join :meth:`to_dict`'s.
         seen: the share of the true map's free cells the robot had sensed by the end (a robot
-            driving on what it knows, :mod:`qnav.planners.sensed`; 1.0 on a known map), else
-            ``None``. Such a run also fills ``astar_length`` on a static map, and
+            driving on what it knows, :mod:`qnav.planners.sensed`; 1.0 on a known map; any
+            planner run with ``known="sensed"``, among moving obstacles too), else ``None``.
+            Such a run also fills ``astar_length`` on a static map, and
             :meth:`to_dict` then gives ``seen``, ``astar_length`` and ``length_ratio``.
     """
 
@@ -178,6 +179,7 @@ class PlanResult:
                 "path": [list(c) for c in self.cells],
                 "seconds": self.seconds,
                 **self._decision_keys(),
+                **({} if self.seen is None else {"seen": self.seen}),
             }
         d = asdict(self)
         for key in ("moving", "astar_length", "extra_length", "waits", "decisions", "seen"):

@@ -19,7 +19,12 @@ Two route sources, for the same robot:
   the route (a route cell, or a side cell of one of its diagonal steps). On a still map the
   known map only gains walls, so a route that is not cut stays a shortest one: this robot drives
   as well as D* Lite does (by another shortest route where several tie) and differs only in the
-  work per repair. It is the peer ``qnav bench dstar`` times D* Lite against.
+  work per repair. It is the peer ``qnav bench dstar`` times D* Lite against, and the static
+  drive of ``astar-replan`` (:class:`AStarReplanPlanner`: the freespace-assumption A* robot).
+
+:class:`WindowSensing` gives the reactive planners (the learned ones and ``rule``, which see the
+map only through their 5x5 window anyway) the same ``seen`` and true optimum under
+``known="sensed"``.
 
 ``replans`` counts the repairs after which the route differs from what was left of the old one.
 Lengths are judged against the true map's A* optimum (``astar_length``); ``seen`` is the share of
@@ -38,13 +43,15 @@ import numpy as np
 from qnav.errors import ArgumentError
 from qnav.planners.astar import AStar
 from qnav.planners.dstar_lite import DStarLite
-from qnav.planners.replanning import default_budget, turn_toward
+from qnav.planners.learned import LearnedPlanner
+from qnav.planners.replanning import REPLAN, AStarRobot, default_budget, turn_toward
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import N_HEADINGS, heading_towards
-from qnav.robot.knowledge import BLOCKED, Knowledge, check_known, check_radius
+from qnav.robot.knowledge import BLOCKED, Knowledge, check_known, check_radius, seen_along
 from qnav.robot.motion import can_advance, path_length
 from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 Route = list[Cell]
 
@@ -208,9 +215,26 @@ def drive(
     return res
 
 
-class DStarLitePlanner:
-    """``dstar-lite`` as a :class:`~qnav.planners.registry.Planner`: the robot of this module with
-    D* Lite routes.
+class TrueOptimum:
+    """The true map's A* length between two cells, the yardstick every sensed run is judged by;
+    the search set-up is kept while the map stays the same."""
+
+    def __init__(self, connectivity: int = 8, corner_cutting: bool = False) -> None:
+        self.connectivity = connectivity
+        self.corner_cutting = corner_cutting
+        self._reference: tuple[str, AStar] | None = None
+
+    def __call__(self, grid: Grid, start: Cell, goal: Cell) -> float:
+        """A*'s length from ``start`` to ``goal`` on ``grid`` (``inf``: not joined)."""
+        key = grid.digest()
+        if self._reference is None or self._reference[0] != key:
+            self._reference = (key, AStar(grid, self.connectivity, self.corner_cutting))
+        return self._reference[1].plan(start, goal).length
+
+
+class SensedPlanner:
+    """The robot of this module as a :class:`~qnav.planners.registry.Planner`, with the routes of
+    :meth:`source` (a subclass names the planner and its route source).
 
     Args:
         known: ``"full"`` (the map is known: one plan, driven) or ``"sensed"`` (learned through
@@ -221,7 +245,7 @@ class DStarLitePlanner:
         steps_per_side: sets the step budget (:func:`drive_budget`).
     """
 
-    name = "dstar-lite"
+    name = "sensed"
 
     def __init__(
         self,
@@ -238,14 +262,11 @@ class DStarLitePlanner:
         self.connectivity = connectivity
         self.corner_cutting = corner_cutting
         self.steps_per_side = steps_per_side
-        self._reference: tuple[str, AStar] | None = None
+        self.optimum = TrueOptimum(connectivity, corner_cutting)
 
-    def optimum(self, grid: Grid, start: Cell, goal: Cell) -> float:
-        """The true map's A* length from ``start`` to ``goal`` (``inf``: not joined)."""
-        key = grid.digest()
-        if self._reference is None or self._reference[0] != key:
-            self._reference = (key, AStar(grid, self.connectivity, self.corner_cutting))
-        return self._reference[1].plan(start, goal).length
+    def source(self) -> RouteSource:
+        """A fresh route source for one drive."""
+        raise NotImplementedError
 
     def plan(self, grid: Grid, start: Cell, goal: Cell, heading: int = 0) -> PlanResult:
         """Drive from ``start`` to ``goal`` (both free cells of ``grid``, else
@@ -253,14 +274,86 @@ class DStarLitePlanner:
         start = grid.require_free(start, "start")
         goal = grid.require_free(goal, "goal")
         reference = self.optimum(grid, start, goal)
-        return drive(
+        result = drive(
             grid,
             start,
             goal,
-            DStarRoute(self.connectivity, self.corner_cutting),
+            self.source(),
             Knowledge.for_mode(self.known, grid, self.sense_radius),
             heading,
             max_steps=drive_budget(grid, self.steps_per_side),
             astar_length=reference,
             corner_cutting=self.corner_cutting,
         )
+        result.planner = self.name
+        return result
+
+
+class DStarLitePlanner(SensedPlanner):
+    """``dstar-lite``: the robot of this module with D* Lite routes (:class:`DStarRoute`)."""
+
+    name = "dstar-lite"
+
+    def source(self) -> RouteSource:
+        return DStarRoute(self.connectivity, self.corner_cutting)
+
+
+class AStarReplanPlanner(SensedPlanner):
+    """``astar-replan``: on a static map the robot of this module with routes from A* planned from
+    scratch whenever a sensed wall cuts the route (:class:`AStarRoute`: the freespace-assumption A*
+    robot); among moving obstacles (:meth:`run`) the A* robot of :mod:`qnav.planners.replanning`,
+    which senses the paper's 5x5 window."""
+
+    name = REPLAN
+
+    def source(self) -> RouteSource:
+        return AStarRoute(self.connectivity, self.corner_cutting)
+
+    def run(
+        self,
+        schedule: ObstacleSchedule,
+        heading: int = 0,
+        *,
+        max_steps: int | None = None,
+        astar_length: float | None = None,
+    ) -> PlanResult:
+        """One run among the moving obstacles of ``schedule``
+        (:func:`~qnav.planners.replanning.run_astar`)."""
+        robot = AStarRobot(REPLAN, self.corner_cutting, self.steps_per_side, self.known)
+        return robot.run(schedule, heading, max_steps=max_steps, astar_length=astar_length)
+
+
+class WindowSensing:
+    """A reactive planner, which sees the map only through its 5x5 window (the learned planners and
+    ``rule``), under ``known="sensed"``: the same runs, with ``seen`` (the share of the free cells
+    its window covered along its path) and the true optimum filled in.
+
+    Args:
+        planner: the planner (a :class:`~qnav.planners.learned.LearnedPlanner`).
+    """
+
+    def __init__(self, planner: LearnedPlanner) -> None:
+        self.planner = planner
+        self.name = planner.name
+        self.model = planner.model
+        self.optimum = TrueOptimum(corner_cutting=bool(planner.model.config.learning.corner_cutting))
+
+    def plan(self, grid: Grid, start: Cell, goal: Cell, heading: int = 0) -> PlanResult:
+        """The planner's plan, with ``seen`` and ``astar_length``."""
+        result = self.planner.plan(grid, start, goal, heading)
+        result.seen = seen_along(grid.free, result.cells)
+        result.astar_length = self.optimum(grid, start, goal)
+        return result
+
+    def run(
+        self,
+        schedule: ObstacleSchedule,
+        heading: int = 0,
+        *,
+        max_steps: int | None = None,
+        astar_length: float | None = None,
+    ) -> PlanResult:
+        """The planner's run among moving obstacles, with ``seen`` (of the static map)."""
+        result = self.planner.run(schedule, heading, max_steps=max_steps, astar_length=astar_length)
+        result.seen = seen_along(schedule.grid.free, result.cells)
+        return result

@@ -137,3 +137,14 @@ class Knowledge:
         if total == 0:
             return 1.0
         return int(np.count_nonzero((self.known != UNSEEN) & world_free)) / total
+
+
+def seen_along(world_free: np.ndarray, cells: list[Cell], radius: int = WINDOW_RADIUS) -> float:
+    """The share of ``world_free``'s free cells (``bool (H, W)``) that a robot sensing a window of
+    ``radius`` at every cell of ``cells`` (its path, start first) saw: what
+    :meth:`Knowledge.seen_share` gives after sensing there, for a robot that keeps no known map
+    (the reactive learned planners, which see the map only through their window)."""
+    knowledge = Knowledge.unseen(world_free.shape, radius)
+    for cell in dict.fromkeys(cells):
+        knowledge.sense(world_free, cell)
+    return knowledge.seen_share(world_free)
