@@ -56,7 +56,14 @@ def test_astar_with_known_sensed_is_the_yardstick_on_the_true_map(qnav):
 @pytest.mark.parametrize(
     ("extra", "words"),
     [
-        (["--planner", "rule", "--known", "sensed"], ("planner rule", "--known sensed", "dstar-lite")),
+        (
+            ["--planner", "global-local", "--known", "sensed"],
+            ("planner global-local", "--known sensed", "dstar-lite"),
+        ),
+        (
+            ["--planner", "rule", "--known", "sensed", "--sense-radius", "3"],
+            ("planner rule", "only the paper's 5x5 window"),
+        ),
         (["--planner", "dijkstra", "--known", "sensed"], ("planner dijkstra", "whole map")),
         (["--planner", "dstar-lite", "--sense-radius", "3"], ("--sense-radius", "--known sensed")),
         (

@@ -17,6 +17,7 @@ from qnav.world.load import load_map, sniff_kind
 
 if TYPE_CHECKING:
     from qnav.learn.model import Model
+    from qnav.world.obstacle_schedule import ObstacleSpec
 
 
 #: The largest seed any option takes (numpy's generators take any integer >= 0; this keeps
@@ -246,6 +247,50 @@ def known_args(args: argparse.Namespace) -> tuple[str, int]:
     if args.sense_radius is not None and args.known != "sensed":
         raise ArgumentError("--sense-radius: applies only with --known sensed")
     return args.known, WINDOW_RADIUS if args.sense_radius is None else int(args.sense_radius)
+
+
+def add_obstacle_options(parser: argparse.ArgumentParser) -> None:
+    """``--obstacles N --motion KIND --period P``: moving obstacles, the suites' kinds, seeded by
+    ``--seed`` and starting on the static A* route (as a suite's ``obstacles = {...}``)."""
+    from qnav.world.obstacle_schedule import MAX_COUNT, SCHEDULE_KINDS
+
+    group = parser.add_argument_group("moving obstacles")
+    group.add_argument(
+        "--obstacles",
+        type=bounded_int(1, MAX_COUNT),
+        metavar="N",
+        help="run among N moving obstacles, seeded by --seed, starting on the static A* route",
+    )
+    group.add_argument(
+        "--motion",
+        choices=SCHEDULE_KINDS,
+        help="with --obstacles: blink (appear and vanish in place), walk (a random walk), patrol "
+        "(back and forth along a line) or mixed (one of the three per obstacle; the default)",
+    )
+    group.add_argument(
+        "--period",
+        type=bounded_int(1, 1_000_000),
+        metavar="P",
+        help="with --obstacles: robot steps between two obstacle moves (default 4)",
+    )
+
+
+def obstacle_args(args: argparse.Namespace) -> ObstacleSpec | None:
+    """The :class:`~qnav.world.obstacle_schedule.ObstacleSpec` of :func:`add_obstacle_options`' flags, or
+    ``None`` without ``--obstacles``; ``--motion`` or ``--period`` alone is refused (it would be
+    ignored)."""
+    from qnav.world.obstacle_schedule import ObstacleSpec
+
+    if args.obstacles is None:
+        for flag, value in (("--motion", args.motion), ("--period", args.period)):
+            if value is not None:
+                raise ArgumentError(f"{flag}: applies only with --obstacles N")
+        return None
+    return ObstacleSpec(
+        count=args.obstacles,
+        period=4 if args.period is None else args.period,
+        kind=args.motion or "mixed",
+    )
 
 
 def add_endpoint_options(parser: argparse.ArgumentParser, required: bool) -> None:

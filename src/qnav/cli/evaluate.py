@@ -6,24 +6,32 @@ import argparse
 import json
 
 from qnav.cli.args import (
+    add_known_options,
     add_map_options,
+    add_obstacle_options,
     add_seed_option,
     add_spacing_option,
     bounded_int,
     file_name,
+    known_args,
     load_map_arg,
     load_model_arg,
+    obstacle_args,
     planner_options_arg,
     spacing_arg,
 )
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
-from qnav.planners.registry import planner_names
+from qnav.planners.registry import PLANNERS
 from qnav.world.movingai import MAX_SCEN_LINES
 
 #: The planners ``evaluate`` runs unless told: the learned ones, global-local (when the model
 #: has its network), their floor ``rule`` and the yardstick ``astar``.
 DEFAULT_PLANNERS = ("hybrid", "qlearning", "ann", "global-local", "rule", "astar")
+#: Added to them with ``--known sensed``: the classical planners for unknown terrain.
+SENSED_PLANNERS = ("dstar-lite", "astar-replan")
+#: The planners ``evaluate --obstacles`` runs unless told: every one that can.
+MOVING_PLANNERS = tuple(n for n, s in PLANNERS.items() if s.dynamic)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -57,12 +65,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--planners",
         nargs="+",
-        choices=planner_names(static=True),
+        choices=tuple(PLANNERS),
         metavar="PLANNER",
-        help=f"any of {', '.join(planner_names(static=True))} (default: {', '.join(DEFAULT_PLANNERS)}; "
-        "global-local only when the model has a network trained on its table, which it needs)",
+        help=f"any of {', '.join(PLANNERS)} (default: {', '.join(DEFAULT_PLANNERS)}; "
+        "global-local only when the model has a network trained on its table, which it needs; "
+        f"with --known sensed also {', '.join(SENSED_PLANNERS)}; with --obstacles "
+        f"{', '.join(MOVING_PLANNERS)}; a default planner that cannot run so is skipped, saying so)",
     )
     add_spacing_option(p)
+    add_known_options(p)
+    add_obstacle_options(p)
     add_seed_option(p, "seed of the pairs and start headings (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON keyed by planner")
     p.set_defaults(run=run)
@@ -77,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
     from qnav.world.movingai import check_scen_fits, read_scen
 
     spacing = spacing_arg(args)
+    known, sense_radius = known_args(args)
+    obstacles = obstacle_args(args)
     if args.limit is not None and args.scen is None:
         raise ArgumentError("--limit: applies only with --scen (it counts the scenario's lines)")
     given = args.planners
@@ -84,12 +98,12 @@ def run(args: argparse.Namespace) -> int:
         repeated = sorted({name for name in given if given.count(name) > 1})
         if repeated:
             raise ArgumentError(f"--planners: {', '.join(repeated)} given more than once")
-    names = list(given or DEFAULT_PLANNERS)
+    names = _runnable(given, known, sense_radius, obstacles is not None)
     needing = [n for n in names if planner_spec(n).needs_model]
     if needing and args.model is None:
         raise ArgumentError(f"--model: the planners {', '.join(needing)} need a trained model (.npz)")
     model = load_model_arg(args.model)
-    if given is None and model is not None and model.network is None:
+    if given is None and model is not None and model.network is None and "global-local" in names:
         names.remove("global-local")  # it drives the network; the hybrid's refusal names why
     settings = planner_options_arg(args, names)
     grid = load_map_arg(args)
@@ -105,17 +119,66 @@ def run(args: argparse.Namespace) -> int:
     else:
         cc = model.config.learning.corner_cutting if model is not None else False
         pairs = random_pairs(grid, args.pairs, args.seed, cc)
-    planners = [
-        make_planner(name, model, spacing=spacing, model_file=args.model, settings=settings.get(name))
-        for name in names
-    ]
     from qnav.progress import meter_for
 
     meter = meter_for(enabled=not (args.log_quiet or args.json), prefix="evaluate: ")
+    sensing = {"known": known, "sense_radius": sense_radius if known == "sensed" else None}
+    if obstacles is not None:
+        from qnav.evaluate.moving import evaluate_dynamic, format_dynamic
+
+        with meter.stage(f"{len(pairs)} runs x {len(names)} planners", len(pairs), "runs") as stage:
+            moving = evaluate_dynamic(
+                grid, names, pairs, obstacles, model=model, seed=args.seed, progress=stage.update, known=known
+            )
+        if args.json:
+            summary = moving.summary()
+            out = {"map": grid.name, "pairs": len(pairs), **sensing, "obstacles": obstacles.to_dict()}
+            print(json.dumps({**out, "planners": summary}))
+        else:
+            print(format_dynamic(moving))
+        return 0
+    options = {"spacing": spacing, "model_file": args.model, "known": known, "sense_radius": sense_radius}
+    planners = [make_planner(name, model, **options, settings=settings.get(name)) for name in names]
     with meter.stage(f"{len(pairs)} pairs x {len(planners)} planners", len(pairs), "pairs") as stage:
         result = evaluate(grid, planners, pairs, progress=stage.update)
+    # astar is the yardstick: planned on the true map whatever --known says
+    yardstick = [n for n in names if known not in planner_spec(n).known]
     if args.json:
-        print(json.dumps(result.to_dict()))
+        print(json.dumps({**result.to_dict(), **sensing, "yardstick": yardstick}))
     else:
         print(format_table(result))
+        if known == "sensed":
+            print(
+                f"known sensed ({2 * sense_radius + 1}x{2 * sense_radius + 1} window); lengths are "
+                "against the true map's A* optimum"
+                + (f"; {', '.join(yardstick)}: the yardstick, planned on the true map" if yardstick else "")
+            )
     return 0
+
+
+def _runnable(given: list[str] | None, known: str, sense_radius: int, moving: bool) -> list[str]:
+    """The planners to run: those ``given`` (one that cannot run with these settings is refused,
+    naming why), else the defaults of the mode, leaving out, with a note on stderr, those that
+    cannot run so."""
+    import sys
+
+    from qnav.planners.registry import unsupported
+
+    if given is not None:
+        for name in given:
+            refused = unsupported(name, known, sense_radius, moving)
+            if refused:
+                raise ArgumentError(f"--planners: {refused}")
+        return list(given)
+    if moving:
+        names = list(MOVING_PLANNERS)
+    else:
+        names = list(DEFAULT_PLANNERS) + (list(SENSED_PLANNERS) if known == "sensed" else [])
+    out = []
+    for name in names:
+        refused = unsupported(name, known, sense_radius, moving)
+        if refused:
+            print(f"qnav: note: skipping {name}: {refused}", file=sys.stderr)
+        else:
+            out.append(name)
+    return out

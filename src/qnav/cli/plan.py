@@ -6,33 +6,45 @@ import argparse
 import json
 import math
 import sys
+from typing import TYPE_CHECKING
 
 from qnav.cli.args import (
+    MAX_SEED,
     add_endpoint_options,
     add_known_options,
     add_map_options,
+    add_obstacle_options,
     add_spacing_option,
+    bounded_int,
     check_force,
     endpoints,
     file_name,
     known_args,
     load_map_arg,
     load_model_arg,
+    obstacle_args,
     parse_heading,
     planner_options_arg,
     spacing_arg,
 )
 from qnav.errors import ArgumentError
-from qnav.planners.registry import planner_names
+from qnav.planners.registry import PLANNERS
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
-from qnav.world.grid import Grid
+from qnav.world.grid import Cell, Grid
+
+if TYPE_CHECKING:
+    from qnav.learn.model import Model
+    from qnav.world.obstacle_schedule import ObstacleSchedule, ObstacleSpec
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="plan a path from --start to --goal on --map")
     p.add_argument(
-        "--planner", choices=planner_names(static=True), default="astar", help="planner (default: astar)"
+        "--planner",
+        choices=tuple(PLANNERS),
+        default="astar",
+        help="planner (default: astar; astar-once only with --obstacles)",
     )
     p.add_argument(
         "--model",
@@ -59,6 +71,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_spacing_option(p)
     add_known_options(p)
+    add_obstacle_options(p)
+    p.add_argument(
+        "--seed",
+        type=bounded_int(0, MAX_SEED),
+        metavar="N",
+        help="with --obstacles: the seed of their schedule (default 0; pair 0 of qnav evaluate --seed N)",
+    )
     p.add_argument(
         "--json",
         action="store_true",
@@ -75,7 +94,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="FILE",
         help="write the path for a robot: .csv, .json or .yaml (nav_msgs/Path); metres and "
         "radians in the map frame for ROS maps, cells otherwise; or the whole run as a ROS 2 bag "
-        ".mcap (/map, /plan, /robot/pose; docs/ros.md), at 1 m a cell on maps without a resolution",
+        ".mcap (/map, /plan, /robot/pose, and /obstacles with --obstacles; docs/ros.md), at 1 m a "
+        "cell on maps without a resolution",
     )
     p.add_argument("--force", action="store_true", help="overwrite --plot / --export if they exist")
     p.set_defaults(run=run)
@@ -84,12 +104,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from qnav.learn.model import check_model_fits
     from qnav.planners.global_local import GlobalLocalResult
-    from qnav.planners.registry import make_planner, planner_spec
+    from qnav.planners.registry import make_planner, planner_spec, unsupported
 
     heading = parse_heading(args.heading or "e")
     spacing = spacing_arg(args)
     known, sense_radius = known_args(args)
     settings = planner_options_arg(args, [args.planner]).get(args.planner)
+    obstacles = obstacle_args(args)
+    if args.seed is not None and obstacles is None:
+        raise ArgumentError("--seed: applies only with --obstacles N (it seeds their schedule)")
+    refused = unsupported(args.planner, known, sense_radius, moving=obstacles is not None)
+    if refused:
+        raise ArgumentError(f"--planner: {refused}")
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
     if args.export:
@@ -107,21 +133,26 @@ def run(args: argparse.Namespace) -> int:
     model = load_model_arg(args.model)
     if model is not None:
         check_model_fits(model, grid)
-    planner = make_planner(
-        args.planner,
-        model,
-        connectivity=args.connectivity,
-        corner_cutting=args.corner_cutting,
-        spacing=spacing,
-        model_file=args.model,
-        known=known,
-        sense_radius=sense_radius,
-        settings=settings,
-    )
-    # The yardstick (astar) plans on the true map whatever --known says, and says so.
-    yardstick = known not in planner_spec(args.planner).known
+    schedule = None
+    if obstacles is not None:
+        schedule, result = _moving_run(args, grid, start, goal, heading, model, obstacles, known)
+        yardstick = False
+    else:
+        planner = make_planner(
+            args.planner,
+            model,
+            connectivity=args.connectivity,
+            corner_cutting=args.corner_cutting,
+            spacing=spacing,
+            model_file=args.model,
+            known=known,
+            sense_radius=sense_radius,
+            settings=settings,
+        )
+        # The yardstick (astar) plans on the true map whatever --known says, and says so.
+        yardstick = known not in planner_spec(args.planner).known
+        result = planner.plan(grid, start, goal, heading)
     used = "full" if yardstick else known
-    result = planner.plan(grid, start, goal, heading)
     if args.plot and isinstance(result, GlobalLocalResult):
         from qnav.plot.figure import save_figure
         from qnav.plot.global_local import plot_global_local
@@ -150,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
     if args.export and result.success:
         from qnav.planners.export import export_path
 
-        export_path(result, grid, args.export, start_heading=heading, force=args.force)
+        export_path(result, grid, args.export, start_heading=heading, force=args.force, schedule=schedule)
         if args.export.lower().endswith(".mcap") and grid.resolution is None:
             print(
                 f"qnav: note: {args.export}: the map {grid.name} has no resolution; the bag is "
@@ -168,10 +199,13 @@ def run(args: argparse.Namespace) -> int:
             "known": used,
             "sense_radius": sense_radius if used == "sensed" else None,
             "yardstick": yardstick,
+            **({} if obstacles is None else {"obstacles": obstacles.to_dict(), "seed": args.seed or 0}),
             **result.to_dict(),
             **world_keys(result, grid),
         }
         print(json.dumps(out))
+    elif result.moving:
+        print(_moving_line(args.planner, grid, start, goal, result))
     elif result.success:
         print(
             f"{args.planner} on {grid.name}: {start} -> {goal}{_facing(args.yaw, heading, grid)}: "
@@ -189,6 +223,46 @@ def run(args: argparse.Namespace) -> int:
             f"FAILED: {result.reason}" + _decided(result) + _global_counts(result) + _sensed_counts(result)
         )
     return 0 if result.success else 1
+
+
+def _moving_run(
+    args: argparse.Namespace,
+    grid: Grid,
+    start: Cell,
+    goal: Cell,
+    heading: int,
+    model: Model | None,
+    obstacles: ObstacleSpec,
+    known: str,
+) -> tuple[ObstacleSchedule, PlanResult]:
+    """``--obstacles``: the planner's run among the schedule of the query (pair 0 of
+    ``qnav evaluate --seed`` with the same obstacles), and that schedule."""
+    from qnav.evaluate.moving import pair_schedule, run_dynamic
+    from qnav.planners.registry import planner_spec
+
+    if args.connectivity != 8:
+        raise ArgumentError("--connectivity 4: runs among moving obstacles move to all 8 neighbours")
+    if planner_spec(args.planner).needs_model and model is None:
+        raise ArgumentError(f"--model: planner {args.planner} needs a trained model (.npz)")
+    schedule = pair_schedule(obstacles, grid, start, goal, args.seed or 0)
+    cc = True if args.corner_cutting else None  # else the model's rule, else none
+    result = run_dynamic(args.planner, schedule, heading, model=model, corner_cutting=cc, known=known)
+    return schedule, result
+
+
+def _moving_line(name: str, grid: Grid, start: Cell, goal: Cell, result: PlanResult) -> str:
+    """The text line of a run among moving obstacles."""
+    head = f"{name} on {grid.name} among moving obstacles: {start} -> {goal}: "
+    counts = (
+        f"{result.steps} steps, {result.turns} turns, {result.waits} waits, {result.replans} replans, "
+        f"{result.collisions} collisions"
+        + ("" if result.seen is None else f", saw {100 * result.seen:.1f}% of the free cells")
+    )
+    if not result.success:
+        return head + f"FAILED: {result.reason}; {counts}"
+    ratio = result.length_ratio
+    against = "" if ratio is None else f" ({ratio:.3f} x the static optimum {result.astar_length:.3f})"
+    return head + f"length {_length(result.length, grid)}{against}, {counts}"
 
 
 def _yaw(text: str) -> float:

@@ -82,6 +82,8 @@ class PlannerSummary:
     seconds_per_plan: float = 0.0  # mean wall time of plan() per pair
     failures: dict[str, int] = field(default_factory=dict)
     decisions: Decisions | None = None  # summed over every pair (None: a planner without any)
+    replans_mean: float = 0.0  # over every pair (a re-planning planner's repairs, else 0)
+    seen_mean: float | None = None  # share of the free cells sensed, over every pair (known sensed)
 
     @property
     def success_rate(self) -> float:
@@ -103,6 +105,8 @@ class PlannerSummary:
             "collisions": self.collisions,
             "seconds_per_plan": self.seconds_per_plan,
             "failures": self.failures,
+            "replans_mean": self.replans_mean,
+            "seen_mean": self.seen_mean,
             **({} if self.decisions is None else self.decisions.to_dict()),
         }
 
@@ -167,6 +171,9 @@ def _summarise(
             s.length_m = s.length_median * resolution
             s.astar_length_m = float(statistics.median(optima)) * resolution if optima else None
     s.failures = dict(reasons)
+    s.replans_mean = float(np.mean([r.replans for r in results])) if results else 0.0
+    seen = [r.seen for r in results if r.seen is not None]
+    s.seen_mean = float(np.mean(seen)) if seen else None
     return s
 
 
@@ -215,18 +222,25 @@ def format_table(evaluation: Evaluation) -> str:
     """The summaries as a text table: beside the collisions (0 for every shielded planner, the
     shield's guarantee) the share of steps whose first choice the shield refused, then who
     decided the steps; on a map with a resolution also the median lengths in metres (the
-    planner's and A*'s over the pairs the planner solved)."""
+    planner's and A*'s over the pairs the planner solved); where a planner sensed the map, its
+    mean replans and share of the free cells seen."""
     metres = evaluation.resolution is not None
+    sensed = any(s.seen_mean is not None for s in evaluation.summaries.values())
     head = (
         f"{'planner':12} {'success':>9} {'len/A* mean':>11} {'median':>7} "
         + (f"{'median m':>9} {'A* m':>9} " if metres else "")
-        + f"{'turns':>7} {'steps':>7} {'collisions':>10} {DECISION_HEADER} {'ms/plan':>8}  failures"
+        + f"{'turns':>7} {'steps':>7} {'collisions':>10} {DECISION_HEADER} {'ms/plan':>8} "
+        + (f"{'replans':>7} {'seen':>6} " if sensed else "")
+        + " failures"
     )
     where = f" ({evaluation.resolution:g} m per cell)" if metres else ""
     lines = [f"{evaluation.map}{where}: {len(evaluation.pairs)} start/goal pairs", head]
 
     def num(v: float | None, fmt: str) -> str:
         return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+    def seen(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.1f}%"
 
     for s in evaluation.summaries.values():
         fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "-"
@@ -236,6 +250,8 @@ def format_table(evaluation: Evaluation) -> str:
             + (f"{num(s.length_m, '.2f'):>9} {num(s.astar_length_m, '.2f'):>9} " if metres else "")
             + f"{num(s.turns_mean, '.1f'):>7} "
             f"{num(s.steps_mean, '.1f'):>7} "
-            f"{s.collisions:>10} {decision_columns(s.decisions)} {s.seconds_per_plan * 1000:>8.2f}  {fails}"
+            f"{s.collisions:>10} {decision_columns(s.decisions)} {s.seconds_per_plan * 1000:>8.2f} "
+            + (f"{s.replans_mean:>7.2f} {seen(s.seen_mean):>6} " if sensed else "")
+            + f" {fails}"
         )
     return "\n".join(lines)

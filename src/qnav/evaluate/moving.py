@@ -77,18 +77,22 @@ def run_dynamic(
     astar_length: float | None = None,
     corner_cutting: bool | None = None,
     steps_per_side: int = 4,
+    known: str = "full",
 ) -> PlanResult:
     """Run the planner called ``name`` (a dynamic planner of the registry) on ``schedule``;
     learned planners need ``model`` (or a ready ``planner``). The budget is ``max_steps``, else
     ``steps_per_side * (width + height)`` for every kind of robot; the corner rule (of the A*
-    robots and of the reference) is ``corner_cutting``, else the model's, else none."""
+    robots and of the reference) is ``corner_cutting``, else the model's, else none; ``known``
+    what the robot built here knows of the static map at the start."""
     names = planner_names(dynamic=True)
     if name not in names:
         raise ArgumentError(f"planner {name!r} is not one of {', '.join(names)}")
     own = model if not isinstance(planner, LearnedPlanner) else planner.model
     cc = _corner_rule(own, corner_cutting)  # a contrary rule is refused
     if planner is None:
-        planner = make_moving_planner(name, model, corner_cutting=cc, steps_per_side=steps_per_side)
+        planner = make_moving_planner(
+            name, model, corner_cutting=cc, steps_per_side=steps_per_side, known=known
+        )
     budget = max_steps if max_steps is not None else default_budget(schedule.grid, steps_per_side)
     return planner.run(schedule, heading, max_steps=budget, astar_length=astar_length)
 
@@ -96,6 +100,24 @@ def run_dynamic(
 def schedule_seed(seed: int, pair: int) -> int:
     """The schedule seed of pair ``pair`` in a job seeded ``seed``."""
     return 1_000_003 * int(seed) + int(pair)
+
+
+def pair_schedule(
+    obstacles: ObstacleSpec,
+    grid: Grid,
+    start: Cell,
+    goal: Cell,
+    seed: int,
+    pair: int = 0,
+    routes: AStar | None = None,
+) -> ObstacleSchedule:
+    """The obstacle schedule of pair number ``pair`` (``start`` to ``goal``) in a run seeded
+    ``seed``: drawn from :func:`schedule_seed`, the obstacles starting on the static A* route
+    (``routes``: an :class:`~qnav.planners.astar.AStar` of ``grid`` to reuse). The one builder of
+    the suites, ``qnav evaluate --obstacles`` and ``qnav plan --obstacles`` (pair 0)."""
+    routes = routes if routes is not None else AStar(grid)
+    route = routes.plan(start, goal).cells
+    return obstacles.schedule(grid, start, goal, schedule_seed(seed, pair), route=route)
 
 
 @dataclass
@@ -126,6 +148,8 @@ class DynamicEvaluation:
                 "waits_mean": _mean([r.waits for r in rs]),
                 "steps_mean": _mean([r.steps for r in ok]),
             }
+            if any(r.seen is not None for r in rs):  # known = "sensed"
+                out[name]["seen_mean"] = _mean([r.seen for r in rs])
             decided = [r.decisions for r in rs if r.decisions is not None]
             if decided:
                 out[name].update(sum(decided[1:], decided[0]).to_dict())
@@ -149,22 +173,25 @@ def evaluate_dynamic(
     progress: Callable[[int], None] | None = None,
     corner_cutting: bool | None = None,
     steps_per_side: int = 4,
+    known: str = "full",
 ) -> DynamicEvaluation:
-    """Every planner on every pair, all of them on the same schedule per pair (drawn from
-    :func:`schedule_seed` of ``seed`` and the pair's index), with the same step budget
+    """Every planner on every pair, all of them on the same schedule per pair
+    (:func:`pair_schedule` of ``seed`` and the pair's index), with the same step budget
     (``max_steps``, else ``steps_per_side * (width + height)``) and the same corner rule
-    (``corner_cutting``, else the model's, else none), which the static A* reference follows."""
+    (``corner_cutting``, else the model's, else none), which the static A* reference follows;
+    ``known``: what every robot knows of the static map at the start (``"sensed"``: nothing;
+    a planner that cannot run so is refused)."""
     unknown = [p for p in planners if p not in planner_names(dynamic=True)]
     if unknown:
         raise ArgumentError(f"planner(s) {', '.join(unknown)} cannot run among moving obstacles")
     cc = _corner_rule(model, corner_cutting)
     budget = max_steps if max_steps is not None else default_budget(grid, steps_per_side)
-    robots = {p: _robot(p, model, cc, steps_per_side) for p in dict.fromkeys(planners)}
+    robots = {p: _robot(p, model, cc, steps_per_side, known) for p in dict.fromkeys(planners)}
     schedules = []
     results: dict[str, list[PlanResult]] = {p: [] for p in planners}
     routes = AStar(grid)  # the static routes the obstacles are placed on: one search set-up per map
     for i, (s, g, h) in enumerate(pairs):
-        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i), route=routes.plan(s, g).cells)
+        schedule = pair_schedule(obstacles, grid, s, g, seed, i, routes)
         schedules.append(schedule)
         ref = static_optimum(schedule, cc)
         for p in planners:
@@ -185,12 +212,16 @@ def evaluate_dynamic(
     return DynamicEvaluation(grid.name, list(pairs), schedules, results)
 
 
-def _robot(name: str, model: Model | None, corner_cutting: bool, steps_per_side: int) -> MovingPlanner | None:
+def _robot(
+    name: str, model: Model | None, corner_cutting: bool, steps_per_side: int, known: str = "full"
+) -> MovingPlanner | None:
     """The planner ``name`` (a dynamic one) for a whole evaluation: ``None`` for a learned one
     without a model (its runs then refuse, naming it)."""
     if planner_spec(name).needs_model and model is None:
         return None
-    return make_moving_planner(name, model, corner_cutting=corner_cutting, steps_per_side=steps_per_side)
+    return make_moving_planner(
+        name, model, corner_cutting=corner_cutting, steps_per_side=steps_per_side, known=known
+    )
 
 
 def format_dynamic(evaluation: DynamicEvaluation) -> str:
@@ -206,7 +237,7 @@ def format_dynamic(evaluation: DynamicEvaluation) -> str:
     lines = [
         f"{evaluation.map}: {len(evaluation.pairs)} runs among moving obstacles",
         f"{'planner':13} {'success':>8} {'collisions':>10} {'vetoes':>6} {'extra len':>9} {'len/A*':>7} "
-        f"{'replans':>7} {'waits':>6} {'steps':>6}",
+        f"{'replans':>7} {'waits':>6} {'steps':>6} {'seen':>6}",
     ]
     for name, s in evaluation.summary().items():
         lines.append(
@@ -214,6 +245,6 @@ def format_dynamic(evaluation: DynamicEvaluation) -> str:
             f"{pct(s.get('shield_vetoes', {}).get('share')):>6} "
             f"{num(s['extra_length_mean'], '.2f'):>9} {num(s['length_ratio_mean'], '.3f'):>7} "
             f"{num(s['replans_mean'], '.2f'):>7} {num(s['waits_mean'], '.2f'):>6} "
-            f"{num(s['steps_mean'], '.1f'):>6}"
+            f"{num(s['steps_mean'], '.1f'):>6} {pct(s.get('seen_mean')):>6}"
         )
     return "\n".join(lines)
