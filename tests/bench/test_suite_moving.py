@@ -95,7 +95,7 @@ def test_the_moving_suite_parses():
     assert bare.planners(["hybrid", "astar", "astar-once"]) == ["hybrid", "astar"]
 
 
-BASE = 'planners = ["hybrid", "astar-replan"]\n[[maps]]\nmap = "builtin:empty-room"\n'
+BASE = 'planners = ["hybrid", "astar-once"]\n[[maps]]\nmap = "builtin:empty-room"\n'
 
 
 @pytest.mark.parametrize(
@@ -105,7 +105,7 @@ BASE = 'planners = ["hybrid", "astar-replan"]\n[[maps]]\nmap = "builtin:empty-ro
         (BASE + "obstacles = { count = 2, speed = 3 }\n", "unknown key.* speed"),
         (BASE + 'obstacles = { kind = "swarm" }\n', "maps\\[0\\]: obstacles: kind 'swarm'"),
         (BASE + "obstacles = { period = 0 }\n", "obstacles: period 0 must be >= 1"),
-        (BASE, "planner astar-replan needs a map with obstacles"),
+        (BASE, "planner astar-once needs a map with obstacles"),
         (
             'planners = ["astar"]\n[[maps]]\nmap = "builtin:empty-room"\nobstacles = { count = 2 }\n',
             "planner astar needs a map without obstacles",
@@ -137,7 +137,7 @@ def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tm
     by_map = {m: {r["planner"] for r in rows if r["map"] == m} for m in ("paper-20x20", "empty-room")}
     assert by_map == {
         "paper-20x20": {"hybrid", "astar-replan", "astar-once"},
-        "empty-room": {"hybrid", "astar"},
+        "empty-room": {"hybrid", "astar", "astar-replan"},  # astar-replan drives a still map too
     }
     moving = [r for r in rows if r["map"] == "paper-20x20"]
     assert len(moving) == 3 * 3 and all(r["replans"] != "" for r in moving)
@@ -145,9 +145,11 @@ def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tm
     for r in moving:
         if r["success"] == "1":
             assert float(r["extra_length"]) == pytest.approx(float(r["length"]) - float(r["astar_length"]))
-    assert all(r["replans"] == "" for r in rows if r["map"] == "empty-room")
+    still = [r for r in rows if r["map"] == "empty-room"]
+    assert all((r["replans"] == "") == (r["planner"] != "astar-replan") for r in still)
     static_csv = next(p for p in (out / "jobs").glob("empty-room*.csv"))
-    assert static_csv.read_text().splitlines()[0] == ",".join(ROW_FIELDS + LEARNED_FIELDS)  # as before
+    # no waits, extra length or seen on a still map it knows: only astar-replan's replans
+    assert static_csv.read_text().splitlines()[0] == ",".join((*ROW_FIELDS, "replans", *LEARNED_FIELDS))
     summary = json.loads((out / "summary.json").read_text())
     entries = {(e["map"], e["planner"]): e for e in summary["entries"]}
     assert entries[("paper-20x20", "astar-replan")]["moving"] is True

@@ -233,6 +233,8 @@ def summarise(
         }
         if any(r.get("replans") is not None for r in rs):  # a re-planning planner, or moving obstacles
             entry["replans_mean"] = _mean([r.get("replans") for r in rs])
+        if any(r.get("seen") is not None for r in rs):  # known = "sensed"
+            entry["seen_mean"] = _mean([r.get("seen") for r in rs])
         if any(r.get("decided_table") is not None for r in rs):  # a learned planner
             entry.update(_pooled_decisions(rs))
         if any(r.get("waits") is not None for r in rs):  # a map with moving obstacles
@@ -265,12 +267,22 @@ def summarise(
         for r in records
         if r.get("status") == "error"
     ]
+    skipped: dict[tuple[str, str], list[str]] = defaultdict(list)  # (planner, why): its maps
+    for r in records:
+        for planner, reason in (r.get("skipped") or {}).items():
+            if r["map"] not in skipped[(planner, reason)]:
+                skipped[(planner, reason)].append(r["map"])
     return {
         "suite": suite.name,
         "description": suite.description,
         "entries": entries,
         "generalisation": gaps,
         "failed_jobs": failed,
+        **(
+            {"skipped": [{"planner": p, "reason": why, "maps": maps} for (p, why), maps in skipped.items()]}
+            if skipped
+            else {}
+        ),
     }
 
 
@@ -286,13 +298,22 @@ def format_summary(summary: dict[str, Any]) -> str:
     # A replans column only when a re-planning planner ran (other suites print as before).
     replanning = any("replans_mean" in e for e in static)
     vetoes = any("shield_vetoes" in e for e in summary["entries"])  # a learned planner ran
+    # A seen column only when a robot sensed the map (known = "sensed").
+    sensed = any("seen_mean" in e for e in summary["entries"])
+
+    def seen(e: dict[str, Any]) -> str:
+        v = e.get("seen_mean")
+        return f" {'-' if v is None else f'{100 * v:.1f}%':>6}" if sensed else ""
+
     if static or not moving:
         lines.append(
             f"{'regime':10} {'map':24} {'planner':12} {'plans':>5} {'success':>7} {'len/A*':>7} "
             f"{'95% CI':>15} {'n':>2} {'median':>7} {'turns':>6} {'steps':>6} {'coll':>4} "
             + (f"{'vetoes':>6} " if vetoes else "")
             + f"{'ms/plan':>8} "
-            f"{'train ep':>8} {'states':>7}" + (f" {'replans':>7}" if replanning else "")
+            f"{'train ep':>8} {'states':>7}"
+            + (f" {'replans':>7}" if replanning else "")
+            + (f" {'seen':>6}" if sensed else "")
         )
     for e in static:
         lo, hi = e["length_ratio_ci"]
@@ -308,6 +329,7 @@ def format_summary(summary: dict[str, Any]) -> str:
             + f"{1000 * e['seconds_per_plan']:>8.2f} {num(e['training_episodes'], '.0f'):>8} "
             f"{num(e['training_states'], '.0f'):>7}"
             + (f" {num(e.get('replans_mean'), '.2f'):>7}" if replanning else "")
+            + seen(e)
         )
     if static:
         lines.append(
@@ -321,7 +343,8 @@ def format_summary(summary: dict[str, Any]) -> str:
             "A*, over successes):",
             f"{'regime':10} {'map':24} {'planner':12} {'runs':>5} {'success':>7} {'coll':>5} "
             + (f"{'vetoes':>6} " if vetoes else "")
-            + f"{'extra len':>9} {'len/A*':>7} {'replans':>7} {'waits':>6} {'steps':>6} {'ms/run':>7}",
+            + f"{'extra len':>9} {'len/A*':>7} {'replans':>7} {'waits':>6} {'steps':>6} {'ms/run':>7}"
+            + (f" {'seen':>6}" if sensed else ""),
         ]
         for e in moving:
             lines.append(
@@ -330,7 +353,7 @@ def format_summary(summary: dict[str, Any]) -> str:
                 + (f"{_veto_cell(e):>6} " if vetoes else "")
                 + f"{num(e['extra_length_mean'], '.2f'):>9} {num(e['length_ratio_mean'], '.3f'):>7} "
                 f"{num(e['replans_mean'], '.2f'):>7} {num(e['waits_mean'], '.2f'):>6} "
-                f"{num(e['steps_mean'], '.1f'):>6} {1000 * e['seconds_per_plan']:>7.2f}"
+                f"{num(e['steps_mean'], '.1f'):>6} {1000 * e['seconds_per_plan']:>7.2f}" + seen(e)
             )
     if summary["generalisation"]:
         lines += [
@@ -343,6 +366,9 @@ def format_summary(summary: dict[str, Any]) -> str:
                 f"{g['regime']:10} {g['map'][:24]:24} {g['planner']:12} "
                 f"{100 * g['success_rate_change']:>+8.1f}% {num(g['length_ratio_change'], '+.3f'):>8}"
             )
+    for k in summary.get("skipped", []):
+        maps = ", ".join(k["maps"][:3]) + (", ..." if len(k["maps"]) > 3 else "")
+        lines.append(f"skipped {k['planner']} on {len(k['maps'])} map(s) ({maps}): {k['reason']}")
     for f in summary["failed_jobs"]:
         lines.append(f"FAILED job {f['map']} / {f['regime']} / seed {f['seed']}: {f['error']}")
     return "\n".join(lines)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from qnav.bench.suite.rows import DecisionColumns, MovingColumns, Row
+from qnav.bench.suite.rows import DecisionColumns, MovingColumns, Row, SensedColumns
 from qnav.bench.suite.schema import MapSpec, Regime, parse_size
 from qnav.errors import ArgumentError
 from qnav.planners.registry import PLANNERS
@@ -144,7 +144,9 @@ def run_job(
 
     grid = job_map(spec, seed)
     pairs = job_pairs(spec, grid, seed)
+    skipped = spec.skipped(planners)  # cannot run on this map with what the robot knows
     planners = spec.planners(planners)
+    known, radius = spec.knowledge
     model, training = None, {}
     curves: dict[str, list[float]] = {}
     if any(PLANNERS[p].needs_model for p in planners):
@@ -155,14 +157,21 @@ def run_job(
         "regime": regime.name,
         "seed": seed,
         "training": training,
+        **({"skipped": skipped} if skipped else {}),
     }
+    if not planners:  # every planner skipped: an empty job, saying why
+        gallery = {"start": list(pairs[0][0]), "goal": list(pairs[0][1]), "paths": {}}
+        return {**record, "rows": [], "curves": curves, "gallery": gallery}
     if spec.obstacles is not None:
         return {
             **record,
             **_moving_job_parts(spec, regime, seed, planners, grid, pairs, model),
             "curves": curves,
         }
-    made = [make_planner(p, model, settings=(settings or {}).get(p)) for p in planners]
+    made = [
+        make_planner(p, model, known=known, sense_radius=radius, settings=(settings or {}).get(p))
+        for p in planners
+    ]
     evaluation = evaluate(grid, made, pairs)
     rows = []
     for name in planners:
@@ -173,7 +182,8 @@ def run_job(
             astar = ref.length if ref.success else None
             # Only a re-planning planner has the column, so other suites' CSVs keep theirs.
             extra = {"replans": res.replans} if PLANNERS[name].replans else {}
-            rows.append(_row(spec, regime, name, seed, i, query, res, astar, ratio) | extra | _decided(res))
+            row = _row(spec, regime, name, seed, i, query, res, astar, ratio)
+            rows.append(row | extra | _decided(res) | _seen(res, spec))
     paths = {name: [list(c) for c in evaluation.results[name][0].cells] for name in planners}
     return {
         **record,
@@ -220,6 +230,13 @@ def _row(
     ).as_dict()
 
 
+def _seen(res: Any, spec: MapSpec) -> dict[str, Any]:
+    """The :class:`~qnav.bench.suite.rows.SensedColumns` of a run that sensed the map (``known =
+    "sensed"``; not the yardstick), else none (so suites without it keep their columns)."""
+    sensed = spec.knowledge[0] == "sensed" and res.seen is not None
+    return vars(SensedColumns(res.seen)) if sensed else {}
+
+
 def _decided(res: Any) -> dict[str, Any]:
     """The :class:`~qnav.bench.suite.rows.DecisionColumns` of a result that has decisions (a
     learned planner's, ``global-local``'s), else none; ``decided_route`` only where there is a
@@ -251,14 +268,15 @@ def _moving_job_parts(
     from qnav.evaluate.moving import evaluate_dynamic, schedule_seed
 
     assert spec.obstacles is not None
-    evaluation = evaluate_dynamic(grid, planners, pairs, spec.obstacles, model=model, seed=seed)
+    known = spec.knowledge[0]
+    evaluation = evaluate_dynamic(grid, planners, pairs, spec.obstacles, model=model, seed=seed, known=known)
     rows = []
     for name in planners:
         for i, (res, query) in enumerate(zip(evaluation.results[name], pairs, strict=True)):
             ref = res.astar_length if np.isfinite(res.astar_length) else None
             extra = MovingColumns(replans=res.replans, waits=res.waits, extra_length=res.extra_length)
             row = _row(spec, regime, name, seed, i, query, res, ref, res.length_ratio)
-            rows.append(row | vars(extra) | _decided(res))
+            rows.append(row | vars(extra) | _decided(res) | _seen(res, spec))
     first = {name: evaluation.results[name][0] for name in planners}
     refs = [r.astar_length if np.isfinite(r.astar_length) else -1.0 for r in evaluation.results[planners[0]]]
     k = int(np.argmax(refs))

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from qnav.bench.suite.schema import Suite
-from qnav.bench.suite.store import suite_keys
+from qnav.bench.suite.store import SINCE_MANIFEST, suite_keys
 from qnav.errors import ArgumentError
 from qnav.fileio.writing import atomic_write_bytes
 
@@ -30,6 +30,10 @@ def suite_identity(suite: Suite) -> dict[str, str]:
         settings.pop(cosmetic, None)
     if not settings.get("settings"):  # absent, not empty, so the digests of suites without any stay
         settings.pop("settings", None)
+    for entry in settings["maps"]:  # unset later settings: absent, so old folders stay this suite's
+        for key in SINCE_MANIFEST:
+            if entry.get(key) is None:
+                entry.pop(key, None)
     text = json.dumps(settings, sort_keys=True, default=str)
     return {"name": suite.name, "digest": hashlib.sha1(text.encode()).hexdigest()[:12]}
 

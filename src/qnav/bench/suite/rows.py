@@ -4,7 +4,8 @@ its parsing back.
 :class:`Row` is the schema: its fields, in order, are the columns of ``results.csv`` and of every
 ``jobs/KEY.csv``, and their types say how a cell is read back. :class:`MovingColumns` are the extra
 columns of runs among moving obstacles (``replans`` alone also for a re-planning planner on a
-static map), and :class:`DecisionColumns` who decided a learned planner's steps; each is written
+static map), :class:`DecisionColumns` who decided a learned planner's steps and
+:class:`SensedColumns` the share of the map a robot that sensed it saw; each is written
 only when some row has it, so suites without obstacles or learned planners keep their tables as
 they were.
 """
@@ -60,6 +61,14 @@ class MovingColumns:
 
 
 @dataclass(frozen=True)
+class SensedColumns:
+    """The extra column of a run where the robot learned the map as it drove (``known =
+    "sensed"``): the share of the true map's free cells it had sensed by the end."""
+
+    seen: float | None
+
+
+@dataclass(frozen=True)
 class DecisionColumns:
     """Who decided the steps of a learned planner's plan (or ``global-local``'s), in steps: the
     Q-table, the network, the goal-seeking rule, the loop breaker's escapes and (``global-local``
@@ -77,7 +86,8 @@ class DecisionColumns:
 ROW_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Row))
 DYNAMIC_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(MovingColumns))
 DECISION_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(DecisionColumns))
-_EXTRA_FIELDS = DYNAMIC_FIELDS + DECISION_FIELDS
+SENSED_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(SensedColumns))
+_EXTRA_FIELDS = DYNAMIC_FIELDS + DECISION_FIELDS + SENSED_FIELDS
 
 
 def _cell_type(hint: Any) -> type:
@@ -88,14 +98,14 @@ def _cell_type(hint: Any) -> type:
 
 _TYPES: dict[str, type] = {
     name: _cell_type(hint)
-    for cls in (Row, MovingColumns, DecisionColumns)
+    for cls in (Row, MovingColumns, DecisionColumns, SensedColumns)
     for name, hint in typing.get_type_hints(cls).items()
 }
 
 
 def columns(rows: Sequence[dict[str, Any]]) -> tuple[str, ...]:
     """The columns of a table of ``rows``: :data:`ROW_FIELDS`, then each extra column (of
-    :data:`DYNAMIC_FIELDS`, then :data:`DECISION_FIELDS`) some row has."""
+    :data:`DYNAMIC_FIELDS`, :data:`DECISION_FIELDS`, then :data:`SENSED_FIELDS`) some row has."""
     return ROW_FIELDS + tuple(f for f in _EXTRA_FIELDS if any(f in r for r in rows))
 
 

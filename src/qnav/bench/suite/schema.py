@@ -19,17 +19,30 @@ from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
 from qnav.fileio.reading import load_toml, read_text
 from qnav.learn.config import validate_section
-from qnav.planners.registry import PLANNERS, planner_settings
+from qnav.planners.registry import PLANNERS, planner_settings, unsupported
+from qnav.robot.knowledge import KNOWN_MODES, MAX_SENSE_RADIUS
+from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.movingai import MAX_SCEN_LINES
 from qnav.world.obstacle_schedule import ObstacleSpec
 
 #: The suites shipped in ``qnav/bench/suites/NAME.toml``.
-SHIPPED = ("smoke", "paper", "movingai", "moving", "large", "generalise")
+SHIPPED = ("smoke", "paper", "movingai", "moving", "large", "generalise", "unknown")
 #: Regime kinds: train on the test map itself, or on generated maps only.
 REGIME_KINDS = ("self", "generated", "model")
 START_GOALS = ("auto", "fixed", "random")
 #: The keys of a suite file's top level.
-TOP_KEYS = ("name", "description", "seeds", "planners", "regimes", "maps", "report", "settings")
+TOP_KEYS = (
+    "name",
+    "description",
+    "seeds",
+    "planners",
+    "regimes",
+    "maps",
+    "report",
+    "settings",
+    "known",
+    "sense_radius",
+)
 #: Extra reports a suite may ask for (``report = "generalise"``: :mod:`qnav.report.generalise`).
 REPORTS = ("generalise",)
 #: Stated maxima of a suite's counts (pairs: the evaluator's MAX_PAIRS), checked at parse so a typo
@@ -69,13 +82,27 @@ class MapSpec:
     map_pair: bool = False
     obstacles: ObstacleSpec | None = None
     generate: str | None = None  # a map kind spec, "rooms:48x48" (qnav.world.generators), seeded per seed
+    known: str | None = None  # what the robot knows at the start ("full", "sensed"); None: full
+    sense_radius: int | None = None  # with known = "sensed": the window's radius; None: 2 (5x5)
+
+    @property
+    def knowledge(self) -> tuple[str, int]:
+        """``(known, sense_radius)`` with the defaults filled in: ``("full", 2)``."""
+        return self.known or "full", WINDOW_RADIUS if self.sense_radius is None else self.sense_radius
 
     def planners(self, planners: Sequence[str]) -> list[str]:
-        """Those of ``planners`` that run on this map: with obstacles, the ones that can run
-        among them; without, the ones that plan on a static map."""
-        if self.obstacles is None:
-            return [p for p in planners if PLANNERS[p].static]
-        return [p for p in planners if PLANNERS[p].dynamic]
+        """Those of ``planners`` that run on this map: with obstacles, the ones that can drive
+        among them; without, the ones that plan on a static map; and of those, the ones that
+        can with what the robot knows (:meth:`skipped` says why the others cannot)."""
+        return [p for p in planners if p not in self.skipped(planners)]
+
+    def skipped(self, planners: Sequence[str]) -> dict[str, str]:
+        """Those of ``planners`` that cannot run on this map, each with why in one line
+        (:func:`~qnav.planners.registry.unsupported`)."""
+        known, radius = self.knowledge
+        moving = self.obstacles is not None
+        why = {p: unsupported(p, known, radius, moving) for p in planners}
+        return {p: reason for p, reason in why.items() if reason}
 
 
 @dataclass(frozen=True)
@@ -91,6 +118,8 @@ class MapEntry:
     limit: int | None = None
     label: str | None = None
     map_pair: bool = False
+    known: str | None = None
+    sense_radius: int | None = None
 
 
 @dataclass(frozen=True)
@@ -148,13 +177,16 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
     regimes = [_regime(r, f"{where}: regimes[{i}]") for i, r in enumerate(tables)]
     if len({r.name for r in regimes}) != len(regimes):
         raise ArgumentError(f"{where}: regime names must differ")
-    maps = [_map(m, f"{where}: maps[{i}]") for i, m in enumerate(data.get("maps", []))]
+    sensing = _sensing(data.get("known"), data.get("sense_radius"), where)
+    maps = [_map(m, f"{where}: maps[{i}]", sensing) for i, m in enumerate(data.get("maps", []))]
     if not maps:
         raise ArgumentError(f"{where}: a suite needs at least one [[maps]] entry")
     if len({m.label for m in maps}) != len(maps):
         raise ArgumentError(f"{where}: map labels must differ (give label = ... to tell them apart)")
     for p in planners:
-        if not any(p in m.planners([p]) for m in maps):
+        # A planner no map of its kind holds is a mistake; one that cannot run with what the
+        # robot knows there is skipped, and the report says so.
+        if not any(PLANNERS[p].static if m.obstacles is None else PLANNERS[p].dynamic for m in maps):
             need = "a map without obstacles" if PLANNERS[p].static else "a map with obstacles = {...}"
             raise ArgumentError(f"{where}: planner {p} needs {need}")
     report = data.get("report")
@@ -211,12 +243,32 @@ def _regime(table: object, label: str) -> Regime:
     return regime
 
 
-def _map(table: object, label: str) -> MapSpec:
-    """One ``[[maps]]`` table as a :class:`MapSpec`."""
+def _sensing(known: object, radius: object, label: str) -> tuple[str | None, int | None]:
+    """``known`` and ``sense_radius`` of a suite or a map entry, checked (``None``: unset)."""
+    if known is not None and known not in KNOWN_MODES:
+        raise ArgumentError(f"{label}: known must be one of {', '.join(KNOWN_MODES)}, not {known!r}")
+    if radius is not None:
+        if isinstance(radius, bool) or not isinstance(radius, int) or not 1 <= radius <= MAX_SENSE_RADIUS:
+            raise ArgumentError(f"{label}: sense_radius must be a whole number in 1..{MAX_SENSE_RADIUS}")
+        if known != "sensed":
+            raise ArgumentError(f'{label}: sense_radius applies only with known = "sensed"')
+    return known, radius  # type: ignore[return-value]
+
+
+def _map(table: object, label: str, suite_sensing: tuple[str | None, int | None] = (None, None)) -> MapSpec:
+    """One ``[[maps]]`` table as a :class:`MapSpec`; ``known`` and ``sense_radius`` default to
+    the suite's (``suite_sensing``)."""
     if not isinstance(table, dict):
         raise ArgumentError(f"{label}: must be a table")
     nested = {k: table[k] for k in ("random", "obstacles") if k in table}
     entry = MapEntry(**validate_section(MapEntry, {k: v for k, v in table.items() if k not in nested}, label))
+    if entry.known is not None or entry.sense_radius is not None:
+        known, radius = _sensing(entry.known or suite_sensing[0], entry.sense_radius, label)
+    else:
+        known, radius = suite_sensing
+    # A sensed entry's default label says so, so the same map known and sensed tell apart.
+    tag = "-sensed" if known == "sensed" else ""
+    extra_keys = {"known": known, "sense_radius": radius}
     if (entry.map is not None) + ("random" in nested) + (entry.generate is not None) != 1:
         raise ArgumentError(
             f'{label}: give exactly one of map = ..., random = {{size, density}} or generate = "KIND:WxH"'
@@ -233,19 +285,23 @@ def _map(table: object, label: str) -> MapSpec:
             raise ArgumentError(f"{label}: random needs a size")
         field = RandomField(**validate_section(RandomField, rnd, f"{label}: random"))
         parse_size(field.size, label)
-        name = f"random-{field.size}-{field.density:g}" if entry.label is None else entry.label
-        return MapSpec(name, None, field.size, field.density, entry.pairs, obstacles=obstacles)
+        name = f"random-{field.size}-{field.density:g}{tag}" if entry.label is None else entry.label
+        return MapSpec(name, None, field.size, field.density, entry.pairs, obstacles=obstacles, **extra_keys)
     if entry.generate is not None:
         from qnav.world.generators.registry import parse_kind_spec
 
         kind, w, h, params = parse_kind_spec(entry.generate)
         extra = "".join(f"-{k}{v}" for k, v in sorted(params.items()))
-        name = f"{kind}-{w}x{h}{extra}" if entry.label is None else entry.label
-        return MapSpec(name, None, None, 0.2, entry.pairs, obstacles=obstacles, generate=entry.generate)
+        name = f"{kind}-{w}x{h}{extra}{tag}" if entry.label is None else entry.label
+        return MapSpec(
+            name, None, None, 0.2, entry.pairs, obstacles=obstacles, generate=entry.generate, **extra_keys
+        )
     spec = str(entry.map)
     stem = spec.removeprefix("builtin:").rsplit("/", 1)[-1].rsplit(".", 1)[0]
-    name = stem if entry.label is None else entry.label
-    return MapSpec(name, spec, None, 0.2, entry.pairs, entry.scen, entry.limit, entry.map_pair, obstacles)
+    name = f"{stem}{tag}" if entry.label is None else entry.label
+    return MapSpec(
+        name, spec, None, 0.2, entry.pairs, entry.scen, entry.limit, entry.map_pair, obstacles, **extra_keys
+    )
 
 
 def _obstacles(value: Any, label: str) -> ObstacleSpec | None:

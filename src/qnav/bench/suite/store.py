@@ -22,8 +22,11 @@ from qnav.bench.suite.schema import MapSpec, Regime, Suite
 from qnav.errors import ArgumentError
 from qnav.fileio.writing import atomic_write_bytes
 
+#: Map settings added after suites kept manifests: left out of a key and of the suite's identity
+#: (:func:`~qnav.bench.suite.manifest.suite_identity`) when unset.
+SINCE_MANIFEST = ("known", "sense_radius")
 #: Map and regime settings added after the first suites: left out of a key when unset.
-_LATER_MAP = ("obstacles", "generate")
+_LATER_MAP = ("obstacles", "generate", *SINCE_MANIFEST)
 _LATER_REGIME = ("preset", "model")
 
 
