@@ -24,8 +24,10 @@ from qnav.learn.encoders import N_FEATURES
 from qnav.learn.qlearning import TrainConfig
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
+from qnav.robot.knowledge import Knowledge, check_known, check_radius
 from qnav.robot.map_arrays import MapSet
 from qnav.robot.moving_map_arrays import LiveMaps
+from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid, as_cell
 from qnav.world.load import load_map
 from qnav.world.obstacle_schedule import ObstacleSchedule
@@ -115,7 +117,9 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
 
     ## Information
     ``action_mask`` (above), ``state_key`` (the learner's integer key of the state), ``pose``
-    ``(x, y, heading)``, ``goal``, ``distance`` (cells), ``success``, ``collision``.
+    ``(x, y, heading)``, ``goal``, ``distance`` (cells), ``success``, ``collision``; with
+    ``known="sensed"`` also ``seen``, the share of the map's free cells the robot's window has
+    covered since the reset (:meth:`~qnav.robot.knowledge.Knowledge.seen_share`).
 
     ## Arguments
     ``gym.make("qnav/GridNav-v0", map=..., config=..., max_episode_steps=..., render_mode=...,
@@ -130,6 +134,11 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
       side stays within 4096 pixels; by default (``None``) up to 12, lowered so the long side
       stays within 1024 pixels. A map longer than the limit shows every ``k``-th cell.
     - ``obstacles``: an :class:`~qnav.world.obstacle_schedule.ObstacleSchedule` of moving obstacles.
+    - ``known``: ``"full"`` (default) or ``"sensed"``: the robot starts knowing nothing of the map
+      and learns it through a window of ``sense_radius`` cells (default 2: the paper's 5x5) as it
+      drives. The observation is the same either way (the 5x5 window is all the policy ever
+      sees); ``sensed`` adds ``info["seen"]`` and :attr:`GridNavEnv.known_map`, what has been
+      sensed (``int8``: -1 unseen, 0 blocked, 1 free), for an agent that plans on it.
 
     ``reset(seed=..., options={"map": MAP, "start": (x, y), "goal": (x, y), "heading": h,
     "obstacles": SCHEDULE})``: a new map; with neither start nor goal given a joined pair is drawn
@@ -160,7 +169,12 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         render_mode: str | None = None,
         scale: int | None = None,
         obstacles: ObstacleSchedule | None = None,
+        known: str = "full",
+        sense_radius: int = WINDOW_RADIUS,
     ) -> None:
+        self.known = check_known(known)
+        self.sense_radius = check_radius(sense_radius)
+        self._knowledge: Knowledge | None = None
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ArgumentError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
         self.config = config or TrainConfig()
@@ -279,6 +293,9 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         self._steps = 0
         self._trail = [start]
         self._sense()
+        if self.known == "sensed":
+            self._knowledge = Knowledge.unseen(grid.shape, self.sense_radius)
+            self._knowledge.sense(self.free, start)
         if self.render_mode == "human":  # Gymnasium's rule: human frames are drawn by reset and step
             self.render()
         return self._observation(), self._info(False, False)
@@ -287,6 +304,12 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     def obstacles(self) -> ObstacleSchedule | None:
         """The moving-obstacle schedule in force, if any."""
         return self._schedule
+
+    @property
+    def known_map(self) -> np.ndarray | None:
+        """With ``known="sensed"``, what the robot has sensed since the reset (``int8 (H, W)``: -1
+        unseen, 0 blocked, 1 free; a copy), else ``None``."""
+        return None if self._knowledge is None else self._knowledge.known.copy()
 
     @property
     def free(self) -> np.ndarray:
@@ -315,6 +338,8 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
             self._sense()  # the obstacles moved: sense the new world
         if (x2, y2) != self._trail[-1]:
             self._trail.append((int(x2), int(y2)))
+        if self._knowledge is not None:  # after the obstacles moved: the world as it is now
+            self._knowledge.sense(self.free, self._pose[:2])
         terminated = bool(reached or hit)
         truncated = not terminated and self._steps >= self.max_episode_steps
         if self.render_mode == "human":
@@ -348,6 +373,7 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
             "distance": math.hypot(self._goal[0] - x, self._goal[1] - y),
             "success": success,
             "collision": collision,
+            **({} if self._knowledge is None else {"seen": self._knowledge.seen_share(self.grid.free)}),
         }
 
     def render(self) -> np.ndarray | str | None:  # type: ignore[override]
