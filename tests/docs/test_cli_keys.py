@@ -42,7 +42,7 @@ def test_plan_prints_the_documented_keys_for_a_search_and_a_learned_planner(caps
 def test_evaluate_prints_the_documented_keys_per_planner(capsys):
     argv = ("evaluate", "--map", "builtin:room-32-32-4", "--pairs", "3", "--planners", "rule", "astar")
     out = _json(capsys, *argv, "--json")
-    assert set(out) == {"map", "pairs", "resolution", "planners"}
+    assert set(out) == {"map", "pairs", "resolution", "known", "sense_radius", "yardstick", "planners"}
     heading = "`qnav evaluate --json`"
     assert set(out["planners"]["astar"]) == _documented(heading, "always")
     assert set(out["planners"]["rule"]) == _documented(heading, "always", "learned")
