@@ -96,18 +96,41 @@ def _cell_bytes(passable: np.ndarray, pw: int, eight: bool, corner_cutting: bool
     out = np.zeros(2 * n, dtype=np.uint8)
     n_moves = 8 if eight else 4
     for cur in range(pw, n - pw):
-        if passable[cur] == 0:
-            continue
-        m = 0
-        for k in range(n_moves):
-            if passable[cur + MOVE_DY[k] * pw + MOVE_DX[k]] == 0:
-                continue
-            side_blocked = passable[cur + MOVE_DX[k]] == 0 or passable[cur + MOVE_DY[k] * pw] == 0
-            if k >= 4 and not corner_cutting and side_blocked:
-                continue
-            m |= 1 << k
-        out[2 * cur] = m
+        if passable[cur] != 0:
+            out[2 * cur] = _moves_of(passable, cur, pw, n_moves, corner_cutting)
     return out
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _moves_of(passable: np.ndarray, cur: int, pw: int, n_moves: int, corner_cutting: bool) -> int:
+    """The legal-move byte of the passable padded cell ``cur`` (bit k for move k)."""
+    m = 0
+    for k in range(n_moves):
+        if passable[cur + MOVE_DY[k] * pw + MOVE_DX[k]] == 0:
+            continue
+        side_blocked = passable[cur + MOVE_DX[k]] == 0 or passable[cur + MOVE_DY[k] * pw] == 0
+        if k >= 4 and not corner_cutting and side_blocked:
+            continue
+        m |= 1 << k
+    return m
+
+
+@numba.njit(cache=True, nogil=True)
+def block_cell(space: SearchSpace, padded: np.ndarray, x: int, y: int, corner_cutting: bool) -> None:
+    """Cell ``(x, y)`` is blocked now: ``padded`` (uint8, the flat padded passable map ``space``
+    was built from, ``(H + 2) * (W + 2)``) and the legal moves of the cell and its 8 neighbours
+    in ``space`` follow (a diagonal's corner rule reads its side cells, so only those change)."""
+    pw = space.pw
+    c = (y + 1) * pw + x + 1
+    padded[c] = 0
+    n_moves = 8 if space.eight else 4
+    for dy in range(-1, 2):
+        for dx in range(-1, 2):
+            cur = c + dy * pw + dx
+            if padded[cur] == 0:
+                space.cellb[2 * cur] = 0
+            else:
+                space.cellb[2 * cur] = _moves_of(padded, cur, pw, n_moves, corner_cutting)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

@@ -134,9 +134,25 @@ def _rule(
 
 
 def _global_local(
-    name: str, model: Model, *, spacing: int = 8, settings: Mapping[str, Any] | None = None, **_: Any
+    name: str,
+    model: Model | None,
+    *,
+    spacing: int = 8,
+    settings: Mapping[str, Any] | None = None,
+    corner_cutting: bool = False,
+    known: str = "full",
+    sense_radius: int = WINDOW_RADIUS,
+    **_: Any,
 ) -> Planner:
-    return GlobalLocalPlanner(model, **{"spacing": spacing, **(settings or {})})
+    """``global-local`` (the model's hybrid policy drives) or ``global-rule`` (the goal-seeking
+    rule drives, under a model's settings; without one, the defaults and ``corner_cutting``)."""
+    rule = name == "global-rule"
+    if rule and model is None:
+        model = untrained_model(corner_cutting)
+    assert model is not None  # make_planner refuses global-local without one
+    local = "rule" if rule else "hybrid"
+    chosen = {"spacing": spacing, **(settings or {})}
+    return GlobalLocalPlanner(model, **chosen, local=local, known=known, sense_radius=sense_radius)
 
 
 def _search(name: str, model: Model | None, *, connectivity: int = 8, corner_cutting: bool = False, **_: Any):
@@ -176,7 +192,11 @@ PLANNERS: dict[str, PlannerSpec] = {
             needs_model=True,
             networks=("network",),
             replans=True,
+            known=("full", "sensed"),
             settings=GlobalLocalSettings,
+        ),
+        PlannerSpec(
+            "global-rule", _global_local, replans=True, known=("full", "sensed"), settings=GlobalLocalSettings
         ),
         PlannerSpec("rule", _rule, dynamic=True),
         PlannerSpec("astar", _search, yardstick=True),

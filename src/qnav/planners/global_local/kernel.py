@@ -27,6 +27,7 @@ from qnav.planners.astar import find_path
 from qnav.planners.drive import Limits, Status, drive_steps, start_entered
 from qnav.planners.entered import forget
 from qnav.planners.global_local.recovery import align_turns
+from qnav.planners.global_local.sensing import learn_at, route_cut
 from qnav.planners.global_local.waypoints import next_waypoint
 from qnav.planners.slots import (
     ALIGNED,
@@ -73,6 +74,7 @@ class LegStatus(IntEnum):
     REPEAT = 3  # the next drive would repeat one that failed: the route follower (or ``stuck``)
     COLLISION = 4  # the shield's promise broken: a bug in qnav
     NOT_CONNECTED = 5  # A* found no way back to the route: a bug in qnav (the robot drove there)
+    CUT = 6  # sensing a map: a newly seen wall cuts the route (D* Lite gives the next one)
 
 
 # Settings ``cfg``: the waypoint rule (a WaypointCode), k, the stall budget (-1: per leg),
@@ -86,9 +88,9 @@ LEG_STALL_SLACK = 4
 
 _GOAL, _OUT_OF_STEPS, _REPLANS = int(LegStatus.GOAL), int(LegStatus.OUT_OF_STEPS), int(LegStatus.REPLANS)
 _REPEAT, _LEG_COLLISION = int(LegStatus.REPEAT), int(LegStatus.COLLISION)
-_NOT_CONNECTED = int(LegStatus.NOT_CONNECTED)
+_NOT_CONNECTED, _CUT = int(LegStatus.NOT_CONNECTED), int(LegStatus.CUT)
 _ARRIVED, _COLLISION, _STALL = int(Status.ARRIVED), int(Status.COLLISION), int(Status.STALL)
-_STEP_BUDGET = int(Status.STEP_BUDGET)
+_STEP_BUDGET, _RUNNING = int(Status.STEP_BUDGET), int(Status.RUNNING)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -161,14 +163,19 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
     the ``state`` (``cfg``, ``st``, ``fl``: the settings and a plan's slots), replanning where a
     drive stops short, until the goal or a leg for Python (a :class:`LegStatus`). ``drive`` is
     the policy, the rules and the map view the compiled drive reads; ``world`` the free cells
-    ``[y, x]``, the clearance (or a dummy) and the map's A* :class:`SearchSpace`. The steps go
+    ``[y, x]``, the clearance (or a dummy), the map's A* :class:`SearchSpace` and what the
+    robot knows (a :class:`~.sensing.KnownMap`; with a radius of 0 the map is known, and the
+    rest of ``world`` is the true map's; else the known map's, and after every step that moves
+    the robot its window is sensed, ending the run at a step after which the route is cut:
+    ``CUT``). The steps go
     into ``out`` (poses ``(budget + 1, 3)``, actions, waypoints and replan cells, rows of 2) at
     ``st[STEPS]``, ``st[N_WAYPOINTS]`` and ``st[REPLANS]``; ``failed`` holds the failure records
     (``st[N_FAILED]`` of them). ``mem``'s entered-pose table must be empty; it is left empty.
     Returns the status, the route and its distances to go, the waypoints and the records (new
     arrays where they grew)."""
     policy, rules, view = drive
-    free, room, space = world
+    free, room, space, km = world
+    sensing = km.count[1] > 0
     cfg, st, fl = state
     poses, actions, waypoints, replan_cells = out
     k, gx, gy = cfg[K], cfg[GX], cfg[GY]
@@ -196,7 +203,10 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
             left -= n
         start_entered(mem, view, x, y, h, tx, ty)
         limits = Limits(tx, ty, left, budget, cfg[MAX_REVISITS])
-        status = drive_steps(policy, rules, view, limits, mem, left + 1)
+        if sensing:
+            status, cut = _drive_sensing(policy, rules, view, limits, mem, left, space, km, route, at)
+        else:
+            status, cut = drive_steps(policy, rules, view, limits, mem, left + 1), False
         ints = mem.ints
         steps = ints[STEPS]
         u = st[STEPS]
@@ -219,6 +229,8 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
         st[X], st[Y], st[H] = x, y, h
         if x == gx and y == gy:  # there, even if it stalled there on its way on
             return _GOAL, route, to_go, waypoints, failed
+        if cut:
+            return _CUT, route, to_go, waypoints, failed
         if status == _ARRIVED:
             arrive(st, fl, to_go, i, k)
             continue
@@ -255,6 +267,25 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
         if to_go[0] < fl[BEST] - 1e-6:  # the stalled drive still brought it nearer
             fl[BEST], st[SINCE] = to_go[0], 0
     return _GOAL, route, to_go, waypoints, failed
+
+
+@numba.njit(cache=True, nogil=True)
+def _drive_sensing(policy, rules, view, limits, mem, left, space, km, route, at):  # type: ignore[no-untyped-def]
+    """The drive of a leg one step at a time, sensing the window after each move; stops
+    after a step whose newly seen walls cut ``route`` (from ``at`` on). Returns the drive's
+    status and whether the route is cut (the same steps as one call while it is not)."""
+    ints = mem.ints
+    cut = False
+    status = _RUNNING
+    for _ in range(left + 1):
+        x0, y0 = ints[X], ints[Y]
+        status = drive_steps(policy, rules, view, limits, mem, 1)
+        moved = ints[X] != x0 or ints[Y] != y0
+        if moved and learn_at(km, space, ints[X], ints[Y]) > 0:
+            cut = route_cut(route, at, km.passable, km.count[2] != 0)
+        if cut or status != _RUNNING:
+            break
+    return status, cut
 
 
 @numba.njit(cache=True, nogil=True)

@@ -24,8 +24,10 @@ from qnav.planners.global_local.kernel import (
     arrive,
     drive_legs,
     failure_row,
+    lengths_left,
 )
 from qnav.planners.global_local.recovery import follow_route
+from qnav.planners.global_local.sensing import NOTHING_TO_SENSE, SensedRoute
 from qnav.planners.global_local.waypoints import WaypointCode
 from qnav.planners.result import Decisions
 from qnav.planners.slots import (
@@ -35,9 +37,12 @@ from qnav.planners.slots import (
     BY_RULE,
     BY_TABLE,
     EXPANSIONS,
+    SINCE,
+    STALLED_AT,
     FALLBACKS,
     LEG_I,
     LEG_STATUS,
+    BEST,
     LENGTH,
     LOOPS,
     N_FAILED,
@@ -55,6 +60,9 @@ from qnav.planners.slots import (
 )
 from qnav.robot.headings import Heading
 
+#: What :meth:`LegLoop.follow` returns when a newly seen wall cut the route on its way.
+CUT = "cut"
+
 
 class LegLoop:
     """One ``global-local`` plan's compiled state and output buffers (the Python side of
@@ -71,15 +79,22 @@ class LegLoop:
         route, to_go: the first A* route (int64 ``(n, 2)``) and its length left from each cell.
         out: the result whose ``waypoints``, ``recoveries`` and ``recovery_cells`` it fills as
             it goes (the rest at :meth:`finish`).
+        sensed: on a map the robot learns as it drives, its knowledge and D* Lite (``astar``
+            is then unused: the waypoints and repairs read the known map); ``None``: known.
     """
 
-    def __init__(self, planner, grid, astar, room, pose, goal, budget, route, to_go, out) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, planner, grid, astar, room, pose, goal, budget, route, to_go, out, sensed=None) -> None:  # type: ignore[no-untyped-def]
         local = planner.local
         self.planner, self.grid, self.out = planner, grid, out
         self.policy, self.rules, self.view = local.policy(), local.rules(), local.map_view(grid)
-        self.free = np.ascontiguousarray(grid.free, dtype=np.bool_)
+        self.sensed: SensedRoute | None = sensed
+        if sensed is None:
+            self.free = np.ascontiguousarray(grid.free, dtype=np.bool_)
+            self.space = astar.search_space()  # for the local repairs inside the compiled loop
+            self.km = NOTHING_TO_SENSE
+        else:  # the known map's, updated in place as the robot senses
+            self.free, self.space, self.km = sensed.km.passable, sensed.space, sensed.km
         self.room = np.zeros((1, 1)) if room is None else np.ascontiguousarray(room, dtype=np.float64)
-        self.space = astar.search_space()  # for the local repairs inside the compiled loop
         self.budget = int(budget)
         self.mem = local.leg_memory(self.budget)
         self.mem.seen[:] = -1  # drive_legs keeps it empty from leg to leg
@@ -114,7 +129,7 @@ class LegLoop:
         for what it hands back)."""
         status, self.route, self.to_go, self.waypoints, self.failed = drive_legs(
             (self.policy, self.rules, self.view),
-            (self.free, self.room, self.space),
+            (self.free, self.room, self.space, self.km),
             self.route,
             self.to_go,
             (self.cfg, self.st, self.fl),
@@ -154,9 +169,25 @@ class LegLoop:
         self.out.waypoints.append((int(self.route[i, 0]), int(self.route[i, 1])))
         self.out.recoveries += 1
         self.out.recovery_cells.append((x, y))
-        used = int(self.st[STEPS])
         cells = list(map(tuple, self.route[at : i + 1].tolist()))
-        leg = follow_route(self.grid, (x, y, h), cells, self.budget - used, self.planner.corner_cutting)
+        if self.sensed is None:
+            reason = self._follow((x, y, h), cells)
+        else:  # cell by cell, sensing after each: a newly seen wall may cut the route
+            reason = ""
+            for j in range(len(cells) - 1):
+                reason = self._follow(self.pose(), cells[j : j + 2])
+                if reason:
+                    return reason
+                if self.sensed.sense(cells[j + 1]) and self.sensed.cut(self.route, at):
+                    return CUT
+        if not reason:
+            arrive(self.st, self.fl, self.to_go, i, self.planner.spacing)
+        return reason
+
+    def _follow(self, pose: tuple[int, int, int], cells: list) -> str:  # type: ignore[type-arg]
+        """The route follower from ``pose`` along ``cells``, its steps added to the run's."""
+        used = int(self.st[STEPS])
+        leg = follow_route(self.grid, pose, cells, self.budget - used, self.planner.corner_cutting)
         n = len(leg.actions)
         if n:
             self.actions[used : used + n] = leg.actions
@@ -166,9 +197,26 @@ class LegLoop:
         self.st[TURNS] += leg.turns
         self.fl[LENGTH] += leg.length
         self.st[X], self.st[Y], self.st[H] = leg.poses[-1]
-        if not leg.reason:
-            arrive(self.st, self.fl, self.to_go, i, self.planner.spacing)
         return leg.reason
+
+    def reroute(self) -> bool:
+        """A newly seen wall cut the route: D* Lite's route from where the robot stands
+        replaces it, a replan that resets the progress rules (the route is new, and longer:
+        the old distances to go say nothing of it). False if D* Lite has none (a bug)."""
+        assert self.sensed is not None
+        st, fl = self.st, self.fl
+        x, y, _h = self.pose()
+        route = self.sensed.reroute((x, y))
+        if route.shape[0] == 0:
+            return False
+        self.route, self.to_go = route, lengths_left(route, 0.0)
+        if st[REPLANS] >= self.replan_cells.shape[0]:
+            self.replan_cells = np.concatenate([self.replan_cells, np.empty_like(self.replan_cells)])
+        self.replan_cells[st[REPLANS]] = (x, y)
+        st[REPLANS] += 1
+        st[AT], st[SPACING], st[SINCE] = 0, self.planner.spacing, 0
+        fl[BEST], fl[STALLED_AT] = self.to_go[0], math.inf
+        return True
 
     def finish(self, out) -> None:  # type: ignore[no-untyped-def]
         """The run's poses, cells, actions and counts into ``out``."""

@@ -14,16 +14,23 @@ from qnav.errors import ArgumentError
 from qnav.learn.model import Model
 from qnav.planners.astar import AStar
 from qnav.planners.global_local.kernel import LegStatus, lengths_left
-from qnav.planners.global_local.legs import LegLoop
+from qnav.planners.global_local.legs import CUT, LegLoop
 from qnav.planners.global_local.recovery import pose_text
+from qnav.planners.global_local.sensing import SensedRoute
 from qnav.planners.global_local.settings import NAME, STALL_BUDGET, GlobalLocalSettings
 from qnav.planners.global_local.waypoints import WaypointRule, clearance
 from qnav.planners.learned import LearnedPlanner, check_query
 from qnav.planners.result import Decisions, PlanResult
+from qnav.planners.sensed import drive_budget
 from qnav.planners.slots import LEG_I, LENGTH, SINCE
 from qnav.robot.actions import Action
 from qnav.robot.headings import Heading
+from qnav.robot.knowledge import check_known, check_radius
+from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
+
+#: The planner with the SCP's goal-seeking rule driving between the waypoints (no learning).
+RULE_NAME = "global-rule"
 
 #: The least step budget of a run, per cell of its first route (a maze route can be far longer
 #: than the map's sides; recoveries take up to 4 actions a cell).
@@ -88,6 +95,12 @@ class GlobalLocalPlanner:
         spacing, stall_budget, max_replans, steps_per_side, max_revisits, recover, waypoints,
             align: the settings, checked by :class:`~.settings.GlobalLocalSettings` (which
             says what each does); ``settings`` holds them, and each is an attribute too.
+        local: who drives between waypoints: ``"hybrid"`` (the learned policy, ``global-local``)
+            or ``"rule"`` (the SCP's goal-seeking rule, no learning: ``global-rule``, which
+            needs no trained model, only its settings).
+        known: what the robot knows of the map at the start: ``"full"``, or ``"sensed"`` (none
+            of it: it learns the map through its window as it drives, its route from D* Lite
+            over what it knows, :mod:`.sensing`); sense_radius: that window's radius.
     """
 
     name = NAME
@@ -103,6 +116,10 @@ class GlobalLocalPlanner:
         recover: bool = True,
         waypoints: str | WaypointRule = WaypointRule.SIGHT,
         align: bool = True,
+        *,
+        local: str = "hybrid",
+        known: str = "full",
+        sense_radius: int = WINDOW_RADIUS,
     ) -> None:
         self.settings = settings = GlobalLocalSettings(
             spacing, stall_budget, max_replans, steps_per_side, max_revisits, recover,
@@ -111,12 +128,16 @@ class GlobalLocalPlanner:
         self.spacing, self.stall_budget = settings.spacing, settings.stall_budget
         self.max_replans, self.steps_per_side = settings.max_replans, settings.steps_per_side
         self.recover, self.waypoints, self.align = settings.recover, settings.waypoints, settings.align
-        if model.network is None:
+        if local not in ("hybrid", "rule"):
+            raise ArgumentError(f"{NAME}: the local driver {local!r} is not one of hybrid, rule")
+        self.name = NAME if local == "hybrid" else RULE_NAME
+        self.known, self.sense_radius = check_known(known), check_radius(sense_radius)
+        if local == "hybrid" and model.network is None:
             raise ArgumentError(
                 f"{NAME}: this model has no network trained on its Q-table (the hybrid policy that "
                 "drives between waypoints); run the hybrid pipeline first"
             )
-        self.local = LearnedPlanner(model, "hybrid", settings.max_revisits, settings.steps_per_side)
+        self.local = LearnedPlanner(model, local, settings.max_revisits, settings.steps_per_side)
         #: The model's move rule (the route follower's steps follow it).
         self.corner_cutting = model.config.learning.corner_cutting
         self._maps: dict[str, tuple[AStar, np.ndarray | None]] = {}
@@ -142,26 +163,42 @@ class GlobalLocalPlanner:
         t0 = time.perf_counter()
         start, goal, budget = check_query(grid, start, goal, self.steps_per_side, max_steps)
         astar, room = self.route_search(grid)
-        found = astar.plan(start, goal)
+        found = astar.plan(start, goal)  # sensing, the true optimum only: the yardstick
         pose = (start[0], start[1], int(heading) % 8)
+        sensed = None
+        if self.known == "sensed":
+            sensed = SensedRoute(grid, start, goal, self.sense_radius, self.corner_cutting)
+            route = sensed.route()
+            if room is not None:  # the clearance of the known map at the start
+                room = clearance(sensed.km.passable)
+        else:
+            route = np.array(found.cells, dtype=np.int64).reshape(-1, 2)
         out = GlobalLocalResult(
             self.name,
             False,
             [start],
             poses=[pose],
-            expansions=found.expansions,
-            route=found.cells,
+            expansions=0 if sensed else found.expansions,
+            route=list(map(tuple, route.tolist())),
             decisions=Decisions(route=0),
         )
-        if not found.success:
-            out.reason = found.reason
-            return self._finish(out, t0)
+        if sensed is not None:
+            out.astar_length = found.length
+        if route.shape[0] == 0 or sensed is None and not found.success:
+            out.reason = found.reason if sensed is None else self._unknown_way(grid, start, goal)
+            return self._finish(out, t0, sensed)
         if max_steps is None:
-            budget = max(budget, math.ceil(STEPS_PER_ROUTE_CELL * found.length))
-        route = np.array(found.cells, dtype=np.int64).reshape(-1, 2)
-        loop = LegLoop(self, grid, astar, room, pose, goal, budget, route, lengths_left(route, 0.0), out)
+            budget = max(budget, math.ceil(STEPS_PER_ROUTE_CELL * found.length) if found.success else 0)
+            if sensed is not None:
+                budget = max(budget, drive_budget(grid, self.steps_per_side))
+        loop = LegLoop(self, grid, astar, room, pose, goal, budget, route, lengths_left(route, 0.0), out, sensed)
         while True:
             status = loop.drive()
+            if status == LegStatus.CUT:
+                if loop.reroute():
+                    continue
+                out.reason = self._unknown_way(grid, loop.pose()[:2], goal)
+                break
             if status in (LegStatus.COLLISION, LegStatus.NOT_CONNECTED):  # a bug in qnav, not bad input
                 raise RuntimeError(f"global-local: {status.name.lower()} at {loop.pose()}")
             if status == LegStatus.OUT_OF_STEPS:
@@ -185,6 +222,10 @@ class GlobalLocalPlanner:
                 reason = loop.follow()
                 if loop.pose()[:2] == goal:  # there, even if it stopped short there
                     break
+                if reason == CUT:
+                    if loop.reroute():
+                        continue
+                    reason = self._unknown_way(grid, loop.pose()[:2], goal)
                 if not reason:
                     continue
                 over = reason.startswith("step budget")
@@ -196,9 +237,16 @@ class GlobalLocalPlanner:
             out.length = float(loop.fl[LENGTH])
             out.actions.append(int(Action.STOP))
         out.steps = len(out.actions) - out.success
-        return self._finish(out, t0)
+        return self._finish(out, t0, sensed)
 
     @staticmethod
-    def _finish(out: GlobalLocalResult, t0: float) -> GlobalLocalResult:
+    def _unknown_way(grid: Grid, cell: Cell, goal: Cell) -> str:
+        return f"not connected: no path from {cell} to {goal} on what is known of {grid.name}"
+
+    @staticmethod
+    def _finish(out: GlobalLocalResult, t0: float, sensed: SensedRoute | None = None) -> GlobalLocalResult:
+        if sensed is not None:  # what a robot that learns its map adds
+            out.expansions += sensed.expansions
+            out.seen = sensed.seen()
         out.seconds = time.perf_counter() - t0
         return out
