@@ -37,7 +37,13 @@ def test_the_astar_robots_are_dynamic_planners_without_a_model():
     assert "astar-replan" not in planner_names(static=True)
     assert SEARCH_PLANNERS == ("astar", "dijkstra")
     # The rule planner needs no model but is no search: it drives.
-    assert planner_names(static=True, needs_model=False) == ("global-rule", "rule", "astar", "dijkstra", "dstar-lite")
+    assert planner_names(static=True, needs_model=False) == (
+        "global-rule",
+        "rule",
+        "astar",
+        "dijkstra",
+        "dstar-lite",
+    )
 
 
 def test_what_a_planner_may_know_comes_from_its_spec():

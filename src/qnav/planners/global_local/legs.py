@@ -33,16 +33,14 @@ from qnav.planners.result import Decisions
 from qnav.planners.slots import (
     ALIGNED,
     AT,
+    BEST,
     BY_NETWORK,
     BY_RULE,
     BY_TABLE,
     EXPANSIONS,
-    SINCE,
-    STALLED_AT,
     FALLBACKS,
     LEG_I,
     LEG_STATUS,
-    BEST,
     LENGTH,
     LOOPS,
     N_FAILED,
@@ -50,7 +48,9 @@ from qnav.planners.slots import (
     N_PLAN,
     N_WAYPOINTS,
     REPLANS,
+    SINCE,
     SPACING,
+    STALLED_AT,
     STEPS,
     TURNS,
     VETOES,
@@ -83,7 +83,9 @@ class LegLoop:
             is then unused: the waypoints and repairs read the known map); ``None``: known.
     """
 
-    def __init__(self, planner, grid, astar, room, pose, goal, budget, route, to_go, out, sensed=None) -> None:  # type: ignore[no-untyped-def]
+    def __init__(
+        self, planner, grid, astar, room, pose, goal, budget, route, to_go, out, sensed=None
+    ) -> None:  # type: ignore[no-untyped-def]
         local = planner.local
         self.planner, self.grid, self.out = planner, grid, out
         self.policy, self.rules, self.view = local.policy(), local.rules(), local.map_view(grid)

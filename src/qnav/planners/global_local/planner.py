@@ -184,14 +184,16 @@ class GlobalLocalPlanner:
         )
         if sensed is not None:
             out.astar_length = found.length
-        if route.shape[0] == 0 or sensed is None and not found.success:
+        if route.shape[0] == 0 or (sensed is None and not found.success):
             out.reason = found.reason if sensed is None else self._unknown_way(grid, start, goal)
             return self._finish(out, t0, sensed)
         if max_steps is None:
             budget = max(budget, math.ceil(STEPS_PER_ROUTE_CELL * found.length) if found.success else 0)
             if sensed is not None:
                 budget = max(budget, drive_budget(grid, self.steps_per_side))
-        loop = LegLoop(self, grid, astar, room, pose, goal, budget, route, lengths_left(route, 0.0), out, sensed)
+        loop = LegLoop(
+            self, grid, astar, room, pose, goal, budget, route, lengths_left(route, 0.0), out, sensed
+        )
         while True:
             status = loop.drive()
             if status == LegStatus.CUT:
