@@ -47,7 +47,10 @@ def test_the_astar_robots_are_dynamic_planners_without_a_model():
 
 
 def test_what_a_planner_may_know_comes_from_its_spec():
-    assert [s.name for s in PLANNERS.values() if "sensed" in s.known] == ["dstar-lite"]
+    sensing = ["global-local", "global-rule", "dstar-lite"]
+    assert [s.name for s in PLANNERS.values() if "sensed" in s.known] == sensing
+    rule = make_planner("global-rule", known="sensed", sense_radius=3)
+    assert (rule.known, rule.sense_radius) == ("sensed", 3)
     assert all("full" in s.known for s in PLANNERS.values())
     dstar = make_planner("dstar-lite", known="sensed", sense_radius=3, corner_cutting=True)
     assert isinstance(dstar, DStarLitePlanner)
