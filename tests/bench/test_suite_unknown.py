@@ -30,7 +30,7 @@ IDENTITIES = {
 TINY = """
 name = "tiny-unknown"
 seeds = [0]
-planners = ["astar", "dstar-lite", "astar-replan", "rule", "global-local", "astar-once"]
+planners = ["astar", "dstar-lite", "astar-replan", "rule", "dijkstra", "astar-once"]
 known = "sensed"
 
 [[regimes]]
@@ -66,8 +66,8 @@ def test_known_is_taken_from_the_suite_or_the_map_entry():
     assert (full.label, full.knowledge) == ("four-rooms", ("full", 2))
     assert moving.knowledge == ("sensed", 2)
     assert sensed.planners(suite.planners) == ["astar", "dstar-lite", "astar-replan", "rule"]
-    assert set(sensed.skipped(suite.planners)) == {"global-local", "astar-once"}
-    assert "global-local" in full.planners(suite.planners)
+    assert set(sensed.skipped(suite.planners)) == {"dijkstra", "astar-once"}
+    assert "dijkstra" in full.planners(suite.planners)
     assert moving.planners(suite.planners) == ["astar-replan", "rule"]
     wide = parse_suite(TINY.replace('known = "sensed"\n', 'known = "sensed"\nsense_radius = 3\n', 1), "w")
     assert wide.maps[0].knowledge == ("sensed", 3)
@@ -111,10 +111,10 @@ def test_a_sensed_suite_skips_what_cannot_run_and_reports_what_the_robots_saw(tm
     assert all(r["seen"] != "" and r["waits"] != "" for r in moving)
     summary = json.loads((out / "summary.json").read_text())
     skipped = {(k["planner"], tuple(k["maps"])) for k in summary["skipped"]}
-    assert ("global-local", ("four-rooms-sensed", "room-moving")) not in skipped  # two reasons
-    assert ("global-local", ("four-rooms-sensed",)) in skipped and ("astar", ("room-moving",)) in skipped
+    assert ("dijkstra", ("four-rooms-sensed", "room-moving")) not in skipped  # two reasons
+    assert ("dijkstra", ("four-rooms-sensed",)) in skipped and ("astar", ("room-moving",)) in skipped
     text = format_summary(summary)
-    assert "skipped global-local on 1 map(s) (four-rooms-sensed): planner global-local cannot run" in text
+    assert "skipped dijkstra on 1 map(s) (four-rooms-sensed): planner dijkstra cannot run" in text
     assert " seen" in text.splitlines()[1]
     entries = {(e["map"], e["planner"]): e for e in summary["entries"]}
     assert 0 < entries[("four-rooms-sensed", "dstar-lite")]["seen_mean"] < 1

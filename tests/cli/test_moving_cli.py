@@ -89,9 +89,11 @@ def test_evaluate_sensed_skips_default_planners_that_cannot_and_refuses_named_on
     run = qnav("evaluate", *ROOM, "--pairs", "3", "--known", "sensed", "--model", "builtin:general", "--json")
     assert run.code == 0, run.err
     out = json.loads(run.out)
-    assert "skipping global-local: planner global-local cannot run with --known sensed" in run.err
+    assert "skipping" not in run.err  # every default planner runs sensed
     names = list(out["planners"])
-    assert names == ["hybrid", "qlearning", "ann", "rule", "astar", "dstar-lite", "astar-replan"]
+    assert names == [
+        "hybrid", "qlearning", "ann", "global-local", "rule", "astar", "dstar-lite", "astar-replan"
+    ]
     assert out["known"] == "sensed" and out["sense_radius"] == 2 and out["yardstick"] == ["astar"]
     astar = out["planners"]["astar"]
     assert astar["length_ratio_median"] == 1.0 and astar["seen_mean"] is None
@@ -102,8 +104,8 @@ def test_evaluate_sensed_skips_default_planners_that_cannot_and_refuses_named_on
     text = qnav("evaluate", *ROOM, "--pairs", "2", "--known", "sensed", "--planners", "astar", "dstar-lite")
     assert "replans" in text.out and "astar: the yardstick, planned on the true map" in text.out
     refused(
-        ["evaluate", *ROOM, "--known", "sensed", "--planners", "global-local", "--model", "builtin:general"],
-        "planner global-local",
+        ["evaluate", *ROOM, "--known", "sensed", "--planners", "dijkstra"],
+        "planner dijkstra",
         "--known sensed",
     )
     refused(

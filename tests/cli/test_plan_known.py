@@ -57,8 +57,8 @@ def test_astar_with_known_sensed_is_the_yardstick_on_the_true_map(qnav):
     ("extra", "words"),
     [
         (
-            ["--planner", "global-local", "--known", "sensed"],
-            ("planner global-local", "--known sensed", "dstar-lite"),
+            ["--planner", "dijkstra", "--known", "sensed"],
+            ("planner dijkstra", "--known sensed", "dstar-lite"),
         ),
         (
             ["--planner", "rule", "--known", "sensed", "--sense-radius", "3"],

@@ -41,6 +41,7 @@ def test_the_astar_robots_are_dynamic_planners_without_a_model():
     assert SEARCH_PLANNERS == ("astar", "dijkstra")
     # The rule planner needs no model but is no search: it drives.
     assert planner_names(static=True, needs_model=False) == (
+        "global-rule",
         "rule",
         "astar",
         "dijkstra",
@@ -51,16 +52,19 @@ def test_the_astar_robots_are_dynamic_planners_without_a_model():
 
 def test_what_a_planner_may_know_comes_from_its_spec():
     sensed = [s.name for s in PLANNERS.values() if "sensed" in s.known]
-    assert sensed == ["hybrid", "qlearning", "ann", "rule", "dstar-lite", "astar-replan"]
+    assert sensed == [
+        "hybrid", "qlearning", "ann", "global-local", "global-rule", "rule", "dstar-lite", "astar-replan"
+    ]
+    rule = make_planner("global-rule", known="sensed", sense_radius=3)
+    assert (rule.known, rule.sense_radius) == ("sensed", 3)
     assert all("full" in s.known for s in PLANNERS.values())
     dstar = make_planner("dstar-lite", known="sensed", sense_radius=3, corner_cutting=True)
     assert isinstance(dstar, DStarLitePlanner)
     assert (dstar.known, dstar.sense_radius, dstar.corner_cutting) == ("sensed", 3, True)
     # astar is the yardstick: it plans on the true map whatever it is told
     assert planner_spec("astar").yardstick and make_planner("astar", known="sensed").name == "astar"
-    for name in ("global-local", "dijkstra"):
-        with pytest.raises(ArgumentError, match=f"planner {name} cannot run with --known sensed.*dstar-lite"):
-            make_planner(name, known="sensed")
+    with pytest.raises(ArgumentError, match=r"planner dijkstra cannot run with --known sensed.*dstar-lite"):
+        make_planner("dijkstra", known="sensed")
     with pytest.raises(ArgumentError, match="full, sensed"):
         make_planner("dstar-lite", known="partly")
     # the reactive planners see only the paper's 5x5 window
