@@ -72,6 +72,7 @@ class CycleRecord:
     route_length: float
     agreement: float
     unchanged: bool
+    steps: int = 0  # environment steps of the cycle's episodes
 
 
 @dataclass
@@ -213,9 +214,14 @@ def run_pipeline(
     goal: Cell | None = None,
     progress: Callable[[str], None] | None = None,
     meter: Meter | None = None,
+    step_budget: int | None = None,
 ) -> PipelineResult:
     """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``;
     each cycle runs ``probe_route`` on the first map from the probe start to its goal.
+
+    ``step_budget``: the environment steps of the Q-learning and the cycles together; the
+    Q-learning stops when it is spent (:func:`~qnav.learn.qlearning.train`), each cycle gets what
+    is left, and no cycle starts once nothing is. ``None``: no budget (the run is unchanged).
 
     ``progress`` is told each stage's name as it starts; ``meter`` counts within the stages:
     Q-learning episodes, each network's epochs, hybrid cycles (each against its cap)."""
@@ -228,8 +234,15 @@ def run_pipeline(
     say("Q-learning to convergence")
     stage = meter.stage("q-learning", config.learning.episodes, "episodes", until="converged")
     first = train(
-        grids, config, seed, start=start, goal=goal, progress=lambda done, r: stage.update(done, _states(r))
+        grids,
+        config,
+        seed,
+        start=start,
+        goal=goal,
+        progress=lambda done, r: stage.update(done, _states(r)),
+        step_budget=step_budget,
     )
+    left = None if step_budget is None else step_budget - first.steps
     stage.close("converged" if first.converged else "episode cap reached")
     # The cycles train a copy: ``first`` keeps the converged table, so its figures (states,
     # the paper's 1021) stay those of the convergence, not of the cycles after it.
@@ -280,10 +293,23 @@ def run_pipeline(
     calm, last_route = 0, None
     cycles = meter.stage("hybrid", hybrid.max_cycles, "cycles", until="stable")
     for c in range(1, hybrid.max_cycles + 1):
+        if left is not None and left <= 0:
+            break  # the step budget is spent
         say(f"hybrid cycle {c}")
         before = len(table)
         greedy_before = table.greedy()
-        r = train(grids, cycle_config, seed + 1000 * c, start=start, goal=goal, table=table, network=net)
+        r = train(
+            grids,
+            cycle_config,
+            seed + 1000 * c,
+            start=start,
+            goal=goal,
+            table=table,
+            network=net,
+            step_budget=left,
+        )
+        if left is not None:
+            left -= r.steps
         x, y = table_dataset(table, config.state.encoder, hybrid.max_states)
         train_idx, held_idx = split(len(y), hybrid.network.holdout, seed)
         # Warm start: the table changed a little, so a few epochs from the last weights suffice.
@@ -311,6 +337,7 @@ def run_pipeline(
                 route_length=route.length,
                 agreement=agreement(net, x, y, train_idx, held_idx).all,
                 unchanged=unchanged,
+                steps=r.steps,
             )
         )
         log.debug("hybrid cycle %d: %s", c, records[-1])

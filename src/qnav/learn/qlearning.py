@@ -66,6 +66,7 @@ log = logging.getLogger(__name__)
 __all__ = [
     "DEFAULT_PATIENCE",
     "STAT_FIELDS",
+    "STOPPED_BY_BUDGET",
     "STOPPED_BY_CAP",
     "STOP_RULES",
     "QLearningConfig",
@@ -85,6 +86,9 @@ DEFAULT_PATIENCE: dict[str, int] = {"dq": 10, "policy": 3, "states": 3}
 
 #: ``TrainResult.stop_rule`` when the episode cap, not a rule, ended training.
 STOPPED_BY_CAP = "episodes"
+
+#: ``TrainResult.stop_rule`` when the environment-step budget (``train(step_budget=...)``) ended it.
+STOPPED_BY_BUDGET = "steps"
 
 
 @dataclass(frozen=True)
@@ -326,6 +330,7 @@ def train(
     network: Network | None = None,
     progress: Callable[[int, dict[str, float]], None] | None = None,
     chunk: int = 16,
+    step_budget: int | None = None,
 ) -> TrainResult:
     """Q-learning on ``grids`` (one map or many) until convergence or the episode cap.
 
@@ -342,13 +347,20 @@ def train(
             (the hybrid cycle, :mod:`qnav.learn.hybrid`); exploration and updates are otherwise the same.
         progress: called after each chunk of episodes with the episodes done so far and the
             last chunk's success rate and mean steps.
+        step_budget: stop once this many environment steps (all episodes together) are spent;
+            the last episode is cut at the budget (a timeout: bootstrapped, as a time limit is
+            not a terminal state), so ``result.steps`` never exceeds it. ``None``: no budget
+            (the episodes and results are exactly those of a run without one).
     """
     grids = [grids] if isinstance(grids, Grid) else list(grids)
     config = config or TrainConfig()
     cfg = config.learning
+    if step_budget is not None and step_budget < 0:
+        raise ArgumentError(f"step budget {step_budget} must be >= 0")
     maps = MapSet.build(grids, cfg.corner_cutting)
     fixed_start, fixed_goal = _endpoints(grids, cfg, start, goal, heading)
     budgets = np.array([cfg.step_budget(g) for g in grids], dtype=np.int64)
+    orig_budgets = budgets.copy()
     continued = table
     table = table if table is not None else QTable(4096, cfg.q_init)
     stats = np.zeros((cfg.episodes, len(STAT_FIELDS)), dtype=np.float64)
@@ -421,8 +433,18 @@ def train(
         seed,
     )
     t0 = time.perf_counter()
+    longest = int(budgets.max())
+    spent = 0  # environment steps so far (counted only under a step budget)
     while done < cfg.episodes and not converged:
         want = min(chunk, cfg.episodes - done)
+        if step_budget is not None:
+            left = step_budget - spent
+            if left <= 0:
+                break
+            # Whole chunks while even all-timeout episodes fit; then one episode at a time,
+            # each cut to what is left (every map's budget capped in place: the loop reads it).
+            want = min(want, max(1, left // longest))
+            np.minimum(orig_budgets, left, out=budgets)
         table.reserve(int(budgets.max()) + 1)
         t_chunk = time.perf_counter()
         traced = int(trace_len[0])
@@ -433,6 +455,8 @@ def train(
         # Grow the chunks while they are short, so call overhead stays negligible.
         if time.perf_counter() - t_chunk < 0.05:
             chunk = min(chunk * 2, 1 << 16)
+        if step_budget is not None:
+            spent += int(stats[done : done + ran, Stat.STEPS].sum())
         done += ran
         converged = code == Stop.CONVERGED
         if progress is not None and ran:
@@ -446,10 +470,12 @@ def train(
                 },
             )
     seconds = time.perf_counter() - t0
+    by_budget = _cap_reason(done, cfg.episodes, step_budget) == STOPPED_BY_BUDGET
+    why = "step budget" if by_budget else "episode cap"
     log.log(
         level,
         "q-learning %s after %d episodes: %d states, %.2f s",
-        f"converged ({cfg.stop_rule})" if converged else "reached the episode cap",
+        f"converged ({cfg.stop_rule})" if converged else f"stopped by its {why}",
         done,
         len(table),
         seconds,
@@ -467,5 +493,10 @@ def train(
         converged=converged,
         seconds=seconds,
         trace=trace[: trace_len[0]].copy() if trace_capacity else None,
-        stop_rule=cfg.stop_rule if converged else STOPPED_BY_CAP,
+        stop_rule=cfg.stop_rule if converged else _cap_reason(done, cfg.episodes, step_budget),
     )
+
+
+def _cap_reason(done: int, episodes: int, step_budget: int | None) -> str:
+    """What ended an unconverged run: the step budget, unless the episode cap came first."""
+    return STOPPED_BY_BUDGET if step_budget is not None and done < episodes else STOPPED_BY_CAP
