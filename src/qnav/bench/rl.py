@@ -1,24 +1,29 @@
-"""``qnav bench rl``: qnav's learner against the deep-RL agents a Gymnasium user would pick.
+"""``qnav bench rl``: qnav's learner against the deep-RL agents a Gymnasium user would pick, on
+equal terms.
 
-Every agent learns on the same training maps (random fields, seeds from ``seed`` as ``qnav train
---random-maps`` draws them) and is judged on the same unseen maps (fields of other seeds), pair by
-pair against A*:
+Every agent learns on the same training maps and is judged on the same unseen maps (fields of
+other seeds), pair by pair against A*:
 
-- ``qnav-hybrid``: :func:`qnav.planners.pipeline.run_pipeline` (Q-learning under the SCP, the
-  network, the hybrid cycles) as ``qnav train --random-maps N --hybrid`` runs it, planned with the
-  ``hybrid`` planner. Its steps are its own training steps (the Q-learning's, counted exactly,
-  plus the cycles' episodes at the Q-learning's mean episode length: the cycles do not count
-  their steps).
-- ``maskable-ppo`` (sb3-contrib), ``ppo`` and ``dqn`` (Stable-Baselines3), with their default
-  hyper-parameters and ``MlpPolicy``, on ``qnav/GridNav-v0`` (the same 28-value observations,
-  one environment per training map, so every map is seen as often) for ``steps`` environment
-  steps. MaskablePPO sees the SCP's mask while it learns; PPO and DQN do not (they are the plain
-  agents). On the unseen maps every agent acts deterministically and within the mask (for PPO
-  the likeliest allowed action, for DQN the allowed action of highest Q), so no agent collides
-  and the comparison is of where they drive.
+- one environment-step budget (``steps``) for every agent, qnav's learner included: its
+  Q-learning and hybrid cycles stop when it is spent (SB3 runs whole rollouts and may overshoot
+  by less than one; each run's ``train_steps`` says what it spent). The agents are
+  :mod:`qnav.bench.rl_agents`'s;
+- one drive for every agent (:mod:`qnav.bench.agent_drive`): the SCP shield, then the agent's
+  ranking of the allowed actions, with the hybrid planner's loop breaker on or off
+  (``escape``: ``on``, ``off`` or ``both``, each judged from the same trained agents);
+- lengths to A*: each agent's median over the pairs it solved (``length_ratio_median``) and over
+  the pairs every agent solved under the same seed and escape setting (``length_ratio_common``);
+- several seeds: the success rate and both length figures are means over seeds with 95%
+  intervals (:func:`qnav.bench.stats.mean_interval`); under 3 seeds no interval is given.
 
-torch runs one thread (a shared 2-core machine; more threads only contend). Needs the ``rl``
-extra (``pip install 'qnav[rl]'``) for the SB3 agents; ``qnav-hybrid`` runs without it.
+Regimes (``regime``): ``random``, training on ``train_maps`` random fields drawn as ``qnav train
+--random-maps`` draws them, with qnav's default settings; ``general``, training on the general
+preset's maps, qnav's learner running the preset (the recipe of ``builtin:general``) and every
+agent getting the preset's step count (the steps qnav's unbudgeted run spent under that seed),
+unless ``steps`` is given.
+
+Needs the ``rl`` extra (``pip install 'qnav[rl]'``) for the SB3 agents; ``qnav-hybrid`` runs
+without it.
 """
 
 from __future__ import annotations
@@ -26,14 +31,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import statistics
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from qnav.bench.stats import Interval, mean_interval
+from qnav.bench.stats import Interval, compare_intervals, mean_interval
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import Pair, random_pairs
 from qnav.planners.registry import SearchPlanner
@@ -42,31 +46,41 @@ from qnav.world.grid import Grid
 
 AGENTS = ("qnav-hybrid", "maskable-ppo", "ppo", "dqn")
 SB3_AGENTS = AGENTS[1:]
+ESCAPES = ("on", "off", "both")
 #: Seeds of the unseen maps start here (training maps use ``seed * 100_003 + i``, as ``qnav train``).
 UNSEEN_OFFSET = 50_000
 MAX_STEPS = 100_000_000
+#: Fewer seeds than this give no interval (a t-interval of two samples says little).
+MIN_SEEDS = 3
 
 
 @dataclass(frozen=True)
 class RLBenchConfig:
-    """What ``qnav bench rl`` runs: maps, budget, agents and seeds."""
+    """What ``qnav bench rl`` runs: maps, budget, drive, agents and seeds.
+
+    ``steps``: the environment-step budget of every agent (``None``: 200,000 in the ``random``
+    regime, the preset's own step count in ``general``)."""
 
     train_maps: int = 4
     eval_maps: int = 4
     pairs: int = 50  # per unseen map
     size: tuple[int, int] = (32, 32)
     density: float = 0.2
-    steps: int = 200_000  # environment steps for each SB3 agent
-    seeds: tuple[int, ...] = (0,)
+    steps: int | None = None
+    seeds: tuple[int, ...] = (0, 1, 2)
     agents: tuple[str, ...] = AGENTS
+    escape: str = "both"
+    regime: str = "random"
 
     def check(self) -> None:
+        from qnav.bench.rl_agents import REGIMES
+
         unknown = [a for a in self.agents if a not in AGENTS]
         if unknown:
             raise ArgumentError(f"--agents: {', '.join(unknown)} not among {', '.join(AGENTS)}")
         if self.train_maps < 1 or self.eval_maps < 1 or self.pairs < 1:
             raise ArgumentError("--train-maps, --eval-maps and --pairs must be at least 1")
-        if not 100 <= self.steps <= MAX_STEPS:
+        if self.steps is not None and not 100 <= self.steps <= MAX_STEPS:
             raise ArgumentError(f"--steps: {self.steps} must be in 100..{MAX_STEPS:,}")
         if not 0 <= self.density < 1:
             raise ArgumentError(f"--density: {self.density} must be in [0, 1)")
@@ -74,39 +88,68 @@ class RLBenchConfig:
             raise ArgumentError(f"--size: {self.size[0]}x{self.size[1]} must be at least 4x4")
         if not self.seeds or min(self.seeds) < 0:
             raise ArgumentError("--seeds: give one or more seeds >= 0")
+        if self.escape not in ESCAPES:
+            raise ArgumentError(f"--escape: {self.escape!r} is not one of {', '.join(ESCAPES)}")
+        if self.regime not in REGIMES:
+            raise ArgumentError(f"--regime: {self.regime!r} is not one of {', '.join(REGIMES)}")
+        if self.budget() is None and "qnav-hybrid" not in self.agents:
+            raise ArgumentError(
+                "--steps: the general preset's step count comes from qnav-hybrid's run; give --steps"
+            )
+
+    def budget(self) -> int | None:
+        """The step budget given or implied (``None``: the general preset's own, per seed)."""
+        if self.steps is not None:
+            return self.steps
+        return 200_000 if self.regime == "random" else None
+
+    def drives(self) -> tuple[bool, ...]:
+        """The escape settings judged: loop breaker on, off, or both."""
+        return {"on": (True,), "off": (False,), "both": (True, False)}[self.escape]
 
 
 @dataclass
 class Run:
-    """One agent trained with one seed and judged on every unseen pair."""
+    """One agent trained with one seed and judged on every unseen pair under one escape setting."""
 
     agent: str
     seed: int
+    escape: bool
     train_steps: int
     train_seconds: float
     pairs: int
     successes: int
     length_ratio_median: float | None  # over the pairs it solved, to A*'s length
     steps_mean: float | None  # steps of a solved pair
+    escape_share: float  # of all its steps, those the loop breaker chose
     seconds_per_plan: float
     note: str = ""
+    length_ratio_common: float | None = None  # over the pairs every agent solved (seed, escape)
+    ratios: list[float | None] = field(default_factory=list, repr=False)  # per pair; None: failed
 
     @property
     def success_rate(self) -> float:
         return self.successes / self.pairs
 
+    def to_dict(self) -> dict[str, Any]:
+        d = {k: v for k, v in dataclasses.asdict(self).items() if k != "ratios"}
+        return {**d, "escape": "on" if self.escape else "off", "success_rate": self.success_rate}
+
 
 @dataclass
 class AgentSummary:
-    """One agent over its seeds: means with intervals across seeds (``n=1``: no interval)."""
+    """One agent under one escape setting over its seeds: means with intervals across seeds."""
 
     agent: str
+    escape: bool
     runs: list[Run]
     success: Interval
     length_ratio: Interval
+    length_ratio_common: Interval
     train_steps: float
     train_seconds: float
     steps_mean: float | None
+    escape_share: float
     seconds_per_plan: float
 
 
@@ -123,21 +166,44 @@ class RLBench:
             "agents": [
                 {
                     "agent": s.agent,
-                    "success_rate": dataclasses.asdict(s.success),
-                    "length_ratio_median": dataclasses.asdict(s.length_ratio),
+                    "escape": "on" if s.escape else "off",
+                    "success_rate": _iv_dict(s.success),
+                    "length_ratio_median": _iv_dict(s.length_ratio),
+                    "length_ratio_common": _iv_dict(s.length_ratio_common),
                     "train_steps": s.train_steps,
                     "train_seconds": s.train_seconds,
                     "steps_mean": s.steps_mean,
+                    "escape_share": s.escape_share,
                     "seconds_per_plan": s.seconds_per_plan,
-                    "runs": [{**dataclasses.asdict(r), "success_rate": r.success_rate} for r in s.runs],
+                    "runs": [r.to_dict() for r in s.runs],
                 }
                 for s in self.summaries
             ],
         }
 
 
+def _iv_dict(iv: Interval) -> dict[str, Any]:
+    """An interval as JSON: ends ``null`` where none is given (under :data:`MIN_SEEDS` seeds)."""
+    d = dataclasses.asdict(iv)
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+
+
+def seed_interval(samples: Sequence[float | None], bounds: tuple[float, float] | None = None) -> Interval:
+    """The mean over seeds and its interval (:func:`~qnav.bench.stats.mean_interval`); under
+    :data:`MIN_SEEDS` samples the mean alone, method ``"fewer than 3 seeds"``."""
+    iv = mean_interval(samples, bounds=bounds)
+    if 0 < iv.n < MIN_SEEDS:
+        return Interval(iv.mean, math.nan, math.nan, iv.n, f"fewer than {MIN_SEEDS} seeds", iv.level)
+    return iv
+
+
 def training_maps(config: RLBenchConfig, seed: int) -> list[Grid]:
-    """The training fields of ``seed``, drawn as ``qnav train --random-maps`` draws them."""
+    """The training maps of ``seed``: random fields drawn as ``qnav train --random-maps`` draws
+    them, or (regime ``general``) the general preset's maps."""
+    if config.regime == "general":
+        from qnav.learn.presets import preset_maps
+
+        return preset_maps("general", seed)
     w, h = config.size
     return [
         random_field(w, h, config.density, seed=seed * 100_003 + i, single_component=True)
@@ -154,128 +220,51 @@ def unseen_maps(config: RLBenchConfig) -> list[Grid]:
     ]
 
 
-@dataclass
-class _Outcome:
-    success: bool
-    length: float
-    steps: int
-    seconds: float
-
-
 def _run_from(
-    agent: str, seed: int, steps: int, seconds: float, outcomes: list[_Outcome], astar: list[float], note: str
+    agent: str, seed: int, escape: bool, trained: Any, outcomes: Sequence[Any], astar: Sequence[float]
 ) -> Run:
-    solved = [(o, a) for o, a in zip(outcomes, astar, strict=True) if o.success]
-    ratios = [o.length / a for o, a in solved if a > 0]
+    ratios = [o.length / a if o.success and a > 0 else None for o, a in zip(outcomes, astar, strict=True)]
+    solved = [o for o in outcomes if o.success]
+    known = [r for r in ratios if r is not None]
+    total_steps = sum(o.steps for o in outcomes)
     return Run(
         agent,
         seed,
-        steps,
-        seconds,
+        escape,
+        trained.steps,
+        trained.seconds,
         len(outcomes),
         len(solved),
-        statistics.median(ratios) if ratios else None,
-        float(np.mean([o.steps for o, _ in solved])) if solved else None,
+        statistics.median(known) if known else None,
+        float(np.mean([o.steps for o in solved])) if solved else None,
+        sum(o.escapes for o in outcomes) / total_steps if total_steps else 0.0,
         float(np.mean([o.seconds for o in outcomes])),
-        note,
+        trained.note,
+        ratios=ratios,
     )
 
 
-def _qnav_hybrid(train: list[Grid], unseen: list[tuple[Grid, list[Pair]]], seed: int) -> tuple:
-    from qnav.learn.config import RunConfig
-    from qnav.planners.pipeline import run_pipeline
-    from qnav.planners.registry import make_planner
-
-    settings = RunConfig()
-    config = settings.train  # ``qnav train``'s own stopping rule, "states"
-    config = dataclasses.replace(config, learning=dataclasses.replace(config.learning, stop_rule="states"))
-    t0 = time.perf_counter()
-    result = run_pipeline(train, config, settings.hybrid, seed)
-    seconds = time.perf_counter() - t0
-    q = result.training
-    per_episode = q.steps / max(1, q.episodes)
-    cycle_episodes = sum(c.episodes for c in result.cycles)
-    steps = q.steps + round(cycle_episodes * per_episode)
-    planner = make_planner("hybrid", result.model)
-    outcomes = []
-    for grid, pairs in unseen:
-        for s, g, h in pairs:
-            r = planner.plan(grid, s, g, h)
-            outcomes.append(_Outcome(r.success, r.length, r.steps, r.seconds))
-    note = f"{q.steps:,} Q-learning steps + {cycle_episodes} cycle episodes"
-    return steps, seconds, outcomes, note
+def set_common(runs: Sequence[Run]) -> None:
+    """Each run's ``length_ratio_common``: its median over the pairs every run of ``runs`` (the
+    agents of one seed and escape setting) solved; ``None`` if there is none."""
+    common = [i for i in range(len(runs[0].ratios)) if all(r.ratios[i] is not None for r in runs)]
+    for r in runs:
+        values = [r.ratios[i] for i in common]
+        r.length_ratio_common = statistics.median(values) if values else None  # type: ignore[type-var]
 
 
-def _sb3_model(agent: str, train: list[Grid], steps: int, seed: int) -> tuple[Any, float]:
-    import gymnasium as gym
-    import torch
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    import qnav.env  # noqa: F401 (registers qnav/GridNav-v0)
-
-    torch.set_num_threads(1)
-    vec = DummyVecEnv([(lambda g=g: gym.make("qnav/GridNav-v0", map=g)) for g in train])
-    vec.seed(seed)
-    if agent == "maskable-ppo":
-        from sb3_contrib import MaskablePPO as Algo
-    elif agent == "ppo":
-        from stable_baselines3 import PPO as Algo
-    else:
-        from stable_baselines3 import DQN as Algo
-    t0 = time.perf_counter()
-    model = Algo("MlpPolicy", vec, seed=seed, device="cpu", verbose=0)
-    model.learn(total_timesteps=steps)
-    return model, time.perf_counter() - t0
-
-
-def _masked_action(agent: str, model: Any, obs: np.ndarray, mask: np.ndarray) -> int:
-    """The deterministic action within ``mask``: MaskablePPO's own, the likeliest allowed action of
-    PPO, the allowed action of highest Q for DQN."""
-    if agent == "maskable-ppo":
-        action, _ = model.predict(obs, action_masks=mask, deterministic=True)
-        return int(action)
-    import torch
-
-    with torch.no_grad():
-        tensor, _ = model.policy.obs_to_tensor(obs)
-        if agent == "ppo":
-            scores = model.policy.get_distribution(tensor).distribution.logits[0].numpy()
-        else:
-            scores = model.q_net(tensor)[0].numpy()
-    return int(np.flatnonzero(mask)[np.argmax(scores[mask])])
-
-
-def _sb3_outcomes(agent: str, model: Any, unseen: list[tuple[Grid, list[Pair]]]) -> list[_Outcome]:
-    from qnav.env import GridNavEnv
-
-    outcomes = []
-    for grid, pairs in unseen:
-        env = GridNavEnv(grid)
-        for s, g, h in pairs:
-            t0 = time.perf_counter()
-            obs, info = env.reset(options={"start": s, "goal": g, "heading": h})
-            length, steps, done = 0.0, 0, False
-            while not done:
-                x, y, _ = info["pose"]
-                obs, _, terminated, truncated, info = env.step(
-                    _masked_action(agent, model, obs, info["action_mask"])
-                )
-                length += math.hypot(info["pose"][0] - x, info["pose"][1] - y)
-                steps += 1
-                done = terminated or truncated
-            outcomes.append(_Outcome(bool(info["success"]), length, steps, time.perf_counter() - t0))
-    return outcomes
-
-
-def _summary(agent: str, runs: list[Run]) -> AgentSummary:
+def _summary(runs: list[Run]) -> AgentSummary:
     return AgentSummary(
-        agent,
+        runs[0].agent,
+        runs[0].escape,
         runs,
-        mean_interval([r.success_rate for r in runs], bounds=(0.0, 1.0)),
-        mean_interval([r.length_ratio_median for r in runs]),
+        seed_interval([r.success_rate for r in runs], bounds=(0.0, 1.0)),
+        seed_interval([r.length_ratio_median for r in runs]),
+        seed_interval([r.length_ratio_common for r in runs]),
         float(np.mean([r.train_steps for r in runs])),
         float(np.mean([r.train_seconds for r in runs])),
         _mean_or_none([r.steps_mean for r in runs]),
+        float(np.mean([r.escape_share for r in runs])),
         float(np.mean([r.seconds_per_plan for r in runs])),
     )
 
@@ -292,8 +281,32 @@ def _machine() -> dict[str, Any]:
     return {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
 
 
+def _judge(
+    agent: str, trained: Any, regime: str, unseen: list[tuple[Grid, list[Pair]]], escape: bool
+) -> list[Any]:
+    """Every unseen pair driven by ``agent`` through the shared drive."""
+    from qnav.bench import agent_drive
+    from qnav.bench.rl_agents import sb3_scores, settings
+    from qnav.planners.learned import LearnedPlanner, check_query
+    from qnav.robot.map_arrays import MapSet
+
+    if agent == "qnav-hybrid":
+        ranker = agent_drive.planner_ranker(LearnedPlanner(trained.model, "hybrid"))
+    else:
+        ranker = agent_drive.score_ranker(settings(regime)[0].rules(), sb3_scores(agent, trained.model))
+    outcomes = []
+    for grid, pairs in unseen:
+        view = MapSet.build([grid], False).view()
+        for s, g, h in pairs:
+            _, _, budget = check_query(grid, s, g, 4)  # the hybrid planner's own budget
+            outcomes.append(agent_drive.drive(view, ranker, s, h, g, budget, escape=escape))
+    return outcomes
+
+
 def bench_rl(config: RLBenchConfig, progress: Callable[[str], None] | None = None) -> RLBench:
     """Train every agent of ``config`` with every seed and judge it on the unseen maps."""
+    from qnav.bench.rl_agents import train_qnav, train_sb3
+
     config.check()
     if any(a in SB3_AGENTS for a in config.agents):
         try:
@@ -308,39 +321,55 @@ def bench_rl(config: RLBenchConfig, progress: Callable[[str], None] | None = Non
     ]
     astar = SearchPlanner("astar")
     reference = [astar.plan(g, s, t, h).length for g, pairs in unseen for s, t, h in pairs]
-    runs: dict[str, list[Run]] = {a: [] for a in config.agents}
+    runs: dict[tuple[str, bool], list[Run]] = {(a, e): [] for a in config.agents for e in config.drives()}
+    # qnav's learner first: under the general regime with no budget given, its steps are the budget.
+    order = sorted(config.agents, key=lambda a: a != "qnav-hybrid")
     for seed in config.seeds:
         train = training_maps(config, seed)
-        for agent in config.agents:
+        budget = config.budget()
+        for agent in order:
             if progress:
                 progress(f"{agent}, seed {seed}")
             if agent == "qnav-hybrid":
-                steps, seconds, outcomes, note = _qnav_hybrid(train, unseen, seed)
+                trained = train_qnav(train, config.regime, seed, budget)
+                budget = budget if budget is not None else trained.steps
             else:
-                model, seconds = _sb3_model(agent, train, config.steps, seed)
-                steps, note = int(model.num_timesteps), ""
-                outcomes = _sb3_outcomes(agent, model, unseen)
-            runs[agent].append(_run_from(agent, seed, steps, seconds, outcomes, reference, note))
-    return RLBench(config, [_summary(a, runs[a]) for a in config.agents], _machine())
+                assert budget is not None  # qnav-hybrid ran first, or check() refused
+                trained = train_sb3(agent, train, config.regime, budget, seed)
+            for escape in config.drives():
+                outcomes = _judge(agent, trained, config.regime, unseen, escape)
+                runs[agent, escape].append(_run_from(agent, seed, escape, trained, outcomes, reference))
+        for escape in config.drives():
+            set_common([runs[a, escape][-1] for a in config.agents])
+    summaries = [_summary(runs[a, e]) for e in config.drives() for a in config.agents]
+    return RLBench(config, summaries, _machine())
 
 
 def format_rl(bench: RLBench) -> str:
-    """The text table: one row per agent, and a line saying who leads on the unseen maps."""
+    """The text table: one row per agent and escape setting, and the verdicts of the intervals."""
     c = bench.config
+    where = (
+        "the general preset's maps"
+        if c.regime == "general"
+        else f"{c.train_maps} random {c.size[0]}x{c.size[1]} fields (density {c.density})"
+    )
+    budget = "the general preset's own" if c.budget() is None else f"{c.budget():,}"
     lines = [
-        f"training: {c.train_maps} random {c.size[0]}x{c.size[1]} fields (density {c.density}); "
-        f"unseen: {c.eval_maps} fields x {c.pairs} pairs; SB3 budget {c.steps:,} env steps; "
-        f"seeds {', '.join(map(str, c.seeds))}",
-        f"{'agent':18} {'success':>22} {'median len/A*':>22} {'train steps':>12} {'train s':>8} "
-        f"{'steps':>6} {'ms/plan':>8}",
+        f"training: {where}; unseen: {c.eval_maps} fields x {c.pairs} pairs; budget {budget} env steps "
+        f"for every agent; seeds {', '.join(map(str, c.seeds))}; 95% t-intervals over seeds",
+        f"{'agent':13} {'esc':>3} {'success':>20} {'len/A* own':>21} {'len/A* common':>21} "
+        f"{'train steps':>11} {'train s':>7} {'escapes':>7} {'ms/plan':>7}",
     ]
     for s in bench.summaries:
-        steps = "-" if s.steps_mean is None else f"{s.steps_mean:.1f}"
         lines.append(
-            f"{s.agent:18} {_iv(s.success, '.2f'):>22} {_iv(s.length_ratio, '.3f'):>22} "
-            f"{s.train_steps:>12,.0f} {s.train_seconds:>8.1f} {steps:>6} {1000 * s.seconds_per_plan:>8.2f}"
+            f"{s.agent:13} {'on' if s.escape else 'off':>3} {_iv(s.success, '.2f'):>20} "
+            f"{_iv(s.length_ratio, '.3f'):>21} {_iv(s.length_ratio_common, '.3f'):>21} "
+            f"{s.train_steps:>11,.0f} {s.train_seconds:>7.1f} {s.escape_share:>7.1%} "
+            f"{1000 * s.seconds_per_plan:>7.2f}"
         )
-    lines.extend(_verdict(bench))
+    if len(c.seeds) < MIN_SEEDS:
+        lines.append(f"{len(c.seeds)} seed(s): no intervals (they need {MIN_SEEDS} or more), no verdicts")
+    lines.extend(verdicts(bench))
     return "\n".join(lines)
 
 
@@ -352,20 +381,21 @@ def _iv(iv: Interval, fmt: str) -> str:
     return f"{iv.mean:{fmt}} [{iv.lo:{fmt}}, {iv.hi:{fmt}}]"
 
 
-def _verdict(bench: RLBench) -> list[str]:
-    by = {s.agent: s for s in bench.summaries}
-    ours = by.get("qnav-hybrid")
-    if ours is None:
-        return []
+def verdicts(bench: RLBench) -> list[str]:
+    """Per peer and escape setting: is qnav-hybrid ahead on success, shorter on the common pairs?
+    "yes" or "behind" only when the intervals separate, else "not shown"."""
+    by = {(s.agent, s.escape): s for s in bench.summaries}
     out = []
-    for name, peer in by.items():
-        if name == "qnav-hybrid":
+    for (name, escape), peer in by.items():
+        ours = by.get(("qnav-hybrid", escape))
+        if ours is None or name == "qnav-hybrid":
             continue
-        d_success = ours.success.mean - peer.success.mean
-        word = "ahead of" if d_success >= 0 else "BEHIND"
-        line = f"qnav-hybrid is {word} {name} on success by {abs(d_success):.2f}"
-        if math.isfinite(ours.length_ratio.mean) and math.isfinite(peer.length_ratio.mean):
-            d_len = peer.length_ratio.mean - ours.length_ratio.mean
-            line += f", {'shorter' if d_len >= 0 else 'LONGER'} by {abs(d_len):.3f} x A*"
-        out.append(line + f" (training steps {ours.train_steps:,.0f} vs {peer.train_steps:,.0f})")
+        ahead = {1: "yes", -1: "no, behind", 0: "not shown (intervals overlap or unknown)"}
+        # Success: higher is better; length: lower is better, so the peer's interval comes first.
+        success = ahead[compare_intervals(ours.success, peer.success)]
+        shorter = ahead[compare_intervals(peer.length_ratio_common, ours.length_ratio_common)]
+        out.append(
+            f"escape {'on' if escape else 'off'}: qnav-hybrid ahead of {name} on success? {success}; "
+            f"shorter on the common pairs? {shorter}"
+        )
     return out

@@ -20,7 +20,7 @@ from qnav.env.render import MAX_FRAME_PIXELS as MAX_FRAME_PIXELS
 from qnav.env.render import MAX_SCALED_PIXELS as MAX_SCALED_PIXELS
 from qnav.env.render import HumanView, draw_frame
 from qnav.errors import ArgumentError, InvalidPose
-from qnav.learn.encoders import N_FEATURES
+from qnav.learn.encoders import N_FEATURES, Encoder
 from qnav.learn.qlearning import TrainConfig
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
@@ -71,7 +71,9 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
     ``env.get_wrapper_attr("action_masks")()`` on a made environment.
 
     ## Observation Space
-    The paper's 28 values (:mod:`qnav.learn.state`), ``MultiDiscrete([2]*26 + [6, 6])``, ``int64``:
+    The paper's 28 values (:mod:`qnav.learn.state`), ``MultiDiscrete([2]*26 + [6, 6])``, ``int64``
+    (``[8, 8]`` for the last two under the ``ego`` and ``ego-near`` encoders, whose keys spend
+    all 3 bits of each: the general preset's signed bearing has 8 levels):
 
     =====  ==================================================================  ==============
     index  meaning                                                             values
@@ -170,7 +172,8 @@ class GridNavEnv(gym.Env[np.ndarray, np.int64]):
         if max_episode_steps is not None:
             max_episode_steps = _bounded_int(max_episode_steps, "max_episode_steps", 1, MAX_EPISODE_STEPS)
         self._max_steps_arg = max_episode_steps
-        self.observation_space = spaces.MultiDiscrete(np.array([2] * 26 + [6, 6], dtype=np.int64))
+        levels = 8 if self.config.state.kind in (Encoder.EGO, Encoder.EGO_NEAR) else 6
+        self.observation_space = spaces.MultiDiscrete(np.array([2] * 26 + [levels] * 2, dtype=np.int64))
         self.action_space = spaces.Discrete(N_ACTIONS)
         schedule = _check_schedule(obstacles, "obstacles")
         if map is None:
