@@ -219,12 +219,6 @@ class TrainConfig:
         return make_rules(self.state, self.reward, self.learning.gamma)
 
 
-# -- the compiled loop -------------------------------------------------------------------------
-
-
-# -- the Python side ---------------------------------------------------------------------------
-
-
 @dataclass
 class TrainResult:
     """What a training run produced and measured.
