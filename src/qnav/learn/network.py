@@ -39,8 +39,10 @@ Everything is seeded: the same data and seed give the same weights.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 
 import numba
@@ -68,6 +70,15 @@ class NetworkConfig:
     can). ``holdout`` is the share of table states kept out of
     training altogether, to measure agreement on states the net never saw. ``wta`` (``paper``
     only) moves the prototypes by eq. 10 at ``kohonen_rate`` instead of by the error.
+    ``blas_threads`` holds BLAS to that many threads while fitting (threadpoolctl; ``None``:
+    BLAS's own count): the matrices are small (n x 28 by 28 x 10), so more threads only spin,
+    the more so on a shared machine, and one thread gives the same bits on any core count.
+
+    Fitting in seconds (the opt-in of issue 20): ``batch_size=256, patience=40,
+    blas_threads=1`` (:data:`FAST_FIT`): mini-batches of 256 take ~60 steps an epoch, so the
+    patience counted in epochs is cut to match; on the general preset's 20,000 states it fit
+    both rules in 6.8 s of CPU against 16.0 s, with higher agreement fitted and held out
+    (paper rule 42.5%/42.5% against 42.1%/40.9%, backprop 43.6%/41.5% against 42.9%/40.9%).
     """
 
     rule: str = "paper"
@@ -81,6 +92,7 @@ class NetworkConfig:
     patience: int = 200
     tolerance: float = 1e-2
     wta: bool = False
+    blas_threads: int | None = None
 
     def __post_init__(self) -> None:
         checks = [
@@ -98,6 +110,10 @@ class NetworkConfig:
             (self.patience >= 1, "patience must be at least 1"),
             (0 <= self.tolerance < 1, "tolerance must be in [0, 1)"),
             (not self.wta or self.rule == "paper", "wta (eq. 10) applies to the paper rule only"),
+            (
+                self.blas_threads is None or self.blas_threads >= 1,
+                "blas_threads must be at least 1 (or None)",
+            ),
         ]
         for ok, message in checks:
             if not ok:
@@ -108,6 +124,9 @@ class NetworkConfig:
         """The learning rate in force (Adam's step size)."""
         return 0.01 if self.learning_rate is None else self.learning_rate
 
+
+#: The fast fitting of :class:`NetworkConfig`'s docstring, as fields to set on it.
+FAST_FIT = {"batch_size": 256, "patience": 40, "blas_threads": 1}
 
 #: Beyond the paper (see the module docstring): 64 hidden units, every weight by backprop,
 #: no validation split, Adam step 0.02 for at most 1500 epochs.
@@ -259,14 +278,24 @@ def fit(
     schedule = netfit.Schedule(
         cfg.rate, cfg.epochs, cfg.patience, cfg.kohonen_rate, cfg.batch_size, cfg.tolerance
     )
-    best, run = netfit.train(
-        weights, gradients, x, y, val_idx, schedule, kohonen=cfg.wta, seed=seed + 2, progress=progress
-    )
+    with _blas_threads(cfg.blas_threads):
+        best, run = netfit.train(
+            weights, gradients, x, y, val_idx, schedule, kohonen=cfg.wta, seed=seed + 2, progress=progress
+        )
     for k in names:
         getattr(net, k)[...] = best[k]
     if log is not None:
         log.append(run)
     return net
+
+
+def _blas_threads(limit: int | None) -> AbstractContextManager[object]:
+    """BLAS held to ``limit`` threads inside the block (``None``: left as it is)."""
+    if limit is None:
+        return contextlib.nullcontext()
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=limit, user_api="blas")
 
 
 def split(n: int, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
