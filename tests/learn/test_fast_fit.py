@@ -66,3 +66,17 @@ def test_the_fast_fit_is_deterministic_and_agrees_at_least_as_well(rule, paper_d
 def test_blas_threads_below_one_are_refused():
     with pytest.raises(ArgumentError, match="blas_threads"):
         NetworkConfig(blas_threads=0)
+
+
+@pytest.mark.parametrize(("patience_steps", "rule"), [(0, "paper"), (200, "paper"), (200, "backprop")])
+def test_the_patience_is_at_least_patience_steps_in_whole_epochs(patience_steps, rule, paper_data):
+    x, y, tr, _ = paper_data
+    cfg = dataclasses.replace(FAST, rule=rule, tolerance=0.0, patience_steps=patience_steps)
+    logs: list[netfit.FitLog] = []
+    fit(x[tr], y[tr], cfg, seed=1, log=logs)
+    _, val = split(len(tr), cfg.validation, 2)
+    per_epoch = -(-(len(tr) - len(val)) // cfg.batch_size)
+    patience = max(cfg.patience, -(-patience_steps // per_epoch))
+    assert per_epoch < 10 and (patience > cfg.patience) == (patience_steps > 0)
+    (run,) = logs
+    assert run.epochs < cfg.epochs and run.epochs - run.best_epoch == patience  # stopped by it

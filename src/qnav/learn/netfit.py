@@ -129,7 +129,8 @@ class Schedule:
     winner-take-all rule only), ``batch_size`` (``None``: full batch, one step an epoch) and
     ``tolerance``: an epoch improves only if it lowers the best loss so far by more than this
     share of it (the best weights are kept either way), so a loss that creeps down forever
-    still stops."""
+    still stops. ``patience_steps``: the patience is at least this many gradient steps (with
+    mini-batches of a small set, few steps make an epoch), rounded up to whole epochs."""
 
     rate: float
     max_epochs: int
@@ -137,6 +138,7 @@ class Schedule:
     kohonen_rate: float = 0.05
     batch_size: int | None = None
     tolerance: float = 0.0
+    patience_steps: int = 0
 
 
 def train(
@@ -175,6 +177,8 @@ def train(
     size = len(yf) if schedule.batch_size is None else schedule.batch_size
     # Without validation at full batch, the epoch's own loss judges the weights it started from.
     judge_start = not len(val_idx) and size >= len(yf)
+    per_epoch = -(-len(yf) // size)
+    patience = max(schedule.patience, -(-schedule.patience_steps // per_epoch))
     epoch, steps = 0, 0
     for epoch in range(1, schedule.max_epochs + 1):
         start = {k: v.copy() for k, v in w.items()} if judge_start else w
@@ -210,7 +214,7 @@ def train(
             ref, since = judged, 0
         else:
             since += 1
-            if since >= schedule.patience:
+            if since >= patience:
                 break
     log.debug(
         "network fit on %d states: %d epochs, best epoch %d, loss %.4g", len(yf), epoch, best_epoch, best_loss

@@ -74,9 +74,13 @@ class NetworkConfig:
     BLAS's own count): the matrices are small (n x 28 by 28 x 10), so more threads only spin,
     the more so on a shared machine, and one thread gives the same bits on any core count.
 
+    ``patience_steps``: the patience is at least this many gradient steps, in whole epochs.
+
     Fitting in seconds (the opt-in of issue 20): ``batch_size=256, patience=40,
-    blas_threads=1`` (:data:`FAST_FIT`): mini-batches of 256 take ~60 steps an epoch, so the
-    patience counted in epochs is cut to match; on the general preset's 20,000 states it fit
+    patience_steps=200, blas_threads=1`` (:data:`FAST_FIT`): mini-batches of 256 take ~60
+    steps an epoch on 16,000 states, so the patience counted in epochs is cut to match, and
+    never below the 200 steps of the full-batch patience (a paper-map table of ~700 fitted
+    states makes 3 steps an epoch); on the general preset's 20,000 states it fit
     both rules in 6.8 s of CPU against 16.0 s, with higher agreement fitted and held out
     (paper rule 42.5%/42.5% against 42.1%/40.9%, backprop 43.6%/41.5% against 42.9%/40.9%).
     """
@@ -93,6 +97,7 @@ class NetworkConfig:
     tolerance: float = 1e-2
     wta: bool = False
     blas_threads: int | None = None
+    patience_steps: int = 0
 
     def __post_init__(self) -> None:
         checks = [
@@ -126,7 +131,7 @@ class NetworkConfig:
 
 
 #: The fast fitting of :class:`NetworkConfig`'s docstring, as fields to set on it.
-FAST_FIT = {"batch_size": 256, "patience": 40, "blas_threads": 1}
+FAST_FIT = {"batch_size": 256, "patience": 40, "patience_steps": 200, "blas_threads": 1}
 
 #: Beyond the paper (see the module docstring): 64 hidden units, every weight by backprop,
 #: no validation split, Adam step 0.02 for at most 1500 epochs.
@@ -276,7 +281,13 @@ def fit(
     else:
         gradients = netfit.paper_gradients if cfg.wta else netfit.paper_gradients_all
     schedule = netfit.Schedule(
-        cfg.rate, cfg.epochs, cfg.patience, cfg.kohonen_rate, cfg.batch_size, cfg.tolerance
+        cfg.rate,
+        cfg.epochs,
+        cfg.patience,
+        cfg.kohonen_rate,
+        cfg.batch_size,
+        cfg.tolerance,
+        cfg.patience_steps,
     )
     with _blas_threads(cfg.blas_threads):
         best, run = netfit.train(
