@@ -17,6 +17,8 @@ from qnav.learn.qlearning import TrainConfig, train
 from qnav.world.load import load_map
 
 FAST = NetworkConfig(**FAST_FIT)
+#: The fitting before issue 20: full batch, a patience of 200 epochs, BLAS left as it is.
+FULL_BATCH = NetworkConfig(batch_size=None, patience=200, patience_steps=0, blas_threads=None)
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +42,7 @@ def test_blas_is_held_to_the_threads_asked_for_while_fitting(monkeypatch, paper_
 
     monkeypatch.setattr(netfit, "train", spy)
     fit(x[tr][:200], y[tr][:200], dataclasses.replace(FAST, epochs=2), seed=0)
-    fit(x[tr][:200], y[tr][:200], NetworkConfig(epochs=2), seed=0)
+    fit(x[tr][:200], y[tr][:200], dataclasses.replace(FULL_BATCH, epochs=2), seed=0)
     assert seen[0] and all(n == 1 for n in seen[0])
     outside = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
     assert seen[1] == outside  # None leaves BLAS as it is
@@ -56,7 +58,7 @@ def test_the_fast_fit_is_deterministic_and_agrees_at_least_as_well(rule, paper_d
     b = fit(x[tr], y[tr], fast, seed=3)
     for k in ("w1", "b1", "w2", "b2"):
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
-    old = fit(x[tr], y[tr], NetworkConfig(rule=rule), seed=3, log=logs)
+    old = fit(x[tr], y[tr], dataclasses.replace(FULL_BATCH, rule=rule), seed=3, log=logs)
     new_ag, old_ag = agreement(a, x, y, tr, ho), agreement(old, x, y, tr, ho)
     # A point of slack: the claim is "no worse", not a fixed figure.
     assert new_ag.train >= old_ag.train - 0.01 and new_ag.held_out >= old_ag.held_out - 0.01
