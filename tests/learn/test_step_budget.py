@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qnav.errors import ArgumentError
-from qnav.learn.hybrid import run_pipeline
+from qnav.learn.hybrid import train_pipeline
 from qnav.learn.hybrid_config import HybridConfig
 from qnav.learn.network import NetworkConfig
 from qnav.learn.qlearning import STOPPED_BY_BUDGET, QLearningConfig, TrainConfig, train
@@ -64,12 +64,12 @@ def _probe(model, grid, start, goal):
 def test_the_pipeline_counts_its_cycles_into_the_budget():
     config = TrainConfig(learning=QLearningConfig(episodes=400, start_goal="random", stop_rule="states"))
     hybrid = HybridConfig(network=NetworkConfig(epochs=50), max_cycles=4, stable_cycles=4)
-    free = run_pipeline(MAPS, config, hybrid, 1, probe_route=_probe)
+    free = train_pipeline(MAPS, config, hybrid, 1, probe_route=_probe)
     q = free.training.steps
     assert len(free.cycles) == 4 and all(c.steps > 0 for c in free.cycles)
     budget = q + free.cycles[0].steps + 5  # the second cycle is cut after 5 steps
-    cut = run_pipeline(MAPS, config, hybrid, 1, probe_route=_probe, step_budget=budget)
+    cut = train_pipeline(MAPS, config, hybrid, 1, probe_route=_probe, step_budget=budget)
     assert cut.training.steps == q
     assert [c.steps for c in cut.cycles] == [free.cycles[0].steps, 5]
-    spent = run_pipeline(MAPS, config, hybrid, 1, probe_route=_probe, step_budget=q // 2)
+    spent = train_pipeline(MAPS, config, hybrid, 1, probe_route=_probe, step_budget=q // 2)
     assert spent.training.steps == q // 2 and spent.cycles == []

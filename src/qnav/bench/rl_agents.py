@@ -1,7 +1,7 @@
 """The agents of ``qnav bench rl`` (:mod:`qnav.bench.rl`), trained and turned into rankers for the
 shared drive (:mod:`qnav.bench.agent_drive`).
 
-- ``qnav-hybrid``: :func:`qnav.learn.hybrid.run_pipeline` (Q-learning under the SCP, the network,
+- ``qnav-hybrid``: :func:`qnav.learn.hybrid.train_pipeline` (Q-learning under the SCP, the network,
   the hybrid cycles) with the hybrid planner's probe route, under the environment-step budget
   (the Q-learning and the cycles together stop when it is spent); ranked as the hybrid planner
   ranks (table, else network).
@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from qnav.learn.config import RunConfig
-from qnav.learn.hybrid import HybridConfig, run_pipeline
+from qnav.learn.hybrid import HybridConfig, train_pipeline
 from qnav.learn.qlearning import TrainConfig
 from qnav.world.grid import Grid
 
@@ -63,7 +63,7 @@ def train_qnav(train: Sequence[Grid], regime: str, seed: int, budget: int | None
 
     config, hybrid = settings(regime)
     t0 = time.perf_counter()
-    result = run_pipeline(train, config, hybrid, seed, probe_route=hybrid_probe, step_budget=budget)
+    result = train_pipeline(train, config, hybrid, seed, probe_route=hybrid_probe, step_budget=budget)
     seconds = time.perf_counter() - t0
     q = result.training.steps
     cycles = sum(c.steps for c in result.cycles)
