@@ -21,7 +21,7 @@ from qnav.world.grid import Grid
 # numba imported only after the clock was asked for, so the import hook must install it; two
 # calls of one kernel compile once.
 _SCRIPT = """
-import json, sys
+import json, sys, time
 from qnav.compiling import announce_compiling, compile_record, compile_seconds
 assert compile_seconds() == 0.0 and "numba" not in sys.modules
 done = announce_compiling()
@@ -30,11 +30,13 @@ def twice(x):
     return 2 * x
 kernel = numba.njit(twice)
 after_import = compile_seconds()
+cpu0 = time.process_time()
 kernel(3); kernel(4)
+cpu = time.process_time() - cpu0
 compiled = compile_seconds()
 kernel(5)
 done()
-print(json.dumps([after_import, compiled, compile_seconds(), compile_record()]))
+print(json.dumps([after_import, compiled, compile_seconds(), compile_record(), cpu]))
 """
 
 
@@ -46,9 +48,10 @@ def _fresh(code: str, tmp_path: Path) -> subprocess.CompletedProcess[str]:
 def test_the_first_compilation_is_announced_once_and_timed(tmp_path: Path) -> None:
     done = _fresh(_SCRIPT, tmp_path)
     assert done.returncode == 0, done.stderr
-    after_import, compiled, end, record = json.loads(done.stdout)
+    after_import, compiled, end, record, cpu = json.loads(done.stdout)
     assert after_import == 0.0 < compiled == end
-    assert list(record) == ["__main__.twice"] and 0 < record["__main__.twice"] <= compiled + 0.1
+    # The record is CPU seconds (LLVM may use more than one thread, so it can pass the wall clock).
+    assert list(record) == ["__main__.twice"] and 0 < record["__main__.twice"] <= cpu
     lines = done.stderr.splitlines()
     assert len(lines) == 2
     assert lines[0].startswith("qnav: compiling its kernels (first run only")

@@ -36,6 +36,7 @@ CYCLE_FIELDS = (
     "route_length",
     "agreement",
     "unchanged",
+    "steps",
 )
 HEADING_BITS = ~(np.int64(7) << 32)
 
@@ -89,6 +90,7 @@ def test_cycles_are_recorded_with_their_fields(pipeline):
     last_route = None
     for c in cycles:
         assert c.episodes == FAST.episodes_per_cycle
+        assert c.steps >= c.episodes  # every episode takes at least one step
         assert c.new_states >= 0 and c.policy_changes >= 0 and c.max_dq >= 0.0
         assert 0.0 <= c.agreement <= 1.0
         assert isinstance(c.route_success, bool)

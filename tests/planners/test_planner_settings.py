@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import hashlib
 import json
 
 import pytest
@@ -127,13 +126,9 @@ def test_a_suite_sets_a_planners_settings():
     assert plain.settings == {}
     set_ = parse_suite(SUITE + '[settings.global-local]\nspacing = 3\nwaypoints = "fixed"\n', "s.toml")
     assert set_.settings == {"global-local": {"spacing": 3, "waypoints": WaypointRule.FIXED}}
-    # Without settings the digest is over the same fields as before there were any (so result
-    # folders of such suites resume); with them it differs.
-    fields = dataclasses.asdict(plain)
-    for key in ("description", "source", "settings"):
-        fields.pop(key)
-    text = json.dumps(fields, sort_keys=True, default=str)
-    assert suite_identity(plain)["digest"] == hashlib.sha1(text.encode()).hexdigest()[:12]
+    # Without settings the digest is the one qnav computed before suites had settings (7ee7417
+    # gives 0cdda62d4698 for this suite), so result folders of such suites resume; with them it differs.
+    assert suite_identity(plain)["digest"] == "0cdda62d4698"
     assert suite_identity(set_)["digest"] != suite_identity(plain)["digest"]
     # Every job of the suite is given them.
     seen = []
