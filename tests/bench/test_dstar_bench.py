@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 import pytest
 
@@ -26,6 +27,8 @@ def test_the_contenders_drive_the_same_pairs_and_ratios_are_to_dstar_lite():
         assert math.isclose(c.ratio_plan_median, c.plan_median_ms / ours.plan_median_ms)
     table = format_dstar([result])
     assert "pmp-dstar-lite" in table and "x D* Lite" in table
+    # The peer opens a pyplot figure when made; the bench leaves none open behind it.
+    assert "matplotlib.pyplot" in sys.modules and sys.modules["matplotlib.pyplot"].get_fignums() == []
 
 
 def test_the_peer_is_skipped_on_a_large_map_with_the_reason(capsys, monkeypatch):

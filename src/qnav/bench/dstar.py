@@ -90,6 +90,7 @@ class PmpRoute:
         for y, x in np.argwhere(knowledge.known == BLOCKED).tolist():
             env.obstacles.add((x + 1, y + 1))
         self._p = self._cls((start[0] + 1, start[1] + 1), (goal[0] + 1, goal[1] + 1), env)
+        _close_its_figure(self._p)
         self._last = self._p.start
         self._compute()
         return self._route()
@@ -124,6 +125,16 @@ class PmpRoute:
                 p.updateVertex(n)
         self._compute()
         return self._route()
+
+
+def _close_its_figure(planner: object) -> None:
+    """python-motion-planning's planners open a pyplot figure to draw on when made; the bench
+    draws nothing, and a figure left open in the caller's pyplot would outlive the run."""
+    fig = getattr(getattr(planner, "plot", None), "fig", None)
+    if fig is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
 
 
 def _pmp_available() -> bool:
