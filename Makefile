@@ -20,16 +20,22 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/qnav demo --out demo-out
 
+# Tests run in JOBS worker processes (pytest-xdist), a test file per worker at a time (its module
+# fixtures are built once); the workers share one numba cache. `make test JOBS=0` runs in-process.
+JOBS   ?= 2
+XDIST  := $(if $(filter 0,$(JOBS)),,-n $(JOBS) --dist loadfile)
+
 # Every test run compiles into a fresh numba cache, removed after (a kept cache can hold code
 # compiled from a helper that has since been edited: numba does not notice edits to inlined helpers).
 test: $(STAMP)
 	$(VENV)/bin/ruff check src tests
 	@cache=$$(mktemp -d "$${TMPDIR:-/tmp}/qnav-numba-XXXXXX") && trap 'rm -rf "$$cache"' EXIT && \
-	  echo "NUMBA_CACHE_DIR=$$cache $(PY) -m pytest -q" && NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q
+	  echo "NUMBA_CACHE_DIR=$$cache $(PY) -m pytest -q $(XDIST)" && \
+	  NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q $(XDIST)
 
 # The inner loop: everything but the tests marked @pytest.mark.slow (the demo, suites, Ray).
 test-fast: $(STAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow" $(XDIST)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests

@@ -13,13 +13,22 @@ bench, anything over ~5 s on a 2-core machine) carries ``@pytest.mark.slow`` its
 is registered in ``pyproject.toml``), so ``pytest -m "not slow"`` is the fast inner loop and
 ``pytest`` or ``make test`` runs everything. To find new slow tests:
 ``pytest -p no:cacheprovider --durations=40`` on a full run.
+
+**In parallel.** ``make test`` runs the tests in worker processes (pytest-xdist, ``-n 2 --dist
+loadfile``): each test file on one worker, so which tests share a process changes from run to
+run. The workers inherit the controller's ``NUMBA_CACHE_DIR`` and share that one cache (numba
+writes its cache files whole, by rename). Nothing may therefore depend on what an earlier test
+left in the process: a test that leaves a pyplot figure open fails itself (below), instead of
+failing whichever test happens to count pyplot's figures next.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import sys
 import tempfile
+from collections.abc import Iterator
 
 _OWN_NUMBA_CACHE = None if os.environ.get("NUMBA_CACHE_DIR") else tempfile.mkdtemp(prefix="qnav-numba-")
 if _OWN_NUMBA_CACHE is not None:
@@ -37,6 +46,22 @@ from qnav.world.load import load_map  # noqa: E402
 def pytest_unconfigure(config: pytest.Config) -> None:
     if _OWN_NUMBA_CACHE is not None:
         shutil.rmtree(_OWN_NUMBA_CACHE, ignore_errors=True)
+
+
+@pytest.fixture(autouse=True)
+def _no_pyplot_figure_left_open() -> Iterator[None]:
+    """Fail the test that leaves a pyplot figure open (qnav's figures never go through pyplot's
+    registry), then close what it left, so the leak is reported where it happens and not by a
+    later test that counts ``plt.get_fignums()``."""
+    plt = sys.modules.get("matplotlib.pyplot")  # never imported here: importing it is a test's business
+    before = set(plt.get_fignums()) if plt is not None else set()
+    yield
+    plt = sys.modules.get("matplotlib.pyplot")
+    left = sorted(set(plt.get_fignums()) - before) if plt is not None else []
+    if left:
+        for num in left:
+            plt.close(num)
+        pytest.fail(f"the test left pyplot figure(s) {left} open", pytrace=False)
 
 
 settings.register_profile(
