@@ -3,9 +3,9 @@
 Q-learning over a 28-value local state under a supplied control policy (SCP), a small network
 for the states the table never saw, and A* as the yardstick. See the README for the tour.
 
-Importing the package loads only the errors and the world (maps); the Gymnasium environment
-``qnav/GridNav-v0`` is registered by ``import qnav.env`` (or ``gymnasium.make("qnav.env:qnav/GridNav-v0")``,
-which imports it), so that reading a map pulls in neither Gymnasium nor the compiled training loop.
+Importing the package loads only the errors and the world (maps), and registers the Gymnasium
+environment ``qnav/GridNav-v0`` by name (an entry-point string: the environment module and numba load on
+``gymnasium.make``), so ``gymnasium.make("qnav:qnav/GridNav-v0")`` works as Gymnasium documents.
 
 Modules log to ``logging.getLogger(__name__)`` (stage starts and ends at INFO, details at DEBUG);
 the package adds only a ``NullHandler`` to the ``qnav`` logger, so a program importing qnav
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 
+from qnav import _register  # noqa: F401  (registers qnav/GridNav-v0 with Gymnasium on import)
 from qnav._version import __version__
 from qnav.errors import (
     ArgumentError,

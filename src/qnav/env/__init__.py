@@ -1,20 +1,10 @@
-"""Gymnasium environments. Importing qnav registers ``qnav/GridNav-v0``; without an import,
+"""Gymnasium environments. ``import qnav`` registers ``qnav/GridNav-v0`` (see :mod:`qnav._register`);
 ``gymnasium.make("qnav:qnav/GridNav-v0")`` imports qnav first (Gymnasium's module prefix)."""
 
 from __future__ import annotations
 
-import gymnasium as gym
-
+from qnav._register import ENV_ID, register_envs
 from qnav.env.gridnav import GridNavEnv
-
-ENV_ID = "qnav/GridNav-v0"
-
-
-def register_envs() -> None:
-    """Register qnav's environments with Gymnasium (idempotent)."""
-    if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="qnav.env.gridnav:GridNavEnv")
-
 
 register_envs()
 
