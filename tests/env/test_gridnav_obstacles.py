@@ -28,7 +28,7 @@ from qnav.world.obstacle_schedule import Obstacle, ObstacleSchedule
 RANDOM = load_map("builtin:random-32-32-10")
 ROOM = load_map("builtin:empty-room")
 START, GOAL = (2, 29), (30, 3)
-ROUTE = AStar(RANDOM).plan(START, GOAL).cells  # the static A* path the obstacles start on
+ROUTE = AStar(RANDOM).plan(START, GOAL).path  # the static A* path the obstacles start on
 
 
 def _window(free: np.ndarray, x: int, y: int) -> list[int]:

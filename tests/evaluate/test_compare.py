@@ -95,9 +95,9 @@ def test_astar_and_dijkstra_solve_every_pair_optimally():
         s = ev.summaries[name]
         assert s.pairs == 40 and s.successes == 40 and s.success_rate == 1.0
         assert s.failures == {} and s.collisions == 0
-        turns = [path_turns(r.cells, h) for r, (_, _, h) in zip(ev.results[name], pairs, strict=True)]
+        turns = [path_turns(r.path, h) for r, (_, _, h) in zip(ev.results[name], pairs, strict=True)]
         assert s.turns_mean == pytest.approx(np.mean(turns))
-        steps = [len(r.cells) - 1 + t for r, t in zip(ev.results[name], turns, strict=True)]
+        steps = [len(r.path) - 1 + t for r, t in zip(ev.results[name], turns, strict=True)]
         assert s.steps_mean == pytest.approx(np.mean(steps))
     # A* against A* is exactly 1; Dijkstra finds the same optimal lengths, summed in another
     # order, so its ratios are 1 to the last bits.
@@ -119,7 +119,7 @@ def test_learned_summaries_match_the_per_pair_results(learned_evaluation):
         s = ev.summaries[name]
         assert len(results) == s.pairs == len(ev.pairs) == 25
         for r, (start, goal, heading) in zip(results, ev.pairs, strict=True):
-            assert r.cells[0] == start and r.success == (r.cells[-1] == goal)
+            assert r.path[0] == start and r.success == (r.path[-1] == goal)
             if r.poses:
                 assert r.poses[0] == (start[0], start[1], heading)
         wins = [r for r in results if r.success]

@@ -60,7 +60,7 @@ def test_shielded_planners_never_collide_and_the_blind_one_does(model, evaluatio
     # map, and it never drives into an obstacle doing so.
     planner = LearnedPlanner(model, "hybrid")
     static = [planner.plan(PAPER, s, g, h) for s, g, h in evaluation.pairs]
-    assert sum(r.cells != p.cells for r, p in zip(res["hybrid"], static, strict=True)) >= 3
+    assert sum(r.path != p.path for r, p in zip(res["hybrid"], static, strict=True)) >= 3
 
 
 def test_results_are_consistent_runs(evaluation):
@@ -69,13 +69,13 @@ def test_results_are_consistent_runs(evaluation):
             assert r.planner == name and r.poses[0][:2] == sched.start
             assert len(r.poses) == r.steps + 1  # one pose per time step
             if r.success:
-                assert r.poses[-1][:2] == sched.goal == r.cells[-1]
+                assert r.poses[-1][:2] == sched.goal == r.path[-1]
                 assert r.extra_length == pytest.approx(r.length - r.astar_length)
                 assert r.extra_length >= -1e-9  # no robot beats the static optimum
                 assert r.length_ratio == pytest.approx(r.length / r.astar_length)
             else:
                 assert r.reason and r.extra_length is None and r.length_ratio is None
-            for (x0, y0), (x1, y1) in zip(r.cells, r.cells[1:], strict=False):
+            for (x0, y0), (x1, y1) in zip(r.path, r.path[1:], strict=False):
                 assert max(abs(x1 - x0), abs(y1 - y0)) == 1
 
 
@@ -87,7 +87,7 @@ def test_every_planner_meets_the_same_schedule_and_runs_repeat(model, evaluation
             assert a.poses == b.poses and a.reason == b.reason
     for i, sched in enumerate(evaluation.schedules):
         s, g = evaluation.pairs[i][:2]
-        assert sched == SPEC.schedule(PAPER, s, g, schedule_seed(1, i), route=AStar(PAPER).plan(s, g).cells)
+        assert sched == SPEC.schedule(PAPER, s, g, schedule_seed(1, i), route=AStar(PAPER).plan(s, g).path)
     other = evaluate_dynamic(PAPER, ["astar-once"], pairs, SPEC, seed=2)
     assert other.schedules != again.schedules
     # The same obstacles for every robot: each run fits its pair's schedule replayed along its own
@@ -133,10 +133,10 @@ def test_a_schedule_that_blocks_the_path_stops_astar_once_and_makes_astar_replan
     replan = run_astar(schedule, heading=0, replan=True)
     assert replan.success and replan.collisions == 0
     assert replan.replans == 1 and replan.waits == 0 and replan.extra_length > 0
-    assert not any(c[0] == 8 and 7 <= c[1] <= 9 for c in replan.cells)
+    assert not any(c[0] == 8 and 7 <= c[1] <= 9 for c in replan.path)
     hybrid = run_dynamic("hybrid", schedule, 0, model=model)
     assert hybrid.collisions == 0
-    assert not any(c[0] == 8 and 7 <= c[1] <= 9 for c in hybrid.cells)
+    assert not any(c[0] == 8 and 7 <= c[1] <= 9 for c in hybrid.path)
 
 
 def test_astar_once_waits_for_a_first_plan_then_follows_it_blindly():
@@ -154,7 +154,7 @@ def test_astar_once_waits_for_a_first_plan_then_follows_it_blindly():
             assert not run.reason.startswith("not connected")
         assert replan.success and replan.collisions == 0
         if len(obstacles) == 1:
-            assert once.success and once.waits == 4 and once.replans == 4 and once.cells == replan.cells
+            assert once.success and once.waits == 4 and once.replans == 4 and once.path == replan.path
         else:  # its first plan, followed blindly, runs into the second gate; replan waits for it
             assert once.reason == "collision: forward from (19, 3) into (20, 3)" and once.waits == 4
             assert replan.waits > 20
@@ -309,12 +309,12 @@ def test_without_obstacles_every_robot_does_what_it_does_on_the_static_map(model
         schedule = ObstacleSchedule(PAPER, s, g)
         static = planner.plan(PAPER, s, g, h)
         dyn = planner.run(schedule, h)
-        assert dyn.success == static.success and dyn.cells == static.cells
+        assert dyn.success == static.success and dyn.path == static.path
         assert dyn.poses == static.poses and dyn.steps == static.steps and dyn.turns == static.turns
         ref = astar.plan(PAPER, s, g, h)
         for replan in (True, False):
             a = run_astar(schedule, h, replan=replan)
-            assert a.success and a.cells == ref.cells and a.length == pytest.approx(ref.length)
+            assert a.success and a.path == ref.path and a.length == pytest.approx(ref.length)
             assert a.steps == ref.steps and a.turns == ref.turns and a.extra_length == pytest.approx(0.0)
 
 
@@ -339,7 +339,7 @@ def test_the_learned_planner_driving_the_env_never_collides(model):
     planner = LearnedPlanner(model, "hybrid")
     arrived = 0
     for i, (s, g, _h) in enumerate(random_pairs(PAPER, 12, seed=7)):
-        schedule = SPEC.schedule(PAPER, s, g, i, route=AStar(PAPER).plan(s, g).cells)
+        schedule = SPEC.schedule(PAPER, s, g, i, route=AStar(PAPER).plan(s, g).path)
         env = GridNavEnv(obstacles=schedule)
         obs, info = env.reset(seed=i)
         for _ in range(env.max_episode_steps):

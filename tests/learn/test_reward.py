@@ -54,7 +54,7 @@ class Driver:
 
 def path_actions(grid: Grid, start: tuple[int, int], heading: int, goal: tuple[int, int]) -> list[Action]:
     """Actions that drive the A* path: turn left 45 until facing the next cell, then forward."""
-    cells = AStar(grid).plan(start, goal).cells
+    cells = AStar(grid).plan(start, goal).path
     actions = []
     for (x0, y0), (x1, y1) in itertools.pairwise(cells):
         want = int(heading_towards(x1 - x0, y1 - y0))

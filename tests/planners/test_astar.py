@@ -69,14 +69,14 @@ def test_astar_equals_dijkstra(
     ours = AStar(grid, connectivity, corner_cutting).plan(start, goal)
     reference = Dijkstra(grid, connectivity, corner_cutting).distances(start)[goal[1], goal[0]]
     if math.isinf(reference):
-        assert not ours.success and ours.cells == [] and math.isinf(ours.length)
+        assert not ours.success and ours.path == [] and math.isinf(ours.length)
         assert "not connected" in ours.reason
         return
     assert ours.success
     assert ours.length == pytest.approx(reference, abs=1e-9)
-    assert ours.cells[0] == start and ours.cells[-1] == goal
-    assert validate_path(grid, ours.cells, corner_cutting, four_connected=connectivity == 4) is None
-    assert path_length(ours.cells) == pytest.approx(ours.length, abs=1e-9)
+    assert ours.path[0] == start and ours.path[-1] == goal
+    assert validate_path(grid, ours.path, corner_cutting, four_connected=connectivity == 4) is None
+    assert path_length(ours.path) == pytest.approx(ours.length, abs=1e-9)
 
 
 @given(case=grids_with_pair(max_side=16))
@@ -97,13 +97,13 @@ def test_reusing_one_planner_gives_the_same_answers(case, queries: int) -> None:
     for _ in range(queries):
         planner.plan(goal, start)
         again = planner.plan(start, goal)
-        assert again.cells == first.cells and again.length == first.length
+        assert again.path == first.path and again.length == first.length
 
 
 def test_start_equals_goal() -> None:
     grid = parse_ascii("...\n")
     result = astar(grid, (1, 0), (1, 0))
-    assert result.success and result.cells == [(1, 0)] and result.length == 0
+    assert result.success and result.path == [(1, 0)] and result.length == 0
 
 
 def test_result_reports_expansions_and_time() -> None:
@@ -117,7 +117,7 @@ def test_result_reports_expansions_and_time() -> None:
 def test_unreachable_goal_is_a_failure_with_a_reason() -> None:
     grid = parse_ascii("..#..\n")
     result = astar(grid, (0, 0), (4, 0))
-    assert not result.success and result.cells == [] and result.to_dict()["length"] is None
+    assert not result.success and result.path == [] and result.to_dict()["length"] is None
     assert "not connected" in result.reason
 
 

@@ -130,7 +130,7 @@ def test_the_compiled_drive_equals_the_reference_among_moving_obstacles(model, k
     cc = model.config.learning.corner_cutting
     differ = 0
     for i, (s, g, h) in enumerate(random_pairs(PAPER, 10, seed=4)):
-        schedule = SPEC.schedule(PAPER, s, g, 100 + i, route=AStar(PAPER).plan(s, g).cells)
+        schedule = SPEC.schedule(PAPER, s, g, 100 + i, route=AStar(PAPER).plan(s, g).path)
         budget = 4 * (PAPER.width + PAPER.height)
         live = LiveMaps(MapSet.build([PAPER], cc), schedule, cc)
         poses, actions, tag, *_ = reference_drive(

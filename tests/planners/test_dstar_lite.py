@@ -63,7 +63,7 @@ def scratch_robot(
             rest = astar.plan(nb, goal)
             if not rest.success:
                 continue
-            a, b = counts([(x, y), *rest.cells])
+            a, b = counts([(x, y), *rest.path])
             value = float(a) + float(b) * SQRT2
             if best is None or value < best[0]:
                 best = (value, nb)
@@ -89,8 +89,8 @@ def test_on_a_known_map_its_length_is_astar_s(case, corner_cutting: bool, connec
     assert result.collisions == 0 and result.replans == 0 and result.seen == 1.0
     if result.success:
         assert result.length == reference.length  # exactly: both count straight and diagonal steps
-        assert validate_path(grid, result.cells, corner_cutting, connectivity == 4) is None
-        assert result.cells[0] == start and result.cells[-1] == goal
+        assert validate_path(grid, result.path, corner_cutting, connectivity == 4) is None
+        assert result.path[0] == start and result.path[-1] == goal
         assert result.length_ratio == pytest.approx(1.0) or reference.length == 0
     else:
         assert result.reason.startswith("not connected") and math.isinf(result.length)
@@ -140,7 +140,7 @@ def test_sensed_drive_is_the_from_scratch_astar_robot_s(case, heading: int, radi
     cells, steps, arrived = scratch_robot(grid, start, goal, heading, radius)
     joined = math.isfinite(AStar(grid).plan(start, goal).length)
     assert result.success == arrived == joined  # D* Lite reaches every joined goal
-    assert result.cells == cells  # the same drive, cell for cell
+    assert result.path == cells  # the same drive, cell for cell
     if arrived:
         assert result.steps == steps
         assert result.length == path_length(cells) >= result.astar_length
@@ -165,7 +165,7 @@ def test_told_what_an_astar_robot_senses_it_plans_astar_s_length_at_every_step(c
         assert dstar.cost == plan.length
         if not plan.success or cell == goal:
             break
-        cell = plan.cells[1]
+        cell = plan.path[1]
         changed = know.sense(grid.free, cell)
         dstar.move_to(cell)
         dstar.update(changed, know.known)  # free and unseen cells are nonzero
@@ -181,7 +181,7 @@ def test_sensed_on_real_maps_reaches_every_joined_goal_and_judges_by_the_true_op
     for start, goal, heading in random_pairs(grid, 6, 3):
         result = planner.plan(grid, start, goal, heading)
         assert result.success and result.collisions == 0
-        assert validate_path(grid, result.cells) is None
+        assert validate_path(grid, result.path) is None
         assert result.astar_length == AStar(grid).plan(start, goal).length
         assert result.length >= result.astar_length - 1e-9
         assert len(result.poses) == result.steps + 1

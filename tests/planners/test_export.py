@@ -32,8 +32,8 @@ def test_ros_paths_are_metres_that_map_back_to_the_same_cells(tmp_path, suffix):
     result = _tb3_plan()
     out = export_path(result, TB3, tmp_path / f"path{suffix}")
     frame, positions = load_exported(out)
-    assert frame == "map" and len(positions) == len(result.cells)
-    assert [TB3.world_to_cell(p) for p in positions] == result.cells
+    assert frame == "map" and len(positions) == len(result.path)
+    assert [TB3.world_to_cell(p) for p in positions] == result.path
     # Metres, not cells: consecutive poses are one cell (0.05 m) or a diagonal apart.
     steps = np.hypot(*np.diff(np.asarray(positions), axis=0).T)
     assert np.all(np.isclose(steps, 0.05) | np.isclose(steps, 0.05 * math.sqrt(2)))
@@ -47,7 +47,7 @@ def test_nav_path_yaml_has_the_message_shape_and_unit_quaternions(tmp_path):
     q = first["orientation"]
     assert math.isclose(q["x"] ** 2 + q["y"] ** 2 + q["z"] ** 2 + q["w"] ** 2, 1.0)
     # The yaw points from the first cell to the second, in the map frame (y up).
-    (x0, y0), (x1, y1) = (TB3.cell_to_world(c) for c in result.cells[:2])
+    (x0, y0), (x1, y1) = (TB3.cell_to_world(c) for c in result.path[:2])
     yaw = 2 * math.atan2(q["z"], q["w"])
     assert math.isclose(math.remainder(yaw - math.atan2(y1 - y0, x1 - x0), 2 * math.pi), 0.0, abs_tol=1e-9)
 
@@ -57,7 +57,7 @@ def test_a_turned_origin_is_honoured():
     result = astar(grid, (0, 5), (7, 5))  # along the bottom row: east in cells
     frame, rows = export_rows(result, grid)
     assert frame == "map"
-    assert [grid.world_to_cell((r["x"], r["y"])) for r in rows] == result.cells
+    assert [grid.world_to_cell((r["x"], r["y"])) for r in rows] == result.path
     assert all(math.isclose(r["yaw"], math.pi / 2) for r in rows)  # east in the grid is north in the world
 
 
@@ -65,12 +65,12 @@ def test_maps_without_a_frame_export_cells_and_headings(tmp_path):
     grid = load_map("builtin:room-32-32-4")
     result = astar(grid, (22, 3), (2, 2))
     frame, positions = load_exported(export_path(result, grid, tmp_path / "p.json"))
-    assert frame == "cells" and [tuple(map(int, p)) for p in positions] == result.cells
+    assert frame == "cells" and [tuple(map(int, p)) for p in positions] == result.path
 
 
 def test_learned_poses_are_exported_as_driven_turns_included():
     result = PlanResult(
-        "hybrid", True, cells=[(0, 0), (1, 0)], length=1.0, poses=[(0, 0, 2), (0, 0, 0), (1, 0, 0)]
+        "hybrid", True, path=[(0, 0), (1, 0)], length=1.0, poses=[(0, 0, 2), (0, 0, 0), (1, 0, 0)]
     )
     assert path_poses(result) == [(0, 0, 2), (0, 0, 0), (1, 0, 0)]
     grid = Grid(np.ones((1, 2), bool), resolution=1.0, origin=(0.0, 0.0, 0.0))

@@ -74,8 +74,8 @@ def check_run(planner: LearnedPlanner, grid, start, goal, heading, result) -> No
     for x, y, _ in result.poses[1:]:
         if (x, y) != cells[-1]:
             cells.append((x, y))
-    assert result.cells == cells
-    assert validate_path(grid, result.cells) is None
+    assert result.path == cells
+    assert validate_path(grid, result.path) is None
     assert result.steps == len(moves)
     assert result.turns == sum(a != int(Action.FORWARD) for a in moves)
     assert 0 <= result.loops <= result.steps and 0 <= result.fallbacks <= result.steps
@@ -84,12 +84,12 @@ def check_run(planner: LearnedPlanner, grid, start, goal, heading, result) -> No
     assert max(visits.values()) <= planner.max_revisits + 1
     if result.success:
         assert result.reason == ""
-        assert result.cells[-1] == goal and result.actions[-1] == STOP
-        assert result.length == pytest.approx(path_length(result.cells), abs=1e-9)
+        assert result.path[-1] == goal and result.actions[-1] == STOP
+        assert result.length == pytest.approx(path_length(result.path), abs=1e-9)
     else:
         assert math.isinf(result.length)
         assert result.reason.startswith(("loop", "step budget")), result.reason
-        assert result.cells[-1] != goal
+        assert result.path[-1] != goal
         assert STOP not in result.actions
         if result.reason.startswith("loop"):
             assert max(visits.values()) == planner.max_revisits + 1
@@ -138,7 +138,7 @@ def test_the_default_step_budget_is_steps_per_side_times_width_plus_height(model
     pairs = random_pairs(maze, 20, seed=3)
     results = run_pairs(planner, maze, pairs)
     for r, (s, _, _) in zip(results, pairs, strict=True):
-        assert r.cells[0] == s and r.steps <= budget
+        assert r.path[0] == s and r.steps <= budget
         if r.reason.startswith("step budget"):
             assert r.steps == budget and f"{budget} steps" in r.reason
     assert any(r.reason.startswith("step budget") for r in results)
@@ -149,7 +149,7 @@ def test_a_start_on_the_goal_stops_at_once(model, kind):
     planner = LearnedPlanner(model, kind)
     r = planner.plan(PAPER, (5, 5), (5, 5), Heading.WEST)
     check_run(planner, PAPER, (5, 5), (5, 5), 4, r)
-    assert r.success and r.actions == [STOP] and r.cells == [(5, 5)] and r.poses == [(5, 5, 4)]
+    assert r.success and r.actions == [STOP] and r.path == [(5, 5)] and r.poses == [(5, 5, 4)]
     assert r.length == 0.0 and r.steps == 0 and r.turns == 0
 
 
@@ -174,7 +174,7 @@ def test_a_robot_walled_in_turns_until_a_pose_repeats_and_fails_with_loop(model,
     r = planner.plan(grid, (0, 0), (2, 0), Heading.NORTH, max_steps=1000)
     check_run(planner, grid, (0, 0), (2, 0), 2, r)
     assert not r.success and r.reason.startswith("loop")
-    assert r.cells == [(0, 0)] and r.turns == r.steps > 0
+    assert r.path == [(0, 0)] and r.turns == r.steps > 0
     visits = Counter(r.poses)
     assert max(visits.values()) == max_revisits + 1
     assert sum(v == max_revisits + 1 for v in visits.values()) == 1  # only the last pose got there

@@ -140,7 +140,7 @@ def test_a_map_without_resolution_is_written_at_one_metre_and_says_so(tmp_path: 
 def test_a_run_among_moving_obstacles_records_them_per_step(tmp_path: Path):
     grid = load_map("builtin:room-32-32-4")
     start, goal = (22, 3), (2, 2)
-    route = AStar(grid).plan(start, goal).cells
+    route = AStar(grid).plan(start, goal).path
     schedule = ObstacleSchedule.generate(grid, start, goal, seed=3, count=6, period=2, route=route)
     model = load_model("builtin:general")
     for planner in ("astar-replan", "hybrid"):
@@ -170,7 +170,7 @@ def test_a_run_among_moving_obstacles_records_them_per_step(tmp_path: Path):
 def test_exports_refuse_what_they_cannot_write(tmp_path: Path):
     grid = load_map("builtin:room-32-32-4")
     failed = AStar(grid).plan((22, 3), (22, 3))
-    failed.cells = []
+    failed.path = []
     with pytest.raises(ArgumentError, match="no path to export"):
         export_mcap(failed, grid, tmp_path / "f.mcap")
     other = ObstacleSchedule.generate(

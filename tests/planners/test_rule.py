@@ -79,9 +79,9 @@ def test_rule_with_a_model_follows_its_corner_rule(model):
     assert any(a.poses != b.poses for a, b in runs)
     for a, b in runs:
         if a.success:
-            assert validate_path(FIELD, a.cells, corner_cutting=False) is None
+            assert validate_path(FIELD, a.path, corner_cutting=False) is None
         if b.success:
-            assert validate_path(FIELD, b.cells, corner_cutting=True) is None
+            assert validate_path(FIELD, b.path, corner_cutting=True) is None
 
 
 def test_rule_reaches_every_goal_on_open_ground():
@@ -89,7 +89,7 @@ def test_rule_reaches_every_goal_on_open_ground():
     for s, g, h in random_pairs(OPEN, 50, seed=1):
         r = rule.plan(OPEN, s, g, h)
         assert r.success, (s, g, h, r.reason)
-        assert r.cells[0] == s and r.cells[-1] == g
+        assert r.path[0] == s and r.path[-1] == g
 
 
 @given(
@@ -106,8 +106,8 @@ def test_rule_never_collides(width, height, density, seed, corner_cutting):
         r = rule.plan(grid, s, g, h)
         assert r.collisions == 0
         assert all(grid.free[y, x] for x, y, _ in r.poses)
-        assert validate_path(grid, r.cells, corner_cutting=corner_cutting) is None
-        assert r.success == (r.cells[-1] == g and r.reason == "")
+        assert validate_path(grid, r.path, corner_cutting=corner_cutting) is None
+        assert r.success == (r.path[-1] == g and r.reason == "")
 
 
 def test_rule_runs_among_moving_obstacles(model):

@@ -20,7 +20,7 @@ from qnav.world.load import load_map
 def _run(grid: Grid, start, goal) -> PlanResult:  # type: ignore[no-untyped-def]
     r = make_planner("astar").plan(grid, start, goal, 0)
     assert r.success
-    r.poses = [(x, y, 0) for x, y in r.cells]
+    r.poses = [(x, y, 0) for x, y in r.path]
     return r
 
 

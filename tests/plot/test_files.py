@@ -41,7 +41,7 @@ def _astar(grid, start=START, goal=GOAL) -> PlanResult:
 
 def _driven(r: PlanResult) -> PlanResult:
     """``r`` with a pose (heading 0) per cell, as a learned planner reports it."""
-    r.poses = [(x, y, 0) for x, y in r.cells]
+    r.poses = [(x, y, 0) for x, y in r.path]
     return r
 
 
@@ -107,8 +107,8 @@ def _gallery() -> list:
     rooms = _astar(ROOM)
     paper = _astar(PAPER, (1, 1), (18, 18))
     return [
-        ("empty-room / self", ROOM, {"start": START, "goal": GOAL, "paths": {"astar": rooms.cells}}),
-        ("paper / self", PAPER, {"start": (1, 1), "goal": (18, 18), "paths": {"astar": paper.cells}}),
+        ("empty-room / self", ROOM, {"start": START, "goal": GOAL, "paths": {"astar": rooms.path}}),
+        ("paper / self", PAPER, {"start": (1, 1), "goal": (18, 18), "paths": {"astar": paper.path}}),
         ("empty-room / generated", ROOM, {"start": START, "goal": GOAL, "paths": {}}),
     ]
 
@@ -130,15 +130,15 @@ def _global_local() -> Figure:
     gl = GlobalLocalResult(
         "global-local",
         True,
-        r.cells,
+        r.path,
         length=r.length,
-        steps=len(r.cells) - 1,
-        route=r.cells,
-        waypoints=r.cells[4::4],
-        replan_cells=[r.cells[5]],
+        steps=len(r.path) - 1,
+        route=r.path,
+        waypoints=r.path[4::4],
+        replan_cells=[r.path[5]],
         replans=1,
         recoveries=1,
-        recovery_cells=[r.cells[7]],
+        recovery_cells=[r.path[7]],
     )
     return plot_global_local(ROOM, gl, START, GOAL, zoom=4)
 
@@ -149,14 +149,14 @@ def _schedule() -> ObstacleSchedule:
 
 def _draw_map_figure() -> Figure:
     fig = new_figure((4, 4))
-    draw_map(fig.subplots(), ROOM, start=START, goal=GOAL, paths={"astar": _astar(ROOM).cells})
+    draw_map(fig.subplots(), ROOM, start=START, goal=GOAL, paths={"astar": _astar(ROOM).path})
     return fig
 
 
 # name -> (a figure, the smallest and largest plausible (width, height) in pixels at 120 dpi)
 FIGURES: dict[str, tuple[Callable[[], Figure], tuple[int, int], tuple[int, int]]] = {
     "plot_map": (
-        lambda: plot_map(ROOM, start=START, goal=GOAL, paths={"astar": _astar(ROOM).cells}),
+        lambda: plot_map(ROOM, start=START, goal=GOAL, paths={"astar": _astar(ROOM).path}),
         (500, 500),
         (700, 700),
     ),

@@ -55,8 +55,8 @@ def test_a_bag_of_a_ros_map_gives_the_same_plan_as_its_yaml(tmp_path: Path):
     start, goal = (ros.world_to_cell((-2.0, -0.5)), ros.world_to_cell((1.5, 0.5)))
     assert (bag.world_to_cell((-2.0, -0.5)), bag.world_to_cell((1.5, 0.5))) == (start, goal)
     a, b = astar(ros, start, goal), astar(bag, start, goal)
-    assert a.success and a.cells == b.cells and a.length == b.length
-    assert [ros.cell_to_world(c) for c in a.cells] == [bag.cell_to_world(c) for c in b.cells]
+    assert a.success and a.path == b.path and a.length == b.length
+    assert [ros.cell_to_world(c) for c in a.path] == [bag.cell_to_world(c) for c in b.path]
 
 
 def test_every_int8_value_is_read_as_map_saver_trinary(tmp_path: Path):

@@ -23,8 +23,8 @@ RANDOM = load_map("builtin:random-32-32-10")
 ROOM = load_map("builtin:empty-room")
 START, GOAL = (2, 29), (30, 3)
 #: The static A* paths the obstacles start on (the caller plans them: the world knows no planner).
-ROUTE = AStar(RANDOM).plan(START, GOAL).cells
-ROOM_ROUTE = AStar(ROOM).plan((1, 1), (14, 14)).cells
+ROUTE = AStar(RANDOM).plan(START, GOAL).path
+ROOM_ROUTE = AStar(ROOM).plan((1, 1), (14, 14)).path
 
 
 def _layouts(schedule: ObstacleSchedule, steps: int) -> list[np.ndarray]:
@@ -98,7 +98,7 @@ def test_never_on_start_goal_or_robot_and_the_walls_never_change():
 
 
 def test_path_placement_starts_obstacles_on_the_static_path():
-    path = set(AStar(RANDOM).plan(START, GOAL).cells)
+    path = set(AStar(RANDOM).plan(START, GOAL).path)
     schedule = ObstacleSchedule.generate(RANDOM, START, GOAL, route=ROUTE, seed=0, count=10, size=1)
     assert all(o.cell in path for o in schedule.obstacles)
     uniform = ObstacleSchedule.generate(
@@ -234,7 +234,7 @@ def test_property_no_obstacle_ever_covers_start_goal_robot_or_a_wall(
             kind=kind,
             size=size,
             placement=placement,
-            route=AStar(grid).plan(start, goal).cells,
+            route=AStar(grid).plan(start, goal).path,
         )
     except ArgumentError as exc:  # a map too crowded for an obstacle is refused, never mis-built
         msg = str(exc)

@@ -138,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
                 grid,
                 start=start,
                 goal=goal,
-                paths={args.planner: result.cells},
+                paths={args.planner: result.path},
                 title=f"{args.planner} on {grid.name}: {verdict}",
             ),
             args.plot,
@@ -173,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"{args.planner} on {grid.name}: {start} -> {goal}{_facing(args.yaw, heading, grid)}: "
             f"length {_length(result.length, grid)}, "
-            f"{len(result.cells)} cells, {result.steps} steps, {result.turns} turns, "
+            f"{len(result.path)} cells, {result.steps} steps, {result.turns} turns, "
             f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
             + _decided(result)
             + _global_counts(result)
@@ -203,10 +203,10 @@ def world_keys(result: PlanResult, grid: Grid) -> dict[str, object]:
     """The JSON keys in the map's metric frame: ``length_m`` (the length in cells times the
     resolution, ``None`` on failure) and ``path_world`` (``[x, y]`` metres of each path cell's
     centre, :meth:`Grid.cell_to_world`). Both are ``None`` on a map without a resolution."""
+    result.on_map(grid)
     if grid.resolution is None:
         return {"length_m": None, "path_world": None}
-    length_m = result.length * grid.resolution if math.isfinite(result.length) else None
-    return {"length_m": length_m, "path_world": [list(grid.cell_to_world(c)) for c in result.cells]}
+    return {"length_m": result.length_m, "path_world": [list(grid.cell_to_world(c)) for c in result.path]}
 
 
 def _length(length: float, grid: Grid, digits: int = 6) -> str:

@@ -164,7 +164,7 @@ def evaluate_dynamic(
     results: dict[str, list[PlanResult]] = {p: [] for p in planners}
     routes = AStar(grid)  # the static routes the obstacles are placed on: one search set-up per map
     for i, (s, g, h) in enumerate(pairs):
-        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i), route=routes.plan(s, g).cells)
+        schedule = obstacles.schedule(grid, s, g, schedule_seed(seed, i), route=routes.plan(s, g).path)
         schedules.append(schedule)
         ref = static_optimum(schedule, cc)
         for p in planners:

@@ -68,7 +68,7 @@ def export_path(
     fmt = FORMATS.get(p.suffix.lower())
     if fmt is None:
         raise ArgumentError(f"--export: {p}: give a name ending in {NAMES}")
-    if not result.success and not result.cells:
+    if not result.success and not result.path:
         raise ArgumentError(f"--export: the plan failed ({result.reason}); there is no path to export")
     if fmt == "mcap":
         from qnav.planners.mcap_export import export_mcap

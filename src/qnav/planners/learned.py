@@ -268,7 +268,7 @@ class LearnedPlanner:
         return PlanResult(
             planner=self.name,
             success=success,
-            cells=run.cells(),
+            path=run.cells(),
             length=run.length if success else float("inf"),
             seconds=time.perf_counter() - t0,
             reason=run.reason,
@@ -280,7 +280,7 @@ class LearnedPlanner:
             fallbacks=run.fallbacks,
             loops=run.loops,
             decisions=run.decisions,
-        )
+        ).on_map(grid)
 
     def drive(
         self,
@@ -343,7 +343,7 @@ class LearnedPlanner:
             moving=True,
             decisions=drive.decisions,
         )
-        return finish_run(res, ref, drive.reason, t0)
+        return finish_run(res, ref, drive.reason, t0).on_map(grid)
 
 
 def untrained_model(corner_cutting: bool = False) -> Model:

@@ -173,7 +173,7 @@ def export_mcap(
     docstring for the topics and stamps. Returns the path."""
     from mcap_ros2.writer import Writer
 
-    if not result.cells:
+    if not result.path:
         raise ArgumentError(f"--export: the plan failed ({result.reason}); there is no path to export")
     if not (math.isfinite(step_seconds) and step_seconds > 0):
         raise ArgumentError(f"export: step_seconds {step_seconds} must be a positive number")
@@ -189,7 +189,7 @@ def export_mcap(
     writer.write_message(
         "/map", schemas["/map"], occupancy_grid_message(mgrid, START_NS, FRAME), log_time=START_NS
     )
-    plan = [_stamped(mgrid, p, START_NS) for p in travel_poses(result.cells, start_heading)]
+    plan = [_stamped(mgrid, p, START_NS) for p in travel_poses(result.path, start_heading)]
     writer.write_message(
         "/plan", schemas["/plan"], {"header": _header(START_NS), "poses": plan}, log_time=START_NS
     )

@@ -29,4 +29,4 @@ def path_poses(result: PlanResult, start_heading: int = 0) -> list[tuple[int, in
     the direction of travel (the last cell keeps the last direction)."""
     if result.poses:
         return [tuple(p) for p in result.poses]  # type: ignore[misc]
-    return travel_poses(result.cells, start_heading)
+    return travel_poses(result.path, start_heading)

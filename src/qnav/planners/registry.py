@@ -75,9 +75,9 @@ class SearchPlanner:
     def plan(self, grid: Grid, start: Cell, goal: Cell, heading: int | Heading = Heading.EAST) -> PlanResult:
         result = self._search(grid).plan(start, goal)
         if result.success:
-            result.turns = path_turns(result.cells, int(heading))
-            result.steps = len(result.cells) - 1 + result.turns
-        return result
+            result.turns = path_turns(result.path, int(heading))
+            result.steps = len(result.path) - 1 + result.turns
+        return result.on_map(grid)
 
 
 #: What a factory is given: the planner's name, the model (or None) and the options
@@ -231,7 +231,7 @@ def make_planner(
             f"planner {name} cannot run with --known {known}: it reads the whole map "
             f"(planners that can: {can})"
         )
-    _check_model(spec, model, model_file, " (--model FILE.npz)")
+    _check_model(spec, model, model_file)
     return spec.factory(
         name,
         model,
@@ -261,23 +261,31 @@ def make_moving_planner(
     return spec.factory(name, model, corner_cutting=corner_cutting, steps_per_side=steps_per_side)
 
 
-def _check_model(spec: PlannerSpec, model: Model | None, model_file: str | None, hint: str = "") -> None:
+#: What an error about a missing model suggests: a model of one's own or the shipped one.
+MODEL_HINT = "give --model FILE.npz (from qnav train) or --model builtin:general (the shipped model)"
+
+
+def _check_model(spec: PlannerSpec, model: Model | None, model_file: str | None) -> None:
     """Refuse a planner that needs a model without one, or with a model lacking its networks."""
     if spec.needs_model:
         if model is None:
-            raise ArgumentError(f"planner {spec.name} needs a trained model{hint}")
+            raise ArgumentError(f"planner {spec.name} needs a trained model: {MODEL_HINT}")
         _check_networks(spec, model, model_file)
+
+
+def model_lacks(name: str, model: Model) -> str | None:
+    """What ``model`` lacks for the planner ``name`` (``None``: nothing), in words naming the fix."""
+    spec = planner_spec(name)
+    if "network" in spec.networks and model.network is None:
+        return "no network trained on its Q-table; train it with the hybrid pipeline (qnav train --hybrid)"
+    if "ann" in spec.networks and model.ann is None:
+        return "no ANN-only network; train it with the full pipeline (qnav demo)"
+    return None
 
 
 def _check_networks(spec: PlannerSpec, model: Model, model_file: str | None) -> None:
     """Refuse, naming the planner and the model file, a model without the network ``name`` needs."""
-    which = f"the model {model_file}" if model_file else "this model"
-    if "network" in spec.networks and model.network is None:
-        raise ArgumentError(
-            f"planner {spec.name}: {which} has no network trained on its Q-table; "
-            "train it with the hybrid pipeline (qnav train --hybrid)"
-        )
-    if "ann" in spec.networks and model.ann is None:
-        raise ArgumentError(
-            f"planner ann: {which} has no ANN-only network; train it with the full pipeline (qnav demo)"
-        )
+    lacks = model_lacks(spec.name, model)
+    if lacks is not None:
+        which = f"the model {model_file}" if model_file else "this model"
+        raise ArgumentError(f"planner {spec.name}: {which} has {lacks}")

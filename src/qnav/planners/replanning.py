@@ -115,7 +115,7 @@ def run_astar(
     patience = wait_budget if wait_budget is not None else max(8, 4 * schedule.period)
     world = schedule.world()
     (x, y), goal, h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
-    res = PlanResult(name, False, poses=[(x, y, h)], cells=[(x, y)], length=0.0, moving=True)
+    res = PlanResult(name, False, poses=[(x, y, h)], path=[(x, y)], length=0.0, moving=True)
     ref = static_optimum(schedule, corner_cutting) if astar_length is None else astar_length
     if not math.isfinite(ref):  # no waiting opens a path the walls close
         return finish_run(
@@ -137,7 +137,7 @@ def run_astar(
                 _sense_window(known, world.free, x, y)
             plan = AStar(grid.with_free(known.copy()), corner_cutting=corner_cutting).plan((x, y), goal)
             if plan.success:
-                return plan.cells
+                return plan.path
         return None
 
     path: list[Cell] | None = None  # once it has one, astar-once keeps it for good
@@ -165,7 +165,7 @@ def run_astar(
                 return finish_run(res, ref, f"collision: forward from {(x, y)} into {(nx, ny)}", t0)
             res.length += DIAGONAL_COST if (nx != x and ny != y) else 1.0
             x, y, i = nx, ny, i + 1
-            res.cells.append((x, y))
+            res.path.append((x, y))
             waited = 0
         elif action == Action.STOP:
             res.waits += 1
@@ -214,4 +214,4 @@ class AStarRobot:
             astar_length=astar_length,
             corner_cutting=self.corner_cutting,
             steps_per_side=self.steps_per_side,
-        )
+        ).on_map(schedule.grid)

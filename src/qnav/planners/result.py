@@ -7,7 +7,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from qnav.world.grid import Cell
+from qnav.world.grid import Cell, Grid
 
 
 @dataclass
@@ -79,11 +79,12 @@ class PlanResult:
         planner: the planner's name (``"astar"``, ...).
         success: True only if the path reaches the goal (among obstacles: within the step budget
             and without a collision).
-        cells: the path as ``(x, y)`` cells from start to goal inclusive; on failure, the cells
+        path: the path as ``(x, y)`` cells from start to goal inclusive; on failure, the cells
             driven (learned planners, ``global-local``, every run among obstacles) or none
-            (search planners).
+            (search planners). The same name as the JSON's ``path`` key.
         length: path length in cells (1 per orthogonal step, sqrt(2) per diagonal); ``inf`` on
             failure, except among obstacles, where it is the length driven also on failure.
+            :attr:`length_m` is the same in metres on a map with a resolution.
         expansions: nodes taken off the open list (search planners), else 0.
         seconds: wall time of the query.
         reason: why it failed (``""`` on success): a short tag, a colon, then the details;
@@ -122,11 +123,14 @@ class PlanResult:
             driving on what it knows, :mod:`qnav.planners.sensed`; 1.0 on a known map), else
             ``None``. Such a run also fills ``astar_length`` on a static map, and
             :meth:`to_dict` then gives ``seen``, ``astar_length`` and ``length_ratio``.
+        resolution: metres per cell of the map planned on (``None``: a map without a metric
+            frame); the planners fill it (:meth:`on_map`) so that :attr:`length_m` can be given.
+            Not a key of :meth:`to_dict` (the map's own property).
     """
 
     planner: str
     success: bool
-    cells: list[Cell] = field(default_factory=list)
+    path: list[Cell] = field(default_factory=list)
     length: float = float("inf")
     expansions: int = 0
     seconds: float = 0.0
@@ -145,6 +149,29 @@ class PlanResult:
     waits: int = 0
     decisions: Decisions | None = None
     seen: float | None = None
+    resolution: float | None = None
+
+    @property
+    def length_m(self) -> float | None:
+        """``length`` in metres (times the map's resolution); ``None`` without a resolution or a length."""
+        if self.resolution is None or not math.isfinite(self.length):
+            return None
+        return self.length * self.resolution
+
+    def on_map(self, grid: Grid) -> PlanResult:
+        """Note ``grid``'s resolution (for :attr:`length_m`) and return this result."""
+        self.resolution = grid.resolution
+        return self
+
+    # ``cells``: the old name of ``path``, kept only while branches written against it are merged;
+    # it goes when no module reads ``.cells`` (grep '\.cells\b' src tests).
+    @property
+    def cells(self) -> list[Cell]:
+        return self.path
+
+    @cells.setter
+    def cells(self, value: list[Cell]) -> None:
+        self.path = value
 
     @property
     def length_ratio(self) -> float | None:
@@ -154,18 +181,19 @@ class PlanResult:
         return self.length / self.astar_length
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dictionary (cells as ``[x, y]`` lists under ``path``). A static plan gives
-        every field but the moving-obstacle ones (``inf`` length as ``None``); a run among
-        obstacles gives its own set: success, collisions, lengths (``astar_length``, ``None``
-        when infinite; ``extra_length``; ``length_ratio``), replans, waits, steps, turns,
-        reason, poses, path and seconds. Both add the :class:`Decisions` keys where there are
-        decisions."""
+        """A JSON-ready dictionary under the attributes' names (cells as ``[x, y]`` lists). A
+        static plan gives every field but the moving-obstacle ones (``inf`` length as ``None``)
+        and ``length_m``; a run among obstacles gives its own set: success, collisions, lengths
+        (``length``, ``length_m``, ``astar_length``, ``None`` when infinite; ``extra_length``;
+        ``length_ratio``), replans, waits, steps, turns, reason, poses, path and seconds. Both
+        add the :class:`Decisions` keys where there are decisions."""
         if self.moving:
             return {
                 "planner": self.planner,
                 "success": self.success,
                 "collisions": self.collisions,
                 "length": self.length,
+                "length_m": self.length_m,
                 "astar_length": None if math.isinf(self.astar_length) else self.astar_length,
                 "extra_length": self.extra_length,
                 "length_ratio": self.length_ratio,
@@ -175,19 +203,20 @@ class PlanResult:
                 "turns": self.turns,
                 "reason": self.reason,
                 "poses": [list(p) for p in self.poses],
-                "path": [list(c) for c in self.cells],
+                "path": [list(c) for c in self.path],
                 "seconds": self.seconds,
                 **self._decision_keys(),
             }
         d = asdict(self)
-        for key in ("moving", "astar_length", "extra_length", "waits", "decisions", "seen"):
+        for key in ("moving", "astar_length", "extra_length", "waits", "decisions", "seen", "resolution"):
             del d[key]
         d.update(self._decision_keys())
         if self.seen is not None:
             finite = math.isfinite(self.astar_length)
             d.update(seen=self.seen, astar_length=self.astar_length if finite else None)
             d["length_ratio"] = self.length_ratio
-        d["path"] = [list(c) for c in d.pop("cells")]
+        d["path"] = [list(c) for c in d["path"]]
+        d["length_m"] = self.length_m
         d["poses"] = [list(p) for p in d["poses"]]
         if d["length"] == float("inf"):
             d["length"] = None

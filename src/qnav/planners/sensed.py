@@ -123,7 +123,7 @@ class AStarRoute:
         grid = Grid(self._knowledge.passable(), name="known")
         plan = AStar(grid, self.connectivity, self.corner_cutting).plan(cell, self._goal)
         self.expansions += plan.expansions
-        return plan.cells if plan.success else None
+        return plan.path if plan.success else None
 
     def begin(self, knowledge: Knowledge, start: Cell, goal: Cell) -> Route | None:
         self._knowledge, self._goal = knowledge, goal
@@ -164,7 +164,7 @@ def drive(
     world = grid.free
     budget = max_steps if max_steps is not None else drive_budget(grid)
     (x, y), h = start, int(heading) % N_HEADINGS
-    res = PlanResult(source.name, False, cells=[(x, y)], poses=[(x, y, h)], length=0.0)
+    res = PlanResult(source.name, False, path=[(x, y)], poses=[(x, y, h)], length=0.0)
     knowledge.sense(world, (x, y))
     route = source.begin(knowledge, (x, y), goal)
     i = 0  # the robot stands on route[i]
@@ -189,7 +189,7 @@ def drive(
             reason = f"collision: forward from {(x, y)} into {(nx, ny)}"
             break
         x, y, i = nx, ny, i + 1
-        res.cells.append((x, y))
+        res.path.append((x, y))
         res.poses.append((x, y, h))
         changed = knowledge.sense(world, (x, y))
         if changed.size:
@@ -200,7 +200,7 @@ def drive(
                 route, i = new, 0
     res.success = not reason
     res.reason = reason
-    res.length = path_length(res.cells) if res.success else math.inf
+    res.length = path_length(res.path) if res.success else math.inf
     res.expansions = source.expansions
     res.astar_length = astar_length
     res.seen = knowledge.seen_share(world)
@@ -263,4 +263,4 @@ class DStarLitePlanner:
             max_steps=drive_budget(grid, self.steps_per_side),
             astar_length=reference,
             corner_cutting=self.corner_cutting,
-        )
+        ).on_map(grid)

@@ -25,7 +25,7 @@ def plot_side_by_side(grid: Grid, results: Mapping[str, PlanResult], start: Cell
     fig = new_figure((3.6 * n, 3.9))
     axes = fig.subplots(1, n, squeeze=False)
     for ax, (name, r) in zip(axes[0], results.items(), strict=True):
-        draw_map(ax, grid, start=start, goal=goal, paths={name: r.cells})
+        draw_map(ax, grid, start=start, goal=goal, paths={name: r.path})
         verdict = (
             f"length {r.length:.2f}, {r.turns} turns" if r.success else f"FAILED: {r.reason.split(':')[0]}"
         )
@@ -98,7 +98,7 @@ def animate_run(
 
     if isinstance(scale, bool) or not isinstance(scale, int) or not 1 <= scale <= 256:
         raise ArgumentError(f"scale {scale!r} must be an integer in 1..256")
-    poses = result.poses or [(c[0], c[1], 0) for c in result.cells]
+    poses = result.poses or [(c[0], c[1], 0) for c in result.path]
     if not poses:
         raise ArgumentError("animate_run: the run has no poses to draw")
     rows, cols, k, s = frame_window(grid.shape, [(int(p[0]), int(p[1])) for p in poses] + [goal], scale)

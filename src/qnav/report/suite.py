@@ -54,7 +54,7 @@ def write_moving_gif(spec: MapSpec, record: dict[str, Any], path: Path) -> Path:
     grid = job_map(spec, record["seed"])
     m = record["moving"]
     start, goal = tuple(m["start"]), tuple(m["goal"])
-    route = AStar(grid).plan(start, goal).cells
+    route = AStar(grid).plan(start, goal).path
     schedule = spec.obstacles.schedule(grid, start, goal, m["schedule_seed"], route=route)
     runs = {k: [tuple(p) for p in v] for k, v in m["poses"].items()}
     return animate_dynamic(schedule, runs, path, outcomes=m.get("outcomes"), force=True)

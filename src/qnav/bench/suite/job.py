@@ -166,7 +166,7 @@ def run_job(spec: MapSpec, regime: Regime, seed: int, planners: Sequence[str]) -
             # Only a re-planning planner has the column, so other suites' CSVs keep theirs.
             extra = {"replans": res.replans} if PLANNERS[name].replans else {}
             rows.append(_row(spec, regime, name, seed, i, query, res, astar, ratio) | extra | _decided(res))
-    paths = {name: [list(c) for c in evaluation.results[name][0].cells] for name in planners}
+    paths = {name: [list(c) for c in evaluation.results[name][0].path] for name in planners}
     return {
         **record,
         "rows": rows,
@@ -260,7 +260,7 @@ def _moving_job_parts(
         "gallery": {
             "start": list(pairs[0][0]),
             "goal": list(pairs[0][1]),
-            "paths": {name: [list(c) for c in r.cells] for name, r in first.items()},
+            "paths": {name: [list(c) for c in r.path] for name, r in first.items()},
         },
         "moving": {
             "pair": k,
