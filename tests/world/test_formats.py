@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 
 from qnav.cli.args import add_loader_options, loader_kwargs
-from qnav.errors import ArgumentError
+from qnav.errors import ArgumentError, MapFormatError
 from qnav.world.formats import (
-    FALLBACK,
     FORMATS,
     cli_options,
     kind_of_head,
@@ -28,7 +27,7 @@ from qnav.world.load import load_map_file, sniff_kind
 
 def test_the_registry_holds_the_five_formats_in_sniffing_order():
     assert list(FORMATS) == ["movingai", "ros", "mcap", "ascii", "image"]
-    assert FORMATS[FALLBACK].sniff is None
+    assert all(f.sniff is not None for f in FORMATS.values())  # no fallback: nothing is guessed
     assert {k for k, f in FORMATS.items() if f.writer is None} == {"image"}
 
 
@@ -81,9 +80,13 @@ def test_suffixes_choose_a_kind(suffix: str, kind: str | None):
         (b"\x89PNG\r\n", "image"),
         (b"\x89MCAP0\r\n\x01", "mcap"),
         (b"....\n.##.\n", "ascii"),
+        (b"; a comment { with anything }\n.S.G\n", "ascii"),
+        (b'{"width": 3}', None),
+        (b"\x00\x01\x02 octree", None),
+        (b"hello, world", None),
     ],
 )
-def test_sniffers_in_registry_order(head: bytes, kind: str):
+def test_sniffers_in_registry_order(head: bytes, kind: str | None):
     assert kind_of_head(head) == kind
 
 
@@ -141,9 +144,11 @@ def test_importing_the_world_pulls_in_no_heavy_dependency():
     import subprocess
     import sys
 
+    # Gymnasium is imported (when installed) to register qnav/GridNav-v0 by name: the
+    # environment's module, numba and the rest stay out (tests/env/test_registration.py).
     code = (
         "import sys, qnav.world, qnav.world.formats, qnav.world.obstacle_schedule\n"
-        "heavy = ('PIL', 'yaml', 'numba', 'gymnasium', 'matplotlib',\n"
+        "heavy = ('PIL', 'yaml', 'numba', 'matplotlib',\n"
         "         'qnav.env', 'qnav.learn', 'qnav.planners')\n"
         "print(sorted(m for m in sys.modules if m.startswith(heavy)))"
     )
@@ -157,3 +162,29 @@ def test_every_builtin_map_is_of_a_registered_kind_and_suffix():
     for entry in BUILTINS.values():
         assert entry.kind in FORMATS
         assert kind_of_suffix(Path(entry.file).suffix) == entry.kind
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "said"),
+    [
+        ("m.json", b'{"map": [[0, 1]]}\n', "no reader recognises a .json file"),
+        ("tree.bt", b"# Octomap OcTree binary file\n\x00\x07", "no reader recognises a .bt file"),
+        ("notes.txt", b"Shopping: eggs, milk\n", "a .txt file whose text is not an ASCII map"),
+        ("noext", b"<svg></svg>", "no reader recognises its content"),
+    ],
+)
+def test_a_file_that_is_no_map_is_an_unsupported_format_naming_the_formats(tmp_path, name, content, said):
+    path = tmp_path / name
+    path.write_bytes(content)
+    with pytest.raises(MapFormatError) as err:
+        load_map_file(path)
+    text = str(err.value)
+    assert text.startswith(f"{path}: unsupported map format ({said}")
+    assert all(f"{kind} (" in text for kind in FORMATS) and ".yaml" in text and ".txt" in text
+
+
+def test_a_txt_map_with_a_typo_past_its_head_still_names_the_character(tmp_path):
+    path = tmp_path / "m.txt"
+    path.write_text("....\n" * 20 + "..x.\n")
+    with pytest.raises(MapFormatError, match="unknown character 'x' at x=2, y=20"):
+        load_map_file(path)

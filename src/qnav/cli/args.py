@@ -232,8 +232,33 @@ def endpoints(args: argparse.Namespace, grid: Grid) -> tuple[Cell | None, Cell |
                 raise ArgumentError(f"--world: the map {grid.name} has no metric frame; give cells")
             out.append(world_cell(grid, parse_point(value, option), option))
         else:
-            out.append(grid.require_free(parse_cell(value, option), option))
+            out.append(_cell_arg(grid, value, option))
     return out[0], out[1]
+
+
+def _cell_arg(grid: Grid, text: str, option: str) -> Cell:
+    """``--start``/``--goal`` as a free cell; a value that reads as metres (``1.5,2``, or cells
+    outside a metric map) says to add ``--world``."""
+    metres = f"; for metres in the map frame of {grid.name}, add --world"
+    try:
+        cell = parse_cell(text, option)
+    except ArgumentError:
+        try:
+            parse_point(text, option)
+        except ArgumentError:
+            raise ArgumentError(f"{option}: {text!r} is not X,Y with two integers (column,row)") from None
+        if grid.resolution is None:
+            raise ArgumentError(
+                f"{option}: {text!r} is not X,Y with two integers (column,row); "
+                f"the map {grid.name} has no metric frame, so give cells"
+            ) from None
+        raise ArgumentError(f"{option}: {text!r} is not X,Y with two integers (column,row){metres}") from None
+    if grid.resolution is not None and not grid.in_bounds(cell):
+        try:
+            grid.require_free(cell, option)
+        except InvalidPose as exc:
+            raise InvalidPose(f"{exc}{metres}") from None
+    return grid.require_free(cell, option)
 
 
 def world_cell(grid: Grid, point: tuple[float, float], option: str) -> Cell:

@@ -15,9 +15,10 @@ from qnav.cli.args import (
     load_model_arg,
     spacing_arg,
 )
+from qnav.cli.notes import note
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
-from qnav.planners.registry import planner_names
+from qnav.planners.registry import MODEL_HINT, model_lacks, planner_names
 from qnav.world.movingai import MAX_SCEN_LINES
 
 #: The planners ``evaluate`` runs unless told: the learned ones, global-local (when the model
@@ -35,10 +36,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="MODEL",
         help="trained model (.npz); needed unless every planner needs none (rule, astar, dijkstra)",
     )
-    add_map_options(p)
+    add_map_options(p, required=False)
     src = p.add_mutually_exclusive_group()
     src.add_argument(
-        "--scen", type=file_name, metavar="FILE.scen", help="take the pairs from a MovingAI scenario file"
+        "--scen",
+        type=file_name,
+        metavar="FILE.scen",
+        help="take the pairs from a MovingAI scenario file, or builtin:NAME for a built-in map's own "
+        "(which is then the default --map)",
     )
     src.add_argument(
         "--pairs",
@@ -73,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     from qnav.evaluate.compare import evaluate, format_table, random_pairs
     from qnav.learn.model import check_model_fits
     from qnav.planners.registry import make_planner, planner_spec
+    from qnav.world.builtin import scen_source
     from qnav.world.movingai import check_scen_fits, read_scen
 
     spacing = spacing_arg(args)
@@ -86,18 +92,28 @@ def run(args: argparse.Namespace) -> int:
     names = list(given or DEFAULT_PLANNERS)
     needing = [n for n in names if planner_spec(n).needs_model]
     if needing and args.model is None:
-        raise ArgumentError(f"--model: the planners {', '.join(needing)} need a trained model (.npz)")
+        raise ArgumentError(f"--model: the planners {', '.join(needing)} need a trained model: {MODEL_HINT}")
     model = load_model_arg(args.model)
-    if given is None and model is not None and model.network is None:
-        names.remove("global-local")  # it needs the network; the hybrid's refusal names why
-    grid = load_map_arg(args)
+    if given is None and model is not None:
+        # The default list runs what the model can serve and says what it skipped (a planner
+        # asked for by --planners is refused instead, naming what the model lacks).
+        lacking = {n: model_lacks(n, model) for n in names}
+        skipped = [n for n, why in lacking.items() if why is not None]
+        for why in dict.fromkeys(lacking[n] for n in skipped):
+            these = [n for n in skipped if lacking[n] == why]
+            note(args, f"skipped {', '.join(these)}: the model {args.model} has {why}")
+        names = [n for n in names if n not in skipped]
+    scen, brought = scen_source(args.scen) if args.scen is not None else (None, None)
+    if args.map is None and brought is None:
+        raise ArgumentError("--map: required (or --scen builtin:NAME, which brings its map)")
+    grid = load_map_arg(args, args.map or brought)
     if model is not None:
         check_model_fits(model, grid)
-    if args.scen is not None:
-        lines = read_scen(args.scen)
+    if scen is not None:
+        lines = read_scen(scen)
         if args.limit is not None:
             lines = lines[: args.limit]
-        check_scen_fits(lines, grid, args.scen)
+        check_scen_fits(lines, grid, str(scen))
         headings = np.random.default_rng(args.seed).integers(8, size=len(lines))
         pairs = [(s.start, s.goal, int(h)) for s, h in zip(lines, headings, strict=True)]
     else:

@@ -11,7 +11,7 @@ from qnav.cli.args import add_map_options, bounded_int, file_name, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
 from qnav.planners.registry import SEARCH_PLANNERS
-from qnav.world.builtin import BUILTINS, PREFIX, builtin_entry, builtin_scen_path
+from qnav.world.builtin import BUILTINS, PREFIX, scen_source
 from qnav.world.movingai import MAX_SCEN_LINES, check_one_map, check_scen_fits, read_scen
 
 
@@ -53,14 +53,8 @@ def _find_map(scen: Path, map_name: str) -> str:
 def run(args: argparse.Namespace) -> int:
     from qnav.planners.registry import SearchPlanner
 
-    if args.scen.startswith(PREFIX):
-        path = builtin_scen_path(args.scen)
-        if path is None:
-            raise ArgumentError(f"{args.scen}: this built-in map has no .scen file")
-        map_spec = args.map or PREFIX + builtin_entry(args.scen).name
-    else:
-        path = Path(args.scen)
-        map_spec = args.map
+    path, brought = scen_source(args.scen)
+    map_spec = args.map or brought
     if args.last and args.limit is None:
         raise ArgumentError("--last: give --limit N too (the last N lines)")
     if args.tolerance is not None and not (math.isfinite(args.tolerance) and args.tolerance >= 0):

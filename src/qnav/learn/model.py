@@ -103,6 +103,8 @@ def save_model(model: Model, path: str | os.PathLike[str], *, force: bool = Fals
         if net is not None:
             arrays.update(net.arrays(prefix))
             meta[f"{label}_rule"] = net.rule
+        else:  # a model read with a network and saved without: its record of one goes too
+            meta.pop(f"{label}_rule", None)
     buf = io.BytesIO()
     np.savez_compressed(
         buf, q_keys=keys, q_values=q, q_visits=visits, metadata=np.array(json.dumps(meta)), **arrays

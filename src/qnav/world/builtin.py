@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from qnav.errors import MapFormatError
+from qnav.errors import MapFormatError, ScenarioError
 from qnav.world.formats import read_as
 from qnav.world.grid import Grid
 
@@ -93,6 +93,20 @@ def builtin_scen_path(name: str) -> Path | None:
     """The shipped ``.scen`` file of the built-in map ``name``, if it has one."""
     entry = builtin_entry(name)
     return data_path(entry.scen) if entry.scen else None
+
+
+def scen_source(spec: str) -> tuple[Path, str | None]:
+    """The ``.scen`` file that ``spec`` names, and the map it brings: a path brings none;
+    ``builtin:NAME`` is the built-in map's shipped scenarios, and brings ``builtin:NAME``. The
+    one resolver of every option that takes a ``.scen`` (a built-in map without one is a
+    :class:`~qnav.errors.ScenarioError`)."""
+    if not spec.startswith(PREFIX):
+        return Path(spec), None
+    path = builtin_scen_path(spec)
+    if path is None:
+        have = ", ".join(PREFIX + n for n, e in BUILTINS.items() if e.scen)
+        raise ScenarioError(f"{spec}: this built-in map has no .scen file (those with one: {have})")
+    return path, PREFIX + builtin_entry(spec).name
 
 
 def _renamed(grid: Grid, name: str) -> Grid:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from qnav.errors import ArgumentError
+from qnav.world.ascii import ASCII_BLOCKED, ASCII_FREE
 from qnav.world.grid import Grid
 
 #: How many leading bytes of a file the sniffers see.
@@ -116,6 +117,18 @@ def _is_image(head: bytes) -> bool:
     )
 
 
+def looks_like_ascii(head: bytes) -> bool:
+    """True when the head reads as an ASCII map (:mod:`qnav.world.ascii`): every line a comment
+    (``;``) or made only of the map's characters. An empty head is one (the reader then says the
+    file is empty); a JSON object, a binary file or prose is not."""
+    text = head.removeprefix(b"\xef\xbb\xbf").decode("ascii", errors="replace")
+    lines = text.replace("\r", "\n").split("\n")
+    return all(line.lstrip().startswith(";") or set(line) <= _ASCII_CHARS for line in lines)
+
+
+_ASCII_CHARS = ASCII_FREE | ASCII_BLOCKED
+
+
 def is_scen(head: bytes) -> bool:
     """True for the head of a MovingAI ``.scen`` file (a scenario list, not a map)."""
     return _text(head).startswith(b"version ")
@@ -132,8 +145,8 @@ UNKNOWN_FREE = LoaderOption(
     flag="--unknown-free",
 )
 
-#: The formats, in sniffing order (the first whose ``sniff`` accepts a file wins); the one
-#: without ``sniff`` or with the :data:`FALLBACK` kind takes what no other claims.
+#: The formats, in sniffing order (the first whose ``sniff`` accepts a file wins); a file that
+#: none claims is refused (:func:`unsupported`), never guessed.
 FORMATS: dict[str, MapFormat] = {
     f.kind: f
     for f in (
@@ -197,6 +210,7 @@ FORMATS: dict[str, MapFormat] = {
             "qnav.world.ascii:read_ascii",
             (".txt", ".ascii", ".asc"),
             writer="qnav.world.ascii:write_ascii",
+            sniff=looks_like_ascii,
         ),
         MapFormat(
             "image",
@@ -218,9 +232,6 @@ FORMATS: dict[str, MapFormat] = {
     )
 }
 
-#: The kind of a file that no suffix and no sniffer claims.
-FALLBACK = "ascii"
-
 
 def map_format(kind: str) -> MapFormat:
     """The registered format ``kind``, else :class:`ArgumentError` listing the kinds."""
@@ -236,9 +247,18 @@ def kind_of_suffix(suffix: str) -> str | None:
     return next((f.kind for f in FORMATS.values() if suffix in f.suffixes), None)
 
 
-def kind_of_head(head: bytes) -> str:
-    """The kind of a file from its first bytes: the first format whose sniffer accepts them."""
-    return next((f.kind for f in FORMATS.values() if f.sniff is not None and f.sniff(head)), FALLBACK)
+def kind_of_head(head: bytes) -> str | None:
+    """The kind of a file from its first bytes: the first format whose sniffer accepts them
+    (``None``: no format does)."""
+    return next((f.kind for f in FORMATS.values() if f.sniff is not None and f.sniff(head)), None)
+
+
+def supported_formats() -> str:
+    """The formats qnav reads, for an error's "use one of ..." (``ascii (.txt .ascii .asc)``, ...)."""
+    return ", ".join(
+        f"{f.kind} ({' '.join(f.suffixes[:4])}{' ...' if len(f.suffixes) > 4 else ''})"
+        for f in FORMATS.values()
+    )
 
 
 def map_suffixes() -> frozenset[str]:

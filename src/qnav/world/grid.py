@@ -171,8 +171,20 @@ class Grid:
                 f"({self.width}x{self.height}; x in 0..{self.width - 1}, y in 0..{self.height - 1})"
             )
         if not self.free[y, x]:
-            raise InvalidPose(f"{label} ({x},{y}) is on a blocked cell of the map {self.name}")
+            near = self.nearest_free((x, y))
+            hint = f"; the nearest free cell is {near[0]},{near[1]}" if near is not None else ""
+            raise InvalidPose(f"{label} ({x},{y}) is on a blocked cell of the map {self.name}{hint}")
         return (x, y)
+
+    def nearest_free(self, cell: Cell) -> Cell | None:
+        """The free cell nearest ``cell`` (Euclidean, ties to the lowest row then column), or
+        ``None`` on a map without one."""
+        free = self.free_cells()
+        if not len(free):
+            return None
+        d2 = (free[:, 0] - cell[0]) ** 2 + (free[:, 1] - cell[1]) ** 2
+        x, y = free[int(np.argmin(d2))]
+        return (int(x), int(y))
 
     def free_cells(self) -> np.ndarray:
         """All free cells as an ``int`` array of shape ``(n, 2)`` holding ``(x, y)`` rows."""

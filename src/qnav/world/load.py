@@ -20,7 +20,9 @@ from qnav.world.formats import (
     kind_of_head,
     kind_of_suffix,
     loader_options,
+    looks_like_ascii,
     read_as,
+    supported_formats,
 )
 from qnav.world.grid import Grid
 
@@ -32,10 +34,12 @@ KINDS = tuple(FORMATS)
 
 
 def sniff_kind(path: Path) -> str:
-    """Guess a map file's kind from its extension, then from its first bytes."""
+    """Guess a map file's kind from its extension, then from its first bytes. An ASCII
+    extension (``.txt``) is believed only when the content looks like an ASCII map; a file no
+    format claims is a :class:`MapFormatError` that lists the formats qnav reads."""
     suffix = path.suffix.lower()
     kind = kind_of_suffix(suffix)
-    if kind is not None:
+    if kind is not None and kind != "ascii":
         return kind
     if suffix in SCEN_SUFFIXES:
         raise MapFormatError(f"{path}: is a .scen scenario file, not a map; run 'qnav scen {path}'")
@@ -47,7 +51,16 @@ def sniff_kind(path: Path) -> str:
         raise MapFormatError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if is_scen(head):
         raise MapFormatError(f"{path}: is a .scen scenario file, not a map; run 'qnav scen {path}'")
-    return kind_of_head(head)
+    if kind == "ascii" and looks_like_ascii(head):
+        return kind
+    sniffed = None if kind == "ascii" else kind_of_head(head)
+    if sniffed is None:
+        if kind == "ascii":
+            what = f"a {suffix} file whose text is not an ASCII map of . # @ S G"
+        else:
+            what = f"no reader recognises {'a ' + suffix + ' file' if suffix else 'its content'}"
+        raise MapFormatError(f"{path}: unsupported map format ({what}); use one of: {supported_formats()}")
+    return sniffed
 
 
 def load_map_file(path: str | os.PathLike[str], kind: str | None = None, **options: object) -> Grid:
