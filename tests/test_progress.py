@@ -68,9 +68,9 @@ def test_a_stage_ended_by_a_rule_says_its_total_is_a_cap_and_how_it_ended():
     stage.close()
     first, middle, last = out.getvalue().splitlines()
     assert "0/100 episodes (cap; until converged)" in first
-    assert (
-        "30/100 episodes (cap; until converged)" in middle and "eta <= " in middle and "812 states" in middle
-    )
+    assert "30/100 episodes (cap; until converged)" in middle and "812 states" in middle
+    # when the rule ends it is unknown: no ETA (the time to the cap would be hours off), the rate
+    assert "eta" not in middle and re.search(r", [\d,]+ episodes/s,", middle), middle
     assert "30/100 episodes" in last and last.endswith("converged") and "cap" not in last
 
 

@@ -12,7 +12,13 @@ one with :func:`meter_for` by where stderr goes:
   it ends, e.g. ``train: q-learning 1200/5000 episodes, 12 s, eta 38 s``.
 
 A stage whose end is a rule (convergence, early stopping, stable cycles) names its ``total`` as a
-cap and says so (``until="converged"``); its time left is then at most the one shown (``eta <=``).
+cap and says so (``until="converged"``). Its time left is unknown (the time to the cap would be a
+bound, often hours off: 20 hybrid cycles capped, 3 run), so it shows its rate so far instead
+(``85 episodes/s``, ``12 s per cycle``), never an ETA.
+
+From Python, :class:`LogMeter` gives the same status lines as ``INFO`` records of a logger
+(what the library's long calls use when given no meter), and :func:`meter_for` a bar or lines on
+stderr when asked.
 
 This module imports nothing of qnav, so every floor may use it. :class:`ProgressHandler` is the
 logging handler the command line puts on stderr: it clears a drawn bar before a log line so the
@@ -98,17 +104,32 @@ class Stage:
     def elapsed(self) -> float:
         return time.monotonic() - self.started
 
-    def eta(self) -> float | None:
-        """Seconds left at the rate since the first update (the whole stage's rate until a
-        second one); ``None`` before the first unit or without a total."""
-        if self.total is None or self.done <= 0 or self._first is None:
+    def rate(self) -> float | None:
+        """Units per second since the first update (the whole stage's rate until a second one);
+        ``None`` before the first unit."""
+        if self.done <= 0 or self._first is None:
             return None
         t1, d1 = self._first
         if self.done > d1:
-            rate = (self.done - d1) / max(time.monotonic() - t1, 1e-9)
-        else:
-            rate = self.done / max(self.elapsed, 1e-9)
+            return (self.done - d1) / max(time.monotonic() - t1, 1e-9)
+        return self.done / max(self.elapsed, 1e-9)
+
+    def eta(self) -> float | None:
+        """Seconds left at :meth:`rate`; ``None`` before the first unit, without a total, or
+        for a stage that ends by a rule (``until``: when is unknown, the cap only bounds it)."""
+        rate = self.rate()
+        if self.total is None or self.until or rate is None:
+            return None
         return max(0, self.total - self.done) / rate
+
+    def rate_text(self) -> str:
+        """The rate for people: ``85 episodes/s`` when fast, ``12 s per cycle`` when slow."""
+        rate = self.rate()
+        if rate is None:
+            return ""
+        if rate >= 1:
+            return f"{rate:,.0f} {self.unit}/s"
+        return f"{format_seconds(1 / rate)} per {self.unit.removesuffix('s')}"
 
     def status(self, final: bool = False, short: bool = False) -> str:
         """The one-line status: ``prefix label done/total unit (cap; until ...), 12 s, eta 38 s``;
@@ -120,7 +141,9 @@ class Stage:
         text += f", {format_seconds(self.elapsed)}"
         eta = self.eta()
         if not final and eta is not None:
-            text += f", eta {'<= ' if self.until else ''}{format_seconds(eta)}"
+            text += f", eta {format_seconds(eta)}"
+        elif not final and self.until and self.rate_text():
+            text += f", {self.rate_text()}"
         if final:
             text += ", done" if not self.note else ""
         if self.note:
@@ -146,8 +169,12 @@ class Meter:
         beside the count until an update brings another."""
         stage = self.stage_class(label, total, unit, until, self.prefix, self.stream)
         stage.note = note
+        self._adopt(stage)
         stage._show(final=False)
         return stage
+
+    def _adopt(self, stage: Stage) -> None:
+        """Give a new stage what this meter's kind needs before its first line (nothing here)."""
 
     def say(self, message: str) -> None:
         """One line of news beside the stages (e.g. a resumed suite's jobs done before)."""
@@ -175,14 +202,47 @@ class LineStage(Stage):
             if not due and (step is None or self.done - self._last_done < step):
                 return
         self._last_time, self._last_done = now, self.done
+        self._emit(self.status(final))
+
+    def _emit(self, text: str) -> None:
         if self.stream is not None:
-            print(self.status(final), file=self.stream, flush=True)
+            print(text, file=self.stream, flush=True)
 
 
 class LineMeter(Meter):
     """Periodic one-line status, for a stderr that is not a terminal."""
 
     stage_class = LineStage
+
+
+#: The logger :class:`LogMeter` writes to unless given another.
+PROGRESS_LOGGER = "qnav.progress"
+
+
+class LogStage(LineStage):
+    """A :class:`LineStage` whose lines are ``INFO`` records of its meter's logger."""
+
+    logger: logging.Logger = logging.getLogger(PROGRESS_LOGGER)
+
+    def _emit(self, text: str) -> None:
+        self.logger.info("%s", text)
+
+
+class LogMeter(Meter):
+    """Status lines as ``INFO`` log records (``logging.basicConfig(level=logging.INFO)`` shows
+    them): what a library call reports through when the caller gave no meter."""
+
+    stage_class = LogStage
+
+    def __init__(self, logger: logging.Logger | None = None, prefix: str = "") -> None:
+        super().__init__(None, prefix)
+        self.logger = logger or logging.getLogger(PROGRESS_LOGGER)
+
+    def _adopt(self, stage: Stage) -> None:
+        stage.logger = self.logger  # type: ignore[attr-defined]
+
+    def say(self, message: str) -> None:
+        self.logger.info("%s%s", self.prefix, message)
 
 
 _active_bar: BarStage | None = None

@@ -124,9 +124,9 @@ def test_a_model_without_networks_is_refused_by_hybrid_and_ann(qnav, refused, ta
     result = _json(run)
     assert run.code == (0 if result["success"] else 1)
     assert result["collisions"] == 0 and result["planner"] == "qlearning"
-    refused(
-        ["evaluate", "--model", table_only_file, "--map", "builtin:paper-20x20", "--pairs", "2"], "network"
-    )
+    # evaluate runs the default planners the table serves, and says which it skipped
+    run = qnav("evaluate", "--model", table_only_file, "--map", "builtin:paper-20x20", "--pairs", "2")
+    assert run.code == 0 and "skipped hybrid, global-local" in run.err and "skipped ann" in run.err
 
 
 @pytest.mark.parametrize(("text", "heading"), [("ne", 1), ("NW", 3), ("south", 6), ("7", 7)])

@@ -24,7 +24,8 @@ def test_train_prints_status_lines_whose_count_reaches_the_episodes_run(qnav: Ca
     run = qnav(*TRAIN, "--out", tmp_path / "m.npz")
     assert run.code == 0, run.err
     lines = status_lines(run.err, "train: q-learning ")
-    assert lines == run.err.splitlines()  # nothing else on stderr by default
+    # nothing else on stderr by default but the line naming the file written
+    assert [*lines, f"qnav train: wrote {tmp_path / 'm.npz'}"] == run.err.splitlines()
     assert "0/150 episodes (cap; until converged)" in lines[0]
     episodes = int(re.search(r"after (\d+) episodes", run.out)[1])  # type: ignore[index]
     done, total, unit = COUNT.search(lines[-1]).groups()  # type: ignore[union-attr]
@@ -84,6 +85,9 @@ def test_a_resumed_suite_counts_only_the_jobs_left(qnav: Callable[..., Run], tmp
     lines = status_lines(first.err, "bench: ")
     assert "done before" not in first.err
     assert COUNT.search(lines[-1]).groups() == ("2", "2", "jobs")  # type: ignore[union-attr]
+    said = {line.removeprefix("qnav bench: wrote ") for line in first.err.splitlines() if "wrote" in line}
+    assert {str(out / "results.csv"), str(out / "summary.json")} <= said and len(said) >= 3
+    assert all(Path(p).is_file() for p in said)
     for f in (out / "jobs").glob("*__s1-*"):
         f.unlink()
     again = qnav(*argv)

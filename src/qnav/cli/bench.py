@@ -9,6 +9,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from qnav.cli import bench_rl, bench_scaling
+from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
 
 
@@ -186,6 +187,8 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
         rows = read_rows(out / "results.csv")
         (out / "generalise.md").write_text(tables(rows))
         figures += [out / "generalise.md", draw_kinds(rows, out / "generalise.png")]
+    for path in (out / "results.csv", out / "summary.json", *figures):
+        wrote(args, path)
     summary = json.loads((out / "summary.json").read_text())
     if args.json:
         print(json.dumps({**summary, "ran": run.ran, "skipped": run.skipped, "failed": run.failed}))
@@ -207,7 +210,7 @@ def run_reproduce_cmd(args: argparse.Namespace) -> int:
     width = max(len(c.claim) for c in found)
     for c in found:
         print(f"{c.claim:{width}}  paper {c.paper:8}  qnav {c.qnav}  -> {c.reached}")
-    print(f"wrote {path}")
+    wrote(args, path)
     return 0
 
 

@@ -82,28 +82,18 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_demo(args: argparse.Namespace, out: Path) -> int:
-    import sys
-
+    from qnav.cli.notes import wrote
+    from qnav.progress import meter_for
     from qnav.report.demo import format_report, run_demo
 
-    bar = None
-    if not (args.log_quiet or args.json):  # -q: no progress
-        from tqdm import tqdm
-
-        bar = tqdm(total=None, bar_format="{desc} [{elapsed}]", file=sys.stderr, leave=False, disable=None)
-
-    def progress(message: str) -> None:
-        if bar is not None:
-            bar.set_description_str(f"demo: {message}")
-
-    result = run_demo(out, args.map, args.seed, args.episodes, args.pairs, args.cycles, progress)
-    if bar is not None:
-        bar.close()
-    metrics = result.metrics()
+    # A line as each stage starts and a bar (a terminal) or status lines (a pipe) within it;
+    # -q and --json: none (stdout is then the JSON alone, stderr quiet).
+    meter = meter_for(enabled=not (args.log_quiet or args.json), prefix="demo: ")
+    result = run_demo(out, args.map, args.seed, args.episodes, args.pairs, args.cycles, meter)
+    for path in result.files.values():
+        wrote(args, path)
     if args.json:
-        print(json.dumps(metrics))
+        print(json.dumps(result.metrics()))
         return 0
     print(format_report(result))
-    print()
-    print("wrote " + ", ".join(sorted(result.files.values())))
     return 0  # a planner that failed is a finding, shown in the tables, not an error of the demo

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from qnav.cli.args import add_seed_option, check_force, file_name
+from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
 from qnav.world.generators.registry import (
     MAP_KINDS,
@@ -98,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
     check_force(out, args.force, "--out", suffix=".map")
     with claim_outputs([("--out", out)], args.force):
         path = write_map(grid, out, force=args.force)
+    wrote(args, path)
     if args.json:
         info = {"name": grid.name, "kind": kind, "width": width, "height": height, "seed": args.seed}
         print(json.dumps({**info, "free": grid.free_count, "source": grid.source, "out": str(path)}))

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 
 from qnav.cli.args import (
     add_endpoint_options,
@@ -21,6 +20,7 @@ from qnav.cli.args import (
     parse_heading,
     spacing_arg,
 )
+from qnav.cli.notes import note, wrote
 from qnav.errors import ArgumentError
 from qnav.planners.registry import planner_names
 from qnav.planners.result import PlanResult
@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         from qnav.plot.figure import save_figure
         from qnav.plot.global_local import plot_global_local
 
-        save_figure(plot_global_local(grid, result, start, goal), args.plot, force=args.force)
+        wrote(args, save_figure(plot_global_local(grid, result, start, goal), args.plot, force=args.force))
     elif args.plot:
         from qnav.plot.figure import save_figure
         from qnav.plot.map_drawing import plot_map
@@ -133,26 +133,25 @@ def run(args: argparse.Namespace) -> int:
             if result.success
             else f"FAILED ({result.reason.split(':')[0]})"
         )
-        save_figure(
-            plot_map(
-                grid,
-                start=start,
-                goal=goal,
-                paths={args.planner: result.path},
-                title=f"{args.planner} on {grid.name}: {verdict}",
-            ),
-            args.plot,
-            force=args.force,
+        figure = plot_map(
+            grid,
+            start=start,
+            goal=goal,
+            paths={args.planner: result.path},
+            title=f"{args.planner} on {grid.name}: {verdict}",
         )
+        wrote(args, save_figure(figure, args.plot, force=args.force))
+    if args.export and not result.success:
+        note(args, f"{args.export}: not written: the plan failed, there is no path to export")
     if args.export and result.success:
         from qnav.planners.export import export_path
 
-        export_path(result, grid, args.export, start_heading=heading, force=args.force)
+        wrote(args, export_path(result, grid, args.export, start_heading=heading, force=args.force))
         if args.export.lower().endswith(".mcap") and grid.resolution is None:
-            print(
-                f"qnav: note: {args.export}: the map {grid.name} has no resolution; the bag is "
+            note(
+                args,
+                f"{args.export}: the map {grid.name} has no resolution; the bag is "
                 "written at 1 m a cell, lower-left corner at (0, 0)",
-                file=sys.stderr,
             )
     if args.json:
         out = {

@@ -11,6 +11,7 @@ from qnav.cli.args import add_map_options, bounded_int, file_name, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
 from qnav.planners.registry import SEARCH_PLANNERS
+from qnav.progress import meter_for
 from qnav.world.builtin import BUILTINS, PREFIX, scen_source
 from qnav.world.movingai import MAX_SCEN_LINES, check_one_map, check_scen_fits, read_scen
 
@@ -69,7 +70,9 @@ def run(args: argparse.Namespace) -> int:
     grid = load_map_arg(args, map_spec or _find_map(path, lines[0].map_name))
     check_scen_fits(lines, grid, str(path))
     planner = SearchPlanner(args.planner)
-    report = run_scenarios(lambda s, g: planner.plan(grid, s, g), lines, args.tolerance)
+    meter = meter_for(enabled=not (args.log_quiet or args.json), prefix="scen: ")
+    with meter.stage(f"{path.name} on {grid.name}", len(lines), "lines") as stage:
+        report = run_scenarios(lambda s, g: planner.plan(grid, s, g), lines, args.tolerance, stage.update)
     if args.json:
         print(json.dumps({"scen": str(path), "map": grid.name, "planner": args.planner, **report.to_dict()}))
         return 0 if report.ok else 1

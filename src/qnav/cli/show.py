@@ -11,6 +11,7 @@ from qnav.cli.args import (
     endpoints,
     load_map_arg,
 )
+from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
 
 
@@ -35,5 +36,6 @@ def run(args: argparse.Namespace) -> int:
     check_force(out, args.force, "--out")
     start, goal = endpoints(args, grid)
     path = save_figure(plot_map(grid, start=start, goal=goal), out, force=args.force)
+    wrote(args, path)
     print(f"{grid.name}: {grid.width}x{grid.height}, {grid.free_count} free cells -> {path}")
     return 0

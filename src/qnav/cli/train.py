@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from qnav.cli.args import add_endpoint_options, add_loader_options, check_force, load_map_arg
+from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
 from qnav.progress import meter_for
 from qnav.world.grid import Grid
@@ -321,12 +322,14 @@ def _train(args: argparse.Namespace) -> int:
     if args.preset is not None:  # the model says how to make it again
         model.meta["preset"] = args.preset
     path = save_model(model, args.out, force=args.force)
+    wrote(args, path)
     if args.curves:
         from qnav.plot.curves import plot_curves
         from qnav.plot.figure import save_figure
 
         names = ", ".join(g.name for g in grids[:3]) + (" ..." if len(grids) > 3 else "")
-        save_figure(plot_curves(result.stats, f"Q-learning on {names}"), args.curves, force=args.force)
+        figure = plot_curves(result.stats, f"Q-learning on {names}")
+        wrote(args, save_figure(figure, args.curves, force=args.force))
     summary = {**result.summary(), **extra, "preset": args.preset, "model": str(path), "maps": len(grids)}
     if args.json:
         print(json.dumps(summary))

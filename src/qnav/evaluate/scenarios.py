@@ -67,10 +67,12 @@ def run_scenarios(
     plan: Planner,
     lines: Sequence[ScenarioLine],
     tolerance: float | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> ScenarioReport:
     """Plan every line with ``plan(start, goal)`` and compare lengths with the file's.
 
-    ``tolerance`` overrides each line's own (:attr:`ScenarioLine.tolerance`).
+    ``tolerance`` overrides each line's own (:attr:`ScenarioLine.tolerance`); ``progress`` is
+    told the lines done after each.
     """
     report = ScenarioReport()
     t0 = time.perf_counter()
@@ -97,5 +99,7 @@ def run_scenarios(
                     "reason": result.reason,
                 }
             )
+        if progress is not None:
+            progress(report.lines)
     report.seconds = time.perf_counter() - t0
     return report

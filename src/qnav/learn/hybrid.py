@@ -37,7 +37,7 @@ from qnav.learn.optimal import MAX_SIDE, label_optimality
 from qnav.learn.qlearning import TrainConfig, TrainResult, train
 from qnav.learn.scp import scp_mask, seek_goal
 from qnav.learn.table import QTable
-from qnav.progress import Meter
+from qnav.progress import LogMeter, Meter
 from qnav.robot.map_arrays import MapSet
 from qnav.robot.sensing import bearing, goal_distance
 from qnav.world.grid import Cell, Grid
@@ -217,13 +217,20 @@ def run_pipeline(
     """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``;
     each cycle runs ``probe_route`` on the first map from the probe start to its goal.
 
-    ``progress`` is told each stage's name as it starts; ``meter`` counts within the stages:
-    Q-learning episodes, each network's epochs, hybrid cycles (each against its cap)."""
+    ``progress`` is told each stage's name as it starts (each is also an ``INFO`` record of this
+    module's logger); ``meter`` counts within the stages: Q-learning episodes, each network's
+    epochs, hybrid cycles (each against its cap). Without one, the counts are ``INFO`` records
+    too (:class:`~qnav.progress.LogMeter`), so ``logging.basicConfig(level=logging.INFO)`` shows
+    a long run's progress."""
     grids = [grids] if isinstance(grids, Grid) else list(grids)
     config = config or TrainConfig()
     hybrid = hybrid or HybridConfig()
-    say = progress or (lambda _msg: None)
-    meter = meter or Meter()
+    meter = meter if meter is not None else LogMeter(log)
+
+    def say(message: str) -> None:
+        log.info("%s", message)
+        if progress is not None:
+            progress(message)
 
     say("Q-learning to convergence")
     stage = meter.stage("q-learning", config.learning.episodes, "episodes", until="converged")

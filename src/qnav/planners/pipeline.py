@@ -11,6 +11,7 @@ from qnav.learn.model import Model
 from qnav.learn.qlearning import TrainConfig
 from qnav.planners.learned import LearnedPlanner
 from qnav.planners.result import PlanResult
+from qnav.progress import Meter, meter_for
 from qnav.world.grid import Cell, Grid
 
 __all__ = ["HybridConfig", "PipelineResult", "hybrid_probe", "run_pipeline"]
@@ -30,8 +31,22 @@ def run_pipeline(
     start: Cell | None = None,
     goal: Cell | None = None,
     progress: Callable[[str], None] | None = None,
+    meter: Meter | bool | None = None,
 ) -> PipelineResult:
-    """:func:`qnav.learn.hybrid.run_pipeline` with :func:`hybrid_probe` as its probe route."""
+    """:func:`qnav.learn.hybrid.run_pipeline` with :func:`hybrid_probe` as its probe route.
+
+    Progress: by default ``INFO`` log records (stage starts and counts; show them with
+    ``logging.basicConfig(level=logging.INFO)``); ``meter=True`` draws a bar on a terminal
+    stderr, status lines on any other (:func:`~qnav.progress.meter_for`); or pass a meter."""
+    chosen = meter_for(prefix="pipeline: ") if meter is True else meter or None
     return learn_pipeline(
-        grids, config, hybrid, seed, probe_route=hybrid_probe, start=start, goal=goal, progress=progress
+        grids,
+        config,
+        hybrid,
+        seed,
+        probe_route=hybrid_probe,
+        start=start,
+        goal=goal,
+        progress=progress,
+        meter=chosen,
     )

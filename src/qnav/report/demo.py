@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,6 +41,7 @@ from qnav.learn.qlearning import QLearningConfig, TrainConfig
 from qnav.planners.pipeline import HybridConfig, PipelineResult, run_pipeline
 from qnav.planners.registry import make_planner
 from qnav.planners.result import PlanResult
+from qnav.progress import LogMeter, Meter
 from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
@@ -140,14 +140,18 @@ def run_demo(
     episodes: int = 20_000,
     pairs: int = 50,
     cycles: int = 20,
-    progress: Callable[[str], None] | None = None,
+    meter: Meter | None = None,
 ) -> DemoResult:
-    """Run the demo into the folder ``out`` (which the caller has checked may be written)."""
+    """Run the demo into the folder ``out`` (which the caller has checked may be written).
+
+    ``meter`` shows its stages (a line as each starts, counts within: episodes, epochs, cycles,
+    pairs); by default they are ``INFO`` records (:class:`~qnav.progress.LogMeter`)."""
     from qnav.plot.curves import plot_curves
     from qnav.plot.figure import save_figure
     from qnav.plot.paths import animate_run, plot_side_by_side
 
-    say = progress or (lambda _m: None)
+    meter = meter if meter is not None else LogMeter(prefix="demo: ")
+    say = meter.say
     grid = load_map(map_spec)
     hybrid = HybridConfig(max_cycles=cycles)
     base = TrainConfig(learning=QLearningConfig(episodes=episodes))
@@ -155,21 +159,26 @@ def run_demo(
     if grid.start is not None and grid.goal is not None:
         say("paper setting: fixed start and goal")
         paper_cfg = dataclasses.replace(base, learning=dataclasses.replace(base.learning, start_goal="fixed"))
-        paper = run_pipeline(grid, paper_cfg, hybrid, seed, progress=lambda m: say(f"paper setting: {m}"))
+        paper = run_pipeline(
+            grid, paper_cfg, hybrid, seed, progress=lambda m: say(f"paper setting: {m}"), meter=meter
+        )
     say("random setting: a new start and goal every episode")
     rnd_cfg = dataclasses.replace(base, learning=dataclasses.replace(base.learning, start_goal="random"))
-    rnd = run_pipeline(grid, rnd_cfg, hybrid, seed, progress=lambda m: say(f"random setting: {m}"))
+    rnd = run_pipeline(
+        grid, rnd_cfg, hybrid, seed, progress=lambda m: say(f"random setting: {m}"), meter=meter
+    )
     paper = paper or rnd
 
     say("planning one random start and goal with all four planners")
     pair = random_pairs(grid, 1, seed)[0]
     planners = [make_planner(name, rnd.model) for name in PLANNERS]
     plans = {p.name: p.plan(grid, pair[0], pair[1], pair[2]) for p in planners}
-    say(f"evaluating on {pairs} random pairs")
-    evaluation = evaluate(grid, planners, random_pairs(grid, pairs, seed + 1))
+    with meter.stage(f"evaluating on {grid.name}", pairs, "pairs") as stage:
+        evaluation = evaluate(grid, planners, random_pairs(grid, pairs, seed + 1), progress=stage.update)
     other = unseen_map(grid, seed)
-    say(f"evaluating on {pairs} random pairs of a map the table never saw ({other.name})")
-    unseen = evaluate(other, planners, random_pairs(other, pairs, seed + 1))
+    with meter.stage(f"evaluating on a map the table never saw ({other.name})", pairs, "pairs") as stage:
+        unseen = evaluate(other, planners, random_pairs(other, pairs, seed + 1), progress=stage.update)
+    say("drawing the pictures")
 
     files = {
         "paths": str(

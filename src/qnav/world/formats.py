@@ -118,15 +118,19 @@ def _is_image(head: bytes) -> bool:
 
 
 def looks_like_ascii(head: bytes) -> bool:
-    """True when the head reads as an ASCII map (:mod:`qnav.world.ascii`): every line a comment
-    (``;``) or made only of the map's characters. An empty head is one (the reader then says the
-    file is empty); a JSON object, a binary file or prose is not."""
+    """True when the head reads as an ASCII map (:mod:`qnav.world.ascii`): outside ``;``
+    comments, most characters but spaces are the map's (``. # @ S G``), so a drawing with a
+    typo is still read as one (and the reader names the typo). An empty head counts (the reader
+    then says the file is empty); a JSON object, a binary file or prose does not."""
     text = head.removeprefix(b"\xef\xbb\xbf").decode("ascii", errors="replace")
-    lines = text.replace("\r", "\n").split("\n")
-    return all(line.lstrip().startswith(";") or set(line) <= _ASCII_CHARS for line in lines)
+    drawn = "".join(
+        line for line in text.replace("\r", "\n").split("\n") if not line.lstrip().startswith(";")
+    )
+    marks = [c for c in drawn if not c.isspace()]
+    return sum(c in _ASCII_MARKS for c in marks) * 2 > len(marks) if marks else not drawn.strip()
 
 
-_ASCII_CHARS = ASCII_FREE | ASCII_BLOCKED
+_ASCII_MARKS = (ASCII_FREE | ASCII_BLOCKED) - {" "}
 
 
 def is_scen(head: bytes) -> bool:
