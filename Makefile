@@ -1,20 +1,32 @@
 # Every target sets itself up from nothing: `make demo` and `make test` on a fresh clone just work.
+# `make demo` installs qnav alone (numpy, numba, scipy, matplotlib, ...: what the demo runs on);
+# every other target installs the extras too (torch, ray, SB3, the peers: about 1.8 GB).
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
+DEMO_STAMP := $(VENV)/.installed-demo-stamp
+EXTRAS := test,bench,distributed,rl,ros
 
 .PHONY: install demo test test-fast lint bench clean clean-cache
 
-$(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
+$(DEMO_STAMP): pyproject.toml
+	@echo "make demo: installing qnav without extras into $(VENV) ('make install' adds $(EXTRAS))"
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,bench,distributed,rl,ros]'
-	touch $(STAMP)
+	$(PY) -m pip install --quiet -e .
+	touch $(DEMO_STAMP)
+
+$(STAMP): pyproject.toml
+	@echo "installing qnav with every extra ($(EXTRAS): torch, ray, SB3, ... about 1.8 GB) into $(VENV)"
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[$(EXTRAS)]'
+	touch $(STAMP) $(DEMO_STAMP)
 
 install: $(STAMP)
 
-demo: $(STAMP)
+demo: $(DEMO_STAMP)
 	$(VENV)/bin/qnav demo --out demo-out
 
 # Every test run compiles into a fresh numba cache, removed after (a kept cache can hold code
