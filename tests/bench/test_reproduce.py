@@ -63,13 +63,13 @@ def test_claims_report_what_was_measured_and_say_where_the_paper_is_not_reached(
 
 
 def test_verdicts_turn_when_the_measurements_do():
-    seeds = [0, 1]
+    seeds = [0, 1, 2]
     rows = _rows(
         seeds, {"hybrid": (16.0, 15.0), "ann": (15.0, 14.0), "qlearning": (14.0, 12.0), "astar": (10.0, 10.0)}
     )
     found = {c.paper: c for c in claims(rows, _records(seeds, episodes=90, states=1000, collisions=3))}
     assert found["83"].reached.startswith("yes [") and found["1021"].reached.startswith("yes [")
-    assert found["0"].reached == "no" and "6 collisions in 2 runs" in found["0"].qnav
+    assert found["0"].reached == "no" and "9 collisions in 3 runs" in found["0"].qnav
     assert found["shorter"].reached.startswith("no: ")
     assert found["better"].reached.startswith("no: ")
     text = render(list(found.values()), "OUT")
@@ -122,7 +122,7 @@ def test_verdict_helpers_need_separation():
     assert versus(a, b, ".2f", lower_is_better=True).startswith("yes [1.50-1.70 vs 1.75-1.85, n=5 and 5]")
     assert versus(a, b, ".2f").startswith("no [")
     assert versus(a, Interval(1.65, 1.55, 1.75, 5, "t"), ".2f").startswith(OVERLAP)
-    assert versus(Interval(1.0, 1.0, 1.0, 1, "single"), b, ".2f").startswith("not shown (fewer than 2 seeds)")
+    assert versus(Interval(1.0, 1.0, 1.0, 1, "single"), b, ".2f").startswith("not shown (fewer than 3 seeds)")
     assert near(Interval(90, 85, 95, 5, "t"), 83, ".0f").startswith("yes [")
     assert near(Interval(2000, 1600, 3000, 5, "t"), 83, ".0f").startswith("no [")
     assert near(Interval(95, 70, 120, 5, "t"), 83, ".0f").startswith("not shown")

@@ -58,8 +58,11 @@ def test_the_chooser_switches_at_bootstrap_min_and_handles_edges():
     assert clipped.hi == 1.0 and clipped.lo < 0.9
     flat = mean_interval([3.0, 3.0, 3.0])
     assert (flat.lo, flat.hi) == (3.0, 3.0) and flat.known
-    two = mean_interval([1.0, 2.0]).text(".2f")
-    assert "t-interval" in two and "n=2" in two
+    two = mean_interval([1.0, 2.0])
+    assert two.method == "too few" and not two.known and two.mean == 1.5
+    assert two.text(".2f") == "1.50 (n=2, too few for an interval)"
+    three = mean_interval([1.0, 2.0, 3.0]).text(".2f")
+    assert "t-interval" in three and "n=3" in three
 
 
 def test_bootstrap_interval_is_scipy_bootstrap():

@@ -12,7 +12,16 @@ from qnav.errors import ArgumentError
 from qnav.planners.registry import make_planner
 from qnav.planners.result import PlanResult
 from qnav.plot.map_drawing import MAX_IMAGE_CELLS, plot_map
-from qnav.plot.paths import MAX_FRAME_PIXELS, MAX_GIF_FRAMES, animate_run, frame_poses, frame_window
+from qnav.plot.paths import (
+    LEGEND_PX,
+    MAX_FRAME_PIXELS,
+    MAX_GIF_FRAMES,
+    MIN_FRAME_WIDTH,
+    TITLE_PX,
+    animate_run,
+    frame_poses,
+    frame_window,
+)
 from qnav.world.grid import Grid
 from qnav.world.load import load_map
 
@@ -56,7 +65,9 @@ def test_small_maps_keep_their_size_and_every_frame(tmp_path):
     room = load_map("builtin:empty-room")
     r = _run(room, (2, 2), (13, 13))
     (w, h), frames, _ = _gif(animate_run(room, r, (13, 13), tmp_path / "run.gif"))
-    assert (w, h) == (16 * 16, 16 * 16) and frames == len(r.poses)
+    # the map at 16 px a cell, under its title strip and over its legend, widened for them
+    assert (w, h) == (max(16 * 16, MIN_FRAME_WIDTH), TITLE_PX + 16 * 16 + LEGEND_PX)
+    assert frames == len(r.poses)
 
 
 def test_frame_poses_keeps_first_and_last_and_bounds_the_count():

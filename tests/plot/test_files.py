@@ -21,7 +21,7 @@ from qnav.plot.figure import new_figure, save_figure
 from qnav.plot.global_local import plot_global_local
 from qnav.plot.map_drawing import draw_map, plot_map
 from qnav.plot.moving import animate_dynamic
-from qnav.plot.paths import animate_run, plot_side_by_side
+from qnav.plot.paths import LEGEND_PX, MIN_FRAME_WIDTH, TITLE_PX, animate_run, plot_side_by_side
 from qnav.plot.scaling import plot_scaling, save_scaling
 from qnav.plot.suite import plot_gallery, plot_seed_curves, plot_summary
 from qnav.world.load import load_map
@@ -171,7 +171,8 @@ FIGURES: dict[str, tuple[Callable[[], Figure], tuple[int, int], tuple[int, int]]
     ),
     "plot_global_local": (_global_local, (1400, 600), (1700, 720)),
     "plot_scaling": (lambda: plot_scaling(_scaling()), (1250, 950), (1400, 1100)),
-    "plot_summary": (lambda: plot_summary(_summary()), (900, 700), (1100, 850)),
+    # two regimes, each's success and length panels one above the other
+    "plot_summary": (lambda: plot_summary(_summary()), (900, 1250), (1100, 1400)),
     "plot_gallery": (lambda: plot_gallery(_gallery()), (1200, 400), (1400, 520)),
     "plot_seed_curves": (lambda: plot_seed_curves(_seed_records()), (780, 440), (900, 520)),
 }
@@ -232,7 +233,7 @@ def _gif_frames(path: Path) -> tuple[tuple[int, int], int]:
 def test_animate_run_writes_a_gif_a_frame_per_pose(tmp_path):
     r = _driven(_astar(ROOM))
     size, frames = _gif_frames(animate_run(ROOM, r, GOAL, tmp_path / "run.gif", scale=8))
-    assert size == (16 * 8, 16 * 8) and frames == len(r.poses)
+    assert size == (MIN_FRAME_WIDTH, TITLE_PX + 16 * 8 + LEGEND_PX) and frames == len(r.poses)
     assert plt.get_fignums() == []
 
 

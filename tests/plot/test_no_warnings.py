@@ -112,7 +112,7 @@ def test_user_text_is_shown_plain():
     assert with_glyphs("ΔQ R² é 😀\n") == "ΔQ R² é 😀\n"  # what DejaVu Sans has is kept
 
 
-def test_tick_labels_from_names_are_plain_and_number_ticks_stay_mathtext():
+def test_tick_labels_from_names_are_plain_and_number_ticks_are_plain_numbers():
     entry = {
         "regime": "self", "map": "地 $x$", "planner": "hybrid", "success_rate": 0.5,
         "success_ci": [0.2, 0.8], "length_ratio_mean": 1.2, "length_ratio_ci": [1.1, 1.3],
@@ -124,4 +124,7 @@ def test_tick_labels_from_names_are_plain_and_number_ticks_stay_mathtext():
     stats = {k: np.linspace(1, 40, 40) for k in ("steps", "return", "success", "max_dq", "new_states")}
     curves = plot_curves(stats)
     png_bytes(curves)
-    assert any("10^" in t.get_text() for t in curves.axes[3].get_yticklabels())  # log-axis labels
+    # the |dQ| log axis reads as plain numbers at the decades, not "1.175x10^1"
+    labels = [t.get_text() for t in curves.axes[3].get_yticklabels() if t.get_text()]
+    assert labels and all("10^" not in t and "$" not in t for t in labels), labels
+    assert {"1", "10", "100"} <= set(labels), labels

@@ -5,13 +5,16 @@ all its plans, first per seed: each seed's figure is one sample, so an interval 
 figure moves from one training run to the next. :func:`mean_interval` is the one place that
 decides how an interval is made from those samples:
 
-- 2 to ``BOOTSTRAP_MIN - 1`` samples (a suite's usual 2-5 seeds): Student's t-interval of the
+- 2 samples (below ``INTERVAL_MIN``): no interval, method ``"too few"`` (NaN ends; the table
+  says ``n<3: none``): two seeds' t-interval spans some nine times their spread;
+- ``INTERVAL_MIN`` to ``BOOTSTRAP_MIN - 1`` samples (a suite's usual 3-5 seeds): Student's t-interval of the
   mean, ``mean +- t.ppf((1 + level) / 2, n - 1) * s / sqrt(n)`` (``scipy.stats.t``). A bootstrap
   resamples only the few values it has, so with five seeds its interval is too narrow;
 - ``BOOTSTRAP_MIN`` samples or more: ``scipy.stats.bootstrap`` of the mean, seeded, by BCa
   (bias-corrected and accelerated): it corrects the percentile interval for the skew and bias of
   the resampled means, which bounded figures such as success rates near 1 have; where BCa is
   undefined (a degenerate jackknife) the percentile interval is used and the method says so;
+- every interval is clipped to its quantity's range: a success rate's [0, 1], a ratio's [0, inf);
 - one sample: the value itself, method ``"single"`` (no spread is measured, and a verdict
   treats it as unknown); no sample: NaN, method ``"none"``.
 
@@ -39,6 +42,9 @@ from qnav.planners.result import Decisions
 LEVEL = 0.95
 #: From this many samples on, intervals come from the bootstrap; below, from Student's t.
 BOOTSTRAP_MIN = 20
+#: Fewer samples than this give no interval (``method="too few"``): a t-interval of two seeds
+#: spans several times their spread (t = 12.7 at 95%), e.g. "2.327 [-4.672, 9.327]".
+INTERVAL_MIN = 3
 BOOTSTRAP_RESAMPLES = 2000
 #: Planners that need no trained model (no training figures in their entries, no generalisation
 #: gap), by the registry's ``needs_model`` flag.
@@ -49,8 +55,9 @@ _UNTRAINED = planner_names(needs_model=False)
 class Interval:
     """A mean and its ``level`` confidence interval ``[lo, hi]`` from ``n`` samples.
 
-    ``method`` is ``"t"``, ``"bootstrap-bca"``, ``"bootstrap-percentile"``, ``"single"`` or
-    ``"none"`` (see the module docstring).
+    ``method`` is ``"t"``, ``"bootstrap-bca"``, ``"bootstrap-percentile"``, ``"single"``,
+    ``"too few"`` (fewer than :data:`INTERVAL_MIN` samples: ends NaN) or ``"none"`` (see the
+    module docstring).
     """
 
     mean: float
@@ -72,8 +79,8 @@ class Interval:
         """``"1.64 (95% t-interval 1.58-1.69, n=5)"``; a single sample says ``n=1``."""
         if self.n == 0:
             return "-"
-        if self.n == 1:
-            return f"{self.mean:{fmt}}{unit} (n=1, no interval)"
+        if self.n < INTERVAL_MIN:
+            return f"{self.mean:{fmt}}{unit} (n={self.n}, too few for an interval)"
         name = "t-interval" if self.method == "t" else self.method.replace("-", " ")
         return (
             f"{self.mean:{fmt}}{unit} ({100 * self.level:.0f}% {name} "
@@ -128,14 +135,17 @@ def mean_interval(
     bounds: tuple[float, float] | None = None,
 ) -> Interval:
     """The interval of the mean of the finite ``samples``, by the rule of the module docstring:
-    Student's t below ``BOOTSTRAP_MIN`` samples, the seeded BCa bootstrap from there on.
-    ``bounds`` clips the ends to a quantity's range (a success rate's [0, 1])."""
+    none below :data:`INTERVAL_MIN` samples (NaN ends), Student's t below ``BOOTSTRAP_MIN``,
+    the seeded BCa bootstrap from there on. ``bounds`` clips the ends to a quantity's range (a
+    success rate's [0, 1], a length ratio's [0, inf))."""
     x = _finite(samples)
     if x.size == 0:
         return Interval(math.nan, math.nan, math.nan, 0, "none", level)
     if x.size == 1:
         v = float(x[0])
         return Interval(v, v, v, 1, "single", level)
+    if x.size < INTERVAL_MIN:
+        return Interval(float(x.mean()), math.nan, math.nan, int(x.size), "too few", level)
     iv = t_interval(x, level) if x.size < BOOTSTRAP_MIN else bootstrap_mean_interval(x, seed, level)
     if bounds is not None:
         iv = Interval(iv.mean, max(iv.lo, bounds[0]), min(iv.hi, bounds[1]), iv.n, iv.method, level)
@@ -209,7 +219,7 @@ def summarise(
         ratios = [r["length_ratio"] for r in rs if r["success"] and r["length_ratio"] is not None]
         tr = training.get((regime, map_name), []) if planner not in _UNTRAINED else []
         success_iv = mean_interval(seed_success, bounds=(0.0, 1.0))
-        ratio_iv = mean_interval(seed_ratio)
+        ratio_iv = mean_interval(seed_ratio, bounds=(0.0, math.inf))
         entry = {
             "regime": regime,
             "map": map_name,
@@ -296,8 +306,13 @@ def format_summary(summary: dict[str, Any]) -> str:
         )
     for e in static:
         lo, hi = e["length_ratio_ci"]
-        ci = "-" if e["length_ratio_mean"] is None else f"[{num(lo, '.3f')}, {num(hi, '.3f')}]"
         n = e.get("length_ratio_ci_n", e["seeds"])
+        if e["length_ratio_mean"] is None:
+            ci = "-"
+        elif n < INTERVAL_MIN:
+            ci = f"n<{INTERVAL_MIN}: none"
+        else:
+            ci = f"[{num(lo, '.3f')}, {num(hi, '.3f')}]"
         lines.append(
             f"{e['regime']:10} {e['map'][:24]:24} {e['planner']:12} {e['plans']:>5} "
             f"{100 * e['success_rate']:>6.1f}% "
@@ -311,8 +326,8 @@ def format_summary(summary: dict[str, Any]) -> str:
         )
     if static:
         lines.append(
-            f"(95% CI: of the mean length ratio over n seeds' means; Student's t below {BOOTSTRAP_MIN} "
-            "seeds, a seeded BCa bootstrap from there on)"
+            f"(95% CI: of the mean length ratio over n seeds' means; none below {INTERVAL_MIN} seeds, "
+            f"Student's t below {BOOTSTRAP_MIN}, a seeded BCa bootstrap from there on)"
         )
     if moving:
         lines += [

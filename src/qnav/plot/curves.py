@@ -6,6 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from qnav.plot.figure import finish, new_figure
 
@@ -83,6 +84,14 @@ def plot_curves(
     changed = rolled > 0
     if changed.any():
         ax.set_yscale("log")
+        # Plain numbers at the decades ("0.01", "10"), no labels between them: matplotlib's
+        # default labels a log axis spanning less than a decade with "1.175x10^1" minor ticks.
+        ax.yaxis.set_major_locator(LogLocator(base=10))
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+        ax.yaxis.set_minor_formatter(NullFormatter())
+        low, high = float(np.nanmin(rolled[changed])), float(np.nanmax(rolled[changed]))
+        if high / low < 10:  # less than a decade: widen to the decades around, so ticks show
+            ax.set_ylim(10 ** np.floor(np.log10(low)), 10 ** np.ceil(np.log10(high) + 1e-12))
     ax.plot(episodes, np.where(changed, rolled, np.nan), color="tab:red", linewidth=1.5)
     ax.set_ylabel(f"max |ΔQ| ({dq_win}-episode max)", color="tab:red")
     twin = ax.twinx()

@@ -47,11 +47,28 @@ def legend(ax: Axes, **kwargs: object) -> None:
         ax.legend(**kwargs)
 
 
+def empty_note(ax: Axes, message: str) -> None:
+    """Replace an empty panel's axes by ``message`` in its middle (no bare axes to puzzle over)."""
+    ax.set_axis_off()
+    ax.text(0.5, 0.5, message, ha="center", va="center", fontsize=9, color="0.35", transform=ax.transAxes)
+
+
+#: No side of a saved picture is longer than this many pixels (what a screen can show).
+MAX_SIDE_PX = 4096
+
+
+def fitting_dpi(fig: Figure, dpi: float) -> float:
+    """``dpi``, lowered so that neither side of ``fig`` passes :data:`MAX_SIDE_PX` pixels."""
+    width, height = fig.get_size_inches()
+    return min(float(dpi), MAX_SIDE_PX / max(width, height, 1e-9))
+
+
 def png_bytes(fig: Figure, dpi: int = 120) -> bytes:
-    """``fig`` rendered as a PNG file's bytes at ``dpi`` dots per inch (its texts made plain)."""
+    """``fig`` rendered as a PNG file's bytes at ``dpi`` dots per inch (its texts made plain),
+    lowered where needed so no side passes :data:`MAX_SIDE_PX` (:func:`fitting_dpi`)."""
     plain_texts(fig)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=fitting_dpi(fig, dpi))
     return buf.getvalue()
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from qnav.plot.figure import finish, legend, new_figure
-from qnav.plot.map_drawing import PATH_COLOURS
+from qnav.plot.palette import colour_of
 
 #: ``(value, low, high)`` of one figure.
 Band = tuple[float, float, float]
@@ -25,7 +25,7 @@ def plot_kinds(
     ratio)`` draw each planner's target as a dashed line in its colour."""
     kinds = list(success)
     planners = list(dict.fromkeys(p for k in kinds for p in success[k]))
-    colours = {p: PATH_COLOURS[i % len(PATH_COLOURS)] for i, p in enumerate(planners)}
+    colours = {p: colour_of(p) for p in planners}
     fig = new_figure((max(7.0, 1.3 * len(kinds) * 2), 3.4))
     axes = fig.subplots(1, 2)
     width = 0.8 / max(1, len(planners))

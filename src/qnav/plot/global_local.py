@@ -13,13 +13,13 @@ from matplotlib.figure import Figure
 
 from qnav.planners.global_local import GlobalLocalResult
 from qnav.plot.figure import finish, legend, new_figure
-from qnav.plot.map_drawing import draw_map
+from qnav.plot.map_drawing import draw_map, length_text
 from qnav.world.grid import Cell, Grid
 
 
 def _draw_run(ax: Axes, grid: Grid, result: GlobalLocalResult, start: Cell, goal: Cell) -> None:
     thin = grid.width > 100 or grid.height > 100
-    draw_map(ax, grid, start=start, goal=goal, paths={"driven": result.path})
+    draw_map(ax, grid, start=start, goal=goal, paths={"global-local (driven)": result.path})
     if result.route:
         route = np.asarray(result.route, dtype=float)
         ax.plot(route[:, 0], route[:, 1], "--", color="0.55", linewidth=0.8, label="first A* route", zorder=1)
@@ -77,7 +77,7 @@ def plot_global_local(
     fig = new_figure((6.4 * panels, 5.4))
     axes = fig.subplots(1, panels, squeeze=False)
     verdict = (
-        f"length {result.length:.1f}, {result.steps} steps"
+        f"length {length_text(result.length, grid, 1)}, {result.steps} steps"
         if result.success
         else f"FAILED ({result.reason.split(':')[0]})"
     )

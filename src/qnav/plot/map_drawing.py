@@ -11,15 +11,23 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, Locator, MaxNLocator
 
 from qnav.plot.figure import finish, legend, new_figure
+from qnav.plot.palette import GOAL_COLOUR, START_COLOUR, colour_of
 from qnav.world.grid import Cell, Grid
 
-__all__ = ["PATH_COLOURS", "draw_map", "metric_ticks", "plot_map"]
+__all__ = ["draw_map", "length_text", "metric_ticks", "plot_map"]
 
 #: A map longer than this many cells is drawn subsampled (every ``k``-th cell): a figure has
 #: about a thousand pixels across, and the full image of a huge map would take gigabytes.
 MAX_IMAGE_CELLS = 2048
 
-PATH_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+
+
+def length_text(length: float, grid: Grid, digits: int = 2) -> str:
+    """A length for a title, in the units of the map's axes: metres on a map with a resolution
+    (whose axes are metres), else cells."""
+    if grid.resolution is None:
+        return f"{length:.{digits}f} cells"
+    return f"{length * grid.resolution:.{digits}f} m"
 
 
 def draw_map(
@@ -44,7 +52,7 @@ def draw_map(
     # The extent keeps cell centres at integers when the image is subsampled (k > 1).
     extent = None if k == 1 else (-0.5, grid.width - 0.5, grid.height - 0.5, -0.5)
     ax.imshow(image, cmap="gray", vmin=0.0, vmax=1.0, interpolation="nearest", origin="upper", extent=extent)
-    for i, (label, cells) in enumerate((paths or {}).items()):
+    for label, cells in (paths or {}).items():
         if len(cells) == 0:
             continue
         xy = np.asarray(cells, dtype=float)
@@ -52,16 +60,16 @@ def draw_map(
             xy[:, 0],
             xy[:, 1],
             "-",
-            color=PATH_COLOURS[i % len(PATH_COLOURS)],
+            color=colour_of(label),
             linewidth=2 if grid.width <= 100 else 1,
             label=label,
         )
     start = start or grid.start
     goal = goal or grid.goal
     if start is not None:
-        ax.plot(*start, "o", color="limegreen", markeredgecolor="black", markersize=8, label="start")
+        ax.plot(*start, "o", color=START_COLOUR, markeredgecolor="black", markersize=8, label="start")
     if goal is not None:
-        ax.plot(*goal, "*", color="gold", markeredgecolor="black", markersize=12, label="goal")
+        ax.plot(*goal, "*", color=GOAL_COLOUR, markeredgecolor="black", markersize=12, label="goal")
     if paths or start is not None or goal is not None:
         legend(ax, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8)
     ax.set_title(title or f"{grid.name} ({grid.width}x{grid.height}{_size_m(grid)})", fontsize=9)

@@ -15,7 +15,8 @@ from qnav.errors import ArgumentError
 from qnav.fileio.writing import atomic_write_bytes
 from qnav.planners.result import PlanResult
 from qnav.plot.figure import finish, new_figure
-from qnav.plot.map_drawing import draw_map
+from qnav.plot.map_drawing import draw_map, length_text
+from qnav.plot.palette import GOAL_COLOUR, START_COLOUR, colour_of, rgb255
 from qnav.world.grid import Cell, Grid
 
 
@@ -27,7 +28,9 @@ def plot_side_by_side(grid: Grid, results: Mapping[str, PlanResult], start: Cell
     for ax, (name, r) in zip(axes[0], results.items(), strict=True):
         draw_map(ax, grid, start=start, goal=goal, paths={name: r.path})
         verdict = (
-            f"length {r.length:.2f}, {r.turns} turns" if r.success else f"FAILED: {r.reason.split(':')[0]}"
+            f"length {length_text(r.length, grid)}, {r.turns} turns"
+            if r.success
+            else f"FAILED: {r.reason.split(':')[0]}"
         )
         ax.set_title(f"{name}: {verdict}", fontsize=9)
         legend = ax.get_legend()
@@ -44,30 +47,50 @@ MAX_FRAME_PIXELS = 1024
 #: pixels over all frames (one byte each: frames are palette images), so memory stays bounded.
 MAX_GIF_FRAMES = 600
 MAX_GIF_PIXELS = 256 * 1024 * 1024
-#: Frame colours, by palette index: free, wall, goal, trail, robot, heading tick.
-PALETTE = ((255, 255, 255), (30, 30, 30), (40, 200, 60), (150, 190, 255), (230, 40, 40), (0, 0, 0))
-FREE, WALL, GOAL, TRAIL, ROBOT, TICK = range(len(PALETTE))
+#: Frame colours by palette index: free, wall, goal, trail, robot, heading tick (and text),
+#: start. Goal and start are every map picture's (:mod:`qnav.plot.palette`); the robot is its
+#: planner's colour and the trail a light shade of it (:func:`gif_palette`).
+FREE, WALL, GOAL, TRAIL, ROBOT, TICK, START = range(7)
+#: Pixels of the title strip above a frame and of the legend strip below it.
+TITLE_PX, LEGEND_PX = 16, 16
+#: The narrowest frame: room for the title and legend (a small map's frame is widened).
+MIN_FRAME_WIDTH = 280
+
+
+def gif_palette(planner: str) -> list[tuple[int, int, int]]:
+    """The GIF's colours, by the indices above, for a run of ``planner``."""
+    robot = rgb255(colour_of(planner))
+    trail = tuple(round(255 - 0.45 * (255 - c)) for c in robot)
+    return [
+        (255, 255, 255),
+        (30, 30, 30),
+        rgb255(GOAL_COLOUR),
+        trail,  # type: ignore[list-item]
+        robot,
+        (0, 0, 0),
+        rgb255(START_COLOUR),
+    ]
 #: Cells of margin round the run's region when a map is cropped.
 CROP_MARGIN = 3
 
 
 def frame_window(
-    shape: tuple[int, int], cells: list[tuple[int, int]], scale: int
+    shape: tuple[int, int], cells: list[tuple[int, int]], scale: int, limit: int = MAX_FRAME_PIXELS
 ) -> tuple[slice, slice, int, int]:
     """Where a GIF of a run over ``cells`` looks on a map of ``shape`` (H, W): rows and columns
-    of the window (the whole map if it fits :data:`MAX_FRAME_PIXELS` at ``scale``, else the
-    cells' bounding box with a margin), the stride ``k`` (cells per pixel, 1 unless the window
-    is still longer than the cap) and the pixels per shown cell."""
+    of the window (the whole map if it fits ``limit`` pixels at ``scale``, else the cells'
+    bounding box with a margin), the stride ``k`` (cells per pixel, 1 unless the window is
+    still longer than ``limit``) and the pixels per shown cell."""
     h, w = shape
-    if max(h, w) * scale <= MAX_FRAME_PIXELS:
+    if max(h, w) * scale <= limit:
         return slice(0, h), slice(0, w), 1, scale
     xs = [c[0] for c in cells]
     ys = [c[1] for c in cells]
     x0, x1 = max(0, min(xs) - CROP_MARGIN), min(w, max(xs) + CROP_MARGIN + 1)
     y0, y1 = max(0, min(ys) - CROP_MARGIN), min(h, max(ys) + CROP_MARGIN + 1)
     side = max(x1 - x0, y1 - y0)
-    k = -(-side // MAX_FRAME_PIXELS)
-    return slice(y0, y1), slice(x0, x1), k, max(1, min(scale, MAX_FRAME_PIXELS // -(-side // k)))
+    k = -(-side // limit)
+    return slice(y0, y1), slice(x0, x1), k, max(1, min(scale, limit // -(-side // k)))
 
 
 def frame_poses(n: int, pixels: int) -> list[int]:
@@ -88,9 +111,13 @@ def animate_run(
     scale: int = 16,
     frame_ms: int = 120,
     force: bool = False,
+    title: str | None = None,
+    start: Cell | None = None,
 ) -> Path:
-    """An animated GIF of ``result``'s poses: the robot (red, with a heading tick), its trail
-    (blue) and the goal (green), ``scale`` pixels a cell. Its size is bounded whatever the map:
+    """An animated GIF of ``result``'s poses: the robot (its planner's colour, with a heading
+    tick), its trail (a light shade of that colour), the start and the goal (the colours of every
+    map picture), ``scale`` pixels a cell, under a title (``title``, default ``PLANNER on MAP``,
+    with the step) and over a legend. Its size is bounded whatever the map:
     a frame's long side stays near :data:`MAX_FRAME_PIXELS` (:func:`frame_window`: the scale
     lowered, the map cropped to the run, then subsampled) and the frames within
     :data:`MAX_GIF_FRAMES` and :data:`MAX_GIF_PIXELS` (:func:`frame_poses`). Written atomically."""
@@ -101,7 +128,8 @@ def animate_run(
     poses = result.poses or [(c[0], c[1], 0) for c in result.path]
     if not poses:
         raise ArgumentError("animate_run: the run has no poses to draw")
-    rows, cols, k, s = frame_window(grid.shape, [(int(p[0]), int(p[1])) for p in poses] + [goal], scale)
+    cells = [(int(p[0]), int(p[1])) for p in poses] + [goal]
+    rows, cols, k, s = frame_window(grid.shape, cells, scale, MAX_FRAME_PIXELS - TITLE_PX - LEGEND_PX)
     y0, x0 = rows.start, cols.start
     base = np.where(grid.free[rows, cols][::k, ::k], FREE, WALL).astype(np.uint8)
     hh, ww = base.shape
@@ -111,10 +139,13 @@ def animate_run(
         cx, cy = (x - x0) // k, (y - y0) // k
         return (cx, cy) if 0 <= cx < ww and 0 <= cy < hh and x >= x0 and y >= y0 else None
 
-    g = at(*goal)
-    if g is not None:
-        base[g[1], g[0]] = GOAL
-    palette = [v for colour in PALETTE for v in colour]
+    first = start if start is not None else (int(poses[0][0]), int(poses[0][1]))
+    for cell, mark in ((first, START), (goal, GOAL)):
+        shown_at = at(*cell)
+        if shown_at is not None:
+            base[shown_at[1], shown_at[0]] = mark
+    palette = [v for colour in gif_palette(result.planner) for v in colour]
+    head = title or f"{result.planner} on {grid.name}"
     frames = []
     trail = np.zeros_like(base, dtype=bool)
     shown = set(frame_poses(len(poses), hh * s * ww * s))
@@ -125,7 +156,7 @@ def animate_run(
                 trail[here[1], here[0]] = True
             continue
         img = base.copy()
-        img[trail] = TRAIL
+        img[trail & (base == FREE)] = TRAIL
         if here is not None:
             img[here[1], here[0]] = ROBOT
         big = img.repeat(s, axis=0).repeat(s, axis=1)
@@ -136,9 +167,28 @@ def animate_run(
                 if 0 <= py < big.shape[0] and 0 <= px < big.shape[1]:
                     big[py, px] = TICK
             trail[here[1], here[0]] = True
-        frame = Image.frombytes("P", (big.shape[1], big.shape[0]), np.ascontiguousarray(big).tobytes())
+        frame = _framed(big, f"{head}  step {i}/{len(poses) - 1}")
         frame.putpalette(palette)
         frames.append(frame)
     buf = io.BytesIO()
     frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=frame_ms, loop=0)
     return atomic_write_bytes(path, buf.getvalue(), force=force)
+
+
+def _framed(cells: np.ndarray, title: str) -> Image.Image:
+    """The frame ``cells`` (palette indices) under a title strip and over a legend strip."""
+    from PIL import ImageDraw
+
+    h, w = cells.shape
+    width = max(w, MIN_FRAME_WIDTH)
+    out = np.full((TITLE_PX + h + LEGEND_PX, width), FREE, dtype=np.uint8)
+    out[TITLE_PX : TITLE_PX + h, (width - w) // 2 : (width - w) // 2 + w] = cells
+    frame = Image.frombytes("P", (width, out.shape[0]), np.ascontiguousarray(out).tobytes())
+    draw = ImageDraw.Draw(frame)
+    draw.text((3, 2), title, fill=TICK)
+    x, y = 3, TITLE_PX + h + 3
+    for mark, label in ((START, "start"), (GOAL, "goal"), (ROBOT, "robot"), (TRAIL, "trail")):
+        draw.rectangle((x, y, x + 9, y + 9), fill=mark, outline=TICK)
+        draw.text((x + 13, y), label, fill=TICK)
+        x += 13 + int(draw.textlength(label)) + 12
+    return frame

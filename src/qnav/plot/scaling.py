@@ -14,7 +14,7 @@ from matplotlib.ticker import NullLocator
 
 from qnav.bench.scaling import PLANNERS, Fit, ScalingResult, fit_loglog
 from qnav.plot.figure import finish, legend, new_figure, save_figure
-from qnav.plot.map_drawing import PATH_COLOURS
+from qnav.plot.palette import colour_of
 
 
 def _label(fit: Fit | None) -> str:
@@ -70,14 +70,14 @@ def plot_scaling(result: ScalingResult) -> Figure:
         sides,
         [s.steps_per_second for s in sizes],
         result.fit("steps_per_second"),
-        PATH_COLOURS[0],
+        colour_of("steps/s"),
         "steps/s",
     )
     _panel(a_rate, "training rate (compiled loop, random start/goal)", "steps per second", sides)
 
     episodes = [float(s.episodes) for s in sizes]
     capped = [s.capped for s in sizes]
-    _series(a_eps, sides, episodes, result.fit("episodes"), PATH_COLOURS[1], "episodes", capped)
+    _series(a_eps, sides, episodes, result.fit("episodes"), colour_of("episodes"), "episodes", capped)
     if any(capped) and not all(capped):
         # The fit over converged points only, for comparison: capped points are lower bounds.
         ok = [i for i, c in enumerate(capped) if not c]
@@ -92,19 +92,20 @@ def plot_scaling(result: ScalingResult) -> Figure:
         sides,
     )
 
-    for i, name in enumerate(PLANNERS):
+    for name in PLANNERS:
         values = [p.seconds_per_plan if (p := s.plan(name)) is not None else np.nan for s in sizes]
         _series(
             a_plan,
             sides,
             np.asarray(values) * 1000,
             _scaled(result.fit(f"plan_seconds_{name}"), 1000),
-            PATH_COLOURS[i % len(PATH_COLOURS)],
+            colour_of(name),
             name,
         )
     _panel(a_plan, f"plan time ({result.pairs} random pairs)", "ms per plan", sides)
 
-    _series(a_mem, sides, [s.peak_mb for s in sizes], result.fit("peak_mb"), PATH_COLOURS[3], "peak MiB")
+    memory = [s.peak_mb for s in sizes]
+    _series(a_mem, sides, memory, result.fit("peak_mb"), colour_of("peak MiB"), "peak MiB")
     _panel(a_mem, "peak traced memory of the training-rate run", "MiB", sides)
 
     fig.suptitle(

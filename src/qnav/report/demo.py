@@ -198,7 +198,17 @@ def run_demo(
                 force=True,
             )
         ),
-        "hybrid_gif": str(animate_run(grid, plans["hybrid"], pair[1], out / "hybrid.gif", force=True)),
+        "hybrid_gif": str(
+            animate_run(
+                grid,
+                plans["hybrid"],
+                pair[1],
+                out / "hybrid.gif",
+                force=True,
+                title=f"hybrid on {grid.name}",
+                start=pair[0],
+            )
+        ),
         "model": str(save_model(rnd.model, out / "model.npz", force=True)),
     }
     result = DemoResult(grid, paper, rnd, pair, plans, evaluation, files, unseen)

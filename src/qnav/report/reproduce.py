@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from qnav.bench.stats import Interval, compare_intervals, mean_interval
+from qnav.bench.stats import INTERVAL_MIN, Interval, compare_intervals, mean_interval
 from qnav.bench.suite import collect_rows, load_records, load_suite, run_suite
 from qnav.fileio.writing import atomic_write_bytes
 from qnav.report.suite import draw_suite_figures
@@ -64,7 +64,7 @@ def versus(a: Interval, b: Interval, fmt: str, lower_is_better: bool = False) ->
     side = compare_intervals(a, b) * (-1 if lower_is_better else 1)
     word = {1: "yes", -1: "no", 0: OVERLAP}[side]
     if not (a.known and b.known):
-        word = "not shown (fewer than 2 seeds)"
+        word = f"not shown (fewer than {INTERVAL_MIN} seeds)"
     return f"{word} [{_ends(a, fmt)} vs {_ends(b, fmt)}, n={a.n} and {b.n}]"
 
 
@@ -75,7 +75,7 @@ def near(iv: Interval, target: float, fmt: str) -> str:
     if iv.n == 0:
         return "not shown (no run)"
     if not iv.known:
-        word = "not shown (fewer than 2 seeds)"
+        word = f"not shown (fewer than {INTERVAL_MIN} seeds)"
     elif lo <= iv.lo and iv.hi <= hi:
         word = "yes"
     elif iv.hi < lo or iv.lo > hi:
@@ -88,7 +88,7 @@ def near(iv: Interval, target: float, fmt: str) -> str:
 def at_least(iv: Interval, target: float, fmt: str) -> str:
     """Does the mean reach ``target``? ``yes`` when the whole interval does, ``no`` when none of it."""
     if not iv.known:
-        word = "not shown (fewer than 2 seeds)" if iv.n else "not shown (no run)"
+        word = f"not shown (fewer than {INTERVAL_MIN} seeds)" if iv.n else "not shown (no run)"
     elif iv.lo >= target:
         word = "yes"
     elif iv.hi < target:
