@@ -24,7 +24,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[$(EXTRAS)]'
 	touch $(STAMP) $(DEMO_STAMP)
 
+# numba's cache filled up front, once, so no later command waits for a compilation (~1-4 min).
+# (`make test` compiles into a fresh cache of its own, so it does not need this.)
 install: $(STAMP)
+	$(VENV)/bin/qnav compile
 
 demo: $(DEMO_STAMP)
 	$(VENV)/bin/qnav demo --out demo-out
@@ -36,7 +39,7 @@ test: $(STAMP)
 	@cache=$$(mktemp -d "$${TMPDIR:-/tmp}/qnav-numba-XXXXXX") && trap 'rm -rf "$$cache"' EXIT && \
 	  echo "NUMBA_CACHE_DIR=$$cache $(PY) -m pytest -q" && NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q
 
-# The inner loop: everything but the tests marked slow (the demo, suites, Ray; see tests/conftest.py).
+# The inner loop: everything but the tests marked @pytest.mark.slow (the demo, suites, Ray).
 test-fast: $(STAMP)
 	$(PY) -m pytest -q -m "not slow"
 

@@ -316,6 +316,17 @@ def meter_for(stream: TextIO | None = None, *, enabled: bool = True, prefix: str
     return (BarMeter if tty else LineMeter)(stream, prefix)
 
 
+def chosen_meter(meter: Meter | bool | None, prefix: str = "", logger: logging.Logger | None = None) -> Meter:
+    """A library call's meter from its ``meter`` argument: ``None`` (or ``False``) reports
+    through ``logging`` (:class:`LogMeter` on ``logger``), ``True`` draws on stderr
+    (:func:`meter_for`), and a meter is used as given."""
+    if meter is True:
+        return meter_for(prefix=prefix)
+    if isinstance(meter, Meter):
+        return meter
+    return LogMeter(logger, prefix)
+
+
 class ProgressHandler(logging.StreamHandler):  # type: ignore[type-arg]
     """A stderr log handler that wipes a drawn progress bar before writing a record."""
 

@@ -1,6 +1,7 @@
 """``import qnav`` registers ``qnav/GridNav-v0`` the way ``import minigrid`` registers MiniGrid's:
-by name, without importing the environment module (nor numba), and ``gym.make("qnav:qnav/GridNav-v0")``
-(Gymnasium's documented way to make a third-party environment) works. Each check runs in a fresh
+by name, without importing the environment module (nor numba, nor Gymnasium itself), and
+``gym.make("qnav:qnav/GridNav-v0")`` (Gymnasium's documented way to make a third-party
+environment) works. Each check runs in a fresh
 interpreter: in this process an earlier test may already have imported and registered everything."""
 
 from __future__ import annotations
@@ -21,9 +22,11 @@ def _fresh(code: str) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def test_import_qnav_registers_the_environment_without_loading_it():
+@pytest.mark.parametrize("order", ["qnav, gymnasium as gym", "gymnasium as gym, qnav"])
+def test_import_qnav_registers_the_environment_without_loading_it(order):
+    """Either import order: qnav first registers as Gymnasium is imported, Gymnasium first at once."""
     out = _fresh(
-        "import json, sys, qnav, gymnasium as gym\n"
+        f"import json, sys\nimport {order}\n"
         "spec = gym.registry.get('qnav/GridNav-v0')\n"
         "print(json.dumps({'registered': spec is not None, 'entry': spec and spec.entry_point,\n"
         "  'env_module': 'qnav.env.gridnav' in sys.modules, 'numba': 'numba' in sys.modules}))"
@@ -32,15 +35,19 @@ def test_import_qnav_registers_the_environment_without_loading_it():
     assert not out["env_module"] and not out["numba"]
 
 
-def test_import_qnav_does_not_import_gymnasium_itself_unless_asked():
-    """Reading a map needs no Gymnasium: it is only imported to register (it is installed here)."""
+def test_import_qnav_does_not_import_gymnasium_itself():
+    """Reading a map needs no Gymnasium (and ``qnav --help`` starts without it): registering
+    waits for the program's own ``import gymnasium``, and leaves its loader as it was."""
     out = _fresh(
         "import json, sys, importlib.util\n"
         "import qnav\n"
-        "print(json.dumps({'found': importlib.util.find_spec('gymnasium') is not None,\n"
-        "  'loaded': 'gymnasium' in sys.modules}))"
+        "loaded = 'gymnasium' in sys.modules\n"
+        "import gymnasium\n"
+        "print(json.dumps({'found': importlib.util.find_spec('gymnasium') is not None, 'loaded': loaded,\n"
+        "  'loader_patched': 'exec_module' in vars(gymnasium.__loader__),\n"
+        "  'finder_left': any(type(f).__module__ == 'qnav._register' for f in sys.meta_path)}))"
     )
-    assert out["loaded"] == out["found"]
+    assert out == {"found": True, "loaded": False, "loader_patched": False, "finder_left": False}
 
 
 def test_registration_is_skipped_quietly_when_gymnasium_is_missing():

@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from qnav.errors import ArgumentError
-from qnav.learn.hybrid import CycleRecord, HybridConfig, rule_dataset, table_dataset
-from qnav.learn.hybrid import run_pipeline as learn_pipeline
+from qnav.learn.hybrid import CycleRecord, HybridConfig, rule_dataset, table_dataset, train_pipeline
 from qnav.learn.network import RULES, NetworkConfig
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.scp import allowed_mask, seek_goal
@@ -37,6 +36,7 @@ CYCLE_FIELDS = (
     "route_length",
     "agreement",
     "unchanged",
+    "steps",
 )
 HEADING_BITS = ~(np.int64(7) << 32)
 
@@ -90,6 +90,7 @@ def test_cycles_are_recorded_with_their_fields(pipeline):
     last_route = None
     for c in cycles:
         assert c.episodes == FAST.episodes_per_cycle
+        assert c.steps >= c.episodes  # every episode takes at least one step
         assert c.new_states >= 0 and c.policy_changes >= 0 and c.max_dq >= 0.0
         assert 0.0 <= c.agreement <= 1.0
         assert isinstance(c.route_success, bool)
@@ -181,14 +182,14 @@ def test_the_probe_route_is_the_callers_and_decides_the_cycles(pipeline):
         calls.append((model.network is not None, grid.name, start, goal))
         return hybrid_probe(model, grid, start, goal)
 
-    again = learn_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=probe)
+    again = train_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=probe)
     assert calls == [(True, PAPER.name, *pipeline.probe)] * len(pipeline.cycles)
     assert again.cycles == pipeline.cycles and weights(again.model.network) == weights(pipeline.model.network)
 
     class Never:  # a probe that never arrives: no cycle is calm, so all of them run
         success, length, cells = False, math.inf, []
 
-    stuck = learn_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=lambda *_: Never())
+    stuck = train_pipeline(PAPER, hybrid=FAST, seed=0, probe_route=lambda *_: Never())
     assert len(stuck.cycles) == FAST.max_cycles and not any(c.route_success for c in stuck.cycles)
 
 

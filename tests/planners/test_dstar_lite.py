@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from qnav.errors import InvalidPose
 from qnav.evaluate.compare import random_pairs
-from qnav.planners.astar import _OX, _OY, AStar
+from qnav.planners.astar import MOVE_DX, MOVE_DY, AStar
 from qnav.planners.dstar_lite import SQRT2, DStarLite
 from qnav.planners.sensed import AStarRoute, DStarLitePlanner, drive
 from qnav.robot.headings import heading_towards
@@ -34,7 +34,7 @@ from qnav.world.load import load_map
 
 from ..strategies import grids_with_pair
 
-MOVES = [(int(_OX[k]), int(_OY[k])) for k in range(8)]
+MOVES = [(int(MOVE_DX[k]), int(MOVE_DY[k])) for k in range(8)]
 
 
 def counts(cells: list[Cell]) -> tuple[int, int]:

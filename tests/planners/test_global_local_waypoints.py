@@ -1,4 +1,4 @@
-"""global-local's newer rules: the line-of-sight waypoints (:mod:`qnav.planners.waypoints`),
+"""global-local's newer rules: the line-of-sight waypoints (:mod:`qnav.planners.global_local.waypoints`),
 replans counted since the last progress, the turn toward each waypoint, and the shares of the
 steps by who took them."""
 
@@ -17,11 +17,12 @@ from qnav.evaluate.compare import random_pairs
 from qnav.learn.model import Model
 from qnav.planners.astar import astar
 from qnav.planners.global_local import GlobalLocalPlanner
-from qnav.planners.waypoints import WaypointRule, clearance, next_waypoint, visible
+from qnav.planners.global_local.waypoints import WaypointRule, clearance, visible
 from qnav.world.ascii import parse_ascii
 from qnav.world.load import load_map
 
 from ..strategies import grids_with_pair
+from .gl_reference import next_waypoint
 
 MAZE = load_map("builtin:maze-32-32-2")
 FIELD = load_map("builtin:random-64-64-20")
@@ -74,12 +75,12 @@ def test_a_corner_is_not_seen_past():
 
 def test_the_next_waypoint_is_the_farthest_route_cell_in_view():
     hall = parse_ascii("\n".join(["." * 20, "." * 20, "#" * 10 + "." * 10]), name="bend")
-    route = astar(hall, (0, 0), (15, 2)).cells
+    route = astar(hall, (0, 0), (15, 2)).path
     k = 8
     i = next_waypoint(WaypointRule.SIGHT, route, 0, k, hall.free)
     assert i == min(k, len(route) - 1) and visible(hall.free, route[0], route[i])
     corner = parse_ascii("\n".join([".........", "########.", "........."]), name="hairpin")
-    route = astar(corner, (0, 0), (0, 2)).cells  # along row 0, down the end, back along row 2
+    route = astar(corner, (0, 0), (0, 2)).path  # along row 0, down the end, back along row 2
     i = next_waypoint(WaypointRule.SIGHT, route, 4, 8, corner.free)
     assert route[i] == (8, 0) or (i < 4 + 8 and not visible(corner.free, route[4], route[i + 1]))
     assert visible(corner.free, route[4], route[i])
@@ -92,9 +93,9 @@ def test_the_next_waypoint_is_the_farthest_route_cell_in_view():
 def test_a_bad_waypoint_rule_is_refused(model):
     with pytest.raises(ArgumentError, match="waypoints must be one of sight, fixed, clearance"):
         GlobalLocalPlanner(model, waypoints="zigzag")
-    for label in ("detour", "recover_after"):
-        with pytest.raises(ArgumentError, match=label):
-            GlobalLocalPlanner(model, **{label: -1})
+    for label in ("recover", "align"):
+        with pytest.raises(ArgumentError, match=f"{label} must be true or false"):
+            GlobalLocalPlanner(model, **{label: 1})
 
 
 def test_replans_are_counted_since_the_last_progress(model):

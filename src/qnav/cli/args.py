@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from qnav.errors import ArgumentError, InvalidPose
 from qnav.robot.headings import Heading
@@ -17,6 +17,7 @@ from qnav.world.load import load_map, sniff_kind
 
 if TYPE_CHECKING:
     from qnav.learn.model import Model
+    from qnav.world.obstacle_schedule import ObstacleSpec
 
 
 #: The largest seed any option takes (numpy's generators take any integer >= 0; this keeps
@@ -158,15 +159,58 @@ def add_spacing_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--spacing",
         type=int,
-        default=8,
+        default=None,
         metavar="K",
         help="global-local: cells between waypoints, at least 1 (default 8)",
     )
+    parser.add_argument(
+        "--planner-option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a planner setting, repeatable; global-local: spacing, stall_budget (or none: per "
+        "leg), max_replans, steps_per_side, max_revisits, recover, waypoints (sight, fixed, "
+        "clearance), align (true/false)",
+    )
+
+
+def planner_options_arg(args: argparse.Namespace, names: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``--planner-option NAME=VALUE`` for each of the planners ``names``: the checked settings
+    of each planner that takes them. An option no planner among ``names`` takes, a malformed
+    one, one given twice, or ``spacing`` both here and as ``--spacing``, is refused."""
+    from qnav.planners.registry import planner_settings, setting_names
+
+    options: dict[str, str] = {}
+    for text in args.planner_option:
+        key, sep, value = text.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ArgumentError(f"--planner-option: {text!r} is not NAME=VALUE")
+        if key in options:
+            raise ArgumentError(f"--planner-option: {key} given more than once")
+        if key == "spacing" and args.spacing is not None:
+            raise ArgumentError("--planner-option: spacing given twice (here and as --spacing)")
+        options[key] = value
+    out: dict[str, dict[str, Any]] = {}
+    for key, value in options.items():
+        takers = [n for n in names if key in setting_names(n)]
+        if not takers:
+            having = [f"{n}: {', '.join(setting_names(n))}" for n in names if setting_names(n)]
+            known = f" ({'; '.join(having)})" if having else ""
+            raise ArgumentError(
+                f"--planner-option {key}: none of the planners {', '.join(names)} has a setting "
+                f"{key!r}{known}"
+            )
+        for name in takers:
+            out.setdefault(name, {})[key] = value
+    return {name: planner_settings(name, given, "--planner-option") for name, given in out.items()}
 
 
 def spacing_arg(args: argparse.Namespace) -> int:
-    """``--spacing``, refused below 1 whichever planner runs (a value no planner could use is a
-    mistake even where it goes unused)."""
+    """``--spacing`` (default 8), refused below 1 whichever planner runs (a value no planner
+    could use is a mistake even where it goes unused)."""
+    if args.spacing is None:
+        return 8
     if args.spacing < 1:
         raise ArgumentError(f"--spacing: {args.spacing} must be at least 1")
     if args.spacing > MAX_SPACING:
@@ -203,6 +247,50 @@ def known_args(args: argparse.Namespace) -> tuple[str, int]:
     if args.sense_radius is not None and args.known != "sensed":
         raise ArgumentError("--sense-radius: applies only with --known sensed")
     return args.known, WINDOW_RADIUS if args.sense_radius is None else int(args.sense_radius)
+
+
+def add_obstacle_options(parser: argparse.ArgumentParser) -> None:
+    """``--obstacles N --motion KIND --period P``: moving obstacles, the suites' kinds, seeded by
+    ``--seed`` and starting on the static A* route (as a suite's ``obstacles = {...}``)."""
+    from qnav.world.obstacle_schedule import MAX_COUNT, SCHEDULE_KINDS
+
+    group = parser.add_argument_group("moving obstacles")
+    group.add_argument(
+        "--obstacles",
+        type=bounded_int(1, MAX_COUNT),
+        metavar="N",
+        help="run among N moving obstacles, seeded by --seed, starting on the static A* route",
+    )
+    group.add_argument(
+        "--motion",
+        choices=SCHEDULE_KINDS,
+        help="with --obstacles: blink (appear and vanish in place), walk (a random walk), patrol "
+        "(back and forth along a line) or mixed (one of the three per obstacle; the default)",
+    )
+    group.add_argument(
+        "--period",
+        type=bounded_int(1, 1_000_000),
+        metavar="P",
+        help="with --obstacles: robot steps between two obstacle moves (default 4)",
+    )
+
+
+def obstacle_args(args: argparse.Namespace) -> ObstacleSpec | None:
+    """The :class:`~qnav.world.obstacle_schedule.ObstacleSpec` of :func:`add_obstacle_options`' flags, or
+    ``None`` without ``--obstacles``; ``--motion`` or ``--period`` alone is refused (it would be
+    ignored)."""
+    from qnav.world.obstacle_schedule import ObstacleSpec
+
+    if args.obstacles is None:
+        for flag, value in (("--motion", args.motion), ("--period", args.period)):
+            if value is not None:
+                raise ArgumentError(f"{flag}: applies only with --obstacles N")
+        return None
+    return ObstacleSpec(
+        count=args.obstacles,
+        period=4 if args.period is None else args.period,
+        kind=args.motion or "mixed",
+    )
 
 
 def add_endpoint_options(parser: argparse.ArgumentParser, required: bool) -> None:

@@ -15,7 +15,7 @@ MARKER = ".qnav-demo"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="run the demo on a built-in map and write its pictures")
+    p = sub.add_parser("demo")
     p.add_argument("--out", default="demo-out", metavar="DIR", help="output folder (default demo-out)")
     p.add_argument("--map", default="builtin:paper-20x20", help="map (default builtin:paper-20x20)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
@@ -58,7 +58,7 @@ def prepare_out_dir(out: Path, force: bool) -> OutputClaim:
 
 def run(args: argparse.Namespace) -> int:
 
-    from qnav.cli.train import MAX_CYCLES, MAX_EPISODES
+    from qnav.learn.settings import MAX_CYCLES, MAX_EPISODES
     from qnav.world.load import load_map
 
     if args.seed < 0 or args.episodes < 1 or args.pairs < 1 or args.cycles < 1:

@@ -3,13 +3,13 @@ convergence, the network trained on the converged table, then hybrid cycles.
 
 A cycle runs more episodes (paper: 15) guided by the network in states the table has not tried,
 keeps updating the Q-table, retrains the network on it, and plans the probe route with the hybrid
-planner, which the caller passes in (``probe_route``: learning knows no planner;
-:func:`qnav.planners.pipeline.run_pipeline` passes the hybrid planner's route). The cycles stop when,
-for ``stable_cycles`` (paper: 3) cycles in a row, the size of the state table, the Q-table and
-the shortest route stayed the same (the paper's words); or at ``max_cycles``. "The Q-table
-stayed the same" is read as: no state was added and no state's greedy action a*(s) changed.
-(Every exploring episode nudges some Q-values, and a first update of a pair moves it by the
-whole TD error, so asking that no value moves at all never ends.)
+planner, which the caller passes in (``probe_route``: learning knows no planner; the public
+:func:`qnav.run_pipeline` passes the hybrid's drive). The cycles stop when, for
+``stable_cycles`` (paper: 3) cycles in a row, the size of the state table, the Q-table and the
+shortest route stayed the same (the paper's words); or at ``max_cycles``. "The Q-table stayed
+the same" is read as: no state was added and no state's greedy action a*(s) changed. (Every
+exploring episode nudges some Q-values, and a first update of a pair moves it by the whole TD
+error, so asking that no value moves at all never ends.)
 
 Beside it, the ANN-only network of the paper's Fig. 2 is trained without Q-learning, on states of
 the same maps labelled by the SCP's goal-seeking rule.
@@ -72,6 +72,7 @@ class CycleRecord:
     route_length: float
     agreement: float
     unchanged: bool
+    steps: int = 0  # environment steps of the cycle's episodes
 
 
 @dataclass
@@ -202,7 +203,7 @@ def _probe(grids: Sequence[Grid], maps: MapSet, seed: int) -> tuple[Cell, Cell]:
     return (int(maps.free[i] % w), int(maps.free[i] // w)), (int(maps.free[j] % w), int(maps.free[j] // w))
 
 
-def run_pipeline(
+def train_pipeline(
     grids: Grid | Sequence[Grid],
     config: TrainConfig | None = None,
     hybrid: HybridConfig | None = None,
@@ -213,9 +214,15 @@ def run_pipeline(
     goal: Cell | None = None,
     progress: Callable[[str], None] | None = None,
     meter: Meter | None = None,
+    step_budget: int | None = None,
 ) -> PipelineResult:
     """Q-learning, the network, the hybrid cycles and the ANN-only network, all from ``seed``;
-    each cycle runs ``probe_route`` on the first map from the probe start to its goal.
+    each cycle drives ``probe_route`` on the first map from the probe start to its goal (the
+    planner-free half of :func:`qnav.run_pipeline`, which passes the hybrid planner).
+
+    ``step_budget``: the environment steps of the Q-learning and the cycles together; the
+    Q-learning stops when it is spent (:func:`~qnav.learn.qlearning.train`), each cycle gets what
+    is left, and no cycle starts once nothing is. ``None``: no budget (the run is unchanged).
 
     ``progress`` is told each stage's name as it starts (each is also an ``INFO`` record of this
     module's logger); ``meter`` counts within the stages: Q-learning episodes, each network's
@@ -235,8 +242,15 @@ def run_pipeline(
     say("Q-learning to convergence")
     stage = meter.stage("q-learning", config.learning.episodes, "episodes", until="converged")
     first = train(
-        grids, config, seed, start=start, goal=goal, progress=lambda done, r: stage.update(done, _states(r))
+        grids,
+        config,
+        seed,
+        start=start,
+        goal=goal,
+        progress=lambda done, r: stage.update(done, _states(r)),
+        step_budget=step_budget,
     )
+    left = None if step_budget is None else step_budget - first.steps
     stage.close("converged" if first.converged else "episode cap reached")
     # The cycles train a copy: ``first`` keeps the converged table, so its figures (states,
     # the paper's 1021) stay those of the convergence, not of the cycles after it.
@@ -287,10 +301,23 @@ def run_pipeline(
     calm, last_route = 0, None
     cycles = meter.stage("hybrid", hybrid.max_cycles, "cycles", until="stable")
     for c in range(1, hybrid.max_cycles + 1):
+        if left is not None and left <= 0:
+            break  # the step budget is spent
         say(f"hybrid cycle {c}")
         before = len(table)
         greedy_before = table.greedy()
-        r = train(grids, cycle_config, seed + 1000 * c, start=start, goal=goal, table=table, network=net)
+        r = train(
+            grids,
+            cycle_config,
+            seed + 1000 * c,
+            start=start,
+            goal=goal,
+            table=table,
+            network=net,
+            step_budget=left,
+        )
+        if left is not None:
+            left -= r.steps
         x, y = table_dataset(table, config.state.encoder, hybrid.max_states)
         train_idx, held_idx = split(len(y), hybrid.network.holdout, seed)
         # Warm start: the table changed a little, so a few epochs from the last weights suffice.
@@ -318,6 +345,7 @@ def run_pipeline(
                 route_length=route.length,
                 agreement=agreement(net, x, y, train_idx, held_idx).all,
                 unchanged=unchanged,
+                steps=r.steps,
             )
         )
         log.debug("hybrid cycle %d: %s", c, records[-1])

@@ -111,7 +111,7 @@ class PlanResult:
         loops: steps where the preferred action led back to a visited pose and another was taken.
         replans: fresh global paths asked for after the start (``global-local``; the A* robots:
             one per step on which they planned again), else 0.
-        moving: a run among moving obstacles (:mod:`qnav.evaluate.dynamic`); only such runs
+        moving: a run among moving obstacles (:mod:`qnav.evaluate.moving`); only such runs
             fill the three fields below, and :meth:`to_dict` gives their keys.
         astar_length: the static map's A* optimum from start to goal (``inf``: none).
         extra_length: ``length - astar_length`` on success, else ``None``.
@@ -120,8 +120,9 @@ class PlanResult:
             learned planners and ``global-local``; ``None`` for the others. Its keys
             (``decisions``, ``decision_steps``, ``shield_vetoes``) join :meth:`to_dict`'s.
         seen: the share of the true map's free cells the robot had sensed by the end (a robot
-            driving on what it knows, :mod:`qnav.planners.sensed`; 1.0 on a known map), else
-            ``None``. Such a run also fills ``astar_length`` on a static map, and
+            driving on what it knows, :mod:`qnav.planners.sensed`; 1.0 on a known map; any
+            planner run with ``known="sensed"``, among moving obstacles too), else ``None``.
+            Such a run also fills ``astar_length`` on a static map, and
             :meth:`to_dict` then gives ``seen``, ``astar_length`` and ``length_ratio``.
         resolution: metres per cell of the map planned on (``None``: a map without a metric
             frame); the planners fill it (:meth:`on_map`) so that :attr:`length_m` can be given.
@@ -206,6 +207,7 @@ class PlanResult:
                 "path": [list(c) for c in self.path],
                 "seconds": self.seconds,
                 **self._decision_keys(),
+                **({} if self.seen is None else {"seen": self.seen}),
             }
         d = asdict(self)
         for key in ("moving", "astar_length", "extra_length", "waits", "decisions", "seen", "resolution"):
