@@ -10,6 +10,7 @@ import pytest
 from qnav.bench.rl import (
     AGENTS,
     MIN_SEEDS,
+    RATIO_BOUNDS,
     RLBenchConfig,
     Run,
     seed_interval,
@@ -81,6 +82,14 @@ def test_fewer_than_three_seeds_give_no_interval():
     assert two.mean == pytest.approx(0.6) and not two.known and "seeds" in two.method
     three = seed_interval([0.5, 0.7, 0.6], bounds=(0.0, 1.0))
     assert three.known and three.n == MIN_SEEDS and three.lo < 0.6 < three.hi
+
+
+def test_a_length_ratio_interval_stays_inside_its_range():
+    """Three spread seeds: Student's t reaches below 0, which no length ratio can be."""
+    samples = [0.1, 0.2, 3.0]
+    assert seed_interval(samples).lo < 0
+    clipped = seed_interval(samples, bounds=RATIO_BOUNDS)
+    assert clipped.known and clipped.lo == 0.0 and clipped.hi == seed_interval(samples).hi
 
 
 @pytest.mark.slow

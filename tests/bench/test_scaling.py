@@ -78,6 +78,7 @@ def test_cli_writes_png_and_json(tmp_path: Path, capsys: pytest.CaptureFixture[s
     code, out, err = _run(capsys, "bench", "scaling", *TINY, "--out", png, "--json")
     assert code == 0, err
     assert png.read_bytes().startswith(PNG_SIGNATURE)
+    assert f"qnav bench: wrote {png}" in err.splitlines()
     data = json.loads(out)
     assert {"sides", "steps", "episode_cap", "pairs", "seed", "seconds", "sizes", "fits", "out"} <= set(data)
     assert data["sides"] == [16, 32]

@@ -11,7 +11,7 @@ import pytest
 
 from qnav.learn.model import load_model
 from qnav.planners.astar import AStar
-from qnav.planners.registry import make_moving_planner, make_planner
+from qnav.planners.registry import PLANNERS, make_moving_planner, make_planner
 from qnav.planners.result import PlanResult
 from qnav.world.load import load_map
 from qnav.world.obstacle_schedule import ObstacleSpec
@@ -37,17 +37,27 @@ def test_python_names_are_the_json_names():
     assert set(d) - {"length_m"} == fields - internal
 
 
-@pytest.mark.parametrize("name", ["astar", "dijkstra", "rule", "dstar-lite", "hybrid"])
-def test_length_m_is_the_length_times_the_resolution(name):
-    model = load_model("builtin:general") if name == "hybrid" else None
+STATIC = [(n, k) for n, spec in PLANNERS.items() if spec.static for k in spec.known]
+MOVING = [(n, k) for n, spec in PLANNERS.items() if spec.dynamic for k in spec.known]
+
+
+@pytest.fixture(scope="module")
+def general():
+    return load_model("builtin:general")
+
+
+@pytest.mark.parametrize(("name", "known"), STATIC)
+def test_length_m_is_the_length_times_the_resolution(name, known, general):
+    """Every planner of the registry, with every map knowledge it takes."""
+    model = general if PLANNERS[name].needs_model else None
     assert ROS.resolution is not None
     start, goal = _ends(ROS)
-    r = make_planner(name, model).plan(ROS, start, goal)
+    r = make_planner(name, model, known=known).plan(ROS, start, goal)
     assert r.success, r.reason
     assert r.length_m == pytest.approx(r.length * ROS.resolution)
     assert r.to_dict()["length_m"] == r.length_m
     assert r.to_dict()["path"] == [list(c) for c in r.path]
-    cells = make_planner(name, model).plan(ASCII, *_ends(ASCII))
+    cells = make_planner(name, model, known=known).plan(ASCII, *_ends(ASCII))
     assert cells.length_m is None and cells.to_dict()["length_m"] is None and math.isfinite(cells.length)
 
 
@@ -56,12 +66,13 @@ def test_a_failed_plan_has_no_length_in_metres():
     assert r.length_m is None and r.to_dict()["length_m"] is None
 
 
-@pytest.mark.parametrize("name", ["astar-replan", "rule"])
-def test_a_run_among_moving_obstacles_gives_length_m_too(name):
+@pytest.mark.parametrize(("name", "known"), MOVING)
+def test_a_run_among_moving_obstacles_gives_length_m_too(name, known, general):
     start, goal = _ends(ROS)
     route = AStar(ROS).plan(start, goal).path
     schedule = ObstacleSpec(count=1).schedule(ROS, start, goal, seed=0, route=route)
-    r = make_moving_planner(name).run(schedule)
+    model = general if PLANNERS[name].needs_model else None
+    r = make_moving_planner(name, model, known=known).run(schedule)
     d = r.to_dict()
     assert d["path"] == [list(c) for c in r.path] and "cells" not in d
     assert d["length_m"] == pytest.approx(r.length * ROS.resolution)

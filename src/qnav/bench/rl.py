@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from qnav.bench.stats import Interval, compare_intervals, mean_interval
+from qnav.bench.stats import INTERVAL_MIN, Interval, compare_intervals, mean_interval
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import Pair, random_pairs
 from qnav.planners.registry import SearchPlanner
@@ -50,8 +50,9 @@ ESCAPES = ("on", "off", "both")
 #: Seeds of the unseen maps start here (training maps use ``seed * 100_003 + i``, as ``qnav train``).
 UNSEEN_OFFSET = 50_000
 MAX_STEPS = 100_000_000
-#: Fewer seeds than this give no interval (a t-interval of two samples says little).
-MIN_SEEDS = 3
+#: Fewer seeds than this give no interval (a t-interval of two samples says little): the
+#: suites' rule (:data:`qnav.bench.stats.INTERVAL_MIN`).
+MIN_SEEDS = INTERVAL_MIN
 
 
 @dataclass(frozen=True)
@@ -188,6 +189,10 @@ def _iv_dict(iv: Interval) -> dict[str, Any]:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
 
 
+#: A length ratio's range: its interval is clipped to it, as the suites' are.
+RATIO_BOUNDS = (0.0, math.inf)
+
+
 def seed_interval(samples: Sequence[float | None], bounds: tuple[float, float] | None = None) -> Interval:
     """The mean over seeds and its interval (:func:`~qnav.bench.stats.mean_interval`); under
     :data:`MIN_SEEDS` samples the mean alone, method ``"fewer than 3 seeds"``."""
@@ -259,8 +264,8 @@ def _summary(runs: list[Run]) -> AgentSummary:
         runs[0].escape,
         runs,
         seed_interval([r.success_rate for r in runs], bounds=(0.0, 1.0)),
-        seed_interval([r.length_ratio_median for r in runs]),
-        seed_interval([r.length_ratio_common for r in runs]),
+        seed_interval([r.length_ratio_median for r in runs], bounds=RATIO_BOUNDS),
+        seed_interval([r.length_ratio_common for r in runs], bounds=RATIO_BOUNDS),
         float(np.mean([r.train_steps for r in runs])),
         float(np.mean([r.train_seconds for r in runs])),
         _mean_or_none([r.steps_mean for r in runs]),

@@ -9,6 +9,7 @@ import math
 import sys
 
 from qnav.cli.args import check_force
+from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
 
 
@@ -82,6 +83,7 @@ def _measure(args: argparse.Namespace, sides: list[int]) -> int:
         progress=None if args.json else lambda n: print(f"  measuring {n} ...", file=sys.stderr),
     )
     path = save_scaling(result, args.out, force=args.force)
+    wrote(args, path)
     if args.json:
         print(json.dumps({**result.to_dict(), "out": str(path)}, indent=2))
         return 0

@@ -181,6 +181,7 @@ class GlobalLocalPlanner:
             expansions=0 if sensed else found.expansions,
             route=list(map(tuple, route.tolist())),
             decisions=Decisions(route=0),
+            resolution=grid.resolution,  # for length_m
         )
         if sensed is not None:
             out.astar_length = found.length
