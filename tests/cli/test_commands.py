@@ -225,7 +225,10 @@ def test_scen_with_a_wrong_optimal_length_exits_1_and_names_the_line(tmp_path, q
     wrong = "6\troom-32-32-4.map\t32\t32\t22\t3\t2\t2\t27.00000000\n"
     scen = write(tmp_path, "wrong.scen", "version 1\n" + good + good + wrong + good)
     run = qnav("scen", scen)
-    assert run.code == 1 and run.err == ""
+    # stderr (not a terminal here) has the status lines of the count alone, ending at 4 of 4
+    said = run.err.splitlines()
+    assert run.code == 1 and all(line.startswith("scen: wrong.scen on room-32-32-4 ") for line in said)
+    assert said[-1].startswith("scen: wrong.scen on room-32-32-4 4/4 lines") and said[-1].endswith("done")
     assert "1 mismatches" in run.out
     assert "line 4: [22, 3] -> [2, 2]: expected 27.0, got 27.48528" in run.out
     report = _json(qnav("scen", scen, "--json"))

@@ -15,7 +15,7 @@ from qnav.world.load import load_map
 def test_generate_writes_a_map_that_loads_back_identical(tmp_path, qnav, kind):
     out = tmp_path / f"{kind}.map"
     run = qnav("generate", kind, "--size", "40x24", "--seed", "3", "--out", out)
-    assert run.code == 0 and run.err == "", run.err
+    assert run.code == 0 and run.err == f"qnav generate: wrote {out}\n", run.err
     assert f"{kind}-40x24-s3" in run.out and str(out) in run.out
     loaded = load_map(out)
     assert loaded.shape == (24, 40)

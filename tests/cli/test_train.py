@@ -24,10 +24,11 @@ SUMMARY_KEYS = {
 
 def _summary(run) -> dict:  # type: ignore[no-untyped-def]
     assert run.code == 0, run.err
-    assert run.err == ""
     lines = run.out.splitlines()
     assert len(lines) == 1, run.out
-    return json.loads(lines[0])
+    summary = json.loads(lines[0])
+    assert run.err.splitlines() == [f"qnav train: wrote {summary['model']}"]  # that line alone
+    return summary
 
 
 def test_train_the_paper_map_json(tmp_path, qnav):

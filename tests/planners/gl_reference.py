@@ -142,6 +142,7 @@ class PythonLoop:
             expansions=found.expansions,
             route=found.path,
             decisions=Decisions(route=0),
+            resolution=grid.resolution,
         )
         if not found.success:
             out.reason = found.reason

@@ -14,6 +14,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 
 from qnav.bench.suite import MapSpec, Regime, parse_suite, run_job
@@ -32,6 +33,7 @@ from qnav.planners.learned import Drive, LearnedPlanner, check_query
 from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import ALL_PLANNERS, make_planner
 from qnav.plot.global_local import plot_global_local, zoom_window
+from qnav.plot.palette import PLANNER_COLOURS
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators.maze import perfect_maze
@@ -643,7 +645,9 @@ def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
     fig = plot_global_local(HALL, r, (3, 4), (26, 4))
     assert isinstance(fig, Figure) and len(fig.axes) == 1
     labels = fig.axes[0].get_legend_handles_labels()[1]
-    assert {"driven", "first A* route", "waypoints", f"replans ({r.replans})"} <= set(labels)
+    assert {"global-local (driven)", "first A* route", "waypoints", f"replans ({r.replans})"} <= set(labels)
+    driven = next(line for line in fig.axes[0].get_lines() if line.get_label() == "global-local (driven)")
+    assert to_hex(driven.get_color()) == PLANNER_COLOURS["global-local"]  # its colour in every figure
     assert fig.axes[0].get_title().endswith(f"; policy {100 * r.policy_share:.0f}% of steps")
     big = load_map("builtin:turtlebot3-world")
     s, g, h = random_pairs(big, 1, seed=1)[0]

@@ -45,6 +45,7 @@ def test_every_planner_has_its_own_colour():
     assert set(PLANNERS) <= set(PLANNER_COLOURS)
     assert len(set(PLANNER_COLOURS.values())) == len(PLANNER_COLOURS)
     assert colour_of("some map / self") == colour_of("some map / self")  # others: stable too
+    assert colour_of("global-rule (driven)") == PLANNER_COLOURS["global-rule"]  # a planner's own path
 
 
 def test_the_generalise_summary_of_28_maps_fits_a_screen():

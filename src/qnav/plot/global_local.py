@@ -19,7 +19,7 @@ from qnav.world.grid import Cell, Grid
 
 def _draw_run(ax: Axes, grid: Grid, result: GlobalLocalResult, start: Cell, goal: Cell) -> None:
     thin = grid.width > 100 or grid.height > 100
-    draw_map(ax, grid, start=start, goal=goal, paths={"global-local (driven)": result.path})
+    draw_map(ax, grid, start=start, goal=goal, paths={f"{result.planner} (driven)": result.path})
     if result.route:
         route = np.asarray(result.route, dtype=float)
         ax.plot(route[:, 0], route[:, 1], "--", color="0.55", linewidth=0.8, label="first A* route", zorder=1)
