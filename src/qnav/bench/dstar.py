@@ -27,6 +27,7 @@ from __future__ import annotations
 import contextlib
 import math
 import statistics
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -131,10 +132,9 @@ def _close_its_figure(planner: object) -> None:
     """python-motion-planning's planners open a pyplot figure to draw on when made; the bench
     draws nothing, and a figure left open in the caller's pyplot would outlive the run."""
     fig = getattr(getattr(planner, "plot", None), "fig", None)
-    if fig is not None:
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
+    pyplot = sys.modules.get("matplotlib.pyplot")  # pmp loaded it to make the figure; qnav never does
+    if fig is not None and pyplot is not None:
+        pyplot.close(fig)
 
 
 def _pmp_available() -> bool:
