@@ -12,6 +12,8 @@ import select
 import subprocess
 import sys
 
+import pytest
+
 from qnav.progress import LineMeter, LogMeter, Stage
 
 
@@ -59,6 +61,7 @@ def test_log_meter_gives_the_status_lines_as_info_records(caplog):
     assert all(r.levelno == logging.INFO for r in caplog.records)
 
 
+@pytest.mark.slow
 def test_run_pipeline_from_python_reports_through_logging(caplog):
     from qnav.learn.qlearning import QLearningConfig, TrainConfig
     from qnav.planners.pipeline import HybridConfig, run_pipeline
@@ -105,6 +108,7 @@ def _run_on_a_pty(argv: list[str]) -> tuple[int, str, str]:
     return code, out, seen.decode(errors="replace")
 
 
+@pytest.mark.slow
 def test_qnav_scen_draws_a_bar_on_a_real_terminal():
     code, out, tty = _run_on_a_pty([sys.executable, "-m", "qnav", "scen", "builtin:arena", "--limit", "40"])
     assert code == 0, tty
@@ -113,6 +117,7 @@ def test_qnav_scen_draws_a_bar_on_a_real_terminal():
     assert "arena.map.scen on arena (49x49)" in out and "\r" not in out  # stdout: the results alone
 
 
+@pytest.mark.slow
 def test_qnav_train_draws_its_bar_on_a_real_terminal(tmp_path):
     model = tmp_path / "m.npz"
     argv = [sys.executable, "-m", "qnav", "train", "--map", "builtin:corridor", "--episodes", "80"]

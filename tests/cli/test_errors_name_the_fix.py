@@ -85,6 +85,7 @@ def table_only(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_evaluate_with_a_table_only_model_runs_what_it_can_and_says_what_it_skipped(qnav, table_only):
     run = qnav("evaluate", "--map", "builtin:empty-16-16", "--model", table_only, "--pairs", "2", "--json")
     assert run.code == 0, run.err

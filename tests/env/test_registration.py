@@ -64,6 +64,7 @@ def test_registration_is_skipped_quietly_when_gymnasium_is_missing():
     assert out["registered"] is False and len(out["map"]) == 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", ["qnav:qnav/GridNav-v0", "qnav/GridNav-v0"])
 def test_gym_make_works_in_a_fresh_interpreter(env_id):
     """Made, not stepped: stepping compiles numba (tested in-process by test_gridnav*.py)."""
