@@ -27,7 +27,7 @@ def test_importing_qnav_loads_no_heavy_dependency_and_no_lazy_module():
     )
     heavy, loaded = (json.loads(line) for line in out.splitlines())
     assert heavy == []
-    assert loaded == ["qnav", "qnav._version", "qnav.errors"]
+    assert loaded == ["qnav", "qnav._register", "qnav._version", "qnav.errors"]
 
 
 def test_every_name_in_all_resolves_in_a_fresh_interpreter():

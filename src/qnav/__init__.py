@@ -25,9 +25,10 @@ The public API is this package's root, e.g.::
 - errors: :class:`QnavError` and its kinds.
 
 Importing the package is cheap: it loads only the errors, and each other name on first use
-(PEP 562), so ``import qnav`` pulls in neither numba, matplotlib, Gymnasium nor SciPy. The
-Gymnasium environment ``qnav/GridNav-v0`` is registered by ``import qnav.env`` (or
-``gymnasium.make("qnav.env:qnav/GridNav-v0")``, which imports it).
+(PEP 562), so ``import qnav`` pulls in neither numba, matplotlib, Gymnasium nor SciPy. It
+registers the Gymnasium environment ``qnav/GridNav-v0`` by name (an entry-point string, at once
+if Gymnasium is loaded, else as Gymnasium is imported: :mod:`qnav._register`), so
+``gymnasium.make("qnav:qnav/GridNav-v0")`` works as Gymnasium documents.
 
 Modules log to ``logging.getLogger(__name__)`` (stage starts and ends at INFO, details at DEBUG);
 the package adds only a ``NullHandler`` to the ``qnav`` logger, so a program importing qnav
@@ -40,6 +41,7 @@ import importlib
 import logging
 from typing import TYPE_CHECKING, Any
 
+from qnav import _register  # noqa: F401  (registers qnav/GridNav-v0 with Gymnasium on import)
 from qnav._version import __version__
 from qnav.errors import (
     ArgumentError,

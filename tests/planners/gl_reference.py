@@ -140,8 +140,9 @@ class PythonLoop:
             [start],
             poses=[pose],
             expansions=found.expansions,
-            route=found.cells,
+            route=found.path,
             decisions=Decisions(route=0),
+            resolution=grid.resolution,
         )
         if not found.success:
             out.reason = found.reason
@@ -149,7 +150,7 @@ class PythonLoop:
         if max_steps is None:
             budget = max(budget, math.ceil(STEPS_PER_ROUTE_CELL * found.length))
         free = grid.free
-        route, left = found.cells, to_go(found.cells)
+        route, left = found.path, to_go(found.path)
         at = 0  # the robot stands on route[at] at the start of every leg
         spacing = self.spacing  # the current spacing: halved on a stall, k again past it
         stalled_at = math.inf  # the least distance to go of a waypoint it stalled on
@@ -236,8 +237,8 @@ class PythonLoop:
                 fresh = astar.plan(here, route[join])
                 out.expansions += fresh.expansions
                 tail = left[join]
-                left = [d + tail for d in to_go(fresh.cells)] + left[join + 1 :]
-                route, at = [*fresh.cells, *route[join + 1 :]], 0
+                left = [d + tail for d in to_go(fresh.path)] + left[join + 1 :]
+                route, at = [*fresh.path, *route[join + 1 :]], 0
             if left[0] < best - 1e-6:  # the stalled drive still brought it nearer
                 best, since = left[0], 0
         out.success = not out.reason
@@ -251,7 +252,7 @@ class PythonLoop:
     def _add(out: GlobalLocalResult, leg: Drive) -> None:
         """Append ``leg``'s steps to the run (its length is summed by the caller)."""
         out.poses.extend(leg.poses[1:])
-        out.cells.extend(leg.cells()[1:])
+        out.path.extend(leg.cells()[1:])
         out.actions.extend(leg.actions)
         out.turns += leg.turns
         out.fallbacks += leg.fallbacks

@@ -23,10 +23,10 @@ def test_on_a_still_maze_it_reaches_every_goal_judged_by_the_true_optimum() -> N
     for start, goal, heading in random_pairs(grid, 6, 5):
         result = replan.plan(grid, start, goal, heading)
         assert result.planner == "astar-replan" and result.success and result.collisions == 0
-        assert validate_path(grid, result.cells) is None
+        assert validate_path(grid, result.path) is None
         assert result.astar_length == AStar(grid).plan(start, goal).length
         assert result.length >= result.astar_length - 1e-9 and 0.0 < result.seen < 1.0
-        assert result.seen == pytest.approx(seen_along(grid.free, result.cells))
+        assert result.seen == pytest.approx(seen_along(grid.free, result.path))
         # D* Lite drives the same kind of route (a shortest one on what it knows): both arrive
         assert dstar.plan(grid, start, goal, heading).success
         longer += result.length > result.astar_length + 1e-9
@@ -61,6 +61,6 @@ def test_the_reactive_planners_report_what_their_window_saw() -> None:
     plain, sensed = make_planner("rule"), make_planner("rule", known="sensed")
     start, goal = (2, 2), (18, 14)
     a, b = plain.plan(grid, start, goal, 0), sensed.plan(grid, start, goal, 0)
-    assert a.cells == b.cells and a.seen is None  # what it knows changes nothing it does
-    assert b.seen == pytest.approx(seen_along(grid.free, b.cells)) and 0.0 < b.seen < 1.0
+    assert a.path == b.path and a.seen is None  # what it knows changes nothing it does
+    assert b.seen == pytest.approx(seen_along(grid.free, b.path)) and 0.0 < b.seen < 1.0
     assert b.astar_length == AStar(grid, corner_cutting=False).plan(start, goal).length

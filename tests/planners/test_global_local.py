@@ -14,6 +14,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 
 from qnav.bench.suite import MapSpec, Regime, parse_suite, run_job
@@ -32,6 +33,7 @@ from qnav.planners.learned import Drive, LearnedPlanner, check_query
 from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import ALL_PLANNERS, make_planner
 from qnav.plot.global_local import plot_global_local, zoom_window
+from qnav.plot.palette import PLANNER_COLOURS
 from qnav.robot import Action, Heading, Pose, path_length, step, validate_path
 from qnav.world.ascii import parse_ascii
 from qnav.world.generators.maze import perfect_maze
@@ -130,8 +132,8 @@ def check_run(
     the robot, each leg's stall budget, and that no failed drive was ever driven again."""
     assert isinstance(r, GlobalLocalResult) and r.planner == "global-local"
     assert r.collisions == 0
-    assert validate_path(grid, r.cells) is None
-    assert r.cells[0] == start and r.poses[0] == (*start, int(heading) % 8)
+    assert validate_path(grid, r.path) is None
+    assert r.path[0] == start and r.poses[0] == (*start, int(heading) % 8)
     moves = r.actions[:-1] if r.success else r.actions
     pose = Pose(start[0], start[1], Heading(int(heading) % 8))
     replayed = [(pose.x, pose.y, int(pose.heading))]
@@ -146,9 +148,9 @@ def check_run(
     for x, y, _ in r.poses[1:]:
         if (x, y) != cells[-1]:
             cells.append((x, y))
-    assert r.cells == cells
+    assert r.path == cells
     assert r.steps == len(moves) and r.turns == sum(a != int(Action.FORWARD) for a in moves)
-    assert r.route == astar(grid, start, goal).cells
+    assert r.route == astar(grid, start, goal).path
     if r.waypoints and r.route:
         # The first waypoint: at most k route cells on and, by the sight rule, in view.
         first = r.route.index(r.waypoints[0])
@@ -163,8 +165,8 @@ def check_run(
         assert sum(shares) == pytest.approx(1.0) and min(shares) >= 0
         assert r.decisions.route == r.recovery_steps + r.aligned_steps
     if r.success:
-        assert r.reason == "" and r.cells[-1] == goal and r.actions[-1] == STOP
-        assert r.length == pytest.approx(path_length(r.cells), abs=1e-9)
+        assert r.reason == "" and r.path[-1] == goal and r.actions[-1] == STOP
+        assert r.length == pytest.approx(path_length(r.path), abs=1e-9)
         assert r.length >= astar(grid, start, goal).length - 1e-9
         assert r.waypoints or start == goal
     else:
@@ -280,7 +282,7 @@ def test_start_on_goal_and_unreachable_goal(model):
     assert r.success and r.actions == [STOP] and r.length == 0.0 and r.waypoints == []
     split = parse_ascii("..#..\n..#..\n..#..", name="split")
     r = planner.plan(split, (0, 0), (4, 2))
-    assert not r.success and r.reason.startswith("not connected") and r.cells == [(0, 0)]
+    assert not r.success and r.reason.startswith("not connected") and r.path == [(0, 0)]
     assert r.steps == 0 and math.isinf(r.length)
 
 
@@ -323,7 +325,7 @@ def test_a_stall_is_replanned_from_where_the_robot_stands(model):
     assert r.waypoints[0] == (11, 4)
     first_stall = r.replan_cells[0]
     assert first_stall == r.poses[1][:2]  # one step, then the replan
-    assert r.waypoints[1] == astar(HALL, first_stall, goal).cells[4]
+    assert r.waypoints[1] == astar(HALL, first_stall, goal).path[4]
     # Dense waypoints until it is past the one it stalled on, then the full spacing again.
     assert all(y == 4 for _, y in r.waypoints)
     gaps = [b[0] - a[0] for a, b in zip(r.waypoints[1:-1], r.waypoints[2:-1], strict=False)]
@@ -474,7 +476,7 @@ def test_a_huge_spacing_still_notices_a_stall(model):
     r = spy.plan(MAZE, start, goal, heading)
     check_run(MAZE, start, goal, heading, r, planner, spy.legs)
     assert r.success and r.replans >= 1
-    fresh = astar(MAZE, r.replan_cells[0], goal).cells
+    fresh = astar(MAZE, r.replan_cells[0], goal).path
     half = min(14, len(fresh) - 1)  # 28 // 2, or the goal if that is nearer
     assert r.waypoints[1] == fresh[half] and spy.legs[1].stall_budget == half + 4
     # Over 20 pairs a huge spacing replans wherever the policy stalls, and most runs succeed
@@ -535,10 +537,10 @@ def test_spacing_one_does_not_replay_the_route(model):
     replans on that route, so it no longer shows a drive of the waypoints alone.)"""
     r = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False).plan(MAZE, (24, 2), (14, 1), 1)
     route = astar(MAZE, (24, 2), (14, 1))
-    assert r.success and r.replans == 0 and r.recoveries == 0 and r.cells != route.cells
-    assert r.waypoints == route.cells[1:]  # every route cell a waypoint, and still not replayed
-    assert (len(r.cells), round(r.length, 1)) == (12, 11.0)
-    assert (len(route.cells), round(route.length, 1)) == (11, 10.4)
+    assert r.success and r.replans == 0 and r.recoveries == 0 and r.path != route.path
+    assert r.waypoints == route.path[1:]  # every route cell a waypoint, and still not replayed
+    assert (len(r.path), round(r.length, 1)) == (12, 11.0)
+    assert (len(route.path), round(route.length, 1)) == (11, 10.4)
 
 
 # -- bad arguments ---------------------------------------------------------------------------------
@@ -643,7 +645,9 @@ def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
     fig = plot_global_local(HALL, r, (3, 4), (26, 4))
     assert isinstance(fig, Figure) and len(fig.axes) == 1
     labels = fig.axes[0].get_legend_handles_labels()[1]
-    assert {"driven", "first A* route", "waypoints", f"replans ({r.replans})"} <= set(labels)
+    assert {"global-local (driven)", "first A* route", "waypoints", f"replans ({r.replans})"} <= set(labels)
+    driven = next(line for line in fig.axes[0].get_lines() if line.get_label() == "global-local (driven)")
+    assert to_hex(driven.get_color()) == PLANNER_COLOURS["global-local"]  # its colour in every figure
     assert fig.axes[0].get_title().endswith(f"; policy {100 * r.policy_share:.0f}% of steps")
     big = load_map("builtin:turtlebot3-world")
     s, g, h = random_pairs(big, 1, seed=1)[0]

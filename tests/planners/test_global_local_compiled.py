@@ -95,9 +95,9 @@ def test_every_ending_is_met(model):
 def test_the_compiled_waypoint_rule_is_the_python_one(case, spacing, rule):
     grid, a, b = case
     found = astar(grid, a, b)
-    if not found.success or len(found.cells) < 2:
+    if not found.success or len(found.path) < 2:
         return
-    route = found.cells
+    route = found.path
     cells = np.array(route, dtype=np.int64)
     room = clearance(grid.free)
     code = int(WaypointCode[rule.name])

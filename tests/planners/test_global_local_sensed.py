@@ -47,16 +47,16 @@ def test_sensed_paths_are_legal_through_true_free_cells(general, case, rule):
     assume(_has_a_joined_pair(grid))
     planner = make_planner("global-rule" if rule else "global-local", general, known="sensed")
     res = planner.plan(grid, start, goal, 3)
-    assert validate_path(grid, res.cells) is None
-    assert res.cells[0] == start
+    assert validate_path(grid, res.path) is None
+    assert res.path[0] == start
     assert 0.0 < res.seen <= 1.0
     if not _joined(grid, start, goal):
         assert not res.success and res.reason.startswith("not connected")
         return
     assert res.astar_length == pytest.approx(AStar(grid).plan(start, goal).length)
     if res.success:
-        assert res.cells[-1] == goal
-        assert res.length == pytest.approx(path_length(res.cells))
+        assert res.path[-1] == goal
+        assert res.length == pytest.approx(path_length(res.path))
         assert res.length >= res.astar_length - 1e-9
 
 
@@ -106,7 +106,7 @@ def test_a_wall_seen_late_is_repaired_and_the_run_reports_what_it_learned(genera
         a = planner.plan(grid, start, goal)
         b = planner.plan(grid, start, goal)
         assert a.success, a.reason
-        assert (a.cells, a.length, a.replans, a.seen) == (b.cells, b.length, b.replans, b.seen)
+        assert (a.path, a.length, a.replans, a.seen) == (b.path, b.length, b.replans, b.seen)
         assert a.seen < 1.0
         assert a.to_dict()["length_ratio"] == pytest.approx(a.length / a.astar_length)
         replanned += a.replans > 0
@@ -122,7 +122,7 @@ def test_sensed_on_a_known_map_shape_and_full_mode_untouched(general):
     sensed = make_planner("global-local", general, known="sensed").plan(grid, start, goal)
     assert full.success and sensed.success
     assert full.seen is None
-    assert full.route == AStar(grid).plan(start, goal).cells
+    assert full.route == AStar(grid).plan(start, goal).path
     assert validate_path(Grid(np.ones(grid.shape, dtype=bool)), sensed.route) is None
     assert len(sensed.route) <= len(full.route)
 

@@ -75,12 +75,12 @@ def test_a_corner_is_not_seen_past():
 
 def test_the_next_waypoint_is_the_farthest_route_cell_in_view():
     hall = parse_ascii("\n".join(["." * 20, "." * 20, "#" * 10 + "." * 10]), name="bend")
-    route = astar(hall, (0, 0), (15, 2)).cells
+    route = astar(hall, (0, 0), (15, 2)).path
     k = 8
     i = next_waypoint(WaypointRule.SIGHT, route, 0, k, hall.free)
     assert i == min(k, len(route) - 1) and visible(hall.free, route[0], route[i])
     corner = parse_ascii("\n".join([".........", "########.", "........."]), name="hairpin")
-    route = astar(corner, (0, 0), (0, 2)).cells  # along row 0, down the end, back along row 2
+    route = astar(corner, (0, 0), (0, 2)).path  # along row 0, down the end, back along row 2
     i = next_waypoint(WaypointRule.SIGHT, route, 4, 8, corner.free)
     assert route[i] == (8, 0) or (i < 4 + 8 and not visible(corner.free, route[4], route[i + 1]))
     assert visible(corner.free, route[4], route[i])

@@ -21,7 +21,7 @@ from qnav.plot.figure import new_figure, save_figure
 from qnav.plot.global_local import plot_global_local
 from qnav.plot.map_drawing import draw_map, plot_map
 from qnav.plot.moving import animate_dynamic
-from qnav.plot.paths import animate_run, plot_side_by_side
+from qnav.plot.paths import LEGEND_PX, MIN_FRAME_WIDTH, TITLE_PX, animate_run, plot_side_by_side
 from qnav.plot.scaling import plot_scaling, save_scaling
 from qnav.plot.suite import plot_gallery, plot_seed_curves, plot_summary
 from qnav.world.load import load_map
@@ -41,7 +41,7 @@ def _astar(grid, start=START, goal=GOAL) -> PlanResult:
 
 def _driven(r: PlanResult) -> PlanResult:
     """``r`` with a pose (heading 0) per cell, as a learned planner reports it."""
-    r.poses = [(x, y, 0) for x, y in r.cells]
+    r.poses = [(x, y, 0) for x, y in r.path]
     return r
 
 
@@ -107,8 +107,8 @@ def _gallery() -> list:
     rooms = _astar(ROOM)
     paper = _astar(PAPER, (1, 1), (18, 18))
     return [
-        ("empty-room / self", ROOM, {"start": START, "goal": GOAL, "paths": {"astar": rooms.cells}}),
-        ("paper / self", PAPER, {"start": (1, 1), "goal": (18, 18), "paths": {"astar": paper.cells}}),
+        ("empty-room / self", ROOM, {"start": START, "goal": GOAL, "paths": {"astar": rooms.path}}),
+        ("paper / self", PAPER, {"start": (1, 1), "goal": (18, 18), "paths": {"astar": paper.path}}),
         ("empty-room / generated", ROOM, {"start": START, "goal": GOAL, "paths": {}}),
     ]
 
@@ -130,15 +130,15 @@ def _global_local() -> Figure:
     gl = GlobalLocalResult(
         "global-local",
         True,
-        r.cells,
+        r.path,
         length=r.length,
-        steps=len(r.cells) - 1,
-        route=r.cells,
-        waypoints=r.cells[4::4],
-        replan_cells=[r.cells[5]],
+        steps=len(r.path) - 1,
+        route=r.path,
+        waypoints=r.path[4::4],
+        replan_cells=[r.path[5]],
         replans=1,
         recoveries=1,
-        recovery_cells=[r.cells[7]],
+        recovery_cells=[r.path[7]],
     )
     return plot_global_local(ROOM, gl, START, GOAL, zoom=4)
 
@@ -149,14 +149,14 @@ def _schedule() -> ObstacleSchedule:
 
 def _draw_map_figure() -> Figure:
     fig = new_figure((4, 4))
-    draw_map(fig.subplots(), ROOM, start=START, goal=GOAL, paths={"astar": _astar(ROOM).cells})
+    draw_map(fig.subplots(), ROOM, start=START, goal=GOAL, paths={"astar": _astar(ROOM).path})
     return fig
 
 
 # name -> (a figure, the smallest and largest plausible (width, height) in pixels at 120 dpi)
 FIGURES: dict[str, tuple[Callable[[], Figure], tuple[int, int], tuple[int, int]]] = {
     "plot_map": (
-        lambda: plot_map(ROOM, start=START, goal=GOAL, paths={"astar": _astar(ROOM).cells}),
+        lambda: plot_map(ROOM, start=START, goal=GOAL, paths={"astar": _astar(ROOM).path}),
         (500, 500),
         (700, 700),
     ),
@@ -171,7 +171,8 @@ FIGURES: dict[str, tuple[Callable[[], Figure], tuple[int, int], tuple[int, int]]
     ),
     "plot_global_local": (_global_local, (1400, 600), (1700, 720)),
     "plot_scaling": (lambda: plot_scaling(_scaling()), (1250, 950), (1400, 1100)),
-    "plot_summary": (lambda: plot_summary(_summary()), (900, 700), (1100, 850)),
+    # two regimes, each's success and length panels one above the other
+    "plot_summary": (lambda: plot_summary(_summary()), (900, 1250), (1100, 1400)),
     "plot_gallery": (lambda: plot_gallery(_gallery()), (1200, 400), (1400, 520)),
     "plot_seed_curves": (lambda: plot_seed_curves(_seed_records()), (780, 440), (900, 520)),
 }
@@ -232,7 +233,7 @@ def _gif_frames(path: Path) -> tuple[tuple[int, int], int]:
 def test_animate_run_writes_a_gif_a_frame_per_pose(tmp_path):
     r = _driven(_astar(ROOM))
     size, frames = _gif_frames(animate_run(ROOM, r, GOAL, tmp_path / "run.gif", scale=8))
-    assert size == (16 * 8, 16 * 8) and frames == len(r.poses)
+    assert size == (MIN_FRAME_WIDTH, TITLE_PX + 16 * 8 + LEGEND_PX) and frames == len(r.poses)
     assert plt.get_fignums() == []
 
 

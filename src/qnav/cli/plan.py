@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from typing import TYPE_CHECKING, Any
 
 from qnav.cli.args import (
@@ -27,6 +26,7 @@ from qnav.cli.args import (
     planner_options_arg,
     spacing_arg,
 )
+from qnav.cli.notes import note, wrote
 from qnav.errors import ArgumentError
 from qnav.planners.registry import PLANNERS
 from qnav.planners.result import PlanResult
@@ -157,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
         from qnav.plot.figure import save_figure
         from qnav.plot.global_local import plot_global_local
 
-        save_figure(plot_global_local(grid, result, start, goal), args.plot, force=args.force)
+        wrote(args, save_figure(plot_global_local(grid, result, start, goal), args.plot, force=args.force))
     elif args.plot:
         from qnav.plot.figure import save_figure
         from qnav.plot.map_drawing import plot_map
@@ -167,26 +167,28 @@ def run(args: argparse.Namespace) -> int:
             if result.success
             else f"FAILED ({result.reason.split(':')[0]})"
         )
-        save_figure(
-            plot_map(
-                grid,
-                start=start,
-                goal=goal,
-                paths={args.planner: result.cells},
-                title=f"{args.planner} on {grid.name}: {verdict}",
-            ),
-            args.plot,
-            force=args.force,
+        figure = plot_map(
+            grid,
+            start=start,
+            goal=goal,
+            paths={args.planner: result.path},
+            title=f"{args.planner} on {grid.name}: {verdict}",
         )
+        wrote(args, save_figure(figure, args.plot, force=args.force))
+    if args.export and not result.success:
+        note(args, f"{args.export}: not written: the plan failed, there is no path to export")
     if args.export and result.success:
         from qnav.planners.export import export_path
 
-        export_path(result, grid, args.export, start_heading=heading, force=args.force, schedule=schedule)
+        written = export_path(
+            result, grid, args.export, start_heading=heading, force=args.force, schedule=schedule
+        )
+        wrote(args, written)
         if args.export.lower().endswith(".mcap") and grid.resolution is None:
-            print(
-                f"qnav: note: {args.export}: the map {grid.name} has no resolution; the bag is "
+            note(
+                args,
+                f"{args.export}: the map {grid.name} has no resolution; the bag is "
                 "written at 1 m a cell, lower-left corner at (0, 0)",
-                file=sys.stderr,
             )
     if args.json:
         out = {
@@ -210,7 +212,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"{args.planner} on {grid.name}: {start} -> {goal}{_facing(args.yaw, heading, grid)}: "
             f"length {_length(result.length, grid)}, "
-            f"{len(result.cells)} cells, {result.steps} steps, {result.turns} turns, "
+            f"{len(result.path)} cells, {result.steps} steps, {result.turns} turns, "
             f"{result.collisions} collisions, {result.expansions} expansions, {result.seconds * 1000:.2f} ms"
             + _decided(result)
             + _global_counts(result)
@@ -251,12 +253,12 @@ def _moving_run(
     """``--obstacles``: the planner's run among the schedule of the query (pair 0 of
     ``qnav evaluate --seed`` with the same obstacles), and that schedule."""
     from qnav.evaluate.moving import pair_schedule, run_dynamic
-    from qnav.planners.registry import planner_spec
+    from qnav.planners.registry import MODEL_HINT, planner_spec
 
     if args.connectivity != 8:
         raise ArgumentError("--connectivity 4: runs among moving obstacles move to all 8 neighbours")
     if planner_spec(args.planner).needs_model and model is None:
-        raise ArgumentError(f"--model: planner {args.planner} needs a trained model (.npz)")
+        raise ArgumentError(f"--model: planner {args.planner} needs a trained model: {MODEL_HINT}")
     schedule = pair_schedule(obstacles, grid, start, goal, args.seed or 0)
     cc = True if args.corner_cutting else None  # else the model's rule, else none
     result = run_dynamic(args.planner, schedule, heading, model=model, corner_cutting=cc, known=known)
@@ -293,10 +295,10 @@ def world_keys(result: PlanResult, grid: Grid) -> dict[str, object]:
     """The JSON keys in the map's metric frame: ``length_m`` (the length in cells times the
     resolution, ``None`` on failure) and ``path_world`` (``[x, y]`` metres of each path cell's
     centre, :meth:`Grid.cell_to_world`). Both are ``None`` on a map without a resolution."""
+    result.on_map(grid)
     if grid.resolution is None:
         return {"length_m": None, "path_world": None}
-    length_m = result.length * grid.resolution if math.isfinite(result.length) else None
-    return {"length_m": length_m, "path_world": [list(grid.cell_to_world(c)) for c in result.cells]}
+    return {"length_m": result.length_m, "path_world": [list(grid.cell_to_world(c)) for c in result.path]}
 
 
 def _length(length: float, grid: Grid, digits: int = 6) -> str:

@@ -11,7 +11,8 @@ from qnav.cli.args import add_map_options, bounded_int, file_name, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
 from qnav.planners.registry import SEARCH_PLANNERS
-from qnav.world.builtin import BUILTINS, PREFIX, builtin_entry, builtin_scen_path
+from qnav.progress import meter_for
+from qnav.world.builtin import BUILTINS, PREFIX, scen_source
 from qnav.world.movingai import MAX_SCEN_LINES, check_one_map, check_scen_fits, read_scen
 
 
@@ -53,14 +54,8 @@ def _find_map(scen: Path, map_name: str) -> str:
 def run(args: argparse.Namespace) -> int:
     from qnav.planners.registry import SearchPlanner
 
-    if args.scen.startswith(PREFIX):
-        path = builtin_scen_path(args.scen)
-        if path is None:
-            raise ArgumentError(f"{args.scen}: this built-in map has no .scen file")
-        map_spec = args.map or PREFIX + builtin_entry(args.scen).name
-    else:
-        path = Path(args.scen)
-        map_spec = args.map
+    path, brought = scen_source(args.scen)
+    map_spec = args.map or brought
     if args.last and args.limit is None:
         raise ArgumentError("--last: give --limit N too (the last N lines)")
     if args.tolerance is not None and not (math.isfinite(args.tolerance) and args.tolerance >= 0):
@@ -75,7 +70,9 @@ def run(args: argparse.Namespace) -> int:
     grid = load_map_arg(args, map_spec or _find_map(path, lines[0].map_name))
     check_scen_fits(lines, grid, str(path))
     planner = SearchPlanner(args.planner)
-    report = run_scenarios(lambda s, g: planner.plan(grid, s, g), lines, args.tolerance)
+    meter = meter_for(enabled=not (args.log_quiet or args.json), prefix="scen: ")
+    with meter.stage(f"{path.name} on {grid.name}", len(lines), "lines") as stage:
+        report = run_scenarios(lambda s, g: planner.plan(grid, s, g), lines, args.tolerance, stage.update)
     if args.json:
         print(json.dumps({"scen": str(path), "map": grid.name, "planner": args.planner, **report.to_dict()}))
         return 0 if report.ok else 1

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from qnav.cli.args import add_endpoint_options, add_loader_options, check_force, load_map_arg
+from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
 from qnav.progress import meter_for
 from qnav.world.grid import Grid
@@ -212,12 +213,14 @@ def _train(args: argparse.Namespace) -> int:
     run = train_model(grids, settings, args.seed, start=start, goal=goal, meter=meter)
     result, model = run.training, run.model
     path = save_model(model, args.out, force=args.force)
+    wrote(args, path)
     if args.curves:
         from qnav.plot.curves import plot_curves
         from qnav.plot.figure import save_figure
 
         names = ", ".join(g.name for g in grids[:3]) + (" ..." if len(grids) > 3 else "")
-        save_figure(plot_curves(result.stats, f"Q-learning on {names}"), args.curves, force=args.force)
+        figure = plot_curves(result.stats, f"Q-learning on {names}")
+        wrote(args, save_figure(figure, args.curves, force=args.force))
     summary = {**run.summary(), "preset": args.preset, "model": str(path), "maps": len(grids)}
     if args.json:
         print(json.dumps(summary))

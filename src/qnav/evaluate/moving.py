@@ -116,7 +116,7 @@ def pair_schedule(
     (``routes``: an :class:`~qnav.planners.astar.AStar` of ``grid`` to reuse). The one builder of
     the suites, ``qnav evaluate --obstacles`` and ``qnav plan --obstacles`` (pair 0)."""
     routes = routes if routes is not None else AStar(grid)
-    route = routes.plan(start, goal).cells
+    route = routes.plan(start, goal).path
     return obstacles.schedule(grid, start, goal, schedule_seed(seed, pair), route=route)
 
 

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -19,9 +20,11 @@ from qnav.learn.qlearning import QLearningConfig, TrainConfig, TrainResult, trai
 from qnav.learn.settings import TrainSettings, build_run_config
 from qnav.planners.learned import LearnedPlanner
 from qnav.planners.result import PlanResult
-from qnav.progress import Meter
+from qnav.progress import Meter, chosen_meter
 from qnav.robot.map_arrays import MapSet
 from qnav.world.grid import Cell, Grid
+
+log = logging.getLogger(__name__)
 
 __all__ = ["HybridConfig", "PipelineResult", "TrainRun", "hybrid_probe", "run_pipeline", "train_model"]
 
@@ -40,15 +43,17 @@ def run_pipeline(
     start: Cell | None = None,
     goal: Cell | None = None,
     progress: Callable[[str], None] | None = None,
-    meter: Meter | None = None,
+    meter: Meter | bool | None = None,
 ) -> PipelineResult:
     """The paper's whole pipeline on ``grids``, all from ``seed``: Q-learning to convergence, the
     networks on the converged table, the hybrid cycles (each plans its probe route with the
-    hybrid planner, :func:`hybrid_probe`) and the ANN-only network.
+    hybrid planner, :func:`hybrid_probe`) and the ANN-only network. See
+    :func:`qnav.learn.hybrid.train_pipeline`.
 
-    ``progress`` is told each stage's name as it starts; ``meter`` (e.g.
-    :func:`qnav.progress.meter_for`) counts within the stages. See
-    :func:`qnav.learn.hybrid.train_pipeline`."""
+    ``progress`` is told each stage's name as it starts. ``meter`` counts within the stages: by
+    default as ``INFO`` log records (stage starts and counts; show them with
+    ``logging.basicConfig(level=logging.INFO)``); ``meter=True`` draws a bar on a terminal
+    stderr, status lines on any other (:func:`~qnav.progress.meter_for`); or pass a meter."""
     return train_pipeline(
         grids,
         config,
@@ -58,7 +63,7 @@ def run_pipeline(
         start=start,
         goal=goal,
         progress=progress,
-        meter=meter,
+        meter=None if meter is None else chosen_meter(meter, "pipeline: "),  # None: its own log
     )
 
 
@@ -98,12 +103,13 @@ def train_model(
     *,
     start: Cell | None = None,
     goal: Cell | None = None,
-    meter: Meter | None = None,
+    meter: Meter | bool | None = None,
 ) -> TrainRun:
     """A training run as ``qnav train`` makes it: the settings merged
     (:func:`~qnav.learn.settings.build_run_config`), a fixed start and goal checked to be joined,
     then Q-learning alone or (``settings.pipeline``) :func:`run_pipeline`. The model's ``meta``
-    names the preset, so the model says how to make it again.
+    names the preset, so the model says how to make it again. ``meter`` as for
+    :func:`run_pipeline` (by default ``INFO`` log records; ``True``: a bar or status lines).
 
     Raises:
         ArgumentError: bad settings (naming the flag, or the file and key), or a fixed start and
@@ -114,13 +120,15 @@ def train_model(
     run: RunConfig = build_run_config(settings)
     config = run.train
     refuse_unjoined(grids, config.learning, start, goal)
-    meter = meter or Meter()
     pipeline = None
     if settings.pipeline:
         pipeline = run_pipeline(grids, config, run.hybrid, seed, start=start, goal=goal, meter=meter)
         result, model = pipeline.training, pipeline.model
     else:
-        with meter.stage("q-learning", config.learning.episodes, "episodes", until="converged") as stage:
+        episodes = config.learning.episodes
+        with chosen_meter(meter, "train: ", log).stage(
+            "q-learning", episodes, "episodes", until="converged"
+        ) as stage:
 
             def progress(done: int, recent: dict[str, float]) -> None:
                 stage.update(done, f"{int(recent['states'])} states, success {recent['success']:.2f}")

@@ -120,7 +120,7 @@ def run_astar(
     patience = wait_budget if wait_budget is not None else max(8, 4 * schedule.period)
     world = schedule.world()
     (x, y), goal, h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
-    res = PlanResult(name, False, poses=[(x, y, h)], cells=[(x, y)], length=0.0, moving=True)
+    res = PlanResult(name, False, poses=[(x, y, h)], path=[(x, y)], length=0.0, moving=True)
     ref = static_optimum(schedule, corner_cutting) if astar_length is None else astar_length
     # What it knows before sensing: the static map, or nothing (every cell assumed free).
     base = grid.free if check_known(known) == "full" else np.ones_like(grid.free)
@@ -129,7 +129,7 @@ def run_astar(
 
     def end(reason: str) -> PlanResult:
         if known != "full":
-            res.seen = seen_along(grid.free, res.cells)
+            res.seen = seen_along(grid.free, res.path)
         return finish_run(res, ref, reason, t0)
 
     if not math.isfinite(ref):  # no waiting opens a path the walls close
@@ -148,7 +148,7 @@ def run_astar(
                 _sense_window(known_map, world.free, x, y)
             plan = AStar(grid.with_free(known_map.copy()), corner_cutting=corner_cutting).plan((x, y), goal)
             if plan.success:
-                return plan.cells
+                return plan.path
         return None
 
     path: list[Cell] | None = None  # once it has one, astar-once keeps it for good
@@ -176,7 +176,7 @@ def run_astar(
                 return end(f"collision: forward from {(x, y)} into {(nx, ny)}")
             res.length += DIAGONAL_COST if (nx != x and ny != y) else 1.0
             x, y, i = nx, ny, i + 1
-            res.cells.append((x, y))
+            res.path.append((x, y))
             waited = 0
         elif action == Action.STOP:
             res.waits += 1
@@ -230,4 +230,4 @@ class AStarRobot:
             corner_cutting=self.corner_cutting,
             steps_per_side=self.steps_per_side,
             known=self.known,
-        )
+        ).on_map(schedule.grid)

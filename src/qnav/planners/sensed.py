@@ -130,7 +130,7 @@ class AStarRoute:
         grid = Grid(self._knowledge.passable(), name="known")
         plan = AStar(grid, self.connectivity, self.corner_cutting).plan(cell, self._goal)
         self.expansions += plan.expansions
-        return plan.cells if plan.success else None
+        return plan.path if plan.success else None
 
     def begin(self, knowledge: Knowledge, start: Cell, goal: Cell) -> Route | None:
         self._knowledge, self._goal = knowledge, goal
@@ -171,7 +171,7 @@ def drive(
     world = grid.free
     budget = max_steps if max_steps is not None else drive_budget(grid)
     (x, y), h = start, int(heading) % N_HEADINGS
-    res = PlanResult(source.name, False, cells=[(x, y)], poses=[(x, y, h)], length=0.0)
+    res = PlanResult(source.name, False, path=[(x, y)], poses=[(x, y, h)], length=0.0)
     knowledge.sense(world, (x, y))
     route = source.begin(knowledge, (x, y), goal)
     i = 0  # the robot stands on route[i]
@@ -196,7 +196,7 @@ def drive(
             reason = f"collision: forward from {(x, y)} into {(nx, ny)}"
             break
         x, y, i = nx, ny, i + 1
-        res.cells.append((x, y))
+        res.path.append((x, y))
         res.poses.append((x, y, h))
         changed = knowledge.sense(world, (x, y))
         if changed.size:
@@ -207,7 +207,7 @@ def drive(
                 route, i = new, 0
     res.success = not reason
     res.reason = reason
-    res.length = path_length(res.cells) if res.success else math.inf
+    res.length = path_length(res.path) if res.success else math.inf
     res.expansions = source.expansions
     res.astar_length = astar_length
     res.seen = knowledge.seen_share(world)
@@ -284,7 +284,7 @@ class SensedPlanner:
             max_steps=drive_budget(grid, self.steps_per_side),
             astar_length=reference,
             corner_cutting=self.corner_cutting,
-        )
+        ).on_map(grid)
         result.planner = self.name
         return result
 
@@ -341,7 +341,7 @@ class WindowSensing:
     def plan(self, grid: Grid, start: Cell, goal: Cell, heading: int = 0) -> PlanResult:
         """The planner's plan, with ``seen`` and ``astar_length``."""
         result = self.planner.plan(grid, start, goal, heading)
-        result.seen = seen_along(grid.free, result.cells)
+        result.seen = seen_along(grid.free, result.path)
         result.astar_length = self.optimum(grid, start, goal)
         return result
 
@@ -355,5 +355,5 @@ class WindowSensing:
     ) -> PlanResult:
         """The planner's run among moving obstacles, with ``seen`` (of the static map)."""
         result = self.planner.run(schedule, heading, max_steps=max_steps, astar_length=astar_length)
-        result.seen = seen_along(schedule.grid.free, result.cells)
+        result.seen = seen_along(schedule.grid.free, result.path)
         return result

@@ -184,7 +184,7 @@ def run_job(
             extra = {"replans": res.replans} if PLANNERS[name].replans else {}
             row = _row(spec, regime, name, seed, i, query, res, astar, ratio)
             rows.append(row | extra | _decided(res) | _seen(res, spec))
-    paths = {name: [list(c) for c in evaluation.results[name][0].cells] for name in planners}
+    paths = {name: [list(c) for c in evaluation.results[name][0].path] for name in planners}
     return {
         **record,
         "rows": rows,
@@ -286,7 +286,7 @@ def _moving_job_parts(
         "gallery": {
             "start": list(pairs[0][0]),
             "goal": list(pairs[0][1]),
-            "paths": {name: [list(c) for c in r.cells] for name, r in first.items()},
+            "paths": {name: [list(c) for c in r.path] for name, r in first.items()},
         },
         "moving": {
             "pair": k,

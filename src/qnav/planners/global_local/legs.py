@@ -227,7 +227,7 @@ class LegLoop:
         out.poses = list(map(tuple, poses.tolist()))
         moved = np.ones(n + 1, dtype=bool)
         moved[1:] = (poses[1:, :2] != poses[:-1, :2]).any(axis=1)
-        out.cells = list(map(tuple, poses[moved, :2].tolist()))
+        out.path = list(map(tuple, poses[moved, :2].tolist()))
         out.actions = self.actions[:n].tolist()
         out.turns = int(st[TURNS])
         out.fallbacks = int(st[FALLBACKS])

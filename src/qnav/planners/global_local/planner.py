@@ -172,7 +172,7 @@ class GlobalLocalPlanner:
             if room is not None:  # the clearance of the known map at the start
                 room = clearance(sensed.km.passable)
         else:
-            route = np.array(found.cells, dtype=np.int64).reshape(-1, 2)
+            route = np.array(found.path, dtype=np.int64).reshape(-1, 2)
         out = GlobalLocalResult(
             self.name,
             False,
@@ -181,6 +181,7 @@ class GlobalLocalPlanner:
             expansions=0 if sensed else found.expansions,
             route=list(map(tuple, route.tolist())),
             decisions=Decisions(route=0),
+            resolution=grid.resolution,  # for length_m
         )
         if sensed is not None:
             out.astar_length = found.length
