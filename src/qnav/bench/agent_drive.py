@@ -25,8 +25,9 @@ import numpy as np
 
 from qnav.learn.encoders import N_FEATURES, network_key
 from qnav.learn.transition import Rules, allowed, sense
-from qnav.planners.drive import MOVING_ACTIONS, new_memory, rank
+from qnav.planners.drive import new_memory
 from qnav.planners.learned import LearnedPlanner
+from qnav.planners.ranking import MOVING_ACTIONS, rank
 from qnav.robot.kinematics import step_geometry
 from qnav.robot.map_arrays import MapView
 from qnav.robot.sensing import bearing, goal_direction, goal_distance
@@ -105,7 +106,7 @@ def drive(
 
 def planner_ranker(planner: LearnedPlanner) -> Ranker:
     """The ranking of a learned planner (``hybrid``: the Q-table where it has tried an allowed
-    action, else the network), as its compiled drive ranks (:func:`qnav.planners.drive.rank`)."""
+    action, else the network), as its compiled drive ranks (:func:`qnav.planners.ranking.rank`)."""
     policy, rules = planner.policy(), planner.rules()
     memory = new_memory(1, policy.w1.shape[0])
 

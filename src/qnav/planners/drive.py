@@ -3,26 +3,20 @@ of their floor, the ``rule`` planner, compiled, over a world that is static or l
 
 Every step the robot senses its state (:func:`~qnav.learn.transition.sense`), the SCP shield
 masks the actions (:func:`~qnav.learn.transition.allowed`), and the planner's source ranks the
-allowed ones, best first (:func:`rank`):
+allowed ones, best first (:func:`~qnav.planners.ranking.rank`: the Q-table, the network or the
+SCP's goal-seeking rule, by planner).
 
-- the Q-table row of the state, over the actions tried there (``qlearning``, ``hybrid``);
-- where the table has tried no allowed action: the network's scores of the state's paper key
-  (``hybrid``, a fallback) or the SCP's goal-seeking rule first, then the other allowed
-  actions in action order (``qlearning``, a fallback);
-- the ANN-only network's scores, always (``ann``);
-- the SCP's goal-seeking rule first, then the other allowed actions in action order, always
-  (``rule``: no learning at all, the floor a learned planner must clear).
-
-Scores rank high first, ties to the lower action. The robot takes its best-ranked action that
-leads to a pose (cell, heading, and the 5x5 window there) it has not entered yet; if every
-allowed action leads back, the one leading to the least entered pose (a ``loop`` step). A
-static world has one window per cell, so there the memory is per pose. The run ends on the
+The robot takes its best-ranked action that leads to a pose (cell, heading, and the 5x5 window
+there) it has not entered yet; if every allowed action leads back, the one leading to the least
+entered pose (a ``loop`` step). A static world has one window per cell, so there the memory is
+per pose. The run ends on the
 goal, on the step budget, on a pose entered more than ``max_revisits`` times, or, with a stall
 budget, after that many steps in a row that brought it no nearer the goal (Euclidean).
 
-Who decided each step is counted as it is taken (:class:`Decider`): the step's ranking came from
-the table, the network or the goal-seeking rule, and its first action was taken; or the loop
-breaker took another action than the ranking's first (an escape, whoever ranked). Each step is
+Who decided each step is counted as it is taken (:class:`~qnav.planners.ranking.Decider`): the
+step's ranking came from the table, the network or the goal-seeking rule, and its first action
+was taken; or the loop breaker took another action than the ranking's first (an escape, whoever
+ranked). Each step is
 counted once, so the four counts sum to the steps. A shield veto is a step whose first choice
 before the mask (the same ranking with every moving action allowed) the SCP mask refused.
 
@@ -30,7 +24,8 @@ A live world is the same two arrays patched in place as obstacles move
 (:class:`~qnav.robot.moving_map_arrays.LiveMaps`): the caller runs the drive one step at a time
 (:meth:`DriveRun.step` with ``n = 1``) and advances the obstacles between calls; the window of
 an entered pose is the one of the world the robot acted in. Every call to the shared rules goes
-through the small wrappers below (``_sense`` ... ``_scores``).
+through the small wrappers below (``_sense`` ... ``_paper_key``; the network's in
+:mod:`qnav.planners.ranking`).
 """
 
 from __future__ import annotations
@@ -42,14 +37,12 @@ import numba
 import numpy as np
 
 from qnav.learn.encoders import N_FEATURES, network_key
-from qnav.learn.network import scores_into
-from qnav.learn.scp import seek_goal
-from qnav.learn.table import find
 from qnav.learn.transition import Rules, allowed, sense
 from qnav.planners.entered import EMPTY as _EMPTY
 from qnav.planners.entered import enter as _enter
 from qnav.planners.entered import entered as _entered
 from qnav.planners.entered import pose_key as _pose_key
+from qnav.planners.ranking import Decider, Policy, Source, rank
 from qnav.planners.slots import (
     BEST,
     BY_TABLE,
@@ -73,9 +66,6 @@ from qnav.robot.kinematics import step_geometry
 from qnav.robot.map_arrays import MapView
 from qnav.robot.sensing import goal_direction, goal_distance
 
-#: The moving actions (``stop`` is the rule "stop at the goal", never ranked).
-MOVING_ACTIONS = N_ACTIONS - 1
-
 
 class Status(IntEnum):
     """Where a drive stands after a call."""
@@ -86,41 +76,6 @@ class Status(IntEnum):
     LOOP = 3
     STALL = 4
     COLLISION = 5  # a move into an obstacle: the shield's promise broken
-
-
-class Source(IntEnum):
-    """What ranks a learned planner's actions."""
-
-    TABLE_THEN_RULE = 0  # qlearning
-    TABLE_THEN_NETWORK = 1  # hybrid
-    NETWORK = 2  # ann
-    RULE = 3  # rule: the goal-seeking rule alone
-
-
-class Decider(IntEnum):
-    """Who ranked the actions of a step (:func:`rank`); the loop breaker's own choice is counted
-    apart, as ``ESCAPES``."""
-
-    TABLE = 0  # the Q-table row, over the allowed actions tried in the state
-    NETWORK = 1  # the network's scores (the hybrid's fallback; the ann planner always)
-    RULE = 2  # the SCP's goal-seeking rule (qlearning's fallback; the rule planner always)
-
-
-class Policy(NamedTuple):
-    """A learned planner as the compiled drive reads it: its :class:`Source`, the Q-table's
-    arrays (``keys`` int64 ``(cap,)``, ``q`` float64 and ``visits`` int64 ``(cap, 7)``) and the
-    network's weights (``w1`` ``(hidden, 28)``, ``b1``, ``w2`` ``(7, hidden)``, ``b2``; zeros
-    when the source reads none) with its read-out rule."""
-
-    source: int
-    keys: np.ndarray
-    q: np.ndarray
-    visits: np.ndarray
-    w1: np.ndarray
-    b1: np.ndarray
-    w2: np.ndarray
-    b2: np.ndarray
-    paper_rule: bool
 
 
 class Limits(NamedTuple):
@@ -179,91 +134,10 @@ def _paper_key(view, rules, key, x, y, h, gx, gy, rel):  # type: ignore[no-untyp
     return network_key(rules, view, key, x, y, h, gx, gy, rel, goal_distance(x, y, gx, gy))
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def _scores(policy, paper, buffers):  # type: ignore[no-untyped-def]
-    """The network's 7 scores of the paper key ``paper`` into ``buffers[2, :7]``."""
-    scores_into(paper, policy.w1, policy.b1, policy.w2, policy.b2, policy.paper_rule, buffers)
-
-
-# -- one decision ---------------------------------------------------------------------------
-
-_TABLE_THEN_RULE, _NETWORK = int(Source.TABLE_THEN_RULE), int(Source.NETWORK)
-_TABLE_THEN_NETWORK, _RULE_ONLY = int(Source.TABLE_THEN_NETWORK), int(Source.RULE)
-_TABLE, _BY_NET, _RULE = int(Decider.TABLE), int(Decider.NETWORK), int(Decider.RULE)
-_ALL_MOVING = np.int64((1 << MOVING_ACTIONS) - 1)
-
-
-@numba.njit(cache=True, nogil=True)
-def _sort_allowed(mask: np.int64, scores: np.ndarray, order: np.ndarray) -> np.int64:
-    """The allowed actions of ``mask`` into ``order``, highest score first, ties to the lower
-    action (an insertion sort of at most 6, fed in action order, so it is stable)."""
-    n = 0
-    for a in range(MOVING_ACTIONS):
-        if (mask >> a) & 1:
-            i = n
-            while i > 0 and scores[a] > scores[order[i - 1]]:
-                order[i] = order[i - 1]
-                i -= 1
-            order[i] = a
-            n += 1
-    return n
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _best_moving(scores: np.ndarray) -> np.int64:
-    """The moving action of highest score (ties to the lower action); -1 if all are -inf."""
-    best, first = -np.inf, np.int64(-1)
-    for a in range(MOVING_ACTIONS):
-        if scores[a] > best:
-            best, first = scores[a], np.int64(a)
-    return first
-
-
-@numba.njit(cache=True, nogil=True)
-def rank(policy, key, paper, rel, mask, mem):  # type: ignore[no-untyped-def]
-    """The actions allowed by ``mask`` in the state of table key ``key`` and paper key ``paper``
-    (bearing ``rel`` to the goal), best first, into ``mem.order``; returns how many, the
-    :class:`Decider` that ranked them, and the policy's first choice before the mask: the same
-    ranking with every moving action allowed (the table's best tried moving action where it has
-    tried one, else the network's best, else the goal-seeking rule's choice with nothing masked;
-    see the module docstring). No scores are computed twice: the network runs once a step."""
-    scores, order = mem.scores, mem.order
-    first = np.int64(-1)
-    if policy.source != _NETWORK and policy.source != _RULE_ONLY:
-        row = find(policy.keys, key)
-        if row >= 0:
-            known = False
-            best = -np.inf
-            for a in range(N_ACTIONS):
-                ever = policy.visits[row, a] > 0
-                if ever and a < MOVING_ACTIONS and policy.q[row, a] > best:
-                    best, first = policy.q[row, a], np.int64(a)
-                tried = ever and (mask >> a) & 1 == 1
-                scores[a] = policy.q[row, a] if tried else -np.inf
-                known |= tried
-            if known:
-                return _sort_allowed(mask, scores, order), _TABLE, first
-    if policy.source == _TABLE_THEN_RULE or policy.source == _RULE_ONLY:
-        chosen = seek_goal(mask, rel)
-        order[0] = chosen
-        n = 1
-        for a in range(MOVING_ACTIONS):
-            if (mask >> a) & 1 and a != chosen:
-                order[n] = a
-                n += 1
-        if first < 0:
-            first = np.int64(seek_goal(_ALL_MOVING, rel))
-        return n, _RULE, first
-    _scores(policy, paper, mem.buffers)
-    for a in range(N_ACTIONS):
-        scores[a] = mem.buffers[2, a]
-    if first < 0:
-        first = _best_moving(scores)
-    return _sort_allowed(mask, scores, order), _BY_NET, first
-
-
 # -- the drive ------------------------------------------------------------------------------
 
+_TABLE_THEN_RULE, _TABLE_THEN_NETWORK = int(Source.TABLE_THEN_RULE), int(Source.TABLE_THEN_NETWORK)
+_TABLE = int(Decider.TABLE)
 _RUNNING, _ARRIVED, _STEP_BUDGET = int(Status.RUNNING), int(Status.ARRIVED), int(Status.STEP_BUDGET)
 _LOOP, _STALL, _COLLISION = int(Status.LOOP), int(Status.STALL), int(Status.COLLISION)
 

@@ -46,16 +46,8 @@ from qnav.learn.network import Network
 from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable
 from qnav.learn.transition import Rules, make_rules
-from qnav.planners.drive import (
-    DriveRun,
-    Memory,
-    Policy,
-    Source,
-    Status,
-    fits,
-    new_memory,
-    rank,
-)
+from qnav.planners.drive import DriveRun, Memory, Status, fits, new_memory
+from qnav.planners.ranking import Policy, Source, rank
 from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import Decisions, PlanResult
 from qnav.planners.slots import BY_NETWORK, BY_RULE, BY_TABLE, ENTERED, FALLBACKS, LOOPS, TURNS, VETOES
