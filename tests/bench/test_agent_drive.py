@@ -23,7 +23,9 @@ PAIRS = random_pairs(FIELD, 25, seed=3)
 
 @pytest.mark.parametrize("kind", ["hybrid", "rule"])
 def test_with_the_breaker_on_it_is_the_planners_own_drive(kind):
-    planner = LearnedPlanner(load_model("builtin:general") if kind == "hybrid" else None, kind)
+    # The shared drive has the loop breaker only: the planner's cell memory and hopeless window off.
+    model = load_model("builtin:general") if kind == "hybrid" else None
+    planner = LearnedPlanner(model, kind, cell_memory=False, stale_sides=None)
     ranker = planner_ranker(planner)
     escapes = 0
     for s, g, h in PAIRS:

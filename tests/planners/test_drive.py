@@ -57,6 +57,8 @@ def reference_drive(planner, view, pose, goal, max_steps, stall_budget=None, adv
         return int(out[0]), int(out[1]), int(out[2]), float(out[3])
 
     visits = Counter({(x, y, h, window(x, y)): 1})
+    worn, since_new = Counter({(x, y): 1}), 0  # the cell memory; steps since a new cell
+    stale = planner.stale_steps(view.width, view.height)
     poses, actions, fallbacks, loops, length = [(x, y, h)], [], 0, 0, 0.0
     best, since = goal_distance(x, y, gx, gy), 0
     while True:
@@ -85,6 +87,9 @@ def reference_drive(planner, view, pose, goal, max_steps, stall_budget=None, adv
         outs = [(a, move(a)) for a in ranked]
         seen = [visits[(x2, y2, h2, window(x2, y2))] for _a, (x2, y2, h2, _m) in outs]
         i = seen.index(0) if 0 in seen else seen.index(min(seen))
+        if planner.cell_memory and i != 0 and seen[i] == 0:  # an escape: to the least-worn cell
+            new = [j for j in range(len(outs)) if seen[j] == 0]
+            i = min(new, key=lambda j: (worn[outs[j][1][:2]], j))
         loops += i != 0
         a, (x, y, h, moved) = outs[i]
         actions.append(a)
@@ -94,8 +99,14 @@ def reference_drive(planner, view, pose, goal, max_steps, stall_budget=None, adv
         if advance is not None:
             advance((x, y))
         visits[state] += 1
+        since_new += 1
+        if moved > 0:
+            worn[(x, y)] += 1
+            since_new = 0 if worn[(x, y)] == 1 else since_new
         if visits[state] > planner.max_revisits:
             return poses, actions, "loop", fallbacks, loops, length
+        if stale is not None and since_new >= stale and (x, y) != (gx, gy):
+            return poses, actions, "hopeless", fallbacks, loops, length
         if stall_budget is not None:
             d = goal_distance(x, y, gx, gy)
             best, since = (d, 0) if d < best - 1e-9 else (best, since + 1)
@@ -103,9 +114,10 @@ def reference_drive(planner, view, pose, goal, max_steps, stall_budget=None, adv
                 return poses, actions, "stall", fallbacks, loops, length
 
 
+@pytest.mark.parametrize("memory", [True, False])
 @pytest.mark.parametrize("kind", PLANNER_NAMES)
-def test_the_compiled_drive_equals_the_reference_on_static_maps(model, kind):
-    planner = LearnedPlanner(model, kind)
+def test_the_compiled_drive_equals_the_reference_on_static_maps(model, kind, memory):
+    planner = LearnedPlanner(model, kind, cell_memory=memory, stale_sides=1.0 if memory else None)
     tags = Counter()
     for grid in (PAPER, FIELD):
         view = MapSet.build([grid], model.config.learning.corner_cutting).view()

@@ -13,6 +13,20 @@ per pose. The run ends on the
 goal, on the step budget, on a pose entered more than ``max_revisits`` times, or, with a stall
 budget, after that many steps in a row that brought it no nearer the goal (Euclidean).
 
+Two rules of the reactive planners on top (:class:`Limits`; off in ``global-local``'s legs, which
+have their route and stall budget instead):
+
+- **A memory of where it has been** (``cell_memory`` 1): the drive counts how often the robot came
+  onto each cell. Where the ranking's first action leads back to an entered pose (an escape), it
+  takes, of the actions leading to a new pose, the one that leaves it on the cell it came onto
+  least often (a turn leaves it where it is), ties to the better ranked, rather than simply the
+  best-ranked new pose. So a robot going round a pocket is sent to the ground it has worn least,
+  and leaves the pocket instead of re-entering it with another heading. A step whose first
+  choice leads to a new pose is the policy's, memory or not.
+- **Failing fast** (``stale_steps`` W >= 1): a run that came onto no cell it had never been on
+  for W steps in a row ends as hopeless (:attr:`Status.HOPELESS`): it is going round ground it
+  has covered, and on a static map the same rules will keep it there.
+
 Who decided each step is counted as it is taken (:class:`~qnav.planners.ranking.Decider`): the
 step's ranking came from the table, the network or the goal-seeking rule, and its first action
 was taken; or the loop breaker took another action than the ranking's first (an escape, whoever
@@ -39,6 +53,7 @@ import numpy as np
 from qnav.learn.encoders import N_FEATURES, network_key
 from qnav.learn.transition import Rules, allowed, sense
 from qnav.planners.entered import EMPTY as _EMPTY
+from qnav.planners.entered import cell_key as _cell_key
 from qnav.planners.entered import enter as _enter
 from qnav.planners.entered import entered as _entered
 from qnav.planners.entered import pose_key as _pose_key
@@ -50,9 +65,11 @@ from qnav.planners.slots import (
     FALLBACKS,
     LENGTH,
     LOOPS,
+    N_CELLS,
     N_DRIVE,
     N_DRIVE_FLOATS,
     SINCE_BEST,
+    SINCE_NEW,
     STARTED,
     STEPS,
     TURNS,
@@ -76,17 +93,22 @@ class Status(IntEnum):
     LOOP = 3
     STALL = 4
     COLLISION = 5  # a move into an obstacle: the shield's promise broken
+    HOPELESS = 6  # no new cell for ``stale_steps`` steps in a row
 
 
 class Limits(NamedTuple):
     """A drive's goal and endings: ``max_steps`` actions, ``stall_budget`` (-1: none),
-    ``max_revisits`` entries of one pose."""
+    ``max_revisits`` entries of one pose, ``stale_steps`` steps without a new cell (-1: none);
+    and ``cell_memory``, 1 for escapes to the least-worn cell, 0 for none (the module
+    docstring)."""
 
     gx: int
     gy: int
     max_steps: int
     stall_budget: int
     max_revisits: int
+    stale_steps: int = -1
+    cell_memory: int = 0
 
 
 class Memory(NamedTuple):
@@ -140,6 +162,7 @@ _TABLE_THEN_RULE, _TABLE_THEN_NETWORK = int(Source.TABLE_THEN_RULE), int(Source.
 _TABLE = int(Decider.TABLE)
 _RUNNING, _ARRIVED, _STEP_BUDGET = int(Status.RUNNING), int(Status.ARRIVED), int(Status.STEP_BUDGET)
 _LOOP, _STALL, _COLLISION = int(Status.LOOP), int(Status.STALL), int(Status.COLLISION)
+_HOPELESS = int(Status.HOPELESS)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -183,8 +206,12 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
     pose in its ``X``, ``Y``, ``H`` slots); returns a :class:`Status`."""
     ints, floats = mem.ints, mem.floats
     gx, gy = limits.gx, limits.gy
+    cells = limits.cell_memory != 0 or limits.stale_steps > 0  # the cell counts kept
     if ints[STARTED] == 0:
         _start(mem, view, ints[X], ints[Y], ints[H], gx, gy)
+        if cells:
+            _enter(mem, _cell_key(view, ints[X], ints[Y]))
+            ints[N_CELLS] = 1
     x, y, h = ints[X], ints[Y], ints[H]
     status = _RUNNING
     for _ in range(n_steps):
@@ -211,6 +238,16 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
                 pick, fewest = i, c
             if c == 0:
                 break
+        if limits.cell_memory and pick != 0 and fewest == 0:
+            # An escape with a memory: of the new poses (none ranked before ``pick``), the one on
+            # the cell come onto least often, ties to the better ranked.
+            least = np.int64(1) << 62
+            for i in range(pick, n):
+                x2, y2, h2, _moved, _hit = _move(view, x, y, h, mem.order[i], gx, gy)
+                if _entered(mem, _pose_key(view, x2, y2, h2)) == 0:
+                    w = _entered(mem, _cell_key(view, x2, y2))
+                    if w < least:
+                        pick, least = i, w
         action = mem.order[pick]
         if pick != 0:  # an escape, whoever ranked
             ints[LOOPS] += 1
@@ -229,9 +266,17 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
         floats[LENGTH] += moved
         ints[TURNS] += action != Action.FORWARD
         entered = _enter(mem, _pose_key(view, x, y, h))  # the window of the world acted in
+        if cells:
+            ints[SINCE_NEW] += 1
+            if moved > 0 and _enter(mem, _cell_key(view, x, y)) == 1:
+                ints[SINCE_NEW] = 0
+                ints[N_CELLS] += 1
         if entered > limits.max_revisits:
             ints[ENTERED] = entered
             status = _LOOP
+            break
+        if limits.stale_steps > 0 and ints[SINCE_NEW] >= limits.stale_steps and not (x == gx and y == gy):
+            status = _HOPELESS
             break
         if limits.stall_budget >= 0:
             d = goal_distance(x, y, gx, gy)
@@ -264,8 +309,9 @@ def new_memory(max_steps: int, hidden: int) -> Memory:
 
 
 def _capacity(steps: int) -> int:
-    """The entered-pose table's size: a power of two, at least twice the poses of a run."""
-    return 1 << max(4, (2 * steps + 4).bit_length())
+    """The entered-pose table's size: a power of two, at least twice the keys of a run (its
+    poses and, with a cell memory, as many cells at most)."""
+    return 1 << max(4, (4 * steps + 8).bit_length())
 
 
 def fits(memory: Memory, max_steps: int, hidden: int) -> bool:
@@ -286,7 +332,8 @@ class DriveRun:
         policy, rules, view: the planner, the learning rules and the world (a
             :class:`~qnav.robot.map_arrays.MapView`; a live world's arrays change in place).
         pose: the start ``(x, y, heading)``; goal: ``(x, y)``; both on free cells.
-        max_steps, stall_budget (``None``: none), max_revisits: the endings.
+        max_steps, stall_budget (``None``: none), max_revisits, stale_steps (``None``: none):
+            the endings; cell_memory: escapes to the least-worn cell (the module docstring).
         memory: arrays to reuse (:func:`new_memory`, big enough: :func:`fits`), else new ones;
             a run owns them until the next run given them starts.
     """
@@ -302,11 +349,16 @@ class DriveRun:
         stall_budget: int | None,
         max_revisits: int,
         memory: Memory | None = None,
+        *,
+        stale_steps: int | None = None,
+        cell_memory: bool = False,
     ) -> None:
         self.policy, self.rules, self.view = policy, rules, view
         steps = max(int(max_steps), 0)
         stall = -1 if stall_budget is None else int(stall_budget)
-        self.limits = Limits(int(goal[0]), int(goal[1]), steps, stall, int(max_revisits))
+        stale = -1 if stale_steps is None else int(stale_steps)
+        gx, gy = int(goal[0]), int(goal[1])
+        self.limits = Limits(gx, gy, steps, stall, int(max_revisits), stale, int(bool(cell_memory)))
         hidden = policy.w1.shape[0]
         if memory is None or not fits(memory, steps, hidden):
             memory = new_memory(steps, hidden)
@@ -353,7 +405,8 @@ class DriveRun:
 
     def count(self, slot: int) -> int:
         """An integer of the run's state (``TURNS``, ``FALLBACKS``, ``LOOPS``, ``ENTERED``,
-        ``BY_TABLE``, ``BY_NETWORK``, ``BY_RULE``, ``VETOES``)."""
+        ``BY_TABLE``, ``BY_NETWORK``, ``BY_RULE``, ``VETOES``; with a cell memory or a
+        hopeless-run window ``SINCE_NEW`` and ``N_CELLS``)."""
         return int(self.memory.ints[slot])
 
     @property

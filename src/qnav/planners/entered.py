@@ -2,7 +2,11 @@
 open-addressing hash of :mod:`qnav.robot.hashing` (``seen``, ``EMPTY`` where unused) and their
 entry ``counts``, in a
 :class:`~qnav.planners.drive.Memory`. A pose key is the cell, the heading and the 5x5 window
-seen there, so a live world's poses count with the window the robot acted in."""
+seen there, so a live world's poses count with the window the robot acted in.
+
+The same table also counts how often the robot came onto each cell (:func:`cell_key`, keys with
+bit 62 set, which no pose key reaches: a pose key is under 2^51 on maps up to 4096 cells a side)
+when its drive keeps a cell memory; such a drive needs room for twice the keys."""
 
 from __future__ import annotations
 
@@ -11,7 +15,10 @@ import numpy as np
 
 from qnav.robot.hashing import EMPTY, probe
 
-__all__ = ["EMPTY", "enter", "entered", "forget", "pose_key"]
+__all__ = ["EMPTY", "cell_key", "enter", "entered", "forget", "pose_key"]
+
+#: The bit that marks a cell key (:func:`cell_key`) apart from the pose keys.
+_CELL_BIT = np.int64(1) << np.int64(62)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -19,6 +26,12 @@ def pose_key(view, x, y, h):  # type: ignore[no-untyped-def]
     """The key of pose ``(x, y, h)``: cell and heading, then the 24 window bits seen there."""
     cell = np.int64(y) * view.width + x
     return ((cell * 8 + h) << 24) | np.int64(view.windows[view.base + cell])
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def cell_key(view, x, y):  # type: ignore[no-untyped-def]
+    """The key of cell ``(x, y)`` whatever the heading and window: its flat index, bit 62 set."""
+    return _CELL_BIT | (np.int64(y) * view.width + x)
 
 
 @numba.njit(cache=True, nogil=True)

@@ -27,6 +27,15 @@ leads back, the one leading to the least visited pose. A pose entered more than
 within its step budget fails with reason ``step budget``. Neither is ever reported as success.
 Among moving obstacles (:meth:`LearnedPlanner.run`) a pose counts with the window seen there.
 
+Memory and failing fast (:mod:`qnav.planners.drive`): every planner here, ``rule`` included,
+counts how often it came onto each cell (``cell_memory``, on by default) and, where it must
+escape (its first choice leads back to an entered pose), takes of the actions leading to a new
+pose the one onto the cell it came onto least often, so it leaves a pocket rather than go round
+it again with another heading.
+A run that comes onto no new cell for ``stale_sides`` times (width + height) steps in a row
+(default :data:`STALE_SIDES`, at least :data:`MIN_STALE` steps) ends as a failure with reason
+``hopeless``: it is going round ground it has covered.
+
 All of it is one compiled drive (:mod:`qnav.planners.drive`); this module builds its inputs
 and turns what it did into results.
 """
@@ -34,6 +43,7 @@ and turns what it did into results.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -50,7 +60,17 @@ from qnav.planners.drive import DriveRun, Memory, Status, fits, new_memory
 from qnav.planners.ranking import Policy, Source, rank
 from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import Decisions, PlanResult
-from qnav.planners.slots import BY_NETWORK, BY_RULE, BY_TABLE, ENTERED, FALLBACKS, LOOPS, TURNS, VETOES
+from qnav.planners.slots import (
+    BY_NETWORK,
+    BY_RULE,
+    BY_TABLE,
+    ENTERED,
+    FALLBACKS,
+    LOOPS,
+    N_CELLS,
+    TURNS,
+    VETOES,
+)
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS, Heading
 from qnav.robot.map_arrays import MapSet, MapView
@@ -65,6 +85,10 @@ PLANNER_NAMES = ("hybrid", "qlearning", "ann")
 RULE = "rule"
 #: Every kind a :class:`LearnedPlanner` drives.
 KINDS = (*PLANNER_NAMES, RULE)
+#: A run with no new cell for this many times (width + height) steps in a row is hopeless ...
+STALE_SIDES = 2.0
+#: ... and never for fewer steps than this.
+MIN_STALE = 32
 
 
 @dataclass
@@ -104,10 +128,20 @@ class LearnedPlanner:
         kind: ``"hybrid"``, ``"qlearning"``, ``"ann"`` or ``"rule"``.
         max_revisits: how often a pose may be entered before the run counts as a loop.
         steps_per_side: the step budget is this times (width + height) unless ``plan`` is given one.
+        cell_memory: escapes to the least-worn cell (the module docstring).
+        stale_sides: steps without a new cell before a run is hopeless, in (width + height)
+            (``None``: never).
     """
 
     def __init__(
-        self, model: Model | None, kind: str = "hybrid", max_revisits: int = 3, steps_per_side: int = 4
+        self,
+        model: Model | None,
+        kind: str = "hybrid",
+        max_revisits: int = 3,
+        steps_per_side: int = 4,
+        *,
+        cell_memory: bool = True,
+        stale_sides: float | None = STALE_SIDES,
     ) -> None:
         if kind not in KINDS:
             raise ArgumentError(f"planner {kind!r} is not one of {', '.join(KINDS)}")
@@ -127,6 +161,10 @@ class LearnedPlanner:
         self.name = kind
         self.max_revisits = max_revisits
         self.steps_per_side = steps_per_side
+        if stale_sides is not None and not stale_sides > 0:
+            raise ArgumentError(f"stale_sides {stale_sides} must be positive (or None: never)")
+        self.cell_memory = bool(cell_memory)
+        self.stale_sides = stale_sides
         self._maps: dict[str, MapSet] = {}
         # Reused from plan to plan (the Python around a compiled drive is most of a short plan's
         # time): the rules of the model's config (frozen, so one per config object) and the
@@ -204,9 +242,17 @@ class LearnedPlanner:
             stall_budget,
             self.max_revisits,
             self._memory,
+            stale_steps=self.stale_steps(view.width, view.height),
+            cell_memory=self.cell_memory,
         )
         self._memory = run.memory
         return run
+
+    def stale_steps(self, width: int, height: int) -> int | None:
+        """Steps without a new cell before a run on a ``width`` x ``height`` map is hopeless."""
+        if self.stale_sides is None:
+            return None
+        return max(MIN_STALE, math.ceil(self.stale_sides * (width + height)))
 
     # -- one decision ----------------------------------------------------------------------------
     def act(self, observation: np.ndarray, info: dict[str, object]) -> Action:
@@ -367,6 +413,10 @@ def _reason(run: DriveRun, status: Status, max_steps: int, stall_budget: int | N
         Status.LOOP: f"loop: pose {where} entered {run.count(ENTERED)} times",
         Status.STALL: f"stall: {stall_budget} steps without getting nearer the goal",
         Status.COLLISION: f"collision: forward from {where}",
+        Status.HOPELESS: (
+            f"hopeless: {run.limits.stale_steps} steps without a new cell "
+            f"({run.count(N_CELLS)} cells covered)"
+        ),
     }[status]
 
 

@@ -89,7 +89,8 @@ class PlanResult:
         reason: why it failed (``""`` on success): a short tag, a colon, then the details;
             evaluations group failures by the tag. The tags: ``not connected`` (no path; search
             planners, ``global-local``, the A* robots), ``loop`` (learned planners: a pose
-            entered too often; among obstacles a pose with the same window), ``step budget``
+            entered too often; among obstacles a pose with the same window), ``hopeless``
+            (learned planners: no new cell for a map-scaled number of steps), ``step budget``
             (learned planners, ``global-local`` and every run among obstacles), ``replans``
             (``global-local``: a drive to a waypoint stopped short with no replan left; the
             drive's own ``stall:`` or ``loop:`` reason follows in brackets), ``stuck``

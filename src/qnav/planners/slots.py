@@ -22,9 +22,11 @@ COUNTS = np.array([TURNS, FALLBACKS, LOOPS, BY_TABLE, BY_NETWORK, BY_RULE, VETOE
 
 # -- a drive's own --------------------------------------------------------------------------------
 # Steps since it last got nearer its goal; the entries of the pose that ended it (a loop);
-# whether its start pose is entered (the first call does it, so a drive is one compiled call).
-SINCE_BEST, ENTERED, STARTED = range(11, 14)
-N_DRIVE = 14
+# whether its start pose is entered (the first call does it, so a drive is one compiled call);
+# steps since it last entered a cell it had never been on, and the cells it has been on (both
+# kept only with a cell memory or a hopeless-run window: :class:`~qnav.planners.drive.Limits`).
+SINCE_BEST, ENTERED, STARTED, SINCE_NEW, N_CELLS = range(11, 16)
+N_DRIVE = 16
 
 # -- a global-local plan's own, after a drive's ---------------------------------------------------
 # Its place on the route and the current spacing; replans in a row without progress; waypoints

@@ -202,7 +202,7 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
             st[TURNS] += n
             left -= n
         start_entered(mem, view, x, y, h, tx, ty)
-        limits = Limits(tx, ty, left, budget, cfg[MAX_REVISITS])
+        limits = Limits(tx, ty, left, budget, cfg[MAX_REVISITS], -1, 0)  # no cell memory: the route leads
         if sensing:
             status, cut = _drive_sensing(policy, rules, view, limits, mem, left, space, km, route, at)
         else:
