@@ -34,7 +34,8 @@ pose the one onto the cell it came onto least often, so it leaves a pocket rathe
 it again with another heading.
 A run that comes onto no new cell for ``stale_sides`` times (width + height) steps in a row
 (default :data:`STALE_SIDES`, at least :data:`MIN_STALE` steps) ends as a failure with reason
-``hopeless``: it is going round ground it has covered.
+``hopeless``: it is going round ground it has covered (on a static map only: among moving
+obstacles a blocked way may open).
 
 All of it is one compiled drive (:mod:`qnav.planners.drive`); this module builds its inputs
 and turns what it did into results.
@@ -231,7 +232,11 @@ class LearnedPlanner:
         goal: Cell,
         max_steps: int,
         stall_budget: int | None = None,
+        *,
+        still: bool = True,
     ) -> DriveRun:
+        """A drive on ``view``; ``still``: a static world, where a run that covers no new ground
+        for its window is hopeless (among moving obstacles a blocked way may open: no window)."""
         run = DriveRun(
             self.policy(),
             self.rules(),
@@ -242,7 +247,7 @@ class LearnedPlanner:
             stall_budget,
             self.max_revisits,
             self._memory,
-            stale_steps=self.stale_steps(view.width, view.height),
+            stale_steps=self.stale_steps(view.width, view.height) if still else None,
             cell_memory=self.cell_memory,
         )
         self._memory = run.memory
@@ -355,7 +360,7 @@ class LearnedPlanner:
         budget = max_steps if max_steps is not None else self.steps_per_side * (grid.width + grid.height)
         (x, y), goal, h = schedule.start, schedule.goal, int(heading) % N_HEADINGS
         ref = static_optimum(schedule, cc) if astar_length is None else astar_length
-        run = self._run(live.view, (x, y, h), goal, budget)
+        run = self._run(live.view, (x, y, h), goal, budget, still=False)
         while run.step(1) == Status.RUNNING:
             x, y, _ = run.pose
             live.advance((x, y))
