@@ -58,7 +58,8 @@ def reference_drive(planner, view, pose, goal, max_steps, stall_budget=None, adv
 
     visits = Counter({(x, y, h, window(x, y)): 1})
     worn, since_new = Counter({(x, y): 1}), 0  # the cell memory; steps since a new cell
-    stale = planner.stale_steps(view.width, view.height)
+    # The hopeless window: on a static map only.
+    stale = planner.stale_steps(view.width, view.height) if advance is None else None
     poses, actions, fallbacks, loops, length = [(x, y, h)], [], 0, 0, 0.0
     best, since = goal_distance(x, y, gx, gy), 0
     while True:
