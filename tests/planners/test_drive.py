@@ -58,8 +58,9 @@ def reference_drive(planner, view, pose, goal, max_steps, stall_budget=None, adv
 
     visits = Counter({(x, y, h, window(x, y)): 1})
     worn, since_new = Counter({(x, y): 1}), 0  # the cell memory; steps since a new cell
-    # The hopeless window: on a static map only.
+    # The cell memory and the hopeless window: on a static map only.
     stale = planner.stale_steps(view.width, view.height) if advance is None else None
+    memory = planner.cell_memory and advance is None
     poses, actions, fallbacks, loops, length = [(x, y, h)], [], 0, 0, 0.0
     best, since = goal_distance(x, y, gx, gy), 0
     while True:
@@ -88,7 +89,7 @@ def reference_drive(planner, view, pose, goal, max_steps, stall_budget=None, adv
         outs = [(a, move(a)) for a in ranked]
         seen = [visits[(x2, y2, h2, window(x2, y2))] for _a, (x2, y2, h2, _m) in outs]
         i = seen.index(0) if 0 in seen else seen.index(min(seen))
-        if planner.cell_memory and i != 0 and seen[i] == 0:  # an escape: to the least-worn cell
+        if memory and i != 0 and seen[i] == 0:  # an escape: to the least-worn cell
             new = [j for j in range(len(outs)) if seen[j] == 0]
             i = min(new, key=lambda j: (worn[outs[j][1][:2]], j))
         loops += i != 0

@@ -170,7 +170,7 @@ def test_a_robot_walled_in_turns_until_a_pose_repeats_and_fails_with_loop(model,
     """The start cell has no free neighbour: only turns are allowed, every heading comes round
     again, and the run ends as a loop once a pose is entered more than ``max_revisits`` times."""
     grid = parse_ascii(".#.\n##.\n...", name="walled-in")
-    planner = LearnedPlanner(model, kind, max_revisits=max_revisits)
+    planner = LearnedPlanner(model, kind, max_revisits=max_revisits, cell_memory=False, stale_sides=None)
     r = planner.plan(grid, (0, 0), (2, 0), Heading.NORTH, max_steps=1000)
     check_run(planner, grid, (0, 0), (2, 0), 2, r)
     assert not r.success and r.reason.startswith("loop")
@@ -208,7 +208,9 @@ def alternating_model(grid, start, goal) -> Model:
 @pytest.mark.parametrize("max_revisits", [1, 3])
 def test_a_table_that_turns_back_and_forth_is_broken_out_of(kind, max_revisits):
     start, goal = (4, 4), (8, 4)
-    planner = LearnedPlanner(alternating_model(OPEN_ROOM, start, goal), kind, max_revisits=max_revisits)
+    # The loop breaker alone: the cell memory and the hopeless window off.
+    table = alternating_model(OPEN_ROOM, start, goal)
+    planner = LearnedPlanner(table, kind, max_revisits=max_revisits, cell_memory=False, stale_sides=None)
     r = planner.plan(OPEN_ROOM, start, goal, Heading.NORTH)
     check_run(planner, OPEN_ROOM, start, goal, 2, r)
     # Facing north with the goal 90 degrees right, the table turns left45 (to heading 3), where

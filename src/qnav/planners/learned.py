@@ -34,8 +34,8 @@ pose the one onto the cell it came onto least often, so it leaves a pocket rathe
 it again with another heading.
 A run that comes onto no new cell for ``stale_sides`` times (width + height) steps in a row
 (default :data:`STALE_SIDES`, at least :data:`MIN_STALE` steps) ends as a failure with reason
-``hopeless``: it is going round ground it has covered (on a static map only: among moving
-obstacles a blocked way may open).
+``hopeless``: it is going round ground it has covered. Both on a static map only: among moving
+obstacles a blocked way may open, and the runs there are the loop breaker's alone, as before.
 
 All of it is one compiled drive (:mod:`qnav.planners.drive`); this module builds its inputs
 and turns what it did into results.
@@ -235,8 +235,9 @@ class LearnedPlanner:
         *,
         still: bool = True,
     ) -> DriveRun:
-        """A drive on ``view``; ``still``: a static world, where a run that covers no new ground
-        for its window is hopeless (among moving obstacles a blocked way may open: no window)."""
+        """A drive on ``view``; ``still``: a static world, where the cell memory and the hopeless
+        window apply (among moving obstacles ground is worn or left unvisited as much because of
+        where the obstacles were, and a blocked way may open: neither applies)."""
         run = DriveRun(
             self.policy(),
             self.rules(),
@@ -248,7 +249,7 @@ class LearnedPlanner:
             self.max_revisits,
             self._memory,
             stale_steps=self.stale_steps(view.width, view.height) if still else None,
-            cell_memory=self.cell_memory,
+            cell_memory=self.cell_memory and still,
         )
         self._memory = run.memory
         return run

@@ -137,7 +137,10 @@ class GlobalLocalPlanner:
                 f"{NAME}: this model has no network trained on its Q-table (the hybrid policy that "
                 "drives between waypoints); run the hybrid pipeline first"
             )
-        self.local = LearnedPlanner(model, local, settings.max_revisits, settings.steps_per_side)
+        # The legs' drive has the route and its stall budget instead of the reactive memory.
+        self.local = LearnedPlanner(
+            model, local, settings.max_revisits, settings.steps_per_side, cell_memory=False, stale_sides=None
+        )
         #: The model's move rule (the route follower's steps follow it).
         self.corner_cutting = model.config.learning.corner_cutting
         self._maps: dict[str, tuple[AStar, np.ndarray | None]] = {}
