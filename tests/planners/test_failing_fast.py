@@ -61,7 +61,7 @@ def test_the_hopeless_window_never_ends_a_run_that_would_arrive(general, seed, d
 
 def test_the_memory_changes_only_escapes(general):
     grid = random_field(32, 32, 0.25, seed=11, single_component=True)
-    with_memory = LearnedPlanner(general, "hybrid", stale_sides=None)
+    with_memory = LearnedPlanner(general, "hybrid", cell_memory=True, stale_sides=None)
     without = LearnedPlanner(general, "hybrid", cell_memory=False, stale_sides=None)
     changed = 0
     for s, g, h in random_pairs(grid, 30, seed=2):

@@ -28,10 +28,10 @@ within its step budget fails with reason ``step budget``. Neither is ever report
 Among moving obstacles (:meth:`LearnedPlanner.run`) a pose counts with the window seen there.
 
 Memory and failing fast (:mod:`qnav.planners.drive`): every planner here, ``rule`` included,
-counts how often it came onto each cell (``cell_memory``, on by default) and, where it must
-escape (its first choice leads back to an entered pose), takes of the actions leading to a new
-pose the one onto the cell it came onto least often, so it leaves a pocket rather than go round
-it again with another heading.
+can count how often it came onto each cell (``cell_memory``, off by default: measured in
+docs/results.md, it raises success on some maps, lowers it on others and lengthens paths) and,
+where it must escape (its first choice leads back to an entered pose), take of the actions
+leading to a new pose the one onto the cell it came onto least often.
 A run that comes onto no new cell for ``stale_sides`` times (width + height) steps in a row
 (default :data:`STALE_SIDES`, at least :data:`MIN_STALE` steps) ends as a failure with reason
 ``hopeless``: it is going round ground it has covered. Both on a static map only: among moving
@@ -129,7 +129,7 @@ class LearnedPlanner:
         kind: ``"hybrid"``, ``"qlearning"``, ``"ann"`` or ``"rule"``.
         max_revisits: how often a pose may be entered before the run counts as a loop.
         steps_per_side: the step budget is this times (width + height) unless ``plan`` is given one.
-        cell_memory: escapes to the least-worn cell (the module docstring).
+        cell_memory: escapes to the least-worn cell (the module docstring; off by default).
         stale_sides: steps without a new cell before a run is hopeless, in (width + height)
             (``None``: never).
     """
@@ -141,7 +141,7 @@ class LearnedPlanner:
         max_revisits: int = 3,
         steps_per_side: int = 4,
         *,
-        cell_memory: bool = True,
+        cell_memory: bool = False,
         stale_sides: float | None = STALE_SIDES,
     ) -> None:
         if kind not in KINDS:
