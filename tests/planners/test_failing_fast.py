@@ -22,8 +22,10 @@ def general():
 
 def test_a_trapped_run_ends_hopeless_sooner_with_its_reason(general):
     grid = load_map("builtin:u-trap")  # 24x15: the window is 2 * 39 steps
-    fast = LearnedPlanner(general, "hybrid").plan(grid, (13, 9), (19, 7), 5, max_steps=1000)
-    slow = LearnedPlanner(general, "hybrid", stale_sides=None).plan(grid, (13, 9), (19, 7), 5, max_steps=1000)
+    # With the cell memory on, this pair goes round the trap long before a pose repeats too often.
+    fast = LearnedPlanner(general, "hybrid", cell_memory=True)
+    slow = LearnedPlanner(general, "hybrid", cell_memory=True, stale_sides=None)
+    fast, slow = (p.plan(grid, (13, 9), (19, 7), 5, max_steps=1000) for p in (fast, slow))
     assert not fast.success and fast.reason.startswith("hopeless: 78 steps without a new cell")
     assert fast.to_dict()["reason"].split(":")[0] == "hopeless"
     assert not slow.success and slow.reason.startswith("loop")
