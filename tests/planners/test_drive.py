@@ -194,7 +194,10 @@ BEFORE = {
 
 def test_a_seeded_run_among_moving_obstacles_ends_as_before(model):
     pairs = random_pairs(PAPER, 6, seed=11)
-    ev = evaluate_dynamic(PAPER, list(PLANNER_NAMES), pairs, SPEC, model=model, seed=3)
+    # The budget these were pinned with (4 * (width + height)); the evaluator's default is now
+    # larger (drive_budget), which lets some of these runs go on.
+    budget = 4 * (PAPER.width + PAPER.height)
+    ev = evaluate_dynamic(PAPER, list(PLANNER_NAMES), pairs, SPEC, model=model, seed=3, max_steps=budget)
     for name, runs in ev.results.items():
         got = [
             [

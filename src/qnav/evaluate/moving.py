@@ -16,10 +16,16 @@ the obstacles only through its 5x5 window.
   loop). The window of an entered pose is taken in the world the robot acted in (before the
   obstacles take their step), both when a pose is counted and when the robot looks for an
   action leading somewhere new.
+- ``global-local`` and ``global-rule``: the route from A* over what the robot believes of the
+  static map, the policy (or the goal-seeking rule) driving to its waypoints, waiting for an
+  obstacle on its way or stepping round it (:mod:`qnav.planners.global_local.walking`).
 - ``astar-replan`` and ``astar-once``: the A* robots of :mod:`qnav.planners.replanning`.
 
-Every run has the same step budget (``steps_per_side * (width + height)``, as the learned
-planners; 4 by default; :func:`evaluate_dynamic` gives every robot the same one). Per run (a
+Every run has the same step budget (:func:`~qnav.planners.sensed.drive_budget`: ``steps_per_side
+* (width + height)``, 4 by default, or 4 steps per free cell of the map if that is more, the
+budget of a drive on a map the robot learns; :func:`evaluate_dynamic` gives every robot the same
+one). Waiting for an obstacle to pass costs steps, and with the map sensed so does learning it:
+``4 * (width + height)`` (256 steps on a 32x32 map) ended most runs in a sensed maze. Per run (a
 :class:`~qnav.planners.result.PlanResult` with ``moving`` set): success, collisions, length
 (cells), its excess over the static A* optimum, replans (A* searches after the first: one per
 step on which it planned again), waits, steps, turns and the reason of a failure.
@@ -39,13 +45,14 @@ from qnav.learn.model import Model
 from qnav.planners.astar import AStar
 from qnav.planners.learned import LearnedPlanner
 from qnav.planners.registry import MovingPlanner, make_moving_planner, planner_names, planner_spec
-from qnav.planners.replanning import default_budget, static_optimum
+from qnav.planners.replanning import static_optimum
 from qnav.planners.result import PlanResult
+from qnav.planners.sensed import drive_budget
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacle_schedule import ObstacleSchedule, ObstacleSpec
 
 #: The planners the moving-obstacle comparison runs by default.
-DYNAMIC_PLANNERS = ("hybrid", "astar-replan", "astar-once")
+DYNAMIC_PLANNERS = ("hybrid", "global-local", "astar-replan", "astar-once")
 
 Pair = tuple[Cell, Cell, int]
 
@@ -93,7 +100,7 @@ def run_dynamic(
         planner = make_moving_planner(
             name, model, corner_cutting=cc, steps_per_side=steps_per_side, known=known
         )
-    budget = max_steps if max_steps is not None else default_budget(schedule.grid, steps_per_side)
+    budget = max_steps if max_steps is not None else drive_budget(schedule.grid, steps_per_side)
     return planner.run(schedule, heading, max_steps=budget, astar_length=astar_length)
 
 
@@ -177,7 +184,7 @@ def evaluate_dynamic(
 ) -> DynamicEvaluation:
     """Every planner on every pair, all of them on the same schedule per pair
     (:func:`pair_schedule` of ``seed`` and the pair's index), with the same step budget
-    (``max_steps``, else ``steps_per_side * (width + height)``) and the same corner rule
+    (``max_steps``, else :func:`~qnav.planners.sensed.drive_budget`) and the same corner rule
     (``corner_cutting``, else the model's, else none), which the static A* reference follows;
     ``known``: what every robot knows of the static map at the start (``"sensed"``: nothing;
     a planner that cannot run so is refused)."""
@@ -185,7 +192,7 @@ def evaluate_dynamic(
     if unknown:
         raise ArgumentError(f"planner(s) {', '.join(unknown)} cannot run among moving obstacles")
     cc = _corner_rule(model, corner_cutting)
-    budget = max_steps if max_steps is not None else default_budget(grid, steps_per_side)
+    budget = max_steps if max_steps is not None else drive_budget(grid, steps_per_side)
     robots = {p: _robot(p, model, cc, steps_per_side, known) for p in dict.fromkeys(planners)}
     schedules = []
     results: dict[str, list[PlanResult]] = {p: [] for p in planners}

@@ -18,6 +18,7 @@ from qnav.planners.global_local.legs import CUT, LegLoop
 from qnav.planners.global_local.recovery import pose_text
 from qnav.planners.global_local.sensing import SensedRoute
 from qnav.planners.global_local.settings import NAME, STALL_BUDGET, GlobalLocalSettings
+from qnav.planners.global_local.walking import run_walking
 from qnav.planners.global_local.waypoints import WaypointRule, clearance
 from qnav.planners.learned import LearnedPlanner, check_query
 from qnav.planners.result import Decisions, PlanResult
@@ -28,6 +29,7 @@ from qnav.robot.headings import Heading
 from qnav.robot.knowledge import check_known, check_radius
 from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
+from qnav.world.obstacle_schedule import ObstacleSchedule
 
 #: The planner with the SCP's goal-seeking rule driving between the waypoints (no learning).
 RULE_NAME = "global-rule"
@@ -240,6 +242,25 @@ class GlobalLocalPlanner:
             out.actions.append(int(Action.STOP))
         out.steps = len(out.actions) - out.success
         return self._finish(out, t0, sensed)
+
+    def run(
+        self,
+        schedule: ObstacleSchedule,
+        heading: int = 0,
+        *,
+        max_steps: int | None = None,
+        astar_length: float | None = None,
+    ) -> GlobalLocalResult:
+        """One run among the moving obstacles of ``schedule`` from its start facing ``heading``
+        (:mod:`.walking`); the budget ``max_steps``, else
+        :func:`~qnav.planners.sensed.drive_budget` (every robot's among obstacles)."""
+        grid = schedule.grid
+        budget = max_steps if max_steps is not None else drive_budget(grid, self.steps_per_side)
+        pose = (schedule.start[0], schedule.start[1], int(heading) % 8)
+        out = GlobalLocalResult(
+            self.name, False, [schedule.start], poses=[pose], decisions=Decisions(route=0)
+        )
+        return run_walking(self, schedule, heading, budget, astar_length, out)
 
     @staticmethod
     def _unknown_way(grid: Grid, cell: Cell, goal: Cell) -> str:

@@ -1,0 +1,69 @@
+"""``global-local`` among walking obstacles (:mod:`qnav.planners.global_local.walking`): every move
+is legal in the world as it was at that step, the run is the same for the same seed, and on a
+corridor map where ``astar-replan`` gives up it waits and gets through."""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+
+from qnav.evaluate.compare import random_pairs
+from qnav.evaluate.moving import evaluate_dynamic, pair_schedule
+from qnav.learn.model import Model, load_model
+from qnav.planners.registry import make_moving_planner, planner_spec
+from qnav.robot.headings import heading_towards
+from qnav.robot.motion import can_advance
+from qnav.world.generators.registry import generate
+from qnav.world.obstacle_schedule import ObstacleSpec
+
+WALKERS = ObstacleSpec(count=10, period=3, kind="walk")
+
+
+@pytest.fixture(scope="module")
+def general() -> Model:
+    return load_model("builtin:general")
+
+
+def _legal(schedule, poses, corner_cutting: bool) -> bool:  # type: ignore[no-untyped-def]
+    """Replay the world along ``poses``: every move goes into a cell free at that step."""
+    world = schedule.world()
+    for (x, y, _h), (x2, y2, _h2) in itertools.pairwise(poses):
+        moved = (x2, y2) != (x, y)
+        if moved and not can_advance(world.free, x, y, int(heading_towards(x2 - x, y2 - y)), corner_cutting):
+            return False
+        world.step((x2, y2))
+    return True
+
+
+def test_global_local_runs_among_moving_obstacles() -> None:
+    assert planner_spec("global-local").dynamic and planner_spec("global-rule").dynamic
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("known", ["full", "sensed"])
+def test_walking_moves_are_legal_and_the_same_for_the_same_seed(general: Model, known: str) -> None:
+    grid = generate("rooms", 32, 32, seed=1)
+    robot = make_moving_planner("global-local", general, known=known)
+    for i, (s, g, h) in enumerate(random_pairs(grid, 6, seed=4)):
+        schedule = pair_schedule(WALKERS, grid, s, g, seed=0, pair=i)
+        first, again = robot.run(schedule, h), robot.run(schedule, h)
+        assert first.poses == again.poses and first.length == again.length
+        assert first.collisions == 0
+        assert len(first.poses) == first.steps + 1
+        assert _legal(schedule, first.poses, bool(general.config.learning.corner_cutting))
+        assert first.decisions is not None and first.decisions.steps == first.steps
+        assert (first.seen is not None) == (known == "sensed")
+
+
+@pytest.mark.slow
+def test_it_waits_where_astar_replan_gives_up(general: Model) -> None:
+    """A corridor map: a walker in a 1-3 cell corridor closes it for a while; ``astar-replan``
+    gives up after its waits in a row (``blocked``), global-local waits it out."""
+    grid = generate("corridors", 32, 32, seed=1)
+    pairs = random_pairs(grid, 12, seed=0, corner_cutting=bool(general.config.learning.corner_cutting))
+    ev = evaluate_dynamic(grid, ["astar-replan", "global-local"], pairs, WALKERS, model=general, seed=0)
+    replan, gl = ev.results["astar-replan"], ev.results["global-local"]
+    assert any(r.reason.startswith("blocked") for r in replan)
+    assert all(r.success and r.collisions == 0 for r in gl)
+    assert sum(r.waits for r in gl) > 0
