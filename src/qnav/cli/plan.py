@@ -90,6 +90,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="also draw the path to this picture (global-local: with its A* route, waypoints and replans)",
     )
     p.add_argument(
+        "--compare",
+        nargs="+",
+        choices=tuple(PLANNERS),
+        metavar="PLANNER",
+        help="with --plot: also run these planners on the same query and draw every run side by "
+        "side (with --known sensed: the cells each had sensed shaded in its colour)",
+    )
+    p.add_argument(
         "--export",
         metavar="FILE",
         help="write the path for a robot: .csv, .json or .yaml (nav_msgs/Path); metres and "
@@ -116,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
     refused = unsupported(args.planner, known, sense_radius, moving=obstacles is not None)
     if refused:
         raise ArgumentError(f"--planner: {refused}")
+    _check_compare(args, known, sense_radius, obstacles is not None)
     grid = load_map_arg(args)
     check_force(args.plot, args.force, "--plot")
     if args.export:
@@ -153,7 +162,9 @@ def run(args: argparse.Namespace) -> int:
         yardstick = known not in planner_spec(args.planner).known
         result = _plan(planner, grid, start, goal, heading)
     used = "full" if yardstick else known
-    if args.plot and isinstance(result, GlobalLocalResult):
+    if args.compare:
+        _plot_compared(args, grid, start, goal, heading, model, result, known, sense_radius, spacing)
+    elif args.plot and isinstance(result, GlobalLocalResult):
         from qnav.plot.figure import save_figure
         from qnav.plot.global_local import plot_global_local
 
@@ -236,6 +247,65 @@ def _plan(planner: Any, grid: Grid, start: Cell, goal: Cell, heading: int) -> Pl
     result = planner.plan(grid, start, goal, heading)
     result.seconds = max(result.seconds - (compile_seconds() - c0), 0.0)
     return result
+
+
+def _check_compare(args: argparse.Namespace, known: str, sense_radius: int, moving: bool) -> None:
+    """Refuse a ``--compare`` that cannot be drawn: without ``--plot``, among obstacles, a
+    planner named twice, or one that cannot run with these settings."""
+    from qnav.planners.registry import unsupported
+
+    if not args.compare:
+        return
+    if not args.plot:
+        raise ArgumentError("--compare: applies only with --plot PNG (it draws the runs side by side)")
+    if moving:
+        raise ArgumentError("--compare: not with --obstacles (one run among moving obstacles is drawn)")
+    names = [args.planner, *args.compare]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ArgumentError(f"--compare: {', '.join(repeated)} given more than once (with --planner)")
+    for name in args.compare:
+        refused = unsupported(name, known, sense_radius)
+        if refused:
+            raise ArgumentError(f"--compare: {refused}")
+
+
+def _plot_compared(
+    args: argparse.Namespace,
+    grid: Grid,
+    start: Cell,
+    goal: Cell,
+    heading: int,
+    model: Model | None,
+    result: PlanResult,
+    known: str,
+    sense_radius: int,
+    spacing: int,
+) -> None:
+    """``--compare``: the other planners on the same query, every run drawn side by side."""
+    from qnav.planners.registry import make_planner
+    from qnav.plot.figure import save_figure
+    from qnav.plot.paths import plot_side_by_side
+    from qnav.plot.sensed import plot_sensed_paths
+
+    results = {args.planner: result}
+    for name in args.compare:
+        planner = make_planner(
+            name,
+            model,
+            connectivity=args.connectivity,
+            corner_cutting=args.corner_cutting,
+            spacing=spacing,
+            model_file=args.model,
+            known=known,
+            sense_radius=sense_radius,
+        )
+        results[name] = _plan(planner, grid, start, goal, heading)
+    if known == "sensed":
+        fig = plot_sensed_paths(grid, results, start, goal, radius=sense_radius)
+    else:
+        fig = plot_side_by_side(grid, results, start, goal)
+    save_figure(fig, args.plot, force=args.force)
 
 
 def _moving_run(
