@@ -67,3 +67,15 @@ def test_it_waits_where_astar_replan_gives_up(general: Model) -> None:
     assert any(r.reason.startswith("blocked") for r in replan)
     assert all(r.success and r.collisions == 0 for r in gl)
     assert sum(r.waits for r in gl) > 0
+
+
+def test_the_command_line_runs_it_among_walkers_and_refuses_unread_settings(capsys) -> None:  # type: ignore[no-untyped-def]
+    from qnav.cli.main import main
+
+    base = ["evaluate", "--model", "builtin:general", "--map", "builtin:empty-16-16", "--pairs", "2"]
+    walk = ["--obstacles", "3", "--motion", "walk", "--period", "3", "--json", "-q"]
+    assert main([*base, "--planners", "global-local", *walk]) == 0
+    out = capsys.readouterr().out
+    assert '"global-local"' in out and '"collisions": 0' in out
+    assert main([*base, "--planners", "global-local", *walk, "--planner-option", "spacing=4"]) == 2
+    assert "not read among moving obstacles" in capsys.readouterr().err

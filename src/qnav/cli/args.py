@@ -174,6 +174,24 @@ def add_spacing_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def refuse_settings_among_obstacles(args: argparse.Namespace) -> None:
+    """Refuse ``--planner-option`` and ``--spacing`` with ``--obstacles``: runs among moving
+    obstacles build every planner with its defaults, so they would be silently unread."""
+    given = [
+        flag
+        for flag, v in (
+            ("--planner-option", bool(args.planner_option)),
+            ("--spacing", args.spacing is not None),
+        )
+        if v
+    ]
+    if given:
+        raise ArgumentError(
+            f"{' and '.join(given)}: not read among moving obstacles (--obstacles): "
+            "every planner runs there with its default settings"
+        )
+
+
 def planner_options_arg(args: argparse.Namespace, names: Sequence[str]) -> dict[str, dict[str, Any]]:
     """``--planner-option NAME=VALUE`` for each of the planners ``names``: the checked settings
     of each planner that takes them. An option no planner among ``names`` takes, a malformed

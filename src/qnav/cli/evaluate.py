@@ -18,6 +18,7 @@ from qnav.cli.args import (
     load_model_arg,
     obstacle_args,
     planner_options_arg,
+    refuse_settings_among_obstacles,
     spacing_arg,
 )
 from qnav.errors import ArgumentError
@@ -89,6 +90,8 @@ def run(args: argparse.Namespace) -> int:
     spacing = spacing_arg(args)
     known, sense_radius = known_args(args)
     obstacles = obstacle_args(args)
+    if obstacles is not None:
+        refuse_settings_among_obstacles(args)
     if args.limit is not None and args.scen is None:
         raise ArgumentError("--limit: applies only with --scen (it counts the scenario's lines)")
     given = args.planners

@@ -25,6 +25,7 @@ from qnav.cli.args import (
     obstacle_args,
     parse_heading,
     planner_options_arg,
+    refuse_settings_among_obstacles,
     spacing_arg,
 )
 from qnav.errors import ArgumentError
@@ -119,6 +120,8 @@ def run(args: argparse.Namespace) -> int:
     known, sense_radius = known_args(args)
     settings = planner_options_arg(args, [args.planner]).get(args.planner)
     obstacles = obstacle_args(args)
+    if obstacles is not None:
+        refuse_settings_among_obstacles(args)
     if args.seed is not None and obstacles is None:
         raise ArgumentError("--seed: applies only with --obstacles N (it seeds their schedule)")
     refused = unsupported(args.planner, known, sense_radius, moving=obstacles is not None)
