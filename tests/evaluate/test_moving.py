@@ -26,6 +26,7 @@ from qnav.planners.learned import LearnedPlanner
 from qnav.planners.pipeline import HybridConfig, run_pipeline
 from qnav.planners.registry import SearchPlanner
 from qnav.planners.replanning import run_astar, turn_toward
+from qnav.planners.sensed import drive_budget
 from qnav.plot.moving import OBSTACLE, ROBOT, TITLE_PX, frame_times, render_frames, replay_layouts
 from qnav.robot import Action
 from qnav.robot.motion import can_advance, turn_actions
@@ -195,16 +196,20 @@ def test_with_corner_cutting_no_robot_beats_the_static_reference():
 
 
 def test_every_robot_gets_the_same_step_budget(model, evaluation):
+    budget = PAPER.width + PAPER.height  # tight: some runs end on it
     ev = evaluate_dynamic(
-        PAPER, DYNAMIC_PLANNERS, evaluation.pairs, SPEC, model=model, seed=1, steps_per_side=1
+        PAPER, DYNAMIC_PLANNERS, evaluation.pairs, SPEC, model=model, seed=1, max_steps=budget
     )
-    budget = PAPER.width + PAPER.height
-    for name in ("hybrid", "astar-replan"):
+    for name in ("hybrid", "global-local", "astar-replan"):
         rs = ev.results[name]
         assert all(r.steps <= budget for r in rs)
         assert any(r.reason == f"step budget: {budget} steps without reaching the goal" for r in rs), name
-    run = run_dynamic("astar-replan", evaluation.schedules[0], steps_per_side=1, max_steps=None)
-    assert run.steps <= budget
+    # Without one, every robot's is drive_budget: 4 steps per free cell here (more than 4 * (w + h)).
+    default = drive_budget(PAPER, 4)
+    assert default == 4 * PAPER.free_count > 4 * (PAPER.width + PAPER.height)
+    for name in ("hybrid", "astar-replan"):
+        run = run_dynamic(name, evaluation.schedules[0], model=model, max_steps=None)
+        assert run.steps <= default
 
 
 def test_a_loop_is_a_pose_entered_again_with_the_window_of_the_world_it_acted_in(model):

@@ -24,7 +24,9 @@ from qnav.world.obstacle_schedule import Obstacle, ObstacleSchedule
 
 
 def test_the_astar_robots_are_dynamic_planners_without_a_model():
-    assert planner_names(dynamic=True) == ("hybrid", "qlearning", "ann", "rule", "astar-replan", "astar-once")
+    assert planner_names(dynamic=True) == (
+        "hybrid", "qlearning", "ann", "global-local", "global-rule", "rule", "astar-replan", "astar-once"
+    )  # fmt: skip
     assert planner_names(dynamic=True) == ALL_DYNAMIC
     assert SEARCH_ROBOTS == ("astar-replan", "astar-once")
     for name in SEARCH_ROBOTS:
@@ -53,7 +55,14 @@ def test_the_astar_robots_are_dynamic_planners_without_a_model():
 def test_what_a_planner_may_know_comes_from_its_spec():
     sensed = [s.name for s in PLANNERS.values() if "sensed" in s.known]
     assert sensed == [
-        "hybrid", "qlearning", "ann", "global-local", "global-rule", "rule", "dstar-lite", "astar-replan"
+        "hybrid",
+        "qlearning",
+        "ann",
+        "global-local",
+        "global-rule",
+        "rule",
+        "dstar-lite",
+        "astar-replan",
     ]
     rule = make_planner("global-rule", known="sensed", sense_radius=3)
     assert (rule.known, rule.sense_radius) == ("sensed", 3)
@@ -77,8 +86,9 @@ def test_what_runs_among_moving_obstacles_and_what_it_may_know():
     assert unsupported("astar-replan", "sensed", moving=True) == ""
     assert unsupported("hybrid", "sensed", moving=True) == ""
     assert "astar-once cannot run with --known sensed" in unsupported("astar-once", "sensed", moving=True)
-    assert "planners that can among moving obstacles: hybrid, qlearning, ann, rule, astar-replan" in (
-        unsupported("astar-once", "sensed", moving=True)
+    can = "hybrid, qlearning, ann, global-local, global-rule, rule, astar-replan"
+    assert f"planners that can among moving obstacles: {can}" in unsupported(
+        "astar-once", "sensed", moving=True
     )
     assert unsupported("dstar-lite", moving=True).startswith("planner dstar-lite cannot run among moving")
     assert "every robot among moving obstacles senses only" in unsupported(
