@@ -30,7 +30,7 @@ def test_the_figure_shades_what_each_planner_saw(tmp_path) -> None:  # type: ign
         n: make_planner(n, model, known="sensed").plan(grid, start, goal)
         for n in ("dstar-lite", "global-local")
     }
-    seen = {n: seen_cells(grid, r.cells) for n, r in runs.items()}
+    seen = {n: seen_cells(grid, r.path) for n, r in runs.items()}
     for name, r in runs.items():  # the shading is the planner's own sensed share
         assert seen[name][grid.free].mean() == pytest.approx(r.seen)
     assert (seen["dstar-lite"] != seen["global-local"]).any()  # they went different ways

@@ -15,7 +15,8 @@ from matplotlib.figure import Figure
 
 from qnav.planners.result import PlanResult
 from qnav.plot.figure import finish, new_figure
-from qnav.plot.map_drawing import PATH_COLOURS, draw_map
+from qnav.plot.map_drawing import draw_map
+from qnav.plot.palette import colour_of
 from qnav.robot.knowledge import UNSEEN, Knowledge
 from qnav.robot.sensing import WINDOW_RADIUS
 from qnav.world.grid import Cell, Grid
@@ -56,14 +57,14 @@ def plot_sensed_paths(
     axes = fig.subplots(1, n, squeeze=False)[0]
     lengths = []
     for i, (ax, (name, r)) in enumerate(zip(axes, results.items(), strict=True)):
-        colour = PATH_COLOURS[i % len(PATH_COLOURS)]
+        colour = colour_of(name)  # the planner's colour in every figure
         draw_map(ax, grid, start=start, goal=goal, paths={})
-        seen = seen_cells(grid, r.cells, radius)
+        seen = seen_cells(grid, r.path, radius)
         tint = np.zeros((*grid.shape, 4), dtype=np.float32)
         tint[seen] = to_rgba(colour, SEEN_ALPHA)
         ax.imshow(tint, interpolation="nearest", origin="upper", zorder=1)
-        if r.cells:
-            xy = np.asarray(r.cells, dtype=float)
+        if r.path:
+            xy = np.asarray(r.path, dtype=float)
             ax.plot(xy[:, 0], xy[:, 1], "-", color=colour, linewidth=2 if grid.width <= 100 else 1, zorder=2)
         verdict = length_text(r.length, grid) if r.success else f"FAILED ({r.reason.split(':')[0]})"
         lengths.append(f"{name} {verdict}")

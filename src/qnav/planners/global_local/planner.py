@@ -82,6 +82,8 @@ class GlobalLocalResult(PlanResult):
 
     def to_dict(self) -> dict[str, Any]:
         d = super().to_dict()
+        if self.moving:  # a run among obstacles has the moving set of keys (PlanResult.to_dict)
+            return d
         for key in ("route", "waypoints", "replan_cells", "recovery_cells"):
             d[key] = [list(c) for c in d[key]]
         d |= {"policy_share": self.policy_share, "recovery_share": self.recovery_share}
@@ -264,7 +266,7 @@ class GlobalLocalPlanner:
         out = GlobalLocalResult(
             self.name, False, [schedule.start], poses=[pose], decisions=Decisions(route=0)
         )
-        return run_walking(self, schedule, heading, budget, astar_length, out)
+        return run_walking(self, schedule, heading, budget, astar_length, out).on_map(schedule.grid)
 
     @staticmethod
     def _unknown_way(grid: Grid, cell: Cell, goal: Cell) -> str:

@@ -143,7 +143,7 @@ class Belief:
         if not plan.success and not self.full:  # none: the doubtful walls may have walked off
             free |= self._doubtful()
             plan = AStar(Grid(free.copy(), name="belief"), 8, self.corner_cutting).plan(start, goal)
-        return np.array(plan.cells, dtype=np.int64).reshape(-1, 2) if plan.success else None
+        return np.array(plan.path, dtype=np.int64).reshape(-1, 2) if plan.success else None
 
 
 def _length(route: np.ndarray) -> float:
@@ -425,7 +425,7 @@ class WalkingRun:
         self._end_leg()
         if self.collisions:
             reason = f"collision: forward from {(self.x, self.y)}"
-        out.cells, out.poses, out.length = self.cells, self.poses, self.length
+        out.path, out.poses, out.length = self.cells, self.poses, self.length
         out.steps = len(self.poses) - 1
         out.turns, out.waits, out.replans = self.turns, self.waits, self.replans
         out.collisions = self.collisions
