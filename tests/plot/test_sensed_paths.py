@@ -60,6 +60,9 @@ def test_plan_compare_draws_both_planners(tmp_path, capsys) -> None:  # type: ig
     assert main([*args, "--planner", "dstar-lite", "--compare", "astar-replan", "--plot", str(png)]) == 0
     with Image.open(png) as im:
         assert im.format == "PNG" and im.size[0] > im.size[1]  # two panels side by side
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == f"qnav plan: wrote {png}"
+    assert err[-2].startswith("qnav plan: compared: astar-replan on small-maze: (1, 1) -> (19, 17): ")
     assert main([*args, "--planner", "dstar-lite", "--compare", "dstar-lite", "--plot", str(png)]) == 2
     assert main([*args, "--planner", "dstar-lite", "--compare", "astar-replan"]) == 2
     err = capsys.readouterr().err

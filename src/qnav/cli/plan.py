@@ -305,12 +305,14 @@ def _plot_compared(
             known=known,
             sense_radius=sense_radius,
         )
-        results[name] = _plan(planner, grid, start, goal, heading)
+        other = results[name] = _plan(planner, grid, start, goal, heading)
+        verdict = f"length {_length(other.length, grid)}" if other.success else f"FAILED: {other.reason}"
+        note(args, f"compared: {name} on {grid.name}: {start} -> {goal}: {verdict}" + _sensed_counts(other))
     if known == "sensed":
         fig = plot_sensed_paths(grid, results, start, goal, radius=sense_radius)
     else:
         fig = plot_side_by_side(grid, results, start, goal)
-    save_figure(fig, args.plot, force=args.force)
+    wrote(args, save_figure(fig, args.plot, force=args.force))
 
 
 def _moving_run(
