@@ -39,7 +39,8 @@ class Planner(Protocol):
 
 class MovingPlanner(Protocol):
     """A planner that runs among moving obstacles: the learned ones
-    (:meth:`~qnav.planners.learned.LearnedPlanner.run`) and the A* robots
+    (:meth:`~qnav.planners.learned.LearnedPlanner.run`), global-local and global-rule
+    (:mod:`~qnav.planners.global_local.walking`) and the A* robots
     (:class:`~qnav.planners.replanning.AStarRobot`)."""
 
     name: str
