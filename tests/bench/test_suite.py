@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from qnav.bench.stats import bootstrap_interval, summarise
+from qnav.bench.stats import INTERVAL_MIN, bootstrap_interval, summarise
 from qnav.bench.suite import ROW_FIELDS, job_key, load_suite, parse_suite, run_job, run_suite
 from qnav.bench.suite.rows import DECISION_FIELDS
 from qnav.cli.main import main
@@ -66,7 +66,10 @@ def test_smoke_suite_writes_a_tidy_table_summary_and_figures(smoke_run):
         assert 0 <= e["success_rate"] <= 1 and e["seeds"] == 2
         if e["length_ratio_mean"] is not None:
             lo, hi = e["length_ratio_ci"]
-            assert lo <= hi
+            if e["length_ratio_ci_n"] < INTERVAL_MIN:  # two seeds: too few, no interval is made
+                assert math.isnan(lo) and math.isnan(hi)
+            else:
+                assert 0 <= lo <= e["length_ratio_mean"] <= hi
         if e["planner"] != "astar":
             assert e["training_episodes"] == 300
     assert {g["regime"] for g in summary["generalisation"]} == {"generated"}
