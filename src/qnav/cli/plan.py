@@ -35,6 +35,8 @@ from qnav.robot.headings import Heading
 from qnav.world.grid import Cell, Grid
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
     from qnav.learn.model import Model
     from qnav.world.obstacle_schedule import ObstacleSchedule, ObstacleSpec
 
@@ -113,7 +115,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from qnav.learn.model import check_model_fits
     from qnav.planners.global_local import GlobalLocalResult
-    from qnav.planners.registry import make_planner, planner_spec, unsupported
+    from qnav.planners.registry import planner_spec, unsupported
 
     heading = parse_heading(args.heading or "e")
     spacing = spacing_arg(args)
@@ -150,17 +152,7 @@ def run(args: argparse.Namespace) -> int:
         schedule, result = _moving_run(args, grid, start, goal, heading, model, obstacles, known)
         yardstick = False
     else:
-        planner = make_planner(
-            args.planner,
-            model,
-            connectivity=args.connectivity,
-            corner_cutting=args.corner_cutting,
-            spacing=spacing,
-            model_file=args.model,
-            known=known,
-            sense_radius=sense_radius,
-            settings=settings,
-        )
+        planner = _make(args, args.planner, model, known, sense_radius, spacing, settings)
         # The yardstick (astar) plans on the true map whatever --known says, and says so.
         yardstick = known not in planner_spec(args.planner).known
         result = _plan(planner, grid, start, goal, heading)
@@ -241,6 +233,31 @@ def run(args: argparse.Namespace) -> int:
     return 0 if result.success else 1
 
 
+def _make(
+    args: argparse.Namespace,
+    name: str,
+    model: Model | None,
+    known: str,
+    sense_radius: int,
+    spacing: int,
+    settings: Mapping[str, Any] | None = None,
+) -> Any:
+    """Planner ``name`` under the command's connectivity, corner rule, model and knowledge."""
+    from qnav.planners.registry import make_planner
+
+    return make_planner(
+        name,
+        model,
+        connectivity=args.connectivity,
+        corner_cutting=args.corner_cutting,
+        spacing=spacing,
+        model_file=args.model,
+        known=known,
+        sense_radius=sense_radius,
+        settings=settings,
+    )
+
+
 def _plan(planner: Any, grid: Grid, start: Cell, goal: Cell, heading: int) -> PlanResult:
     """``planner``'s plan, its ``seconds`` without compilation: the kernels are warmed on a small
     map first, and any compiling left inside the plan is taken off its time."""
@@ -288,23 +305,13 @@ def _plot_compared(
     spacing: int,
 ) -> None:
     """``--compare``: the other planners on the same query, every run drawn side by side."""
-    from qnav.planners.registry import make_planner
     from qnav.plot.figure import save_figure
     from qnav.plot.paths import plot_side_by_side
     from qnav.plot.sensed import plot_sensed_paths
 
     results = {args.planner: result}
     for name in args.compare:
-        planner = make_planner(
-            name,
-            model,
-            connectivity=args.connectivity,
-            corner_cutting=args.corner_cutting,
-            spacing=spacing,
-            model_file=args.model,
-            known=known,
-            sense_radius=sense_radius,
-        )
+        planner = _make(args, name, model, known, sense_radius, spacing)
         other = results[name] = _plan(planner, grid, start, goal, heading)
         verdict = f"length {_length(other.length, grid)}" if other.success else f"FAILED: {other.reason}"
         note(args, f"compared: {name} on {grid.name}: {start} -> {goal}: {verdict}" + _sensed_counts(other))
