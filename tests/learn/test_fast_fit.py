@@ -1,5 +1,5 @@
-"""The fast fitting (:data:`qnav.learn.network.FAST_FIT`): BLAS held to the threads asked for
-while fitting, the same weights from the same seed, and on a real table of the paper map no
+"""The fast fitting (:data:`qnav.learn.network.FAST_FIT`, the default): BLAS held to the threads
+asked for while fitting, the same weights from the same seed, and on a real table of the paper map no
 worse agreement than the full-batch fit, in fewer gradient evaluations of the whole set."""
 
 from __future__ import annotations
@@ -10,15 +10,14 @@ import numpy as np
 import pytest
 
 from qnav.errors import ArgumentError
-from qnav.learn import netfit
+from qnav.learn import netfit, network
 from qnav.learn.hybrid import table_dataset
 from qnav.learn.network import FAST_FIT, RULES, NetworkConfig, agreement, fit, split
 from qnav.learn.qlearning import TrainConfig, train
 from qnav.world.load import load_map
 
 FAST = NetworkConfig(**FAST_FIT)
-#: The fitting before issue 20: full batch, a patience of 200 epochs, BLAS left as it is.
-FULL_BATCH = NetworkConfig(batch_size=None, patience=200, patience_steps=0, blas_threads=None)
+FULL_BATCH = NetworkConfig(**network.FULL_BATCH)  # the fitting before issue 20
 
 
 @pytest.fixture(scope="module")

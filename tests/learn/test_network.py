@@ -12,7 +12,17 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from qnav.errors import ArgumentError
-from qnav.learn.network import RULES, Agreement, Network, NetworkConfig, agreement, fit, scores_of_key, split
+from qnav.learn.network import (
+    FAST_FIT,
+    RULES,
+    Agreement,
+    Network,
+    NetworkConfig,
+    agreement,
+    fit,
+    scores_of_key,
+    split,
+)
 from qnav.learn.state import N_FEATURES, features, features_batch
 from qnav.robot.actions import N_ACTIONS, Action
 
@@ -313,8 +323,9 @@ def test_network_config_validation(changes, words):
 
 def test_network_config_defaults_and_rates():
     cfg = NetworkConfig()
-    assert (cfg.rule, cfg.hidden, cfg.epochs, cfg.batch_size, cfg.wta) == ("paper", 10, 5000, None, False)
-    assert (cfg.validation, cfg.patience) == (0.15, 200)
+    assert (cfg.rule, cfg.hidden, cfg.epochs, cfg.batch_size, cfg.wta) == ("paper", 10, 5000, 256, False)
+    assert (cfg.validation, cfg.patience, cfg.patience_steps, cfg.blas_threads) == (0.15, 40, 200, 1)
+    assert {k: getattr(cfg, k) for k in FAST_FIT} == FAST_FIT  # the fast fit is the default
     assert cfg.rate == 0.01  # eq. 9's value, Adam's step
     assert NetworkConfig(rule="backprop").rate == 0.01
     assert NetworkConfig(rule="backprop", learning_rate=0.2).rate == 0.2

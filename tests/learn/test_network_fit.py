@@ -90,7 +90,7 @@ def test_fit_keeps_the_best_epoch_and_logs_it(rule):
     fit(
         x,
         y,
-        NetworkConfig(rule=rule, hidden=32, learning_rate=0.05, patience=30, tolerance=0.0),
+        NetworkConfig(rule=rule, hidden=32, learning_rate=0.05, patience=30, tolerance=0.0, patience_steps=0),
         seed=3,
         log=log,
     )
@@ -131,18 +131,24 @@ def test_the_agreement_figures_by_hand():
     assert report["agreement_majority_held_out"] == pytest.approx(np.mean(y[40:] == 2))
 
 
+@pytest.mark.parametrize("batch_size", [None, 128])
 @pytest.mark.parametrize("rule", RULES)
-def test_a_large_tolerance_stops_sooner_and_keeps_the_best_weights(rule):
+def test_a_large_tolerance_stops_sooner_and_keeps_the_best_weights(rule, batch_size):
     x, y = _noisy_task(300, seed=1)
     runs = []
     for tolerance in (0.0, 0.5):
         log: list[netfit.FitLog] = []
-        cfg = NetworkConfig(rule=rule, validation=0.0, epochs=400, patience=20, tolerance=tolerance)
+        cfg = NetworkConfig(
+            rule=rule, validation=0.0, epochs=400, patience=20, tolerance=tolerance, batch_size=batch_size
+        )
         fit(x, y, cfg, seed=3, log=log)
         runs.append(log[0])
     assert runs[1].epochs < runs[0].epochs
-    # Without validation the training loss judges; the kept epoch is its minimum.
-    assert runs[1].best_epoch == int(np.nanargmin(runs[1].train_loss))
+    # Without validation the training loss judges; the kept epoch is its minimum. At full batch an
+    # epoch's loss is that of the weights it starts from (the previous epoch's); with mini-batches
+    # it is measured along the epoch, and the weights kept are those the epoch ends with.
+    offset = 0 if batch_size is None else 1
+    assert runs[1].best_epoch == int(np.nanargmin(runs[1].train_loss)) + offset
 
 
 @pytest.mark.parametrize("which", ["paper", "paper_all", "backprop"])

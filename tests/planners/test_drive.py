@@ -177,15 +177,18 @@ def test_a_drive_runs_step_by_step_as_in_one_call(model):
 #: the code as of the trained-network change (the paper rule and backprop trained to
 #: convergence, the tests' model fitting its networks to early stopping), which changed every
 #: run that goes through a network: the hybrid arrives in 4 of 6 (36, 13, 21 and 36 steps),
-#: the ANN alone in 3, and the table's last run in 118 steps instead of 128.
+#: the ANN alone in 3, and the table's last run in 118 steps instead of 128. Re-recorded when
+#: the networks' default fitting became mini-batches (issue 20): the table's runs (``qlearning``)
+#: are unchanged; of the hybrid's, the 3 that the network decides somewhere changed (the fourth
+#: arrives in 20 steps instead of 36), and 5 of the ANN's 6.
 BEFORE = {
     "hybrid": [
         [36, [3, 2, 6], "", "1226146d9308"],
         [13, [19, 11, 6], "", "e328bae14ff2"],
         [21, [9, 0, 2], "", "26669e0fb6b4"],
-        [36, [19, 7, 6], "", "731a28b88a64"],
-        [160, [6, 3, 2], "step budget", "1986c61c7099"],
-        [160, [9, 9, 6], "step budget", "21f9826b6e03"],
+        [20, [19, 7, 6], "", "b23659c4da77"],
+        [160, [6, 3, 6], "step budget", "aca3a36d485b"],
+        [160, [6, 15, 2], "step budget", "6b524b005cc2"],
     ],
     "qlearning": [
         [18, [3, 2, 6], "", "0e273ba0d692"],
@@ -196,12 +199,12 @@ BEFORE = {
         [118, [7, 15, 4], "", "07e4ccc481e8"],
     ],
     "ann": [
-        [26, [3, 2, 6], "", "82e249ffdb00"],
+        [22, [3, 2, 6], "", "21c763280712"],
         [8, [19, 11, 6], "", "0edb62590fba"],
-        [160, [13, 9, 1], "step budget", "6d4900813648"],
-        [71, [19, 7, 2], "", "aeafba42c5c9"],
-        [160, [6, 2, 5], "step budget", "9eeaf5109c64"],
-        [160, [10, 7, 7], "step budget", "ffb10b4e5ceb"],
+        [160, [12, 9, 1], "step budget", "84cbbdf717e1"],
+        [65, [19, 7, 6], "", "71e1be757667"],
+        [160, [6, 3, 3], "step budget", "8257eaa3aebb"],
+        [160, [11, 7, 6], "step budget", "9cd8eb92f18a"],
     ],
 }
 

@@ -48,8 +48,10 @@ HALL = parse_ascii("\n".join(["." * 30] * 9), name="hall-30x9")
 STOP = int(Action.STOP)
 #: A query whose drive shuttles (the trained network of the tests' model, fitted to early
 #: stopping): at spacing 1 the policy circles the goal (58, 18) and stalls, again and again, on
-#: the four cells beside it; its 31st replan is at (59, 18) a second time toward the same
-#: waypoint, the repeat the route follower takes (without it: "stuck"). Until the network was
+#: the four cells beside it; a later replan is at (59, 18) a second time toward the same
+#: waypoint, the repeat the route follower takes (without it: "stuck"). (Its figures were
+#: re-recorded when the networks' fitting became mini-batches: 36 replans, 277 steps, where the
+#: full-batch network made 38 and 290; the shuttle itself is the same.) Until the network was
 #: trained to convergence this was the reviewer's ((61, 44), (51, 1), 3), which shuttled between
 #: (61, 44) and (62, 43); the new network drives that one without a repeated stall.
 SHUTTLE = ((1, 5), (58, 18), 3)
@@ -363,13 +365,13 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     spy = Spy(planner)
     r = spy.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, planner, spy.legs)
-    assert r.success and r.replans == 38 and r.recoveries == 1 and r.recovery_cells == [(59, 18)]
-    assert r.recovery_steps == 2 and r.steps == 290 and r.length == pytest.approx(131.195959, abs=1e-6)
-    # From the 26th replan on, every stall is on one of the four cells beside the goal (58, 18):
+    assert r.success and r.replans == 36 and r.recoveries == 1 and r.recovery_cells == [(59, 18)]
+    assert r.recovery_steps == 2 and r.steps == 277 and r.length == pytest.approx(129.438600, abs=1e-6)
+    # From the 24th replan on, every stall is on one of the four cells beside the goal (58, 18):
     # the policy circles it, and stalls at (59, 18) four times before the follower takes over.
     # (With replans by a fresh A* from the robot, not the local repair: 31 replans, 261 steps.)
     beside = {(59, 18), (57, 18), (58, 19), (58, 17)}
-    assert set(r.replan_cells[25:]) == beside and r.replan_cells.count((59, 18)) == 4
+    assert set(r.replan_cells[23:]) == beside and r.replan_cells.count((59, 18)) == 4
     # Turned toward each waypoint before the policy drives (the default), it never shuttles.
     aligned = GlobalLocalPlanner(model, spacing=1).plan(FIELD, start, goal, heading)
     assert aligned.success and aligned.recoveries == 0 and aligned.length < r.length
@@ -377,7 +379,7 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     spy = Spy(off)
     r = spy.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, off, spy.legs)
-    assert not r.success and r.replans == 38 and r.recoveries == 0 and r.steps == 288
+    assert not r.success and r.replans == 36 and r.recoveries == 0 and r.steps == 275
     assert r.reason.startswith("stuck: the drive from (59, 18, north) toward waypoint (58, 18)")
 
 

@@ -27,7 +27,7 @@ class HybridConfig:
     max_states: int = 20_000
     episodes_per_cycle: int = 15
     cycle_epsilon: float = 0.0
-    cycle_epochs: int = 30
+    cycle_epochs: int = 3
     stable_cycles: int = 3
     max_cycles: int = 20
     ann_samples: int = 4000

@@ -61,9 +61,9 @@ RULES = ("paper", "backprop")
 class NetworkConfig:
     """Shape and training settings of the network.
 
-    Training runs full batch (``batch_size`` ``None``; an int gives mini-batches) with Adam of
-    step ``learning_rate`` (``None``: 0.01, eq. 9's value, for both rules) for at most
-    ``epochs`` epochs. A ``validation`` share of the training states is kept out of the
+    Training runs on mini-batches of ``batch_size`` states (``None``: full batch, one step an
+    epoch) with Adam of step ``learning_rate`` (``None``: 0.01, eq. 9's value, for both rules) for
+    at most ``epochs`` epochs. A ``validation`` share of the training states is kept out of the
     gradient; training stops when their loss has not improved by more than ``tolerance`` (a
     share of it) for ``patience`` epochs, and the best epoch's weights are kept. With
     ``validation`` 0 the training loss decides instead (the net fits its states as far as it
@@ -71,18 +71,18 @@ class NetworkConfig:
     training altogether, to measure agreement on states the net never saw. ``wta`` (``paper``
     only) moves the prototypes by eq. 10 at ``kohonen_rate`` instead of by the error.
     ``blas_threads`` holds BLAS to that many threads while fitting (threadpoolctl; ``None``:
-    BLAS's own count): the matrices are small (n x 28 by 28 x 10), so more threads only spin,
+    BLAS's own count): the matrices are small (256 x 28 by 28 x 10), so more threads only spin,
     the more so on a shared machine, and one thread gives the same bits on any core count.
 
     ``patience_steps``: the patience is at least this many gradient steps, in whole epochs.
 
-    Fitting in seconds (the opt-in of issue 20): ``batch_size=256, patience=40,
-    patience_steps=200, blas_threads=1`` (:data:`FAST_FIT`): mini-batches of 256 take ~60
-    steps an epoch on 16,000 states, so the patience counted in epochs is cut to match, and
-    never below the 200 steps of the full-batch patience (a paper-map table of ~700 fitted
-    states makes 3 steps an epoch); on the general preset's 20,000 states it fit
-    both rules in 6.8 s of CPU against 16.0 s, with higher agreement fitted and held out
-    (paper rule 42.5%/42.5% against 42.1%/40.9%, backprop 43.6%/41.5% against 42.9%/40.9%).
+    The defaults fit in seconds (issue 20, :data:`FAST_FIT`): mini-batches of 256 take ~60
+    steps an epoch on 16,000 states, so the patience counted in epochs is 40, and never below
+    200 gradient steps (a paper-map table of ~700 fitted states makes 3 steps an epoch). On the
+    general preset's 20,000 states this fit both rules in 6.8 s of CPU against 16.0 s for the
+    full-batch fit it replaced (``batch_size=None, patience=200, patience_steps=0,
+    blas_threads=None``: :data:`FULL_BATCH`), with higher agreement fitted and held out (paper
+    rule 42.5%/42.5% against 42.1%/40.9%, backprop 43.6%/41.5% against 42.9%/40.9%).
     """
 
     rule: str = "paper"
@@ -90,14 +90,14 @@ class NetworkConfig:
     learning_rate: float | None = None
     kohonen_rate: float = 0.05
     epochs: int = 5000
-    batch_size: int | None = None
+    batch_size: int | None = 256
     holdout: float = 0.2
     validation: float = 0.15
-    patience: int = 200
+    patience: int = 40
     tolerance: float = 1e-2
     wta: bool = False
-    blas_threads: int | None = None
-    patience_steps: int = 0
+    blas_threads: int | None = 1
+    patience_steps: int = 200
 
     def __post_init__(self) -> None:
         checks = [
@@ -130,8 +130,10 @@ class NetworkConfig:
         return 0.01 if self.learning_rate is None else self.learning_rate
 
 
-#: The fast fitting of :class:`NetworkConfig`'s docstring, as fields to set on it.
+#: The fast fitting of :class:`NetworkConfig`'s docstring (its defaults), as fields to set on it.
 FAST_FIT = {"batch_size": 256, "patience": 40, "patience_steps": 200, "blas_threads": 1}
+#: The full-batch fitting that was the default before issue 20 (``builtin:general`` until then).
+FULL_BATCH = {"batch_size": None, "patience": 200, "patience_steps": 0, "blas_threads": None}
 
 #: Beyond the paper (see the module docstring): 64 hidden units, every weight by backprop,
 #: no validation split, Adam step 0.02 for at most 1500 epochs.
