@@ -131,4 +131,4 @@ def test_the_unknown_suite_covers_every_kind_and_shipped_map_in_four_regimes():
     assert regimes == {("full", False), ("sensed", False), ("full", True), ("sensed", True)}
     assert len(suite.maps) == 4 * (len(generated) + len(shipped))
     assert suite.regimes[0].model == "builtin:general"
-    assert suite.planners == ("astar", "dstar-lite", "astar-replan", "hybrid", "global-local")
+    assert suite.planners == ("astar", "dstar-lite", "astar-replan", "hybrid", "global-local", "global-rule")
