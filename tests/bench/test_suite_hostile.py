@@ -193,7 +193,8 @@ def test_kill_9_of_a_suite_leaves_no_worker_or_resource_tracker(tmp_path):
         assert len(kids) >= 3, kids
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(10)
-        deadline = time.monotonic() + 8
+        # The resource tracker leaves when its pipe closes; on a loaded machine that took over 8 s.
+        deadline = time.monotonic() + 30
         while time.monotonic() < deadline and any(_alive(k) for k in kids):
             time.sleep(0.2)
         assert not [k for k in kids if _alive(k)]
