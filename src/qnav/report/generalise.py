@@ -116,20 +116,21 @@ def figure(rows: Sequence[dict[str, Any]], seed: int = 0) -> Figure:
     )
 
 
-def _group(rows: Iterable[dict[str, Any]], key) -> dict[tuple[str, ...], list[dict[str, Any]]]:  # type: ignore[no-untyped-def]
+def group_rows(rows: Iterable[dict[str, Any]], key) -> dict[tuple[str, ...], list[dict[str, Any]]]:  # type: ignore[no-untyped-def]
+    """``rows`` by ``key(row)`` (a tuple), each group in the rows' order."""
     out: dict[tuple[str, ...], list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
         out[key(r)].append(r)
     return out
 
 
-def beats(hybrid: Figure, rule: Figure) -> str:
+def beats(hybrid: Figure, rule: Figure, points: float = BEAT_POINTS, ratio: float = BEAT_RATIO) -> str:
     """``yes`` / ``below the margin`` / ``no`` / ``open``: does ``hybrid`` beat ``rule`` by the
-    margin (module docstring)?"""
+    margin (module docstring; ``points`` of success as a fraction, ``ratio`` of median ratio)?"""
     success_apart = hybrid.lo > rule.hi
     ratio_apart = hybrid.ratio_hi < rule.ratio_lo
-    if (success_apart and hybrid.rate - rule.rate >= BEAT_POINTS) or (
-        ratio_apart and rule.ratio - hybrid.ratio >= BEAT_RATIO
+    if (success_apart and hybrid.rate - rule.rate >= points) or (
+        ratio_apart and rule.ratio - hybrid.ratio >= ratio
     ):
         return "yes"
     if success_apart or ratio_apart:
@@ -144,7 +145,7 @@ def tables(
 ) -> str:
     """The markdown tables: per map (success [95%] / median ratio [95%] per planner, and whether
     the targets hold), then per map kind the hybrid against the rule."""
-    by_map = _group(rows, lambda r: (r["map"], r["planner"]))
+    by_map = group_rows(rows, lambda r: (r["map"], r["planner"]))
     maps = list(dict.fromkeys(r["map"] for r in rows))
     present = [p for p in planners if any((m, p) in by_map for m in maps)]
     head = ["map", "kind", *present, "targets"]
@@ -165,7 +166,7 @@ def tables(
         *lines,
     ]
     if "hybrid" in present and "rule" in present:
-        by_kind = _group(rows, lambda r: (map_kind(r["map"]), r["planner"]))
+        by_kind = group_rows(rows, lambda r: (map_kind(r["map"]), r["planner"]))
         kinds = list(dict.fromkeys(map_kind(m) for m in maps))
         out += [
             "",
@@ -212,7 +213,7 @@ def draw_kinds(
     from qnav.plot.figure import save_figure
     from qnav.plot.generalise import plot_kinds
 
-    by_kind = _group(rows, lambda r: (map_kind(r["map"]), r["planner"]))
+    by_kind = group_rows(rows, lambda r: (map_kind(r["map"]), r["planner"]))
     kinds = list(dict.fromkeys(map_kind(r["map"]) for r in rows))
     success: dict[str, dict[str, tuple[float, float, float]]] = {k: {} for k in kinds}
     ratio: dict[str, dict[str, tuple[float, float, float]]] = {k: {} for k in kinds}
