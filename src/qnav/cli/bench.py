@@ -161,7 +161,7 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
     from qnav.bench.stats import format_summary
     from qnav.bench.suite import load_suite, run_suite
     from qnav.progress import meter_for
-    from qnav.report.suite import draw_suite_figures
+    from qnav.report.suite import draw_suite_figures, write_report
 
     suite = load_suite(args.suite)
     out = Path(args.out or f"bench-{suite.name}")
@@ -180,13 +180,7 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
         meter=meter_for(enabled=not (args.log_quiet or args.json), prefix="bench: "),
     )
     figures = draw_suite_figures(run, out)
-    if suite.report == "generalise":
-        from qnav.bench.suite.rows import read_rows
-        from qnav.report.generalise import draw_kinds, tables
-
-        rows = read_rows(out / "results.csv")
-        (out / "generalise.md").write_text(tables(rows))
-        figures += [out / "generalise.md", draw_kinds(rows, out / "generalise.png")]
+    figures += write_report(suite, out)
     for path in (out / "results.csv", out / "summary.json", *figures):
         wrote(args, path)
     summary = json.loads((out / "summary.json").read_text())

@@ -2,7 +2,8 @@
 
 ``summary.png`` (success and length ratio with intervals), ``gallery.png`` (each map's first pair,
 every planner, on the first seed), ``curves.png`` (learning curves across seeds) and, when a map
-has moving obstacles, ``moving.gif`` (:func:`write_moving_gif`).
+has moving obstacles, ``moving.gif`` (:func:`write_moving_gif`); and the report a suite asks for
+with ``report = ...`` (:func:`write_report`).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from qnav.bench.suite import MapSpec, SuiteRun, job_map
+from qnav.bench.suite import MapSpec, Suite, SuiteRun, job_map
 
 
 def draw_suite_figures(run: SuiteRun, out_dir: Path | None = None) -> list[Path]:
@@ -58,3 +59,23 @@ def write_moving_gif(spec: MapSpec, record: dict[str, Any], path: Path) -> Path:
     schedule = spec.obstacles.schedule(grid, start, goal, m["schedule_seed"], route=route)
     runs = {k: [tuple(p) for p in v] for k, v in m["poses"].items()}
     return animate_dynamic(schedule, runs, path, outcomes=m.get("outcomes"), force=True)
+
+
+def write_report(suite: Suite, out: Path) -> list[Path]:
+    """The report ``suite.report`` names, from ``out/results.csv``, into ``out`` (replaced: it is
+    part of the results folder): ``generalise.md`` and ``generalise.png``
+    (:mod:`qnav.report.generalise`), or ``unknown.md`` (:mod:`qnav.report.unknown`); none: ``[]``."""
+    from qnav.bench.suite.rows import read_rows
+
+    if suite.report is None:
+        return []
+    rows = read_rows(out / "results.csv")
+    if suite.report == "generalise":
+        from qnav.report.generalise import draw_kinds, tables
+
+        (out / "generalise.md").write_text(tables(rows))
+        return [out / "generalise.md", draw_kinds(rows, out / "generalise.png")]
+    from qnav.report.unknown import report
+
+    (out / "unknown.md").write_text(report(rows, suite.maps))
+    return [out / "unknown.md"]

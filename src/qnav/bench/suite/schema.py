@@ -43,8 +43,9 @@ TOP_KEYS = (
     "known",
     "sense_radius",
 )
-#: Extra reports a suite may ask for (``report = "generalise"``: :mod:`qnav.report.generalise`).
-REPORTS = ("generalise",)
+#: Extra reports a suite may ask for (``report = "generalise"``: :mod:`qnav.report.generalise`;
+#: ``report = "unknown"``: :mod:`qnav.report.unknown`).
+REPORTS = ("generalise", "unknown")
 #: Stated maxima of a suite's counts (pairs: the evaluator's MAX_PAIRS), checked at parse so a typo
 #: cannot allocate or loop for ever.
 MAX_REGIME = {"episodes": 10_000_000, "cycles": 10_000, "epochs": 1_000_000, "maps": 100_000}
