@@ -302,3 +302,21 @@ def test_ray_runs_the_same_jobs_with_the_same_table(smoke_run, tmp_path):
 def test_an_unknown_backend_is_refused(tmp_path):
     with pytest.raises(ArgumentError, match="backend"):
         run_suite(load_suite("smoke"), tmp_path, backend="slurm")
+
+
+def test_a_jobs_seconds_leave_out_numbas_compilation(monkeypatch):
+    """results.csv's ``seconds`` is the evaluation's timing of each plan, less the compiling done
+    during it (a worker's first plan compiles), not the planner's own clock."""
+    import qnav.evaluate.timing as timing
+
+    suite = parse_suite(
+        "name = 't'\nseeds = [0]\nplanners = ['astar', 'rule']\n"
+        "[[regimes]]\nname = 'self'\nkind = 'self'\n[[maps]]\nmap = 'builtin:ten-by-ten'\npairs = 3\n"
+    )
+    clock = iter(range(0, 10**6, 3600))
+    monkeypatch.setattr(timing, "compile_seconds", lambda: float(next(clock)))
+    record = run_job(suite.maps[0], suite.regimes[0], 0, list(suite.planners))
+    assert len(record["rows"]) == 6 and all(row["seconds"] == 0.0 for row in record["rows"])
+    monkeypatch.setattr(timing, "compile_seconds", lambda: 0.0)
+    record = run_job(suite.maps[0], suite.regimes[0], 0, list(suite.planners))
+    assert all(row["seconds"] > 0.0 for row in record["rows"])

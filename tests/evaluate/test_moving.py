@@ -373,3 +373,18 @@ def test_format_summary_and_errors(evaluation):
     with pytest.raises(ArgumentError, match="is not one of"):
         run_dynamic("astar", schedule)
     assert np.isfinite(evaluation.results["astar-replan"][0].astar_length)
+
+
+def test_a_runs_seconds_leave_out_numbas_compilation(model, evaluation, monkeypatch):
+    """Each run's ``seconds`` is its wall time less the compiling done during it: a clock that
+    says every run compiled for an hour leaves nothing, a still one leaves the wall time."""
+    import qnav.evaluate.moving as moving
+
+    pairs = evaluation.pairs[:3]
+    clock = iter(range(0, 10**6, 3600))
+    monkeypatch.setattr(moving, "compile_seconds", lambda: float(next(clock)))
+    compiled = evaluate_dynamic(PAPER, ["hybrid", "astar-replan"], pairs, SPEC, model=model, seed=1)
+    assert all(r.seconds == 0.0 for rs in compiled.results.values() for r in rs)
+    monkeypatch.setattr(moving, "compile_seconds", lambda: 0.0)
+    still = evaluate_dynamic(PAPER, ["hybrid", "astar-replan"], pairs, SPEC, model=model, seed=1)
+    assert all(r.seconds > 0.0 for rs in still.results.values() for r in rs)

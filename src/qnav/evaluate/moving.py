@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from qnav.compiling import compile_seconds
 from qnav.errors import ArgumentError
 from qnav.learn.model import Model
 from qnav.planners.astar import AStar
@@ -202,18 +203,14 @@ def evaluate_dynamic(
         schedules.append(schedule)
         ref = static_optimum(schedule, cc)
         for p in planners:
-            results[p].append(
-                run_dynamic(
-                    p,
-                    schedule,
-                    h,
-                    model=model,
-                    planner=robots[p],
-                    max_steps=budget,
-                    astar_length=ref,
-                    corner_cutting=cc,
-                )
-            )
+            c0 = compile_seconds()
+            run = run_dynamic(
+                p, schedule, h, model=model, planner=robots[p], max_steps=budget, astar_length=ref,
+                corner_cutting=cc,
+            )  # fmt: skip
+            # A run's seconds never include numba's compilation (a worker's first run compiles).
+            run.seconds = max(run.seconds - (compile_seconds() - c0), 0.0)
+            results[p].append(run)
         if progress:
             progress(i + 1)
     return DynamicEvaluation(grid.name, list(pairs), schedules, results)

@@ -182,7 +182,10 @@ def run_job(
             astar = ref.length if ref.success else None
             # Only a re-planning planner has the column, so other suites' CSVs keep theirs.
             extra = {"replans": res.replans} if PLANNERS[name].replans else {}
-            row = _row(spec, regime, name, seed, i, query, res, astar, ratio)
+            # The evaluation's timing of the plan, numba's compilation left out (not res.seconds).
+            row = _row(spec, regime, name, seed, i, query, res, astar, ratio) | {
+                "seconds": evaluation.seconds[name][i]
+            }
             rows.append(row | extra | _decided(res) | _seen(res, spec))
     paths = {name: [list(c) for c in evaluation.results[name][0].path] for name in planners}
     return {
