@@ -16,6 +16,10 @@ from qnav.cli.main import main
 from qnav.errors import ArgumentError
 from qnav.report.suite import draw_suite_figures
 
+
+def _refuse(constant: str) -> None:
+    raise AssertionError(f"{constant} in JSON: strict readers (jq) refuse it")
+
 PNG = b"\x89PNG\r\n\x1a\n"
 #: The columns the learned planners' rows add (no route follower in the smoke suite).
 LEARNED_FIELDS = tuple(f for f in DECISION_FIELDS if f != "decided_route")
@@ -60,14 +64,14 @@ def test_smoke_suite_writes_a_tidy_table_summary_and_figures(smoke_run):
     for r in rows:  # no planner beats A*
         if r["success"] == "1":
             assert float(r["length"]) >= float(r["astar_length"]) - 1e-9
-    summary = json.loads((out / "summary.json").read_text())
+    summary = json.loads((out / "summary.json").read_text(), parse_constant=_refuse)  # strict JSON
     assert {e["planner"] for e in summary["entries"]} == set(suite.planners)
     for e in summary["entries"]:
         assert 0 <= e["success_rate"] <= 1 and e["seeds"] == 2
         if e["length_ratio_mean"] is not None:
             lo, hi = e["length_ratio_ci"]
             if e["length_ratio_ci_n"] < INTERVAL_MIN:  # two seeds: too few, no interval is made
-                assert math.isnan(lo) and math.isnan(hi)
+                assert lo is None and hi is None  # written as null, not NaN
             else:
                 assert 0 <= lo <= e["length_ratio_mean"] <= hi
         if e["planner"] != "astar":

@@ -11,6 +11,7 @@ from pathlib import Path
 from qnav.cli import bench_rl, bench_scaling
 from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
+from qnav.fileio.jsontext import json_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -87,7 +88,7 @@ def run_astar(args: argparse.Namespace) -> int:
         progress=None if args.json else lambda n: print(f"  timing {n} ...", file=sys.stderr),
     )
     if args.json:
-        print(json.dumps([asdict(r) for r in results], indent=2))
+        print(json_text([asdict(r) for r in results], indent=2))
         return 0
     print(
         f"{'map':24} {'size':>9} {'queries':>7} {'planner':16} {'ms/query':>9} {'exact':>9} "
@@ -125,7 +126,7 @@ def run_train(args: argparse.Namespace) -> int:
     peer = rates[0]
     if args.json:
         rows = [None if r is None else {**asdict(r), "steps_per_second": r.steps_per_second} for r in rates]
-        print(json.dumps({"rates": rows, "process_peak_mb": process_peak_mb()}, indent=2))
+        print(json_text({"rates": rows, "process_peak_mb": process_peak_mb()}, indent=2))
         return 0
     print(f"{'loop':44} {'steps':>10} {'steps/s':>13} {'x MiniGrid':>10} {'peak MiB':>9}  note")
     for r in rates:
@@ -185,7 +186,7 @@ def run_suite_cmd(args: argparse.Namespace) -> int:
         wrote(args, path)
     summary = json.loads((out / "summary.json").read_text())
     if args.json:
-        print(json.dumps({**summary, "ran": run.ran, "skipped": run.skipped, "failed": run.failed}))
+        print(json_text({**summary, "ran": run.ran, "skipped": run.skipped, "failed": run.failed}))
     else:
         print(format_summary(summary))
         print(
@@ -253,7 +254,7 @@ def run_plan_bench(args: argparse.Namespace) -> int:
     with meter.stage(f"plan timing on {grid.name}", len(pairs), "pairs") as stage:
         result = bench_plan(grid, model, pairs, progress=stage.update, seed=args.seed, rounds=args.rounds)
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(json_text(result.to_dict(), indent=2))
     else:
         print(file=sys.stderr)
         print(format_plan_bench(result))
@@ -313,5 +314,5 @@ def run_dstar_bench(args: argparse.Namespace) -> int:
         args.sense_radius,
         progress=None if args.json else lambda n: print(f"  timing {n} ...", file=sys.stderr),
     )
-    print(json.dumps(to_json(results), indent=2) if args.json else format_dstar(results))
+    print(json_text(to_json(results), indent=2) if args.json else format_dstar(results))
     return 0

@@ -4,10 +4,10 @@ MaskablePPO on ``qnav/GridNav-v0``, judged on the same unseen maps (:mod:`qnav.b
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from qnav.errors import ArgumentError
+from qnav.fileio.jsontext import json_text
 
 #: ``--quick``: a run of a minute or two that exercises every agent (the CLI's test uses it).
 QUICK = {"train_maps": 2, "eval_maps": 1, "pairs": 10, "size": "12x12", "steps": 2_000, "seeds": 1}
@@ -103,5 +103,5 @@ def run_rl(args: argparse.Namespace) -> int:
         regime=args.regime,
     )
     bench = bench_rl(config, progress=None if args.json else lambda m: print(f"  {m} ...", file=sys.stderr))
-    print(json.dumps(bench.to_dict(), indent=2) if args.json else format_rl(bench))
+    print(json_text(bench.to_dict(), indent=2) if args.json else format_rl(bench))
     return 0

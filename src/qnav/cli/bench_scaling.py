@@ -4,13 +4,13 @@ map side, with fitted growth exponents and a log-log figure."""
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 
 from qnav.cli.args import check_force
 from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
+from qnav.fileio.jsontext import json_text
 
 
 def register(bsub: argparse._SubParsersAction) -> None:
@@ -85,7 +85,7 @@ def _measure(args: argparse.Namespace, sides: list[int]) -> int:
     path = save_scaling(result, args.out, force=args.force)
     wrote(args, path)
     if args.json:
-        print(json.dumps({**result.to_dict(), "out": str(path)}, indent=2))
+        print(json_text({**result.to_dict(), "out": str(path)}, indent=2))
         return 0
     plan_heads = " ".join(f"{name + ' ms':>12}" for name in PLANNERS)
     head = f"{'side':>5} {'cells':>8} {'steps/s':>12} {'episodes':>16} {'A* len':>7} {'states':>8}"

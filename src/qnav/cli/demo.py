@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
+from qnav.fileio.jsontext import json_text
 from qnav.fileio.writing import OutputClaim, atomic_write_bytes, claim_folder, folder_entries
 
 MARKER = ".qnav-demo"
@@ -93,7 +93,7 @@ def _run_demo(args: argparse.Namespace, out: Path) -> int:
     for path in result.files.values():
         wrote(args, path)
     if args.json:
-        print(json.dumps(result.metrics()))
+        print(json_text(result.metrics()))
         return 0
     print(format_report(result))
     return 0  # a planner that failed is a finding, shown in the tables, not an error of the demo

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from qnav.cli.args import (
     add_known_options,
@@ -24,6 +23,7 @@ from qnav.cli.args import (
 from qnav.cli.notes import note
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
+from qnav.fileio.jsontext import json_text
 from qnav.planners.registry import MODEL_HINT, PLANNERS, model_lacks
 from qnav.world.movingai import MAX_SCEN_LINES
 
@@ -150,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
         if args.json:
             summary = moving.summary()
             out = {"map": grid.name, "pairs": len(pairs), **sensing, "obstacles": obstacles.to_dict()}
-            print(json.dumps({**out, "planners": summary}))
+            print(json_text({**out, "planners": summary}))
         else:
             print(format_dynamic(moving))
         return 0
@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     # astar is the yardstick: planned on the true map whatever --known says
     yardstick = [n for n in names if known not in planner_spec(n).known]
     if args.json:
-        print(json.dumps({**result.to_dict(), **sensing, "yardstick": yardstick}))
+        print(json_text({**result.to_dict(), **sensing, "yardstick": yardstick}))
     else:
         print(format_table(result))
         if known == "sensed":

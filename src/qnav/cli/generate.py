@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from qnav.cli.args import add_seed_option, check_force, file_name
 from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
+from qnav.fileio.jsontext import json_text
 from qnav.world.generators.registry import (
     MAP_KINDS,
     check_params,
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     wrote(args, path)
     if args.json:
         info = {"name": grid.name, "kind": kind, "width": width, "height": height, "seed": args.seed}
-        print(json.dumps({**info, "free": grid.free_count, "source": grid.source, "out": str(path)}))
+        print(json_text({**info, "free": grid.free_count, "source": grid.source, "out": str(path)}))
         return 0
     print(f"{grid.name}: {grid.width}x{grid.height}, {grid.free_count} free cells -> {path}")
     return 0

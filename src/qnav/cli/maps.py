@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
 
+from qnav.fileio.jsontext import json_text
 from qnav.world.builtin import BUILTINS, load_builtin
 
 
@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
             }
         )
     if args.json:
-        print(json.dumps(rows, indent=2))
+        print(json_text(rows, indent=2))
         return 0
     print(f"{'name':32} {'kind':8} {'size':>9} {'free':>7} {'scen':4}  description")
     for r in rows:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -29,6 +28,7 @@ from qnav.cli.args import (
 )
 from qnav.cli.notes import note, wrote
 from qnav.errors import ArgumentError
+from qnav.fileio.jsontext import json_text
 from qnav.planners.registry import PLANNERS
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
@@ -211,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
             **result.to_dict(),
             **world_keys(result, grid),
         }
-        print(json.dumps(out))
+        print(json_text(out))
     elif result.moving:
         print(_moving_line(args.planner, grid, start, goal, result))
     elif result.success:

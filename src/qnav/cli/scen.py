@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
 from qnav.cli.args import add_map_options, bounded_int, file_name, load_map_arg
 from qnav.errors import ArgumentError, ScenarioError
 from qnav.evaluate.scenarios import run_scenarios
+from qnav.fileio.jsontext import json_text
 from qnav.planners.registry import SEARCH_PLANNERS
 from qnav.progress import meter_for
 from qnav.world.builtin import BUILTINS, PREFIX, scen_source
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     with meter.stage(f"{path.name} on {grid.name}", len(lines), "lines") as stage:
         report = run_scenarios(lambda s, g: planner.plan(grid, s, g), lines, args.tolerance, stage.update)
     if args.json:
-        print(json.dumps({"scen": str(path), "map": grid.name, "planner": args.planner, **report.to_dict()}))
+        print(json_text({"scen": str(path), "map": grid.name, "planner": args.planner, **report.to_dict()}))
         return 0 if report.ok else 1
     print(f"{path.name} on {grid.name} ({grid.width}x{grid.height}), planner {args.planner}")
     print(f"{'bucket':>6} {'lines':>6} {'mismatch':>8} {'max |error|':>12}")

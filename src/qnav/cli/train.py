@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from qnav.cli.args import add_endpoint_options, add_loader_options, check_force, load_map_arg
 from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
+from qnav.fileio.jsontext import json_text
 from qnav.progress import meter_for
 from qnav.world.grid import Grid
 from qnav.world.load import IMAGE_SUFFIXES
@@ -223,7 +223,7 @@ def _train(args: argparse.Namespace) -> int:
         wrote(args, save_figure(figure, args.curves, force=args.force))
     summary = {**run.summary(), "preset": args.preset, "model": str(path), "maps": len(grids)}
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
         return 0
     verdict = f"converged ({result.stop_rule})" if result.converged else "did NOT converge"
     print(

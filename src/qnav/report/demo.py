@@ -22,7 +22,6 @@ shield vetoes beside its (shield-guaranteed) 0 collisions.
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,6 +34,7 @@ from qnav.evaluate.compare import (
     format_table,
     random_pairs,
 )
+from qnav.fileio.jsontext import json_text
 from qnav.fileio.writing import atomic_write_bytes
 from qnav.learn.model import save_model
 from qnav.learn.qlearning import QLearningConfig, TrainConfig
@@ -130,7 +130,7 @@ class DemoResult:
 
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:
-    atomic_write_bytes(path, (json.dumps(data, indent=2) + "\n").encode(), force=True)
+    atomic_write_bytes(path, (json_text(data, indent=2) + "\n").encode(), force=True)
 
 
 def run_demo(

@@ -14,7 +14,6 @@ judged the same way against the paper's figure (:func:`near`, :func:`at_least`).
 
 from __future__ import annotations
 
-import json
 from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,6 +24,7 @@ import numpy as np
 
 from qnav.bench.stats import INTERVAL_MIN, Interval, compare_intervals, mean_interval
 from qnav.bench.suite import collect_rows, load_records, load_suite, run_suite
+from qnav.fileio.jsontext import json_text
 from qnav.fileio.writing import atomic_write_bytes
 from qnav.report.suite import draw_suite_figures
 
@@ -391,5 +391,5 @@ def run_reproduce(out: Path, progress: Callable[[str], None] | None = None) -> t
         "qnav_claims": [c.__dict__ for c in own],
         "exploration": runs,
     }
-    atomic_write_bytes(out / "claims.json", (json.dumps(data, indent=2) + "\n").encode(), force=True)
+    atomic_write_bytes(out / "claims.json", (json_text(data, indent=2) + "\n").encode(), force=True)
     return [*found, *own], path

@@ -7,7 +7,6 @@ summary and the job records); the figures are drawn by :func:`qnav.report.suite.
 
 from __future__ import annotations
 
-import json
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -22,6 +21,7 @@ from qnav.bench.suite.rows import csv_text
 from qnav.bench.suite.schema import Suite
 from qnav.bench.suite.store import collect_rows, is_finished, job_key, load_records, save_job
 from qnav.errors import ArgumentError
+from qnav.fileio.jsontext import json_text
 from qnav.fileio.writing import atomic_write_bytes, claim_folder
 from qnav.progress import Meter
 
@@ -123,6 +123,6 @@ def _run(
     run.records = load_records(out, suite)
     atomic_write_bytes(out / "results.csv", csv_text(rows).encode(), force=True)
     run.summary = summarise(suite, rows, run.records)
-    atomic_write_bytes(out / "summary.json", (json.dumps(run.summary, indent=2) + "\n").encode(), force=True)
+    atomic_write_bytes(out / "summary.json", (json_text(run.summary, indent=2) + "\n").encode(), force=True)
     log.info("suite %s: %d run, %d failed; results in %s", suite.name, len(run.ran), len(run.failed), out)
     return run
