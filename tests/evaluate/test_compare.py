@@ -214,3 +214,19 @@ def test_who_decided_is_pooled_over_every_pair_for_each_learned_planner(learned_
     hybrid = ev.summaries["hybrid"].to_dict()
     line = next(r for r in rows if r.startswith("hybrid"))
     assert f"{100 * hybrid['shield_vetoes']['share']:.1f}%" == line.split()[7]
+
+
+def test_each_planner_plans_once_on_the_warm_up_map_before_its_timed_plans():
+    """The first plan of a process loads (or compiles) a planner's kernels: evaluate makes that
+    plan on the small warm-up map, untimed, so the timed plans are all alike."""
+    grid = load_map("builtin:arena")
+    seen: list[str] = []
+
+    class Counting(SearchPlanner):
+        def plan(self, g, start, goal, heading=0):  # type: ignore[no-untyped-def]
+            seen.append(g.name)
+            return super().plan(g, start, goal, heading)
+
+    pairs = random_pairs(grid, 4, seed=3)
+    ev = evaluate(grid, [Counting("astar")], pairs)
+    assert seen == ["warm-up"] + [grid.name] * 4 and len(ev.seconds["astar"]) == 4

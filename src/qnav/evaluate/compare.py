@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.evaluate.timing import timed_plan
+from qnav.evaluate.timing import timed_plan, warm_up
 from qnav.planners.registry import Planner, SearchPlanner
 from qnav.planners.result import Decisions, PlanResult
 from qnav.world.components import free_regions
@@ -183,9 +183,13 @@ def evaluate(
     progress: Callable[[int], None] | None = None,
 ) -> Evaluation:
     """Plan every pair with every planner (interleaved: all planners on one pair, then the next)
-    and with A* (the yardstick), timing each plan."""
+    and with A* (the yardstick), timing each plan. Each planner first plans once on a small map
+    (:func:`~qnav.evaluate.timing.warm_up`), so no timed plan pays for compiling or for loading
+    compiled code from the cache."""
     astar = SearchPlanner("astar")
     reference = [astar.plan(grid, s, g, h) for s, g, h in pairs]
+    for p in planners:
+        warm_up(p)
     results: dict[str, list[PlanResult]] = {p.name: [] for p in planners}
     seconds: dict[str, list[float]] = {p.name: [] for p in planners}
     for i, (s, g, h) in enumerate(pairs):
