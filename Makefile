@@ -32,10 +32,12 @@ install: $(STAMP)
 demo: $(DEMO_STAMP)
 	$(VENV)/bin/qnav demo --out demo-out
 
-# Tests run in JOBS worker processes (pytest-xdist), a test file per worker at a time (its module
-# fixtures are built once); the workers share one numba cache. `make test JOBS=0` runs in-process.
+# Tests run in JOBS worker processes (pytest-xdist), each worker taking a run of tests in file
+# order and, when it runs out, taking half of what another has left (worksteal: a slow test late
+# in the order does not leave a worker idle); the workers share one numba cache.
+# `make test JOBS=0` runs in-process.
 JOBS   ?= 2
-XDIST  := $(if $(filter 0,$(JOBS)),,-n $(JOBS) --dist loadfile)
+XDIST  := $(if $(filter 0,$(JOBS)),,-n $(JOBS) --dist worksteal)
 
 # Every test run compiles into a fresh numba cache, removed after (a kept cache can hold code
 # compiled from a helper that has since been edited: numba does not notice edits to inlined helpers).

@@ -15,7 +15,9 @@ is registered in ``pyproject.toml``), so ``pytest -m "not slow"`` is the fast in
 ``pytest -p no:cacheprovider --durations=40`` on a full run.
 
 **In parallel.** ``make test`` runs the tests in worker processes (pytest-xdist, ``-n 2 --dist
-loadfile``): each test file on one worker, so which tests share a process changes from run to
+worksteal``): each worker starts on its own run of the tests in collection order and, when it
+runs out, takes half of what another has left, so a file's tests may be split between workers
+(a module fixture is then built once on each) and which tests share a process changes from run to
 run. The workers inherit the controller's ``NUMBA_CACHE_DIR`` and share that one cache (numba
 writes its cache files whole, by rename). Nothing may therefore depend on what an earlier test
 left in the process: a test that leaves a pyplot figure open fails itself (below), instead of
