@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from qnav.learn.model import load_model
 from qnav.world.builtin import load_builtin
 
@@ -137,6 +139,7 @@ def test_the_paper_preset_and_its_json(tmp_path, qnav):
     assert load_model(out).config.learning.epsilon == 1.0
 
 
+@pytest.mark.slow
 def test_the_paper_preset_with_the_pipeline_reports_the_papers_figures(tmp_path, qnav):
     """The paper's 83 episodes and 1021 states, and the network measured as the paper did: on the
     states it was fitted on, beside always answering the commonest action and the share of the
