@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import pytest
+
 from qnav.bench.stats import Interval
+from qnav.cli.main import main
 from qnav.report.reproduce import OVERLAP, at_least, claims, near, own_claims, render, versus
 
 
@@ -173,3 +176,16 @@ def test_own_claims_state_the_measured_epsilon_factor_and_the_majority_baseline(
     )
     assert "| qnav claims |" in text and "aliasing" not in text and "heading" not in text
     assert f"{factor:.1f}x" in text
+
+
+@pytest.mark.slow
+def test_reproduce_takes_over_another_suites_folder_only_with_force(tmp_path, capsys):
+    """The refusal names ``--force``, and ``bench reproduce`` has it, as ``bench suite`` does."""
+    out = tmp_path / "results"
+    assert main(["-q", "bench", "suite", "--suite", "smoke", "--out", str(out), "--workers", "1"]) == 0
+    capsys.readouterr()
+    assert main(["-q", "bench", "reproduce", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--force" in err and "smoke" in err
+    assert main(["-q", "bench", "reproduce", "--out", str(out), "--force"]) == 0
+    assert (out / "REPRODUCTION.md").is_file() and (out / "claims.json").is_file()

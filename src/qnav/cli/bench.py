@@ -52,6 +52,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "reproduce", help="run the paper suite and write REPRODUCTION.md: claims vs measured"
     )
     rp.add_argument("--out", default="reproduction", metavar="DIR", help="folder (default reproduction)")
+    rp.add_argument(
+        "--force",
+        action="store_true",
+        help="take over a results folder another suite (or other settings) made",
+    )
     rp.set_defaults(run=run_reproduce_cmd)
     t = bsub.add_parser("train", help="training steps per second against MiniGrid's random stepping")
     t.add_argument("--steps", type=int, default=5_000_000, help="training steps per map (default 5,000,000)")
@@ -201,7 +206,7 @@ def run_reproduce_cmd(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     check_results_out(out)
-    found, path = run_reproduce(out, lambda key: print(f"  job {key}", file=sys.stderr))
+    found, path = run_reproduce(out, lambda key: print(f"  job {key}", file=sys.stderr), force=args.force)
     width = max(len(c.claim) for c in found)
     for c in found:
         print(f"{c.claim:{width}}  paper {c.paper:8}  qnav {c.qnav}  -> {c.reached}")

@@ -375,12 +375,15 @@ def render(claims_: list[Claim], out_label: str, own: list[Claim] | None = None)
     return "\n".join([*lines, ""])
 
 
-def run_reproduce(out: Path, progress: Callable[[str], None] | None = None) -> tuple[list[Claim], Path]:
+def run_reproduce(
+    out: Path, progress: Callable[[str], None] | None = None, force: bool = False
+) -> tuple[list[Claim], Path]:
     """Run the ``paper`` suite into ``out`` (resuming it), draw its figures, measure exploration and
     write ``out/REPRODUCTION.md`` and ``out/claims.json``. Returns the paper's claims, then
-    qnav's own, and the report's path."""
+    qnav's own, and the report's path. ``force`` takes over a folder that holds another suite's
+    (or other settings') results, as ``qnav bench suite --force`` does."""
     suite = load_suite("paper")
-    draw_suite_figures(run_suite(suite, out, progress), out)
+    draw_suite_figures(run_suite(suite, out, progress, force=force), out)
     records = load_records(out, suite)
     found = claims(collect_rows(out, suite), records)
     runs = measure_exploration(suite)
