@@ -324,3 +324,42 @@ def test_a_jobs_seconds_leave_out_numbas_compilation(monkeypatch):
     monkeypatch.setattr(timing, "compile_seconds", lambda: 0.0)
     record = run_job(suite.maps[0], suite.regimes[0], 0, list(suite.planners))
     assert all(row["seconds"] > 0.0 for row in record["rows"])
+
+
+def test_a_job_made_by_other_code_is_not_finished(tmp_path, monkeypatch):
+    """A record keeps the digest of the code that made it; after a change to qnav (a default, the
+    shipped model) the job is made again instead of resumed from the old results."""
+    from qnav.bench.suite import store
+
+    jobs = tmp_path / "jobs"
+    jobs.mkdir()
+    row = {name: "" for name in ROW_FIELDS}
+    store.save_job(jobs, "k", {"status": "done", "rows": [row]})
+    assert store.is_finished(jobs, "k")
+    record = json.loads((jobs / "k.json").read_text())
+    assert record[store.CODE_DIGEST] == store.code_identity()
+    monkeypatch.setattr(store, "code_identity", lambda: "another-qnav")
+    assert not store.is_finished(jobs, "k")
+    record.pop(store.CODE_DIGEST)  # a record from before the digest was kept
+    (jobs / "k.json").write_text(json.dumps(record))
+    monkeypatch.undo()
+    assert not store.is_finished(jobs, "k")
+
+
+def test_the_code_identity_sees_a_source_file_change(tmp_path, monkeypatch):
+    import qnav
+    from qnav.bench.suite import store
+
+    fake = tmp_path / "qnav"
+    fake.mkdir()
+    (fake / "__init__.py").write_text("x = 1\n")
+    monkeypatch.setattr(qnav, "__file__", str(fake / "__init__.py"))
+    store.code_identity.cache_clear()
+    try:
+        before = store.code_identity()
+        (fake / "__init__.py").write_text("x = 2\n")
+        store.code_identity.cache_clear()
+        assert store.code_identity() != before
+    finally:
+        monkeypatch.undo()
+        store.code_identity.cache_clear()

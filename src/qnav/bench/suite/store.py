@@ -5,12 +5,18 @@ A job's key is its map, regime and seed, readable, plus a digest of their full s
 editing a suite never reuses a result made under the old ones. A finished job's rows are written
 atomically to ``jobs/KEY.csv``, then its record to ``jobs/KEY.json``: the record's presence (with
 ``status = "done"``) marks the job finished, so a killed run resumes where it stopped.
+
+A record also keeps the digest of the qnav code that made it (:func:`code_identity`: every
+source file and shipped model of the package). A job made by other code, say before an upgrade
+that changed a default or the shipped model, is not finished: a resumed run makes it again rather
+than mixing results of two versions of qnav.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import hashlib
 import io
 import json
@@ -77,9 +83,27 @@ def rows_intact(path: Path, digest: str | None) -> bool:
     return True
 
 
+#: The record's field holding the :func:`code_identity` of the code that made it.
+CODE_DIGEST = "code_sha1"
+
+
+@functools.cache
+def code_identity() -> str:
+    """SHA-1 (12 hex digits) over every ``.py`` file and shipped model (``.npz``) of the installed
+    ``qnav`` package, by path and content: what decides a job's results besides its settings."""
+    import qnav
+
+    root = Path(qnav.__file__).parent
+    digest = hashlib.sha1()
+    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".npz") and p.is_file()):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:12]
+
+
 def is_finished(jobs_dir: Path, key: str) -> bool:
-    """Whether ``jobs_dir`` holds a finished record of ``key`` and its whole CSV (a damaged or
-    truncated record or CSV is not finished, so the job runs again)."""
+    """Whether ``jobs_dir`` holds a finished record of ``key``, made by this code
+    (:func:`code_identity`), and its whole CSV (a damaged or truncated record or CSV is not
+    finished, nor is one other code made, so the job runs again)."""
     path = jobs_dir / f"{key}.json"
     try:
         if not path.is_file():
@@ -88,6 +112,8 @@ def is_finished(jobs_dir: Path, key: str) -> bool:
         if not isinstance(record, dict) or record.get("status") != "done":
             return False
     except (OSError, ValueError):
+        return False
+    if record.get(CODE_DIGEST) != code_identity():
         return False
     digest = record.get(ROWS_DIGEST)
     return rows_intact(jobs_dir / f"{key}.csv", digest if isinstance(digest, str) else None)
@@ -100,7 +126,7 @@ def save_job(jobs_dir: Path, key: str, record: dict[str, Any]) -> None:
     if record.get("status") == "done":
         data = csv_text(record.pop("rows")).encode()
         atomic_write_bytes(jobs_dir / f"{key}.csv", data, force=True)
-        record = {**record, ROWS_DIGEST: hashlib.sha1(data).hexdigest()}
+        record = {**record, ROWS_DIGEST: hashlib.sha1(data).hexdigest(), CODE_DIGEST: code_identity()}
     atomic_write_bytes(jobs_dir / f"{key}.json", (json.dumps(record) + "\n").encode(), force=True)
 
 
@@ -116,6 +142,7 @@ def load_records(out: Path, suite: Suite) -> list[dict[str, Any]]:
             continue
         if isinstance(record, dict):
             record.pop(ROWS_DIGEST, None)
+            record.pop(CODE_DIGEST, None)
             records.append(record)
     return records
 
