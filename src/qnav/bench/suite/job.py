@@ -183,9 +183,7 @@ def run_job(
             # Only a re-planning planner has the column, so other suites' CSVs keep theirs.
             extra = {"replans": res.replans} if PLANNERS[name].replans else {}
             # The evaluation's timing of the plan, numba's compilation left out (not res.seconds).
-            row = _row(spec, regime, name, seed, i, query, res, astar, ratio) | {
-                "seconds": evaluation.seconds[name][i]
-            }
+            row = _row(spec, regime, name, seed, i, query, res, astar, ratio, evaluation.seconds[name][i])
             rows.append(row | extra | _decided(res) | _seen(res, spec))
     paths = {name: [list(c) for c in evaluation.results[name][0].path] for name in planners}
     return {
@@ -206,9 +204,10 @@ def _row(
     res: Any,
     astar_length: float | None,
     ratio: float | None,
+    seconds: float,
 ) -> dict[str, Any]:
     """One row of results.csv (:class:`~qnav.bench.suite.rows.Row`): one plan, or one run among
-    moving obstacles."""
+    moving obstacles, ``seconds`` its wall time without numba's compilation."""
     (sx, sy), (gx, gy), heading = query
     return Row(
         map=spec.label,
@@ -228,7 +227,7 @@ def _row(
         turns=res.turns,
         steps=res.steps,
         collisions=res.collisions,
-        seconds=res.seconds,
+        seconds=seconds,
         reason=res.reason,
     ).as_dict()
 
@@ -278,7 +277,7 @@ def _moving_job_parts(
         for i, (res, query) in enumerate(zip(evaluation.results[name], pairs, strict=True)):
             ref = res.astar_length if np.isfinite(res.astar_length) else None
             extra = MovingColumns(replans=res.replans, waits=res.waits, extra_length=res.extra_length)
-            row = _row(spec, regime, name, seed, i, query, res, ref, res.length_ratio)
+            row = _row(spec, regime, name, seed, i, query, res, ref, res.length_ratio, res.seconds)
             rows.append(row | vars(extra) | _decided(res) | _seen(res, spec))
     first = {name: evaluation.results[name][0] for name in planners}
     refs = [r.astar_length if np.isfinite(r.astar_length) else -1.0 for r in evaluation.results[planners[0]]]
