@@ -40,9 +40,39 @@ def test_importing_qnav_and_the_world_loads_no_numeric_stack() -> None:
     assert _loaded("import qnav, qnav.world, qnav.robot.headings") == []
 
 
+#: Every command's and bench's ``--help`` but those of ``bench rl`` and ``bench dstar``, whose
+#: defaults (agents, maps) are read from the bench modules themselves.
+_HELPS = [[name, "--help"] for name in COMMANDS] + [
+    ["bench", name, "--help"] for name in ("astar", "suite", "reproduce", "train", "scaling", "plan")
+]
+
+
+@pytest.mark.parametrize("argv", _HELPS, ids=" ".join)
+def test_every_commands_help_imports_no_numeric_stack(argv: list[str]) -> None:
+    statement = f"from qnav.cli.main import main\nmain({argv!r})"
+    assert _loaded(statement) == []
+
+
 def test_a_command_that_plans_does_load_its_stack() -> None:
-    """The probe can fail: ``qnav plan --help`` defines its planners' choices from the registry."""
-    assert "numba" in _loaded("from qnav.cli.main import main\nmain(['plan', '--help'])")
+    """The probe can fail: planning runs the compiled A*."""
+    argv = ["plan", "--map", "builtin:empty-16-16", "--start", "1,1", "--goal", "5,5", "--json"]
+    assert "numba" in _loaded(f"from qnav.cli.main import main\nmain({argv!r})")
+
+
+def test_bench_defines_only_the_bench_it_runs(capsys: pytest.CaptureFixture[str]) -> None:
+    """``qnav bench --help`` lists every bench by its line; ``qnav bench plan --help`` has plan's
+    options; the full parser (no command line) defines every bench."""
+    from qnav.cli.bench import BENCHES
+
+    assert main(["bench", "--help"]) == 0
+    out = "".join(capsys.readouterr().out.split())  # argparse wraps lines, at hyphens too
+    for name, (line, _) in BENCHES.items():
+        assert "".join(f"{name} {line}".split()) in out
+    assert main(["bench", "plan", "--help"]) == 0
+    assert "--pairs" in capsys.readouterr().out
+    (sub,) = (a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    (benches,) = (a for a in sub.choices["bench"]._actions if isinstance(a, argparse._SubParsersAction))
+    assert all(parser.add_help for parser in benches.choices.values())
 
 
 def test_help_lists_every_command_with_its_line(capsys: pytest.CaptureFixture[str]) -> None:

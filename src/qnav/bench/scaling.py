@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats as sps
 
+from qnav.bench.scaling_sides import DEFAULT_SIDES as DEFAULT_SIDES
+from qnav.bench.scaling_sides import check_sides as check_sides
 from qnav.bench.train import timed_then_traced
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import evaluate, random_pairs
@@ -47,9 +49,6 @@ from qnav.planners.registry import make_planner
 from qnav.world.generators.random_field import random_field
 from qnav.world.grid import Grid
 
-DEFAULT_SIDES = (16, 32, 64, 128, 256, 512)
-MIN_SIDE = 8
-MAX_SIDE = 4096
 DENSITY = 0.2
 PLANNERS = ("astar", "qlearning", "hybrid", "ann")
 
@@ -157,20 +156,6 @@ class ScalingResult:
             "sizes": [s.to_dict() for s in self.sizes],
             "fits": [dataclasses.asdict(f) for f in self.fits],
         }
-
-
-def check_sides(sides: Sequence[int]) -> list[int]:
-    """The distinct ``sides`` in increasing order; refuses sides outside [8, 4096] or fewer than
-    two distinct sides (a growth exponent needs two points)."""
-    bad = [s for s in sides if not MIN_SIDE <= s <= MAX_SIDE]
-    if bad:
-        raise ArgumentError(
-            f"--sides: {', '.join(map(str, bad))} not in [{MIN_SIDE}, {MAX_SIDE}] cells a side"
-        )
-    out = sorted(set(sides))
-    if len(out) < 2:
-        raise ArgumentError("--sides: give at least two different sides to fit a growth exponent")
-    return out
 
 
 def scaling_map(side: int, seed: int = 0) -> Grid:

@@ -238,8 +238,7 @@ def spacing_arg(args: argparse.Namespace) -> int:
 
 def add_known_options(parser: argparse.ArgumentParser) -> None:
     """``--known full|sensed`` and ``--sense-radius R``: what the robot knows of the map."""
-    from qnav.robot.knowledge import KNOWN_MODES, MAX_SENSE_RADIUS
-    from qnav.robot.sensing import WINDOW_RADIUS
+    from qnav.robot.known_modes import KNOWN_MODES, MAX_SENSE_RADIUS, WINDOW_RADIUS
 
     parser.add_argument(
         "--known",
@@ -260,7 +259,7 @@ def add_known_options(parser: argparse.ArgumentParser) -> None:
 def known_args(args: argparse.Namespace) -> tuple[str, int]:
     """``(known, sense_radius)`` from :func:`add_known_options`' flags; ``--sense-radius`` without
     ``--known sensed`` is refused (it would be ignored)."""
-    from qnav.robot.sensing import WINDOW_RADIUS
+    from qnav.robot.known_modes import WINDOW_RADIUS
 
     if args.sense_radius is not None and args.known != "sensed":
         raise ArgumentError("--sense-radius: applies only with --known sensed")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from pathlib import Path
 
@@ -15,15 +16,36 @@ from qnav.fileio.jsontext import json_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """``qnav bench`` and its benches. Only the bench the command line names is defined in full
+    (a bench's defaults import the bench, and with it numba, scipy or torch); the others are a
+    name and a line, enough for ``qnav bench --help`` and for argparse to route. Without a
+    command line to read (``words`` absent: the full parser), every bench is defined."""
     p = sub.add_parser("bench")
     bsub = p.add_subparsers(dest="bench", metavar="BENCH", required=True)
-    a = bsub.add_parser("astar", help="A* against pyastar2d and scipy's Dijkstra on .scen queries")
+    words = getattr(sub, "words", None)
+    chosen = set(BENCHES) if words is None else {_bench_of(words)}
+    for name, (help_line, define) in BENCHES.items():
+        if name in chosen:
+            define(bsub.add_parser(name, help=help_line))
+        else:
+            bsub.add_parser(name, help=help_line, add_help=False)
+
+
+def _bench_of(words: Sequence[str]) -> str | None:
+    """The bench ``words`` name: the first word after ``bench`` that is not an option."""
+    after = list(words)[list(words).index("bench") + 1 :] if "bench" in words else []
+    return next((w for w in after if not w.startswith("-")), None)
+
+
+def _define_astar(a: argparse.ArgumentParser) -> None:
     a.add_argument("--maps", nargs="+", metavar="NAME", help="built-in maps with .scen files (default: all)")
     a.add_argument("--queries", type=int, default=200, help="last N lines of each .scen (default 200)")
     a.add_argument("--rounds", type=int, default=3, help="timed rounds; the best counts (default 3)")
     a.add_argument("--json", action="store_true", help="print JSON")
     a.set_defaults(run=run_astar)
-    su = bsub.add_parser("suite", help="a benchmark suite: maps x regimes x planners x seeds, resumable")
+
+
+def _define_suite(su: argparse.ArgumentParser) -> None:
     su.add_argument(
         "--suite",
         required=True,
@@ -42,23 +64,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     su.add_argument("--address", help="with --backend ray: the cluster, e.g. ray://head:10001 or auto")
     su.add_argument("--json", action="store_true", help="print the summary as JSON")
-    su.add_argument(
-        "--force",
-        action="store_true",
-        help="take over a results folder another suite (or other settings) made",
-    )
+    _add_force(su)
     su.set_defaults(run=run_suite_cmd)
-    rp = bsub.add_parser(
-        "reproduce", help="run the paper suite and write REPRODUCTION.md: claims vs measured"
-    )
+
+
+def _define_reproduce(rp: argparse.ArgumentParser) -> None:
     rp.add_argument("--out", default="reproduction", metavar="DIR", help="folder (default reproduction)")
-    rp.add_argument(
+    _add_force(rp)
+    rp.set_defaults(run=run_reproduce_cmd)
+
+
+def _add_force(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
         "--force",
         action="store_true",
         help="take over a results folder another suite (or other settings) made",
     )
-    rp.set_defaults(run=run_reproduce_cmd)
-    t = bsub.add_parser("train", help="training steps per second against MiniGrid's random stepping")
+
+
+def _define_train(t: argparse.ArgumentParser) -> None:
     t.add_argument("--steps", type=int, default=5_000_000, help="training steps per map (default 5,000,000)")
     t.add_argument("--env-steps", type=int, default=20_000, help="steps for the Python environments")
     t.add_argument("--small", default="builtin:paper-20x20", help="small map (default builtin:paper-20x20)")
@@ -68,10 +92,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     t.add_argument("--json", action="store_true", help="print JSON")
     t.set_defaults(run=run_train)
-    bench_scaling.register(bsub)
-    _register_plan(bsub)
-    _register_dstar(bsub)
-    bench_rl.register(bsub)
 
 
 def run_astar(args: argparse.Namespace) -> int:
@@ -214,12 +234,9 @@ def run_reproduce_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
-def _register_plan(bsub: argparse._SubParsersAction) -> None:
+def _define_plan(pl: argparse.ArgumentParser) -> None:
     from qnav.cli.args import add_map_options, add_seed_option, bounded_int, file_name
 
-    pl = bsub.add_parser(
-        "plan", help="per-plan time of astar, hybrid, global-local and rule as ratios to A*'s, same run"
-    )
     pl.add_argument("--model", required=True, type=file_name, metavar="MODEL", help="trained model (.npz)")
     add_map_options(pl, required=False)
     pl.add_argument(
@@ -266,16 +283,11 @@ def run_plan_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _register_dstar(bsub: argparse._SubParsersAction) -> None:
+def _define_dstar(d: argparse.ArgumentParser) -> None:
     from qnav.bench.dstar import DEFAULT_MAPS
     from qnav.cli.args import add_seed_option, bounded_int
-    from qnav.robot.knowledge import MAX_SENSE_RADIUS
-    from qnav.robot.sensing import WINDOW_RADIUS
+    from qnav.robot.known_modes import MAX_SENSE_RADIUS, WINDOW_RADIUS
 
-    d = bsub.add_parser(
-        "dstar",
-        help="sensed drives: dstar-lite against A* from scratch and python-motion-planning's D* Lite",
-    )
     d.add_argument(
         "--maps", nargs="+", metavar="NAME", help=f"built-in maps (default: {', '.join(DEFAULT_MAPS)})"
     )
@@ -321,3 +333,49 @@ def run_dstar_bench(args: argparse.Namespace) -> int:
     )
     print(json_text(to_json(results), indent=2) if args.json else format_dstar(results))
     return 0
+
+
+def _define_startup(st: argparse.ArgumentParser) -> None:
+    st.add_argument(
+        "--rounds", type=int, default=5, help="interleaved rounds; each command's fastest counts (default 5)"
+    )
+    st.add_argument("--json", action="store_true", help="print JSON")
+    st.set_defaults(run=run_startup)
+
+
+def run_startup(args: argparse.Namespace) -> int:
+    from qnav.bench.startup import PEER_TEXT, bench_startup
+
+    if args.rounds < 1:
+        raise ArgumentError(f"--rounds: {args.rounds} must be at least 1")
+    progress = None if args.json else lambda r: print(f"  round {r}/{args.rounds}", file=sys.stderr)
+    peer, times = bench_startup(rounds=args.rounds, progress=progress)
+    if args.json:
+        rows = [asdict(t) for t in times]
+        print(json_text({"peer": PEER_TEXT, "peer_seconds": peer, "commands": rows}, indent=2))
+        return 0
+    print(f"{'command':28} {'seconds':>8} {'x import numpy':>15}")
+    print(f"{PEER_TEXT:28} {peer:>8.3f} {'1.00x':>15}")
+    for t in times:
+        print(f"{t.command:28} {t.seconds:>8.3f} {t.ratio:>14.2f}x")
+    return 0
+
+
+#: Every bench: its line in ``qnav bench --help`` and what defines its options, in that order.
+BENCHES: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None]]] = {
+    "astar": ("A* against pyastar2d and scipy's Dijkstra on .scen queries", _define_astar),
+    "suite": ("a benchmark suite: maps x regimes x planners x seeds, resumable", _define_suite),
+    "reproduce": ("run the paper suite and write REPRODUCTION.md: claims vs measured", _define_reproduce),
+    "train": ("training steps per second against MiniGrid's random stepping", _define_train),
+    "scaling": ("training and planning figures against map size, 16 to 512 a side", bench_scaling.define),
+    "plan": (
+        "per-plan time of astar, hybrid, global-local and rule as ratios to A*'s, same run",
+        _define_plan,
+    ),
+    "dstar": (
+        "sensed drives: dstar-lite against A* from scratch and python-motion-planning's D* Lite",
+        _define_dstar,
+    ),
+    "rl": ("qnav's learner against SB3 PPO, DQN and MaskablePPO on unseen random fields", bench_rl.define),
+    "startup": ("how fast commands answer, as ratios to python -c 'import numpy'", _define_startup),
+}

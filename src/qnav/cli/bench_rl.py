@@ -13,15 +13,13 @@ from qnav.fileio.jsontext import json_text
 QUICK = {"train_maps": 2, "eval_maps": 1, "pairs": 10, "size": "12x12", "steps": 2_000, "seeds": 1}
 
 
-def register(bsub: argparse._SubParsersAction) -> None:
-    """Add ``rl`` to the ``qnav bench`` sub-parser."""
+def define(parser: argparse.ArgumentParser) -> None:
+    """The options of ``qnav bench rl``."""
     from qnav.bench.rl import AGENTS, ESCAPES, RLBenchConfig
     from qnav.bench.rl_agents import REGIMES
 
     d = RLBenchConfig()
-    r = bsub.add_parser(
-        "rl", help="qnav's learner against SB3 PPO, DQN and MaskablePPO on unseen random fields"
-    )
+    r = parser
     r.add_argument("--train-maps", type=int, help=f"random training fields (default {d.train_maps})")
     r.add_argument("--eval-maps", type=int, help=f"unseen fields to judge on (default {d.eval_maps})")
     r.add_argument("--pairs", type=int, help=f"start/goal pairs per unseen field (default {d.pairs})")

@@ -13,11 +13,11 @@ from qnav.errors import ArgumentError
 from qnav.fileio.jsontext import json_text
 
 
-def register(bsub: argparse._SubParsersAction) -> None:
-    """Add ``scaling`` to the ``qnav bench`` sub-parser."""
-    from qnav.bench.scaling import DEFAULT_SIDES
+def define(parser: argparse.ArgumentParser) -> None:
+    """The options of ``qnav bench scaling``."""
+    from qnav.bench.scaling_sides import DEFAULT_SIDES
 
-    s = bsub.add_parser("scaling", help="training and planning figures against map size, 16 to 512 a side")
+    s = parser
     s.add_argument(
         "--sides",
         nargs="+",
@@ -43,7 +43,7 @@ def register(bsub: argparse._SubParsersAction) -> None:
 
 
 def _check(args: argparse.Namespace) -> list[int]:
-    from qnav.bench.scaling import check_sides
+    from qnav.bench.scaling_sides import check_sides
 
     sides = check_sides(args.sides)
     if args.steps < 1000:

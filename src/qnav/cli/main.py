@@ -59,17 +59,23 @@ class _Commands:
     """The ``COMMAND`` sub-parsers as a command module's ``register`` sees them: ``add_parser``
     takes the command's ``--help`` line from :data:`COMMANDS` unless given one."""
 
-    def __init__(self, sub: argparse._SubParsersAction) -> None:
+    def __init__(self, sub: argparse._SubParsersAction, words: Sequence[str] | None = None) -> None:
         self._sub = sub
+        #: The command line being parsed (``None``: build every command in full), so a command
+        #: with sub-commands of its own (``bench``) defines only the one it names.
+        self.words = words
 
     def add_parser(self, name: str, **kwargs: Any) -> argparse.ArgumentParser:
         kwargs.setdefault("help", COMMANDS[name][1])
         return self._sub.add_parser(name, **kwargs)
 
 
-def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+def build_parser(
+    commands: Iterable[str] | None = None, words: Sequence[str] | None = None
+) -> argparse.ArgumentParser:
     """The ``qnav`` parser with ``commands`` defined in full (None: all of them); every other
-    command is a name and a help line, enough for ``qnav --help`` and for argparse to route."""
+    command is a name and a help line, enough for ``qnav --help`` and for argparse to route.
+    ``words``, the command line to parse, lets a command define only the sub-command it names."""
     full = set(COMMANDS if commands is None else commands)
     parser = _Parser(prog="qnav", description="Mobile-robot path planning that learns, checked against A*.")
     parser.add_argument("--version", action="version", version=f"qnav {__version__}")
@@ -77,7 +83,7 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
     for name, (module, help_line) in COMMANDS.items():
         if name in full:
-            importlib.import_module(module).register(_Commands(sub))
+            importlib.import_module(module).register(_Commands(sub, words))
         else:
             sub.add_parser(name, help=help_line, add_help=False)
     for command in _subcommands(parser):
@@ -162,7 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     words = _join_signed_values(sys.argv[1:] if argv is None else argv)
     command = command_of(words)
-    parser = build_parser(() if command is None else (command,))
+    parser = build_parser(() if command is None else (command,), words)
     try:
         args = parser.parse_args(words)
     except SystemExit as exc:

@@ -106,7 +106,7 @@ def _preset_help() -> dict[str, str]:
 
 
 def _stop_rules() -> list[str]:
-    from qnav.learn.qlearning import STOP_RULES
+    from qnav.learn.stop_rules import STOP_RULES
 
     return list(STOP_RULES)
 

@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
-from qnav.learn.qlearning import QLearningConfig, TrainConfig, TrainResult, train
-from qnav.learn.reward import RewardConfig
-from qnav.learn.state import Encoder, StateConfig, describe, features
-from qnav.learn.table import QTable
+from qnav._lazy import lazy_exports
 
-__all__ = [
-    "Encoder",
-    "QLearningConfig",
-    "QTable",
-    "RewardConfig",
-    "StateConfig",
-    "TrainConfig",
-    "TrainResult",
-    "describe",
-    "features",
-    "train",
-]
+# Imported on first use: the command line reads the presets and stop rules without the learner.
+_WHERE = {
+    "Encoder": "state",
+    "QLearningConfig": "qlearning",
+    "QTable": "table",
+    "RewardConfig": "reward",
+    "StateConfig": "state",
+    "TrainConfig": "qlearning",
+    "TrainResult": "qlearning",
+    "describe": "state",
+    "features": "state",
+    "train": "qlearning",
+}
+__all__ = sorted(_WHERE)
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)

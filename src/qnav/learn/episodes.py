@@ -22,6 +22,7 @@ from qnav.learn.geodesic import Field, path_shaping, settle
 from qnav.learn.network import scores_into
 from qnav.learn.rng import rand_below, rand_unit
 from qnav.learn.scp import FORWARD_ONLY
+from qnav.learn.stop_rules import StopRule
 from qnav.learn.table import find_or_insert
 from qnav.learn.transition import Rules, allowed, sense_toward, transition_toward
 from qnav.robot.actions import N_ACTIONS, Action
@@ -72,14 +73,6 @@ _FORWARD = int(Action.FORWARD)
 
 #: ``Learning.alpha_mode`` of a constant learning rate (else the falling one).
 ALPHA_CONSTANT = 1
-
-
-class StopRule(IntEnum):
-    """Which test counts an episode as unchanged (``patience`` unchanged episodes in a row: converged)."""
-
-    DQ = 0  #: no Q value moved by more than ``tolerance`` during the episode
-    POLICY = 1  #: no state was added and no update changed its state's greedy action
-    STATES = 2  #: no state was added (the size of the state table stayed the same)
 
 
 class Stop(IntEnum):

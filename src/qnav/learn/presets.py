@@ -15,12 +15,16 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from qnav.errors import ArgumentError
-from qnav.learn.hybrid import HybridConfig
-from qnav.learn.qlearning import TrainConfig
-from qnav.world.grid import Grid
+
+# The configurations are imported where a preset is applied: the command line lists the presets
+# (``qnav train --help``) without importing the learner.
+if TYPE_CHECKING:
+    from qnav.learn.hybrid_config import HybridConfig
+    from qnav.learn.qlearning import TrainConfig
+    from qnav.world.grid import Grid
 
 #: The general preset's distance levels: under 1.5, 3 and 6 cells, then one level for every
 #: distance past the window's reach (the two top thresholds are never met on a map).
@@ -110,6 +114,8 @@ def apply_preset(
 ) -> tuple[TrainConfig, HybridConfig]:
     """``(config, hybrid)`` with preset ``name``'s fields set (``None``: unchanged; ``hybrid``
     defaults to :class:`HybridConfig`)."""
+    from qnav.learn.hybrid_config import HybridConfig
+
     hybrid = hybrid or HybridConfig()
     if name is None:
         return config, hybrid

@@ -42,7 +42,6 @@ from qnav.learn.episodes import (
     NetArrays,
     Stat,
     Stop,
-    StopRule,
     TableArrays,
     Trace,
     learning_rate,
@@ -54,6 +53,7 @@ from qnav.learn.network import Network
 from qnav.learn.reward import RewardConfig
 from qnav.learn.rng import make_state
 from qnav.learn.state import StateConfig
+from qnav.learn.stop_rules import STOP_RULES
 from qnav.learn.table import QTable
 from qnav.learn.transition import Rules, make_rules
 from qnav.robot.actions import N_ACTIONS
@@ -76,9 +76,6 @@ __all__ = [
     "train",
 ]
 
-
-#: The stopping rules by name (``[learning] stop_rule``, ``qnav train --stop-rule``).
-STOP_RULES: dict[str, StopRule] = {rule.name.lower(): rule for rule in StopRule}
 
 #: Each rule's patience when ``QLearningConfig.patience`` is ``None``: 10 episodes for ``dq``
 #: (its old default), the paper's "three consecutive cycles" for the others.

@@ -4,7 +4,10 @@ among moving obstacles, each behind the registry (:mod:`qnav.planners.registry`)
 
 from __future__ import annotations
 
-from qnav.planners.astar import AStar, astar
-from qnav.planners.result import PlanResult
+from qnav._lazy import lazy_exports
 
-__all__ = ["AStar", "PlanResult", "astar"]
+# Imported on first use: the registry's names and the command line need no compiled search.
+# (The function ``astar`` is ``qnav.planners.astar.astar``: the package's ``astar`` is its module.)
+_WHERE = {"AStar": "astar", "PlanResult": "result"}
+__all__ = sorted(_WHERE)
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)

@@ -12,23 +12,24 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from qnav.errors import ArgumentError
-from qnav.learn.model import Model
-from qnav.planners.astar import AStar
-from qnav.planners.dijkstra import Dijkstra
-from qnav.planners.global_local import GlobalLocalPlanner, GlobalLocalSettings
-from qnav.planners.learned import LearnedPlanner, untrained_model
-from qnav.planners.replanning import AStarRobot
+from qnav.planners.global_local.settings import GlobalLocalSettings
 from qnav.planners.result import PlanResult
-from qnav.planners.sensed import AStarReplanPlanner, DStarLitePlanner, WindowSensing
 from qnav.robot.headings import Heading
-from qnav.robot.knowledge import check_known
-from qnav.robot.motion import path_turns
-from qnav.robot.sensing import WINDOW_RADIUS
+from qnav.robot.known_modes import WINDOW_RADIUS, check_known
 from qnav.world.grid import Cell, Grid
-from qnav.world.obstacle_schedule import ObstacleSchedule
+
+# The planners themselves are imported by their factories, when one is made: the command line
+# reads this table for its choices and help, and must not wait for numba and scipy to do so.
+if TYPE_CHECKING:
+    from qnav.learn.model import Model
+    from qnav.planners.astar import AStar
+    from qnav.planners.dijkstra import Dijkstra
+    from qnav.planners.learned import LearnedPlanner
+    from qnav.planners.sensed import WindowSensing
+    from qnav.world.obstacle_schedule import ObstacleSchedule
 
 
 class Planner(Protocol):
@@ -70,11 +71,16 @@ class SearchPlanner:
     def _search(self, grid: Grid) -> AStar | Dijkstra:
         key = grid.digest()
         if key not in self._cache:
+            from qnav.planners.astar import AStar
+            from qnav.planners.dijkstra import Dijkstra
+
             cls = AStar if self.name == "astar" else Dijkstra
             self._cache = {key: cls(grid, self.connectivity, self.corner_cutting)}
         return self._cache[key]
 
     def plan(self, grid: Grid, start: Cell, goal: Cell, heading: int | Heading = Heading.EAST) -> PlanResult:
+        from qnav.robot.motion import path_turns
+
         result = self._search(grid).plan(start, goal)
         if result.success:
             result.turns = path_turns(result.path, int(heading))
@@ -128,12 +134,16 @@ class PlannerSpec:
 
 def _reactive(planner: LearnedPlanner, known: str) -> LearnedPlanner | WindowSensing:
     """A reactive planner as it is, or under ``known="sensed"`` with its ``seen`` share."""
+    from qnav.planners.sensed import WindowSensing
+
     return WindowSensing(planner) if known == "sensed" else planner
 
 
 def _learned(
     name: str, model: Model, *, steps_per_side: int = 4, known: str = "full", **_: Any
 ) -> LearnedPlanner | WindowSensing:
+    from qnav.planners.learned import LearnedPlanner
+
     return _reactive(LearnedPlanner(model, name, steps_per_side=steps_per_side), known)
 
 
@@ -148,6 +158,8 @@ def _rule(
 ) -> LearnedPlanner | WindowSensing:
     """The goal-seeking rule under a model's settings; without one, the defaults and the
     ``corner_cutting`` option."""
+    from qnav.planners.learned import LearnedPlanner, untrained_model
+
     settings = untrained_model(corner_cutting) if model is None else model
     return _reactive(LearnedPlanner(settings, name, steps_per_side=steps_per_side), known)
 
@@ -165,6 +177,9 @@ def _global_local(
 ) -> Planner:
     """``global-local`` (the model's hybrid policy drives) or ``global-rule`` (the goal-seeking
     rule drives, under a model's settings; without one, the defaults and ``corner_cutting``)."""
+    from qnav.planners.global_local.planner import GlobalLocalPlanner
+    from qnav.planners.learned import untrained_model
+
     rule = name == "global-rule"
     if rule and model is None:
         model = untrained_model(corner_cutting)
@@ -189,6 +204,8 @@ def _dstar(
     steps_per_side: int = 4,
     **_: Any,
 ) -> Planner:
+    from qnav.planners.sensed import DStarLitePlanner
+
     return DStarLitePlanner(known, sense_radius, connectivity, corner_cutting, steps_per_side)
 
 
@@ -205,6 +222,9 @@ def _robot(
 ) -> MovingPlanner:
     """``astar-replan`` (a static drive on what it senses, and runs among moving obstacles) or
     ``astar-once`` (runs among moving obstacles only)."""
+    from qnav.planners.replanning import AStarRobot
+    from qnav.planners.sensed import AStarReplanPlanner
+
     if name == "astar-replan":
         return AStarReplanPlanner(known, sense_radius, connectivity, corner_cutting, steps_per_side)
     return AStarRobot(name, corner_cutting, steps_per_side)

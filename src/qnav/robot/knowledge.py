@@ -20,15 +20,16 @@ import numba
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.robot.sensing import WINDOW_RADIUS
+
+# Re-exported: the modes and checks live where the command line can read them without numba.
+from qnav.robot.known_modes import KNOWN_MODES as KNOWN_MODES
+from qnav.robot.known_modes import MAX_SENSE_RADIUS as MAX_SENSE_RADIUS
+from qnav.robot.known_modes import WINDOW_RADIUS, check_radius
+from qnav.robot.known_modes import check_known as check_known
 from qnav.world.grid import Cell, Grid
 
 #: The cell states of a known map.
 UNSEEN, BLOCKED, FREE = -1, 0, 1
-#: What the robot may know of the map at the start: everything, or nothing.
-KNOWN_MODES = ("full", "sensed")
-#: The widest sensing window taken (a radius beyond it covers any map qnav reads anyway).
-MAX_SENSE_RADIUS = 4096
 
 
 @numba.njit(cache=True, nogil=True)
@@ -52,23 +53,6 @@ def sense_window(
                 changed[n] = yy * w + xx
                 n += 1
     return n
-
-
-def check_known(mode: str) -> str:
-    """``mode`` if it is one of :data:`KNOWN_MODES`, else :class:`ArgumentError` naming them."""
-    if mode not in KNOWN_MODES:
-        raise ArgumentError(f"known {mode!r} is not one of {', '.join(KNOWN_MODES)}")
-    return mode
-
-
-def check_radius(radius: int) -> int:
-    """``radius`` as an int if it is a whole number in ``1..MAX_SENSE_RADIUS``, else
-    :class:`ArgumentError` (a radius of 0 would let the robot step into cells it never saw)."""
-    if isinstance(radius, bool) or not isinstance(radius, int | np.integer):
-        raise ArgumentError(f"sense radius {radius!r} must be a whole number of cells")
-    if not 1 <= radius <= MAX_SENSE_RADIUS:
-        raise ArgumentError(f"sense radius {radius} must be in 1..{MAX_SENSE_RADIUS}")
-    return int(radius)
 
 
 class Knowledge:

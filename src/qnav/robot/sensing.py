@@ -13,7 +13,9 @@ import math
 import numba
 import numpy as np
 
-WINDOW_RADIUS = 2
+# Re-exported: the command line reads the radius without numba.
+from qnav.robot.known_modes import WINDOW_RADIUS as WINDOW_RADIUS
+
 WINDOW_CELLS = 24
 
 

@@ -20,8 +20,7 @@ from qnav.evaluate.compare import MAX_PAIRS
 from qnav.fileio.reading import load_toml, read_text
 from qnav.learn.config import validate_section
 from qnav.planners.registry import PLANNERS, planner_settings, unsupported
-from qnav.robot.knowledge import KNOWN_MODES, MAX_SENSE_RADIUS
-from qnav.robot.sensing import WINDOW_RADIUS
+from qnav.robot.known_modes import KNOWN_MODES, MAX_SENSE_RADIUS, WINDOW_RADIUS
 from qnav.world.movingai import MAX_SCEN_LINES
 from qnav.world.obstacle_schedule import ObstacleSpec
 

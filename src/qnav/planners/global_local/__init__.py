@@ -58,18 +58,18 @@ The path is the cells the robot drove (every move behind the shield), so it is a
 the rules were chosen, with the measurements: docs/measurements.md (global-local).
 """
 
-from qnav.planners.global_local.planner import STEPS_PER_ROUTE_CELL, GlobalLocalPlanner, GlobalLocalResult
-from qnav.planners.global_local.recovery import RECOVERY_ACTIONS_PER_CELL
-from qnav.planners.global_local.settings import NAME, STALL_BUDGET, GlobalLocalSettings
-from qnav.planners.global_local.waypoints import WaypointRule
+from qnav._lazy import lazy_exports
 
-__all__ = [
-    "NAME",
-    "RECOVERY_ACTIONS_PER_CELL",
-    "STALL_BUDGET",
-    "STEPS_PER_ROUTE_CELL",
-    "GlobalLocalPlanner",
-    "GlobalLocalResult",
-    "GlobalLocalSettings",
-    "WaypointRule",
-]
+# Imported on first use: the command line reads the settings without the compiled planner.
+_WHERE = {
+    "NAME": "settings",
+    "STALL_BUDGET": "settings",
+    "GlobalLocalSettings": "settings",
+    "WaypointRule": "settings",
+    "RECOVERY_ACTIONS_PER_CELL": "recovery",
+    "STEPS_PER_ROUTE_CELL": "planner",
+    "GlobalLocalPlanner": "planner",
+    "GlobalLocalResult": "planner",
+}
+__all__ = sorted(_WHERE)
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)

@@ -17,9 +17,9 @@ from qnav.planners.global_local.kernel import LegStatus, lengths_left
 from qnav.planners.global_local.legs import CUT, LegLoop
 from qnav.planners.global_local.recovery import pose_text
 from qnav.planners.global_local.sensing import SensedRoute
-from qnav.planners.global_local.settings import NAME, STALL_BUDGET, GlobalLocalSettings
+from qnav.planners.global_local.settings import NAME, STALL_BUDGET, GlobalLocalSettings, WaypointRule
 from qnav.planners.global_local.walking import run_walking
-from qnav.planners.global_local.waypoints import WaypointRule, clearance
+from qnav.planners.global_local.waypoints import clearance
 from qnav.planners.learned import LearnedPlanner, check_query
 from qnav.planners.result import Decisions, PlanResult
 from qnav.planners.sensed import drive_budget

@@ -7,13 +7,22 @@ from __future__ import annotations
 
 import operator
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
 from qnav.errors import ArgumentError
-from qnav.planners.global_local.waypoints import WaypointRule
 
 NAME = "global-local"
+
+
+class WaypointRule(StrEnum):
+    """How far on the next waypoint is (:mod:`.waypoints` says how each rule places it)."""
+
+    SIGHT = "sight"
+    FIXED = "fixed"
+    CLEARANCE = "clearance"
+
 
 #: Steps in a row toward a waypoint that bring the robot no nearer before the drive counts as
 #: stalled (the default): after the turn toward the waypoint, a policy that turns away twice or

@@ -15,21 +15,15 @@ is compiled (:func:`next_waypoint`): the plan's loop (:mod:`.kernel`) calls it e
 
 from __future__ import annotations
 
-from enum import IntEnum, StrEnum
+from enum import IntEnum
 
 import numba
 import numpy as np
 from scipy import ndimage
 
+# Re-exported: the rule's names live with the settings, which the command line reads without numba.
+from qnav.planners.global_local.settings import WaypointRule as WaypointRule
 from qnav.world.grid import Cell
-
-
-class WaypointRule(StrEnum):
-    """How far on the next waypoint is (see the module docstring)."""
-
-    SIGHT = "sight"
-    FIXED = "fixed"
-    CLEARANCE = "clearance"
 
 
 class WaypointCode(IntEnum):
