@@ -187,7 +187,7 @@ class PythonLoop:
                         turn.decisions = Decisions(route=len(turn.actions))
                         self._add(out, turn)
                         pose, budget_left = turn.poses[-1], budget_left - len(turn.actions)
-                leg = self.drive(grid, pose, target, budget_left, stall_budget)
+                leg = self.drive(grid, pose, target, budget_left, stall_budget, shortest=self.shortest)
             self._add(out, leg)
             length += leg.length
             pose = leg.poses[-1]

@@ -123,10 +123,11 @@ def test_on_a_map_its_table_never_saw_the_hybrid_uses_its_network(model):
 
 
 def test_global_local_counts_its_route_follower_apart(model):
-    planner = GlobalLocalPlanner(model, spacing=1, align=False, stall_budget=None)
+    planner = GlobalLocalPlanner(model, spacing=1, align=False, stall_budget=None, shortest=False)
     # A drive that stalls twice from the same pose: the route follower takes it (2 steps). The
     # query is tests/planners/test_global_local.py's SHUTTLE, where the policy circles the goal
-    # (with no turn toward each waypoint first; with it, the policy never stalls twice there).
+    # (with no turn toward each waypoint first and detours allowed; with either rule, the policy
+    # never stalls twice there).
     field = load_map("builtin:random-64-64-20")
     r = planner.plan(field, (1, 5), (58, 18), 3)
     d = r.decisions

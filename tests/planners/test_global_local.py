@@ -90,8 +90,8 @@ class Spy:
         self.loop = loop = PythonLoop(planner)
         drive, follow, turn = loop.drive, loop.follow, loop.turn
 
-        def spy_drive(grid, pose, goal, max_steps, stall_budget=None):  # type: ignore[no-untyped-def]
-            out = drive(grid, pose, goal, max_steps, stall_budget)
+        def spy_drive(grid, pose, goal, max_steps, stall_budget=None, shortest=False):  # type: ignore[no-untyped-def]
+            out = drive(grid, pose, goal, max_steps, stall_budget, shortest=shortest)
             self.legs.append(Leg("policy", tuple(pose), tuple(goal), stall_budget, out))
             return out
 
@@ -361,7 +361,8 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     so replanning never gets anywhere. The second attempt is the route follower's, and the run
     succeeds; with recovery off it stops at that repeat as ``stuck``."""
     start, goal, heading = SHUTTLE
-    planner = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False)
+    # shortest off: the free drive stalls here (with shortest steps only it never does).
+    planner = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False, shortest=False)
     spy = Spy(planner)
     r = spy.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, planner, spy.legs)
@@ -372,10 +373,12 @@ def test_a_repeated_stall_is_driven_by_the_route_follower(model):
     # (With replans by a fresh A* from the robot, not the local repair: 31 replans, 261 steps.)
     beside = {(59, 18), (57, 18), (58, 19), (58, 17)}
     assert set(r.replan_cells[23:]) == beside and r.replan_cells.count((59, 18)) == 4
-    # Turned toward each waypoint before the policy drives (the default), it never shuttles.
-    aligned = GlobalLocalPlanner(model, spacing=1).plan(FIELD, start, goal, heading)
-    assert aligned.success and aligned.recoveries == 0 and aligned.length < r.length
-    off = GlobalLocalPlanner(model, stall_budget=None, spacing=1, recover=False, align=False)
+    # Turned toward each waypoint before the policy drives (the default), or on shortest steps
+    # only (the default too), it never shuttles.
+    for rule in ({"shortest": False}, {"align": False, "stall_budget": None}):
+        fixed = GlobalLocalPlanner(model, spacing=1, **rule).plan(FIELD, start, goal, heading)
+        assert fixed.success and fixed.recoveries == 0 and fixed.length < r.length
+    off = GlobalLocalPlanner(model, stall_budget=None, spacing=1, recover=False, align=False, shortest=False)
     spy = Spy(off)
     r = spy.plan(FIELD, start, goal, heading)
     check_run(FIELD, start, goal, heading, r, off, spy.legs)
@@ -466,14 +469,14 @@ def test_a_huge_spacing_still_notices_a_stall(model):
     # (Until the network was trained to convergence the query was (8, 26) to (27, 20), heading 7,
     # a 23-cell route; the new network drives that one to the goal without a stall.)
     start, goal, heading = (9, 2), (31, 8), 3
-    planner = GlobalLocalPlanner(
-        model, stall_budget=None, spacing=100000, max_replans=0, waypoints="fixed", align=False
-    )
+    # shortest off: the free drive stalls here (with shortest steps only it never does).
+    free = {"stall_budget": None, "spacing": 100000, "waypoints": "fixed", "align": False, "shortest": False}
+    planner = GlobalLocalPlanner(model, max_replans=0, **free)
     r = planner.plan(MAZE, start, goal, heading)
     check_run(MAZE, start, goal, heading, r, planner)
     assert len(r.route) - 1 == 28 and r.waypoints == [goal]
     assert r.reason.endswith("(stall: 32 steps without getting nearer the goal)")
-    planner = GlobalLocalPlanner(model, stall_budget=None, spacing=100000, waypoints="fixed", align=False)
+    planner = GlobalLocalPlanner(model, **free)
     spy = Spy(planner)
     r = spy.plan(MAZE, start, goal, heading)
     check_run(MAZE, start, goal, heading, r, planner, spy.legs)
@@ -537,7 +540,8 @@ def test_spacing_one_does_not_replay_the_route(model):
     long, where A*'s route is 11 cells, 10.4 long. (Until the network was trained to
     convergence the example was (1, 1) to (31, 31), 135 cells against 121; the new network
     replans on that route, so it no longer shows a drive of the waypoints alone.)"""
-    r = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False).plan(MAZE, (24, 2), (14, 1), 1)
+    planner = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False, shortest=False)
+    r = planner.plan(MAZE, (24, 2), (14, 1), 1)
     route = astar(MAZE, (24, 2), (14, 1))
     assert r.success and r.replans == 0 and r.recoveries == 0 and r.path != route.path
     assert r.waypoints == route.path[1:]  # every route cell a waypoint, and still not replayed
@@ -642,7 +646,7 @@ def test_the_large_suite_parses_and_a_job_runs_global_local():
 
 
 def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
-    planner = GlobalLocalPlanner(model, stall_budget=1, align=False)
+    planner = GlobalLocalPlanner(model, stall_budget=1, align=False, shortest=False)  # one that replans
     r = planner.plan(HALL, (3, 4), (26, 4), Heading.WEST)
     fig = plot_global_local(HALL, r, (3, 4), (26, 4))
     assert isinstance(fig, Figure) and len(fig.axes) == 1
@@ -656,7 +660,8 @@ def test_the_picture_marks_route_waypoints_and_replans(model, tmp_path):
     fig = plot_global_local(big, GlobalLocalPlanner(model).plan(big, s, g, h), s, g)
     assert len(fig.axes) == 2  # the whole map and a zoom
     start, goal, heading = SHUTTLE
-    r = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False).plan(FIELD, start, goal, heading)
+    free = GlobalLocalPlanner(model, stall_budget=None, spacing=1, align=False, shortest=False)
+    r = free.plan(FIELD, start, goal, heading)
     labels = plot_global_local(FIELD, r, start, goal).axes[0].get_legend_handles_labels()[1]
     assert "recoveries (1)" in labels
 

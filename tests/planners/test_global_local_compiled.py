@@ -35,13 +35,16 @@ MAPS = {
 #: Settings that take every branch of the loop: the three waypoint rules, the per-leg stall
 #: budget, small waypoint steps with few replans, recovery off (``stuck``),
 #: no turn first with few replans, and a step budget that runs out.
+# The default (shortest steps only), and with detours allowed the settings that stall, replan,
+# give up and recover.
 SETTINGS = [
     {},
-    {"waypoints": "fixed", "stall_budget": None, "align": False},
-    {"waypoints": "clearance"},
-    {"spacing": 2, "max_replans": 5},
-    {"recover": False, "spacing": 1, "stall_budget": None, "align": False},
-    {"align": False, "max_replans": 3, "spacing": 3},
+    {"spacing": 1, "stall_budget": None, "align": False},
+    {"waypoints": "fixed", "stall_budget": None, "align": False, "shortest": False},
+    {"waypoints": "clearance", "shortest": False},
+    {"spacing": 2, "max_replans": 5, "shortest": False},
+    {"recover": False, "spacing": 1, "stall_budget": None, "align": False, "shortest": False},
+    {"align": False, "max_replans": 3, "spacing": 3, "shortest": False},
 ]
 
 

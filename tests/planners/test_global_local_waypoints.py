@@ -110,11 +110,12 @@ def test_replans_are_counted_since_the_last_progress(model):
 
 
 def test_sight_waypoints_and_the_turn_shorten_the_paths(model):
-    """On maze-32-32-2 (20 pairs, the tests' model) the medians of the path length to A*'s were
-    1.05 with the defaults and 1.48 with the old rules; both reach all 20. The bounds leave room."""
+    """On maze-32-32-2 (20 pairs, the tests' model), with detours allowed (``shortest`` off, as
+    the rules were chosen), the medians of the path length to A*'s were 1.05 with the sight rule
+    and the turn first and 1.48 with the old rules; both reach all 20. The bounds leave room."""
     pairs = random_pairs(MAZE, 20, seed=0)
     medians = {}
-    for label, kwargs in (("new", {}), ("old", OLD_RULES)):
+    for label, kwargs in (("new", {"shortest": False}), ("old", {**OLD_RULES, "shortest": False})):
         runs = [GlobalLocalPlanner(model, **kwargs).plan(MAZE, s, g, h) for s, g, h in pairs]
         assert sum(r.success for r in runs) >= 19
         medians[label] = statistics.median(

@@ -32,6 +32,7 @@ OTHERS = {
     "recover": "false",
     "waypoints": "fixed",
     "align": "false",
+    "shortest": "false",
 }
 
 
@@ -53,6 +54,7 @@ def test_every_setting_is_named_and_read_from_text():
         "recover": False,
         "waypoints": WaypointRule.FIXED,
         "align": False,
+        "shortest": False,
     }
     defaults = GlobalLocalSettings()
     assert all(getattr(defaults, k) != v for k, v in got.items())  # each one moved off its default

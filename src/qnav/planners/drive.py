@@ -44,6 +44,7 @@ through the small wrappers below (``_sense`` ... ``_paper_key``; the network's i
 
 from __future__ import annotations
 
+import math
 from enum import IntEnum
 from typing import NamedTuple
 
@@ -78,7 +79,8 @@ from qnav.planners.slots import (
     X,
     Y,
 )
-from qnav.robot.actions import N_ACTIONS, Action
+from qnav.robot.actions import ACTION_ROTATION, N_ACTIONS, Action
+from qnav.robot.headings import HEADING_DX, HEADING_DY, STEP_LENGTH
 from qnav.robot.kinematics import step_geometry
 from qnav.robot.map_arrays import MapView
 from qnav.robot.sensing import goal_direction, goal_distance
@@ -99,8 +101,8 @@ class Status(IntEnum):
 class Limits(NamedTuple):
     """A drive's goal and endings: ``max_steps`` actions, ``stall_budget`` (-1: none),
     ``max_revisits`` entries of one pose, ``stale_steps`` steps without a new cell (-1: none);
-    and ``cell_memory``, 1 for escapes to the least-worn cell, 0 for none (the module
-    docstring)."""
+    ``cell_memory``, 1 for escapes to the least-worn cell, 0 for none (the module docstring);
+    and ``shortest``, 1 to allow forward only along an octile-shortest path to the goal."""
 
     gx: int
     gy: int
@@ -109,6 +111,10 @@ class Limits(NamedTuple):
     max_revisits: int
     stale_steps: int = -1
     cell_memory: int = 0
+    #: 1: a forward step only where it brings the robot one octile-shortest step nearer the
+    #: goal (global-local's legs: the policy chooses the staircase and the turns, never a
+    #: detour; where the shield leaves nothing else, forward as the shield allows it).
+    shortest: int = 0
 
 
 class Memory(NamedTuple):
@@ -163,6 +169,39 @@ _TABLE = int(Decider.TABLE)
 _RUNNING, _ARRIVED, _STEP_BUDGET = int(Status.RUNNING), int(Status.ARRIVED), int(Status.STEP_BUDGET)
 _LOOP, _STALL, _COLLISION = int(Status.LOOP), int(Status.STALL), int(Status.COLLISION)
 _HOPELESS = int(Status.HOPELESS)
+_FORWARD_BIT = np.int64(1) << int(Action.FORWARD)
+_LEFT45, _RIGHT45 = int(Action.LEFT45), int(Action.RIGHT45)
+_DIAGONAL_EXTRA = math.sqrt(2.0) - 1.0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _octile(x, y, gx, gy):  # type: ignore[no-untyped-def]
+    dx, dy = abs(gx - x), abs(gy - y)
+    return max(dx, dy) + _DIAGONAL_EXTRA * min(dx, dy)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _is_shortest(x, y, h, gx, gy):  # type: ignore[no-untyped-def]
+    """Whether a step ahead with heading ``h`` is an octile-shortest step toward ``(gx, gy)``."""
+    ahead = _octile(x + HEADING_DX[h], y + HEADING_DY[h], gx, gy)
+    return ahead <= _octile(x, y, gx, gy) - STEP_LENGTH[h] + 1e-9
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _shortest_only(x, y, h, gx, gy, mask):  # type: ignore[no-untyped-def]
+    """``mask`` without forward where the step ahead is no octile-shortest step toward
+    ``(gx, gy)``. Where that leaves nothing (the SCP forces forward while the goal is within 45
+    degrees of the heading: its goal-seeking rule, not a guard against walls), the 45-degree
+    turns to a heading whose step is a shortest one instead: a turn in place hits nothing."""
+    if mask & _FORWARD_BIT == 0 or _is_shortest(x, y, h, gx, gy):
+        return mask
+    rest = mask & ~_FORWARD_BIT
+    if rest != 0:
+        return rest
+    for turn in (_LEFT45, _RIGHT45):
+        if _is_shortest(x, y, (h + ACTION_ROTATION[turn]) & 7, gx, gy):
+            rest |= np.int64(1) << turn
+    return rest if rest != 0 else mask
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -222,13 +261,14 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
             status = _STEP_BUDGET
             break
         key, rel = _sense(view, rules, x, y, h, gx, gy)
-        mask = _mask(view, x, y, h, rel)
+        shield = _mask(view, x, y, h, rel)
+        mask = _shortest_only(x, y, h, gx, gy, shield) if limits.shortest else shield
         paper = _paper_key(view, rules, key, x, y, h, gx, gy, rel)
         n, decider, first = rank(policy, key, paper, rel, mask, mem)
         # A fallback: the table knew nothing (the ann's network and the rule are their own source).
         reads_table = policy.source == _TABLE_THEN_RULE or policy.source == _TABLE_THEN_NETWORK
         ints[FALLBACKS] += decider != _TABLE and reads_table
-        if first >= 0 and (mask >> first) & 1 == 0:  # the shield refused the first choice
+        if first >= 0 and (shield >> first) & 1 == 0:  # the shield refused the first choice
             ints[VETOES] += 1
         pick, fewest = 0, np.int64(1) << 62
         for i in range(n):  # the best action that leads somewhere new, else the least entered
@@ -333,7 +373,8 @@ class DriveRun:
             :class:`~qnav.robot.map_arrays.MapView`; a live world's arrays change in place).
         pose: the start ``(x, y, heading)``; goal: ``(x, y)``; both on free cells.
         max_steps, stall_budget (``None``: none), max_revisits, stale_steps (``None``: none):
-            the endings; cell_memory: escapes to the least-worn cell (the module docstring).
+            the endings; cell_memory: escapes to the least-worn cell (the module docstring);
+            shortest: forward only on an octile-shortest step toward the goal (:class:`Limits`).
         memory: arrays to reuse (:func:`new_memory`, big enough: :func:`fits`), else new ones;
             a run owns them until the next run given them starts.
     """
@@ -352,13 +393,15 @@ class DriveRun:
         *,
         stale_steps: int | None = None,
         cell_memory: bool = False,
+        shortest: bool = False,
     ) -> None:
         self.policy, self.rules, self.view = policy, rules, view
         steps = max(int(max_steps), 0)
         stall = -1 if stall_budget is None else int(stall_budget)
         stale = -1 if stale_steps is None else int(stale_steps)
         gx, gy = int(goal[0]), int(goal[1])
-        self.limits = Limits(gx, gy, steps, stall, int(max_revisits), stale, int(bool(cell_memory)))
+        memory_flag, shortest_flag = int(bool(cell_memory)), int(bool(shortest))
+        self.limits = Limits(gx, gy, steps, stall, int(max_revisits), stale, memory_flag, shortest_flag)
         hidden = policy.w1.shape[0]
         if memory is None or not fits(memory, steps, hidden):
             memory = new_memory(steps, hidden)

@@ -234,10 +234,12 @@ class LearnedPlanner:
         stall_budget: int | None = None,
         *,
         still: bool = True,
+        shortest: bool = False,
     ) -> DriveRun:
         """A drive on ``view``; ``still``: a static world, where the cell memory and the hopeless
         window apply (among moving obstacles ground is worn or left unvisited as much because of
-        where the obstacles were, and a blocked way may open: neither applies)."""
+        where the obstacles were, and a blocked way may open: neither applies); ``shortest``:
+        forward only on octile-shortest steps (:class:`~qnav.planners.drive.Limits`)."""
         run = DriveRun(
             self.policy(),
             self.rules(),
@@ -250,6 +252,7 @@ class LearnedPlanner:
             self._memory,
             stale_steps=self.stale_steps(view.width, view.height) if still else None,
             cell_memory=self.cell_memory and still,
+            shortest=shortest,
         )
         self._memory = run.memory
         return run
@@ -326,16 +329,20 @@ class LearnedPlanner:
         goal: Cell,
         max_steps: int,
         stall_budget: int | None = None,
+        *,
+        shortest: bool = False,
     ) -> Drive:
         """Drive closed-loop from ``pose`` (x, y, heading) toward ``goal`` (both on free cells)
         for at most ``max_steps`` actions: the stepping primitive of :meth:`plan` and of the
-        global-local planner, which drives to one waypoint after another.
+        global-local planner, which drives to one waypoint after another (with ``shortest``:
+        forward only on octile-shortest steps toward it, global-local's ``shortest`` setting).
 
         The run ends on arrival, on a loop (see the module docstring), on the step budget, or,
         with ``stall_budget``, when ``stall_budget`` steps in a row brought the robot no nearer
         (Euclidean) to ``goal`` than it had been (reason ``stall``).
         """
-        run = self._run(self._mapset(grid).view(), pose, goal, max_steps, stall_budget)
+        view = self._mapset(grid).view()
+        run = self._run(view, pose, goal, max_steps, stall_budget, shortest=shortest)
         status = run.step()
         if status == Status.COLLISION:  # the shield's promise; a failure here is a bug in qnav
             x, y, h = run.pose

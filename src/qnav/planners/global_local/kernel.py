@@ -78,9 +78,10 @@ class LegStatus(IntEnum):
 
 
 # Settings ``cfg``: the waypoint rule (a WaypointCode), k, the stall budget (-1: per leg),
-# align, max_revisits, the step budget, max_replans, the goal.
-RULE, K, STALL, ALIGN, MAX_REVISITS, BUDGET, MAX_REPLANS, GX, GY = range(9)
-N_CFG = 9
+# align, max_revisits, the step budget, max_replans, the goal, shortest (forward only on an
+# octile-shortest step toward the waypoint).
+RULE, K, STALL, ALIGN, MAX_REVISITS, BUDGET, MAX_REPLANS, GX, GY, SHORTEST = range(10)
+N_CFG = 10
 
 #: The per-leg stall budget (``stall_budget=None``) is min(spacing, route cells to the
 #: waypoint) plus this: room for a half turn and a detour as long as the leg.
@@ -202,7 +203,8 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
             st[TURNS] += n
             left -= n
         start_entered(mem, view, x, y, h, tx, ty)
-        limits = Limits(tx, ty, left, budget, cfg[MAX_REVISITS], -1, 0)  # no cell memory: the route leads
+        # No cell memory: the route leads.
+        limits = Limits(tx, ty, left, budget, cfg[MAX_REVISITS], -1, 0, cfg[SHORTEST])
         if sensing:
             status, cut = _drive_sensing(policy, rules, view, limits, mem, left, space, km, route, at)
         else:

@@ -18,6 +18,7 @@ from qnav.planners.global_local.kernel import (
     MAX_REVISITS,
     N_CFG,
     RULE,
+    SHORTEST,
     STALL,
     K,
     LegStatus,
@@ -107,6 +108,7 @@ class LegLoop:
         cfg[STALL] = -1 if planner.stall_budget is None else planner.stall_budget
         cfg[ALIGN], cfg[MAX_REVISITS], cfg[BUDGET] = int(planner.align), local.max_revisits, self.budget
         cfg[MAX_REPLANS], cfg[GX], cfg[GY] = planner.max_replans, goal[0], goal[1]
+        cfg[SHORTEST] = int(planner.shortest)
         self.route = route
         self.to_go = to_go
         self.st = np.zeros(N_PLAN, dtype=np.int64)

@@ -97,7 +97,7 @@ class GlobalLocalPlanner:
     Args:
         model: a trained model with the network trained on its Q-table (as the hybrid needs).
         spacing, stall_budget, max_replans, steps_per_side, max_revisits, recover, waypoints,
-            align: the settings, checked by :class:`~.settings.GlobalLocalSettings` (which
+            align, shortest: the settings, checked by :class:`~.settings.GlobalLocalSettings` (which
             says what each does); ``settings`` holds them, and each is an attribute too.
         local: who drives between waypoints: ``"hybrid"`` (the learned policy, ``global-local``)
             or ``"rule"`` (the SCP's goal-seeking rule, no learning: ``global-rule``, which
@@ -120,6 +120,7 @@ class GlobalLocalPlanner:
         recover: bool = True,
         waypoints: str | WaypointRule = WaypointRule.SIGHT,
         align: bool = True,
+        shortest: bool = True,
         *,
         local: str = "hybrid",
         known: str = "full",
@@ -127,11 +128,12 @@ class GlobalLocalPlanner:
     ) -> None:
         self.settings = settings = GlobalLocalSettings(
             spacing, stall_budget, max_replans, steps_per_side, max_revisits, recover,
-            waypoints, align,
+            waypoints, align, shortest,
         )  # fmt: skip
         self.spacing, self.stall_budget = settings.spacing, settings.stall_budget
         self.max_replans, self.steps_per_side = settings.max_replans, settings.steps_per_side
         self.recover, self.waypoints, self.align = settings.recover, settings.waypoints, settings.align
+        self.shortest = settings.shortest
         if local not in ("hybrid", "rule"):
             raise ArgumentError(f"{NAME}: the local driver {local!r} is not one of hybrid, rule")
         self.name = NAME if local == "hybrid" else RULE_NAME

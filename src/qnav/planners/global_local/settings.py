@@ -71,6 +71,9 @@ class GlobalLocalSettings:
         waypoints: how far on the next waypoint is (:class:`~.waypoints.WaypointRule`:
             ``"sight"``, ``"fixed"`` or ``"clearance"``).
         align: turn toward each waypoint before the policy drives to it.
+        shortest: the policy steps forward only where that is an octile-shortest step toward
+            the waypoint (it chooses the staircase and when to turn, never a detour; where the
+            shield allows nothing else, forward as the shield allows).
     """
 
     spacing: int = 8
@@ -81,6 +84,7 @@ class GlobalLocalSettings:
     recover: bool = True
     waypoints: WaypointRule = WaypointRule.SIGHT
     align: bool = True
+    shortest: bool = True
 
     def __post_init__(self) -> None:
         put = object.__setattr__  # frozen: the checked values replace the given ones once
@@ -92,6 +96,7 @@ class GlobalLocalSettings:
         put(self, "max_revisits", _integer(self.max_revisits, "max_revisits"))
         put(self, "recover", _flag(self.recover, "recover"))
         put(self, "align", _flag(self.align, "align"))
+        put(self, "shortest", _flag(self.shortest, "shortest"))
         try:
             put(self, "waypoints", WaypointRule(self.waypoints))
         except ValueError:

@@ -349,6 +349,7 @@ class WalkingRun:
             pl.stall_budget,
             pl.local.max_revisits,
             self.mem,
+            shortest=pl.shortest,
         )
         return False
 
