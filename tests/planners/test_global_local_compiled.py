@@ -134,3 +134,20 @@ def test_the_policy_is_kept_while_its_arrays_are_the_same(model):
     np.testing.assert_array_equal(second.w1, first.w1)
     table.q = table.q.copy()  # a table that grew: new arrays
     assert local.policy() is not second and local.policy().q is table.q
+
+
+@pytest.mark.parametrize("known", ["full", "sensed"])
+def test_a_plan_after_other_drives_on_the_same_arrays_is_unchanged(model, known):
+    """The legs' entered-pose table is filled only when it may not be empty (a plan leaves it
+    empty; a reactive drive on the planner's arrays does not): interleaving plans with reactive
+    drives and plans on another map changes no plan."""
+    grid, other = MAPS["room"], MAPS["field"]
+    pairs = random_pairs(grid, 4, seed=7)
+    fresh = [GlobalLocalPlanner(model, known=known).plan(grid, s, g, h) for s, g, h in pairs]
+    planner = GlobalLocalPlanner(model, known=known)
+    (os, og, oh), *_ = random_pairs(other, 1, seed=1)
+    for (s, g, h), alone in zip(pairs, fresh, strict=True):
+        planner.local.drive(grid, (s[0], s[1], h), g, 200)  # dirties the table
+        _same(alone, planner.plan(grid, s, g, h))
+        planner.plan(other, os, og, oh)  # leaves it empty, on arrays sized for another map
+        _same(alone, planner.plan(grid, s, g, h))

@@ -58,6 +58,7 @@ from qnav.learn.qlearning import TrainConfig
 from qnav.learn.table import QTable
 from qnav.learn.transition import Rules, make_rules
 from qnav.planners.drive import DriveRun, Memory, Status, fits, new_memory
+from qnav.planners.entered import EMPTY
 from qnav.planners.ranking import Policy, Source, rank
 from qnav.planners.replanning import finish_run, static_optimum
 from qnav.planners.result import Decisions, PlanResult
@@ -172,6 +173,10 @@ class LearnedPlanner:
         # drive's arrays (a drive's results are copied out before the next one starts).
         self._rules: tuple[object, Rules] | None = None
         self._memory: Memory | None = None
+        # Whether the drive arrays' entered-pose table is known to be empty: a caller that
+        # leaves it so (global-local's legs forget each leg's poses) spares the next one the
+        # fill of the whole table, tens of megabytes on a map of a few hundred cells a side.
+        self._table_empty = False
         self._policy: tuple[tuple[object, ...], Policy] | None = None
 
     # -- what the compiled drive reads -----------------------------------------------------------
@@ -211,13 +216,23 @@ class LearnedPlanner:
         """``grid`` as the compiled drive reads it (built once per map)."""
         return self._mapset(grid).view()
 
-    def leg_memory(self, max_steps: int) -> Memory:
+    def leg_memory(self, max_steps: int, *, empty: bool = False) -> Memory:
         """The planner's drive arrays, big enough for drives of up to ``max_steps`` steps (for a
-        caller that runs its own compiled loop of drives; the next drive reuses them)."""
+        caller that runs its own compiled loop of drives; the next drive reuses them). With
+        ``empty`` their entered-pose table is empty (filled only if it may not be); the caller
+        says with :meth:`table_left_empty` when it has left it so again."""
         hidden = self.policy().w1.shape[0]
         if self._memory is None or not fits(self._memory, max_steps, hidden):
-            self._memory = new_memory(max_steps, hidden)
+            self._memory, self._table_empty = new_memory(max_steps, hidden), False  # contents unset
+        if empty and not self._table_empty:
+            self._memory.seen[:] = EMPTY
+            self._memory.counts[:] = 0
+        self._table_empty = False  # until its caller says otherwise
         return self._memory
+
+    def table_left_empty(self) -> None:
+        """The caller of :meth:`leg_memory` has left the entered-pose table empty."""
+        self._table_empty = True
 
     def _mapset(self, grid: Grid) -> MapSet:
         key = grid.digest()
@@ -254,7 +269,7 @@ class LearnedPlanner:
             cell_memory=self.cell_memory and still,
             shortest=shortest,
         )
-        self._memory = run.memory
+        self._memory, self._table_empty = run.memory, False
         return run
 
     def stale_steps(self, width: int, height: int) -> int | None:

@@ -99,9 +99,7 @@ class LegLoop:
             self.free, self.space, self.km = sensed.km.passable, sensed.space, sensed.km
         self.room = np.zeros((1, 1)) if room is None else np.ascontiguousarray(room, dtype=np.float64)
         self.budget = int(budget)
-        self.mem = local.leg_memory(self.budget)
-        self.mem.seen[:] = -1  # drive_legs keeps it empty from leg to leg
-        self.mem.counts[:] = 0
+        self.mem = local.leg_memory(self.budget, empty=True)  # drive_legs keeps it empty
         self.cfg = np.zeros(N_CFG, dtype=np.int64)
         cfg = self.cfg
         cfg[RULE], cfg[K] = int(WaypointCode[planner.waypoints.name]), planner.spacing
@@ -224,6 +222,7 @@ class LegLoop:
 
     def finish(self, out) -> None:  # type: ignore[no-untyped-def]
         """The run's poses, cells, actions and counts into ``out``."""
+        self.planner.local.table_left_empty()  # every leg of drive_legs forgot its poses
         st, n = self.st, int(self.st[STEPS])
         poses = self.poses[: n + 1]
         out.poses = list(map(tuple, poses.tolist()))
