@@ -13,7 +13,7 @@ from qnav.errors import ArgumentError
 from qnav.learn.model import Model, load_model
 from qnav.planners.astar import AStar, block_cell
 from qnav.planners.global_local import GlobalLocalPlanner
-from qnav.planners.global_local.sensing import route_cut
+from qnav.planners.global_local.sensing import SensedRoute, route_cut
 from qnav.planners.registry import make_planner
 from qnav.robot.motion import path_length, validate_path
 from qnav.world.grid import Grid
@@ -136,3 +136,22 @@ def test_global_rule_needs_no_model_and_refuses_an_unknown_driver(general):
         GlobalLocalPlanner(general, local="ann")
     with pytest.raises(ArgumentError, match="known"):
         GlobalLocalPlanner(general, known="partly")
+
+
+@settings(max_examples=60, deadline=None)
+@given(case=grids_with_pair(max_side=20), radius=st.integers(1, 3), corner_cutting=st.booleans())
+def test_the_known_maps_search_arrays_are_those_of_its_passable_cells(case, radius, corner_cutting):
+    """A sensed plan's A* arrays start from an open map's moves (cached per size) with the start
+    window's walls blocked one by one; they must be what A* builds from the known map itself,
+    and stay so as later windows block more."""
+    grid, start, goal = case
+    sensed = SensedRoute(grid, start, goal, radius, corner_cutting)
+
+    def scratch() -> np.ndarray:
+        known = Grid(sensed.km.passable.copy(), name="known")
+        return AStar(known, 8, corner_cutting).search_space().cellb[0::2]
+
+    assert np.array_equal(sensed.space.cellb[0::2], scratch())
+    for cell in grid.free_cells()[:: max(1, len(grid.free_cells()) // 5)]:
+        sensed.sense((int(cell[0]), int(cell[1])))
+        assert np.array_equal(sensed.space.cellb[0::2], scratch())

@@ -332,6 +332,23 @@ class SearchSpace(NamedTuple):
     gen: np.ndarray
 
 
+def new_search_space(cellb: np.ndarray, pw: int, eight: bool, free_cells: int) -> SearchSpace:
+    """Fresh work arrays round ``cellb`` (a map's legal-move bytes, :class:`SearchSpace`) for a
+    map of padded width ``pw`` with at most ``free_cells`` free cells."""
+    cap = free_cells + 8  # + the heap's sentinel slots
+    return SearchSpace(
+        cellb,
+        pw,
+        eight,
+        np.zeros(cellb.size, dtype=np.int64),  # 2 per padded cell, as cellb
+        np.empty(cap, dtype=np.float64),
+        np.empty(cap, dtype=np.int32),
+        np.empty(cap, dtype=np.int32),
+        np.empty(2 * cap, dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
+    )
+
+
 @numba.njit(cache=True, nogil=True)
 def find_path(space: SearchSpace, sx: int, sy: int, gx: int, gy: int) -> tuple[int, int, float]:
     """A* on ``space`` from cell ``(sx, sy)`` to ``(gx, gy)`` (both free); returns ``(cells,
@@ -377,18 +394,8 @@ class AStar:
         self._free = padded.tobytes()  # for the fast validity test in plan()
         self._eight = connectivity == 8
         # Grid caps maps at 2^28 cells, so padded indices and heap positions fit int32.
-        cap = int(np.count_nonzero(grid.free)) + 8  # + the heap's sentinel slots
-        self._space = SearchSpace(
-            _cell_bytes(padded.ravel(), self._pw, self._eight, corner_cutting),
-            self._pw,
-            self._eight,
-            np.zeros(2 * padded.size, dtype=np.int64),
-            np.empty(cap, dtype=np.float64),
-            np.empty(cap, dtype=np.int32),
-            np.empty(cap, dtype=np.int32),
-            np.empty(2 * cap, dtype=np.int64),
-            np.zeros(1, dtype=np.int64),
-        )
+        cellb = _cell_bytes(padded.ravel(), self._pw, self._eight, corner_cutting)
+        self._space = new_search_space(cellb, self._pw, self._eight, int(np.count_nonzero(grid.free)))
 
     def search_space(self) -> SearchSpace:
         """The map's work arrays, for a compiled caller's own queries (:func:`find_path`) that

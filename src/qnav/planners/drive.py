@@ -81,7 +81,7 @@ from qnav.planners.slots import (
 )
 from qnav.robot.actions import ACTION_ROTATION, N_ACTIONS, Action
 from qnav.robot.headings import HEADING_DX, HEADING_DY, STEP_LENGTH
-from qnav.robot.kinematics import step_geometry
+from qnav.robot.kinematics import HEADING_MASK, step_geometry
 from qnav.robot.map_arrays import MapView
 from qnav.robot.sensing import goal_direction, goal_distance
 
@@ -113,7 +113,7 @@ class Limits(NamedTuple):
     cell_memory: int = 0
     #: 1: a forward step only where it brings the robot one octile-shortest step nearer the
     #: goal (global-local's legs: the policy chooses the staircase and the turns, never a
-    #: detour; where the shield leaves nothing else, forward as the shield allows it).
+    #: detour; where the SCP forces a forward that is not, the turn onto a shortest heading).
     shortest: int = 0
 
 
@@ -199,7 +199,7 @@ def _shortest_only(x, y, h, gx, gy, mask):  # type: ignore[no-untyped-def]
     if rest != 0:
         return rest
     for turn in (_LEFT45, _RIGHT45):
-        if _is_shortest(x, y, (h + ACTION_ROTATION[turn]) & 7, gx, gy):
+        if _is_shortest(x, y, (h + ACTION_ROTATION[turn]) & HEADING_MASK, gx, gy):
             rest |= np.int64(1) << turn
     return rest if rest != 0 else mask
 

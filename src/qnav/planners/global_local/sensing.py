@@ -18,12 +18,13 @@ not cut is still a shortest one on what is known.
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from qnav.planners.astar import AStar, SearchSpace, block_cell
+from qnav.planners.astar import AStar, SearchSpace, block_cell, new_search_space
 from qnav.planners.dstar_lite import DStarLite
 from qnav.robot.knowledge import BLOCKED, Knowledge, sense_window
 from qnav.world.grid import Cell, Grid
@@ -97,6 +98,17 @@ def route_cut(route, at, passable, corner_cutting):  # type: ignore[no-untyped-d
     return False
 
 
+@functools.lru_cache(maxsize=4)
+def _open_moves(height: int, width: int, corner_cutting: bool) -> np.ndarray:
+    """The legal-move bytes (:attr:`~qnav.planners.astar.SearchSpace.cellb`, 8-connected) of an
+    open map of this size: what every sensed plan's known map is before its first window.
+    Read-only: a plan takes a copy."""
+    open_map = Grid(np.ones((height, width), dtype=bool), name="open")
+    moves = AStar(open_map, 8, corner_cutting).search_space().cellb
+    moves.flags.writeable = False
+    return moves
+
+
 class SensedRoute:
     """One sensed plan's knowledge and its D* Lite (the Python side of :class:`KnownMap`).
 
@@ -113,9 +125,15 @@ class SensedRoute:
         self.knowledge = Knowledge.unseen(grid.shape, radius)
         self.knowledge.sense(self.truth, start)
         passable = np.ascontiguousarray(self.knowledge.passable())
-        padded = np.zeros((grid.height + 2, grid.width + 2), dtype=np.uint8)
-        padded[1:-1, 1:-1] = passable
-        self.space: SearchSpace = AStar(Grid(passable.copy(), name="known"), 8, corner_cutting).search_space()
+        # The known map's A* arrays: an open map's legal moves (built once per map size), then
+        # the walls the start's window showed, blocked one by one as later sensings block them.
+        h, w = grid.shape
+        padded = np.zeros((h + 2, w + 2), dtype=np.uint8)
+        padded[1:-1, 1:-1] = 1
+        moves = _open_moves(h, w, corner_cutting).copy()
+        self.space: SearchSpace = new_search_space(moves, w + 2, True, h * w)
+        for y, x in np.argwhere(~passable).tolist():
+            block_cell(self.space, padded.ravel(), x, y, corner_cutting)
         self.km = KnownMap(
             self.knowledge.known,
             self.truth,
