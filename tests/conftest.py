@@ -31,10 +31,17 @@ import shutil
 import sys
 import tempfile
 from collections.abc import Iterator
+from pathlib import Path
 
 _OWN_NUMBA_CACHE = None if os.environ.get("NUMBA_CACHE_DIR") else tempfile.mkdtemp(prefix="qnav-numba-")
 if _OWN_NUMBA_CACHE is not None:
     os.environ["NUMBA_CACHE_DIR"] = _OWN_NUMBA_CACHE
+# The run's cache is "fresh" when it is still empty as the run starts (decided once, before any
+# worker starts: the workers inherit the variable); see ``fresh_numba_cache`` below.
+_FRESH = "QNAV_TEST_FRESH_NUMBA_CACHE"
+if _FRESH not in os.environ and "PYTEST_XDIST_WORKER" not in os.environ:
+    _cache = os.environ["NUMBA_CACHE_DIR"]
+    os.environ[_FRESH] = _cache if not os.path.isdir(_cache) or not os.listdir(_cache) else ""
 
 import pytest  # noqa: E402  (after the cache is chosen: nothing above may import numba)
 from hypothesis import HealthCheck, settings  # noqa: E402
@@ -48,6 +55,35 @@ from qnav.world.load import load_map  # noqa: E402
 def pytest_unconfigure(config: pytest.Config) -> None:
     if _OWN_NUMBA_CACHE is not None:
         shutil.rmtree(_OWN_NUMBA_CACHE, ignore_errors=True)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Tests marked ``fills_numba_cache`` go first (every worker reorders alike, so the first one
+    opens the first worker's share of the run)."""
+    items.sort(key=lambda item: item.get_closest_marker("fills_numba_cache") is None)  # stable
+
+
+_tests_begun = 0
+
+
+@pytest.hookimpl(tryfirst=True)  # before the fixtures are set up
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    global _tests_begun
+    _tests_begun += 1
+
+
+@pytest.fixture
+def fresh_numba_cache(tmp_path: Path) -> Path:
+    """An empty numba cache for a test whose real processes must compile from nothing (mark the
+    test ``fills_numba_cache``). When the run's own cache was empty as the run began and this is
+    the first test of its process, that is the run's cache: what the test compiles, the rest of
+    the run then finds (instead of compiling every kernel twice). Another worker may be writing
+    into it meanwhile, but its first kernel takes seconds to compile, longer than the test's
+    first process takes to look its kernels up. Otherwise, a new empty folder."""
+    shared = os.environ.get(_FRESH, "")
+    if _tests_begun == 1 and shared and shared == os.environ.get("NUMBA_CACHE_DIR"):
+        return Path(shared)
+    return tmp_path / "numba-cache"
 
 
 @pytest.fixture(autouse=True)

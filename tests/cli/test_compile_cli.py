@@ -1,6 +1,7 @@
 """``qnav compile`` fills numba's cache: afterwards a plan by a learned planner compiles nothing
 (no notice on stderr), and a second ``qnav compile`` finds every step cached. Real processes
-with their own empty cache, so the first run really compiles."""
+with an empty cache (``fresh_numba_cache``: the run's own when it is still empty), so the first
+run really compiles."""
 
 from __future__ import annotations
 
@@ -22,8 +23,9 @@ def _qnav(*argv: str, cache: Path) -> subprocess.CompletedProcess[str]:
 
 
 @pytest.mark.slow
-def test_compile_fills_the_cache_every_command_then_finds(tmp_path: Path) -> None:
-    cache = tmp_path / "cache"
+@pytest.mark.fills_numba_cache
+def test_compile_fills_the_cache_every_command_then_finds(fresh_numba_cache: Path) -> None:
+    cache = fresh_numba_cache
     first = _qnav("compile", cache=cache)
     assert first.returncode == 0, first.stderr
     lines = first.stderr.splitlines()
