@@ -26,6 +26,16 @@ def qnav(capsys: pytest.CaptureFixture[str]) -> Callable[..., Run]:
     return run
 
 
+@pytest.fixture(scope="session")
+def table_only_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A model as plain ``qnav train`` writes it: a Q-table of the paper map and no network
+    (trained once per run; the tests only read the file)."""
+    path = tmp_path_factory.mktemp("table") / "table-only.npz"
+    code = main(["train", "--map", "builtin:paper-20x20", "--episodes", "300", "--out", str(path), "--quiet"])
+    assert code == 0
+    return path
+
+
 @pytest.fixture
 def refused(qnav: Callable[..., Run]) -> Callable[..., str]:
     """``refused([argv...], *words)`` runs qnav and asserts a one-line refusal naming ``words``."""

@@ -26,17 +26,6 @@ def small_model(tmp_path_factory):
     return save_model(model, tmp_path_factory.mktemp("model") / "small.npz")
 
 
-@pytest.fixture(scope="module")
-def table_only(tmp_path_factory):
-    """A model as plain ``qnav train`` writes it: a Q-table and no network."""
-    from qnav.cli.main import main
-
-    path = tmp_path_factory.mktemp("table") / "table-only.npz"
-    code = main(["train", "--map", "builtin:paper-20x20", "--episodes", "300", "--out", str(path), "--quiet"])
-    assert code == 0
-    return path
-
-
 @pytest.mark.parametrize("value", ["0", "-2"])
 @pytest.mark.parametrize("planner", ["astar", "dijkstra", "hybrid", "global-local"])
 def test_plan_refuses_a_spacing_below_one_for_every_planner(refused, small_model, planner, value):
@@ -59,9 +48,9 @@ def test_a_spacing_of_one_or_more_is_accepted_by_astar(qnav):
 
 
 @pytest.mark.parametrize("planner", ["global-local", "hybrid"])
-def test_a_model_without_the_network_is_refused_naming_planner_and_file(refused, table_only, planner):
+def test_a_model_without_the_network_is_refused_naming_planner_and_file(refused, table_only_file, planner):
     refused(
-        ["plan", "--model", table_only, "--planner", planner, *QUERY],
+        ["plan", "--model", table_only_file, "--planner", planner, *QUERY],
         f"planner {planner}:",
         "table-only.npz",
         "no network trained on its Q-table",
@@ -70,7 +59,7 @@ def test_a_model_without_the_network_is_refused_naming_planner_and_file(refused,
         [
             "evaluate",
             "--model",
-            table_only,
+            table_only_file,
             "--map",
             "builtin:paper-20x20",
             "--pairs",

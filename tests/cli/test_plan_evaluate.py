@@ -35,17 +35,6 @@ def model_file(tmp_path_factory, paper_model):
     return save_model(paper_model, tmp_path_factory.mktemp("model") / "m.npz")
 
 
-@pytest.fixture(scope="module")
-def table_only_file(tmp_path_factory):
-    """A model as plain ``qnav train`` writes it: a Q-table and no network."""
-    from qnav.cli.main import main
-
-    path = tmp_path_factory.mktemp("table") / "t.npz"
-    code = main(["train", "--map", "builtin:paper-20x20", "--episodes", "300", "--out", str(path), "--quiet"])
-    assert code == 0
-    return path
-
-
 def _json(run) -> dict:  # type: ignore[no-untyped-def]
     assert run.err == "", run.err
     return json.loads(run.out)

@@ -11,27 +11,16 @@ import pytest
 
 from qnav.errors import ArgumentError
 from qnav.learn import netfit, network
-from qnav.learn.hybrid import table_dataset
 from qnav.learn.network import FAST_FIT, RULES, NetworkConfig, agreement, fit, split
-from qnav.learn.qlearning import TrainConfig, train
-from qnav.world.load import load_map
 
 FAST = NetworkConfig(**FAST_FIT)
 FULL_BATCH = NetworkConfig(**network.FULL_BATCH)  # the fitting before issue 20
 
 
-@pytest.fixture(scope="module")
-def paper_data() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    result = train(load_map("builtin:paper-20x20"), TrainConfig(), seed=0)
-    x, y = table_dataset(result.table, "paper")
-    tr, ho = split(len(y), 0.2, seed=0)
-    return x, y, tr, ho
-
-
-def test_blas_is_held_to_the_threads_asked_for_while_fitting(monkeypatch, paper_data):
+def test_blas_is_held_to_the_threads_asked_for_while_fitting(monkeypatch, paper_table_data):
     from threadpoolctl import threadpool_info
 
-    x, y, tr, _ = paper_data
+    x, y, tr, _ = paper_table_data
     seen: list[list[int]] = []
     real = netfit.train
 
@@ -49,8 +38,8 @@ def test_blas_is_held_to_the_threads_asked_for_while_fitting(monkeypatch, paper_
 
 @pytest.mark.slow
 @pytest.mark.parametrize("rule", RULES)
-def test_the_fast_fit_is_deterministic_and_agrees_at_least_as_well(rule, paper_data):
-    x, y, tr, ho = paper_data
+def test_the_fast_fit_is_deterministic_and_agrees_at_least_as_well(rule, paper_table_data):
+    x, y, tr, ho = paper_table_data
     fast = dataclasses.replace(FAST, rule=rule)
     logs: list[netfit.FitLog] = []
     a = fit(x[tr], y[tr], fast, seed=3, log=logs)
@@ -70,8 +59,8 @@ def test_blas_threads_below_one_are_refused():
 
 
 @pytest.mark.parametrize(("patience_steps", "rule"), [(0, "paper"), (200, "paper"), (200, "backprop")])
-def test_the_patience_is_at_least_patience_steps_in_whole_epochs(patience_steps, rule, paper_data):
-    x, y, tr, _ = paper_data
+def test_the_patience_is_at_least_patience_steps_in_whole_epochs(patience_steps, rule, paper_table_data):
+    x, y, tr, _ = paper_table_data
     cfg = dataclasses.replace(FAST, rule=rule, tolerance=0.0, patience_steps=patience_steps)
     logs: list[netfit.FitLog] = []
     fit(x[tr], y[tr], cfg, seed=1, log=logs)

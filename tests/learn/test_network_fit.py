@@ -17,20 +17,8 @@ from qnav.learn.agreement import (
     majority_action,
     majority_agreement,
 )
-from qnav.learn.hybrid import table_dataset
-from qnav.learn.network import RULES, WIDE, Network, NetworkConfig, fit, split
-from qnav.learn.qlearning import TrainConfig, train
+from qnav.learn.network import RULES, WIDE, Network, NetworkConfig, fit
 from qnav.learn.state import N_FEATURES
-from qnav.world.load import load_map
-
-
-@pytest.fixture(scope="module")
-def paper_table_data() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A converged table of the paper map (fixed start and goal, seed 0) as the net's data."""
-    result = train(load_map("builtin:paper-20x20"), TrainConfig(), seed=0)
-    x, y = table_dataset(result.table, "paper")
-    train_idx, held_idx = split(len(y), 0.2, seed=0)
-    return x, y, train_idx, held_idx
 
 
 @pytest.mark.parametrize("rule", RULES)
