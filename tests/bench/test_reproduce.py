@@ -182,7 +182,7 @@ def test_own_claims_state_the_measured_epsilon_factor_and_the_majority_baseline(
 def test_reproduce_takes_over_another_suites_folder_only_with_force(tmp_path, capsys):
     """The refusal names ``--force``, and ``bench reproduce`` has it, as ``bench suite`` does."""
     out = tmp_path / "results"
-    assert main(["-q", "bench", "suite", "--suite", "smoke", "--out", str(out), "--workers", "1"]) == 0
+    assert main(["-q", "bench", "suite", "--suite", "smoke", "--out", str(out), "--backend", "serial"]) == 0
     capsys.readouterr()
     assert main(["-q", "bench", "reproduce", "--out", str(out)]) == 2
     err = capsys.readouterr().err

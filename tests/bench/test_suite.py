@@ -135,7 +135,7 @@ def test_a_failing_job_is_recorded_and_the_others_go_on(tmp_path):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert len(summary["failed_jobs"]) == 1 and "disk on fire" in summary["failed_jobs"][0]["error"]
     # The failed job is tried again on the next run.
-    rerun = run_suite(suite, tmp_path)
+    rerun = run_suite(suite, tmp_path, backend="serial")
     assert rerun.ran == [bad] and not rerun.failed
 
 
@@ -274,7 +274,7 @@ def test_files_of_jobs_the_suite_no_longer_has_are_left_out(smoke_run, tmp_path)
     stale.with_suffix(".json").write_text(
         '{"status": "error", "map": "x", "regime": "y", "seed": 9, "error": "e"}'
     )
-    again = run_suite(suite, copy)
+    again = run_suite(suite, copy, backend="serial")
     assert len(again.skipped) == len(suite.jobs())
     assert (copy / "results.csv").read_text() == (out / "results.csv").read_text()
     assert json.loads((copy / "summary.json").read_text())["failed_jobs"] == []

@@ -54,7 +54,7 @@ def test_bad_generalise_entries(text: str, fault: str) -> None:
 
 
 def test_a_model_regime_runs_on_generated_maps_and_writes_its_tables(tmp_path) -> None:
-    run = run_suite(parse_suite(SUITE, "g.toml"), tmp_path / "out", backend="local", workers=1)
+    run = run_suite(parse_suite(SUITE, "g.toml"), tmp_path / "out", backend="serial")
     assert not run.failed
     rows = read_rows(tmp_path / "out" / "results.csv")
     maps = {r["map"] for r in rows}

@@ -121,7 +121,7 @@ def test_the_cli_writes_unknown_md_beside_the_figures(tmp_path: Path, capsys) ->
     suite_file = tmp_path / "tiny.toml"
     suite_file.write_text(TINY)
     out = tmp_path / "out"
-    assert main(["bench", "suite", "--suite", str(suite_file), "--out", str(out), "--workers", "1"]) == 0
+    assert main(["bench", "suite", "--suite", str(suite_file), "--out", str(out), "--backend", "serial"]) == 0
     assert "unknown.md" in capsys.readouterr().out
     assert (out / "unknown.md").read_text().startswith("# Unknown terrain")
 
