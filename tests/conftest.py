@@ -26,6 +26,7 @@ failing whichever test happens to count pyplot's figures next.
 
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import sys
@@ -46,7 +47,7 @@ if _FRESH not in os.environ and "PYTEST_XDIST_WORKER" not in os.environ:
 import pytest  # noqa: E402  (after the cache is chosen: nothing above may import numba)
 from hypothesis import HealthCheck, settings  # noqa: E402
 
-from qnav.learn.model import Model  # noqa: E402
+from qnav.learn.model import Model, load_model, save_model  # noqa: E402
 from qnav.learn.qlearning import QLearningConfig, TrainConfig  # noqa: E402
 from qnav.planners.pipeline import HybridConfig, run_pipeline  # noqa: E402
 from qnav.world.load import load_map  # noqa: E402
@@ -108,11 +109,26 @@ settings.register_profile(
 settings.load_profile("qnav")
 
 
-@pytest.fixture(scope="session")
-def paper_model() -> Model:
-    """A small model, trained once per test run: random starts and goals on the paper map, two
-    short hybrid cycles (the table, the hybrid's network and the ANN-only network). Test modules
-    take a deep copy, so none sees another's changes."""
+def _train_paper_model() -> Model:
     config = TrainConfig(learning=QLearningConfig(episodes=2000, start_goal="random"))
     hybrid = HybridConfig(max_cycles=2, ann_samples=2000)
     return run_pipeline(load_map("builtin:paper-20x20"), config, hybrid, seed=0).model
+
+
+@pytest.fixture(scope="session")
+def paper_model(tmp_path_factory: pytest.TempPathFactory) -> Model:
+    """A small model, trained once per test run: random starts and goals on the paper map, two
+    short hybrid cycles (the table, the hybrid's network and the ANN-only network). Test modules
+    take a deep copy, so none sees another's changes.
+
+    The first process to ask trains and saves it in the run's temporary folder (under
+    pytest-xdist, the folder above the workers' own, which they share; a lock makes the others
+    wait), and every process loads that file, the one that trained it too: the workers test the
+    same model and the run trains it once."""
+    base = tmp_path_factory.getbasetemp()
+    path = (base.parent if "PYTEST_XDIST_WORKER" in os.environ else base) / "paper-model.npz"
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not path.exists():
+            save_model(_train_paper_model(), path)
+    return load_model(path)
