@@ -39,17 +39,22 @@ demo: $(DEMO_STAMP)
 JOBS   ?= 2
 XDIST  := $(if $(filter 0,$(JOBS)),,-n $(JOBS) --dist worksteal)
 
+# Python's bytecode is written even where PYTHONDONTWRITEBYTECODE is set: without it every test
+# worker and every `qnav` subprocess of a test compiles qnav's sources again, and pytest rewrites
+# every test file's asserts again on every run (about 10 s a worker). __pycache__ is ignored by git.
+PYC := PYTHONDONTWRITEBYTECODE=
+
 # Every test run compiles into a fresh numba cache, removed after (a kept cache can hold code
 # compiled from a helper that has since been edited: numba does not notice edits to inlined helpers).
 test: $(STAMP)
 	$(VENV)/bin/ruff check src tests
 	@cache=$$(mktemp -d "$${TMPDIR:-/tmp}/qnav-numba-XXXXXX") && trap 'rm -rf "$$cache"' EXIT && \
 	  echo "NUMBA_CACHE_DIR=$$cache $(PY) -m pytest -q $(XDIST)" && \
-	  NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q $(XDIST)
+	  $(PYC) NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q $(XDIST)
 
 # The inner loop: everything but the tests marked @pytest.mark.slow (the demo, suites, Ray).
 test-fast: $(STAMP)
-	$(PY) -m pytest -q -m "not slow" $(XDIST)
+	$(PYC) $(PY) -m pytest -q -m "not slow" $(XDIST)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests
