@@ -170,7 +170,7 @@ def add_spacing_option(parser: argparse.ArgumentParser) -> None:
         metavar="NAME=VALUE",
         help="a planner setting, repeatable; global-local: spacing, stall_budget (or none: per "
         "leg), max_replans, steps_per_side, max_revisits, recover, waypoints (sight, fixed, "
-        "clearance), align (true/false)",
+        "clearance), align and shortest (true/false)",
     )
 
 
