@@ -8,6 +8,7 @@ import pytest
 
 from qnav.bench.startup import bench_startup
 from qnav.cli.main import main
+from qnav.errors import QnavError
 
 
 def test_ratios_are_each_commands_fastest_round_over_the_peers() -> None:
@@ -21,9 +22,7 @@ def test_ratios_are_each_commands_fastest_round_over_the_peers() -> None:
 
 
 def test_a_failing_command_is_not_timed_as_if_it_answered() -> None:
-    import subprocess
-
-    with pytest.raises(subprocess.CalledProcessError):
+    with pytest.raises(QnavError, match=r"^bench startup: qnav nosuch exited 2: .*invalid choice"):
         bench_startup([("nosuch",)], rounds=1)
 
 

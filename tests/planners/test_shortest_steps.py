@@ -14,9 +14,12 @@ from qnav.learn.model import Model, load_model
 from qnav.planners.astar import astar
 from qnav.planners.drive import _shortest_only
 from qnav.planners.global_local import GlobalLocalPlanner
+from qnav.planners.learned import LearnedPlanner, untrained_model
 from qnav.robot.actions import Action
 from qnav.robot.headings import Heading
+from qnav.robot.map_arrays import MapSet
 from qnav.world.generators.random_field import random_field
+from qnav.world.grid import Grid
 from qnav.world.load import load_map
 
 F, L45, R45, L90 = (1 << int(a) for a in (Action.FORWARD, Action.LEFT45, Action.RIGHT45, Action.LEFT90))
@@ -28,16 +31,23 @@ def general() -> Model:
     return load_model("builtin:general")
 
 
+def _view(grid: Grid):  # type: ignore[no-untyped-def]
+    return MapSet.build([grid]).view()
+
+
+OPEN = _view(Grid(np.ones((16, 16), dtype=bool), name="open"))
+
+
 def test_forward_stays_where_it_is_a_shortest_step() -> None:
     # East toward a goal 5 east and 2 up (rows grow downward): east is on a shortest staircase.
-    assert _shortest_only(0, 5, E, 5, 3, F | L45 | R45) == F | L45 | R45
+    assert _shortest_only(OPEN, 3, 8, E, 8, 6, F | L45 | R45) == F | L45 | R45
     # Northeast toward the same goal: also shortest (one of the two headings of the staircase).
-    assert _shortest_only(0, 5, NE, 5, 3, F | L45) == F | L45
+    assert _shortest_only(OPEN, 3, 8, NE, 8, 6, F | L45) == F | L45
 
 
 def test_forward_goes_where_it_would_be_a_detour() -> None:
     # East toward a goal straight up: a step east is no step nearer along any shortest path.
-    assert _shortest_only(0, 5, E, 0, 0, F | L45 | L90) == L45 | L90
+    assert _shortest_only(OPEN, 3, 8, E, 3, 2, F | L45 | L90) == L45 | L90
 
 
 def test_a_forward_only_mask_becomes_the_turn_onto_the_staircase() -> None:
@@ -45,9 +55,23 @@ def test_a_forward_only_mask_becomes_the_turn_onto_the_staircase() -> None:
     # heading northwest toward (2, 13), due west, forward (to (2, 12)) is a detour: the turn
     # left 45 degrees, to west, is the heading of the shortest step.
     nw = int(Heading.NORTHWEST)
-    assert _shortest_only(3, 13, nw, 2, 13, F) == L45
-    # Where neither 45-degree turn leads onto a shortest heading, the shield's forward stays.
-    assert _shortest_only(0, 0, E, 0, 9, F) == F
+    assert _shortest_only(OPEN, 3, 13, nw, 2, 13, F) == L45
+
+
+def test_a_blocked_staircase_leaves_the_shields_mask() -> None:
+    """Where no shortest step is legal (the one cell of an axis-straight staircase is a wall),
+    forward is not taken away: the drive must be free to go round."""
+    free = np.ones((5, 7), dtype=bool)
+    free[2, 3] = False
+    walled = _view(Grid(free, name="wall"))
+    # At (2, 2) the only shortest heading toward (5, 2), east, faces the wall: northeast's step
+    # (a detour) stays allowed, and no turn is forced onto the blocked east.
+    assert _shortest_only(walled, 2, 2, NE, 5, 2, F | L45 | R45) == F | L45 | R45
+    assert _shortest_only(walled, 2, 2, NE, 5, 2, F) == F
+    rule = LearnedPlanner(untrained_model(), "rule")
+    for shortest in (False, True):
+        drive = rule.drive(Grid(free, name="wall"), (1, 2, E), (5, 2), 50, shortest=shortest)
+        assert drive.reason == "" and drive.cells()[-1] == (5, 2)
 
 
 def test_on_an_open_map_every_path_is_as_short_as_astars(general: Model) -> None:

@@ -9,11 +9,16 @@ issue 20 is at most 3 times the peer.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
+
+import qnav
+from qnav.errors import QnavError
 
 #: The commands timed by default: the ones a user types first.
 DEFAULT_COMMANDS: tuple[tuple[str, ...], ...] = (
@@ -38,10 +43,22 @@ class StartupTime:
     ratio: float
 
 
-def _wall(argv: Sequence[str]) -> float:
+def _wall(argv: Sequence[str], env: dict[str, str]) -> float:
     begin = time.perf_counter()
-    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
-    return time.perf_counter() - begin
+    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True)
+    took = time.perf_counter() - begin
+    if done.returncode != 0:
+        last = (done.stderr.strip().splitlines() or ["no message"])[-1]
+        raise QnavError(f"bench startup: {' '.join(argv[2:])} exited {done.returncode}: {last}")
+    return took
+
+
+def _this_qnav() -> dict[str, str]:
+    """The environment of a timed command: this process's, with this qnav's folder first on the
+    path, so the command run is the qnav being measured and not another installed copy."""
+    src = str(Path(qnav.__file__).resolve().parents[1])
+    path = os.environ.get("PYTHONPATH", "")
+    return {**os.environ, "PYTHONPATH": src + (os.pathsep + path if path else "")}
 
 
 def bench_startup(
@@ -53,10 +70,11 @@ def bench_startup(
     and the peer run once per round, in turn, ``rounds`` times; the fastest round of each counts.
     ``progress(round)`` is called after each round."""
     lines = [PEER, *([sys.executable, "-m", "qnav", *c] for c in commands)]
+    env = _this_qnav()
     best = [float("inf")] * len(lines)
     for r in range(rounds):
         for i, argv in enumerate(lines):
-            best[i] = min(best[i], _wall(argv))
+            best[i] = min(best[i], _wall(argv, env))
         if progress is not None:
             progress(r + 1)
     peer = best[0]

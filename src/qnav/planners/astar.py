@@ -332,6 +332,13 @@ class SearchSpace(NamedTuple):
     gen: np.ndarray
 
 
+def move_bytes(padded: np.ndarray, eight: bool = True, corner_cutting: bool = False) -> np.ndarray:
+    """The legal-move bytes of :attr:`SearchSpace.cellb` (uint8, 2 per padded cell) for the
+    passable map ``padded`` (uint8 ``(H + 2, W + 2)``, 1 passable, a blocked border)."""
+    flat = np.ascontiguousarray(padded, dtype=np.uint8).ravel()
+    return _cell_bytes(flat, padded.shape[1], eight, corner_cutting)
+
+
 def new_search_space(cellb: np.ndarray, pw: int, eight: bool, free_cells: int) -> SearchSpace:
     """Fresh work arrays round ``cellb`` (a map's legal-move bytes, :class:`SearchSpace`) for a
     map of padded width ``pw`` with at most ``free_cells`` free cells."""
@@ -394,7 +401,7 @@ class AStar:
         self._free = padded.tobytes()  # for the fast validity test in plan()
         self._eight = connectivity == 8
         # Grid caps maps at 2^28 cells, so padded indices and heap positions fit int32.
-        cellb = _cell_bytes(padded.ravel(), self._pw, self._eight, corner_cutting)
+        cellb = move_bytes(padded, self._eight, corner_cutting)
         self._space = new_search_space(cellb, self._pw, self._eight, int(np.count_nonzero(grid.free)))
 
     def search_space(self) -> SearchSpace:

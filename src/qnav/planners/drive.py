@@ -80,8 +80,8 @@ from qnav.planners.slots import (
     Y,
 )
 from qnav.robot.actions import ACTION_ROTATION, N_ACTIONS, Action
-from qnav.robot.headings import HEADING_DX, HEADING_DY, STEP_LENGTH
-from qnav.robot.kinematics import HEADING_MASK, step_geometry
+from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS, STEP_LENGTH
+from qnav.robot.kinematics import HEADING_MASK, ahead_free, step_geometry
 from qnav.robot.map_arrays import MapView
 from qnav.robot.sensing import goal_direction, goal_distance
 
@@ -188,18 +188,33 @@ def _is_shortest(x, y, h, gx, gy):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _shortest_only(x, y, h, gx, gy, mask):  # type: ignore[no-untyped-def]
+def _open_shortest(view, x, y, h, gx, gy):  # type: ignore[no-untyped-def]
+    """Whether heading ``h`` gives an octile-shortest step toward ``(gx, gy)`` that is legal."""
+    return _is_shortest(x, y, h, gx, gy) and ahead_free(view, x, y, h)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _shortest_only(view, x, y, h, gx, gy, mask):  # type: ignore[no-untyped-def]
     """``mask`` without forward where the step ahead is no octile-shortest step toward
-    ``(gx, gy)``. Where that leaves nothing (the SCP forces forward while the goal is within 45
-    degrees of the heading: its goal-seeking rule, not a guard against walls), the 45-degree
-    turns to a heading whose step is a shortest one instead: a turn in place hits nothing."""
+    ``(gx, gy)``, as long as some heading has a legal shortest step (else the shortest
+    staircase is blocked here and the drive may detour: ``mask`` as it is). Where that leaves
+    nothing (the SCP forces forward with the goal exactly 45 degrees off the heading: its
+    goal-seeking rule, not a guard against walls), the 45-degree turns onto a heading with a
+    legal shortest step instead: a turn in place hits nothing."""
     if mask & _FORWARD_BIT == 0 or _is_shortest(x, y, h, gx, gy):
+        return mask
+    blocked = True
+    for other in range(N_HEADINGS):
+        if _open_shortest(view, x, y, other, gx, gy):
+            blocked = False
+            break
+    if blocked:
         return mask
     rest = mask & ~_FORWARD_BIT
     if rest != 0:
         return rest
     for turn in (_LEFT45, _RIGHT45):
-        if _is_shortest(x, y, (h + ACTION_ROTATION[turn]) & HEADING_MASK, gx, gy):
+        if _open_shortest(view, x, y, (h + ACTION_ROTATION[turn]) & HEADING_MASK, gx, gy):
             rest |= np.int64(1) << turn
     return rest if rest != 0 else mask
 
@@ -262,7 +277,7 @@ def drive_steps(policy, rules, view, limits, mem, n_steps):  # type: ignore[no-u
             break
         key, rel = _sense(view, rules, x, y, h, gx, gy)
         shield = _mask(view, x, y, h, rel)
-        mask = _shortest_only(x, y, h, gx, gy, shield) if limits.shortest else shield
+        mask = _shortest_only(view, x, y, h, gx, gy, shield) if limits.shortest else shield
         paper = _paper_key(view, rules, key, x, y, h, gx, gy, rel)
         n, decider, first = rank(policy, key, paper, rel, mask, mem)
         # A fallback: the table knew nothing (the ann's network and the rule are their own source).

@@ -24,8 +24,8 @@ The rules (docs/method.md, "Global-local", says the same for a reader of the pap
   turns in place to the heading nearest the waypoint's bearing (at most two turns the shield
   allows; none where it already forces forward). Turns add no length.
 - **Shortest steps** (``shortest``, on by default): the policy steps forward only where that is
-  an octile-shortest step toward the waypoint (:class:`~qnav.planners.drive.Limits`); where the
-  shield forces a forward that is not, the 45-degree turn onto a shortest heading instead.
+  an octile-shortest step toward the waypoint, while one is open (:class:`~qnav.planners.drive.Limits`);
+  where the shield forces a forward that is not, the 45-degree turn onto one instead.
 - **No progress**: a drive toward a waypoint that for its stall budget of steps in a row (moves
   and turns) has not got nearer to it (Euclidean) than it already was, or that loops (a pose
   entered more than ``max_revisits`` times, the hybrid's own rule), has stalled. The budget is

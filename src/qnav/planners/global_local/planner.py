@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -17,7 +18,7 @@ from qnav.planners.global_local.kernel import LegStatus, lengths_left
 from qnav.planners.global_local.legs import CUT, LegLoop
 from qnav.planners.global_local.recovery import pose_text
 from qnav.planners.global_local.sensing import SensedRoute
-from qnav.planners.global_local.settings import NAME, STALL_BUDGET, GlobalLocalSettings, WaypointRule
+from qnav.planners.global_local.settings import NAME, GlobalLocalSettings, WaypointRule
 from qnav.planners.global_local.walking import run_walking
 from qnav.planners.global_local.waypoints import clearance
 from qnav.planners.learned import LearnedPlanner, check_query
@@ -96,9 +97,11 @@ class GlobalLocalPlanner:
 
     Args:
         model: a trained model with the network trained on its Q-table (as the hybrid needs).
-        spacing, stall_budget, max_replans, steps_per_side, max_revisits, recover, waypoints,
-            align, shortest: the settings, checked by :class:`~.settings.GlobalLocalSettings` (which
-            says what each does); ``settings`` holds them, and each is an attribute too.
+        local, known, sense_radius: below; every other keyword is a setting by name
+            (``spacing``, ``stall_budget``, ``max_replans``, ``steps_per_side``,
+            ``max_revisits``, ``recover``, ``waypoints``, ``align``, ``shortest``), checked by
+            :class:`~.settings.GlobalLocalSettings` (which says what each does); ``settings``
+            holds them, and each is an attribute too.
         local: who drives between waypoints: ``"hybrid"`` (the learned policy, ``global-local``)
             or ``"rule"`` (the SCP's goal-seeking rule, no learning: ``global-rule``, which
             needs no trained model, only its settings).
@@ -112,24 +115,17 @@ class GlobalLocalPlanner:
     def __init__(
         self,
         model: Model,
-        spacing: int = 8,
-        stall_budget: int | None = STALL_BUDGET,
-        max_replans: int = 50,
-        steps_per_side: int = 4,
-        max_revisits: int = 3,
-        recover: bool = True,
-        waypoints: str | WaypointRule = WaypointRule.SIGHT,
-        align: bool = True,
-        shortest: bool = True,
         *,
         local: str = "hybrid",
         known: str = "full",
         sense_radius: int = WINDOW_RADIUS,
+        **chosen: Any,
     ) -> None:
-        self.settings = settings = GlobalLocalSettings(
-            spacing, stall_budget, max_replans, steps_per_side, max_revisits, recover,
-            waypoints, align, shortest,
-        )  # fmt: skip
+        names = [f.name for f in dataclasses.fields(GlobalLocalSettings)]
+        unknown = [key for key in chosen if key not in names]
+        if unknown:
+            raise ArgumentError(f"{NAME}: no setting {unknown[0]!r} (its settings: {', '.join(names)})")
+        self.settings = settings = GlobalLocalSettings(**chosen)
         self.spacing, self.stall_budget = settings.spacing, settings.stall_budget
         self.max_replans, self.steps_per_side = settings.max_replans, settings.steps_per_side
         self.recover, self.waypoints, self.align = settings.recover, settings.waypoints, settings.align

@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from qnav.planners.astar import AStar, SearchSpace, block_cell, new_search_space
+from qnav.planners.astar import SearchSpace, block_cell, move_bytes, new_search_space
 from qnav.planners.dstar_lite import DStarLite
 from qnav.robot.knowledge import BLOCKED, Knowledge, sense_window
 from qnav.world.grid import Cell, Grid
@@ -103,10 +103,18 @@ def _open_moves(height: int, width: int, corner_cutting: bool) -> np.ndarray:
     """The legal-move bytes (:attr:`~qnav.planners.astar.SearchSpace.cellb`, 8-connected) of an
     open map of this size: what every sensed plan's known map is before its first window.
     Read-only: a plan takes a copy."""
-    open_map = Grid(np.ones((height, width), dtype=bool), name="open")
-    moves = AStar(open_map, 8, corner_cutting).search_space().cellb
+    padded = np.zeros((height + 2, width + 2), dtype=np.uint8)
+    padded[1:-1, 1:-1] = 1
+    moves = move_bytes(padded, True, corner_cutting)
     moves.flags.writeable = False
     return moves
+
+
+@numba.njit(cache=True, nogil=True)
+def _block_all(space, padded, cells, width, corner_cutting):  # type: ignore[no-untyped-def]
+    """:func:`~qnav.planners.astar.block_cell` for each flat cell index of ``cells``."""
+    for c in cells:
+        block_cell(space, padded, c % width, c // width, corner_cutting)
 
 
 class SensedRoute:
@@ -132,8 +140,7 @@ class SensedRoute:
         padded[1:-1, 1:-1] = 1
         moves = _open_moves(h, w, corner_cutting).copy()
         self.space: SearchSpace = new_search_space(moves, w + 2, True, h * w)
-        for y, x in np.argwhere(~passable).tolist():
-            block_cell(self.space, padded.ravel(), x, y, corner_cutting)
+        _block_all(self.space, padded.ravel(), np.flatnonzero(~passable), w, corner_cutting)
         self.km = KnownMap(
             self.knowledge.known,
             self.truth,

@@ -68,12 +68,14 @@ class GlobalLocalSettings:
         recover: on a drive that would repeat one that already failed (same pose, same
             waypoint), let the route follower take it to the waypoint (``True``) or end the run
             with reason ``stuck`` (``False``).
-        waypoints: how far on the next waypoint is (:class:`~.waypoints.WaypointRule`:
+        waypoints: how far on the next waypoint is (:class:`WaypointRule`:
             ``"sight"``, ``"fixed"`` or ``"clearance"``).
         align: turn toward each waypoint before the policy drives to it.
         shortest: the policy steps forward only where that is an octile-shortest step toward
-            the waypoint (it chooses the staircase and when to turn, never a detour; where the
-            shield allows nothing else, forward as the shield allows).
+            the waypoint while one is open (it chooses the staircase and when to turn; a detour
+            only where walls block every shortest step); where the SCP forces a forward that
+            is no shortest step, the 45-degree turn onto one instead
+            (:class:`~qnav.planners.drive.Limits`).
     """
 
     spacing: int = 8
