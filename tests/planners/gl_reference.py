@@ -21,6 +21,7 @@ from qnav.planners.global_local import (
     GlobalLocalResult,
     WaypointRule,
 )
+from qnav.planners.global_local.kernel import leg_cap
 from qnav.planners.global_local.recovery import Pose3, follow_route, pose_text
 from qnav.planners.global_local.waypoints import visible
 from qnav.planners.learned import Drive, check_query
@@ -187,7 +188,9 @@ class PythonLoop:
                         turn.decisions = Decisions(route=len(turn.actions))
                         self._add(out, turn)
                         pose, budget_left = turn.poses[-1], budget_left - len(turn.actions)
-                leg = self.drive(grid, pose, target, budget_left, stall_budget, shortest=self.shortest)
+                # A leg takes at most leg_cap steps; one that reaches it failed (as a loop does).
+                most = min(budget_left, leg_cap(self.spacing))
+                leg = self.drive(grid, pose, target, most, stall_budget, shortest=self.shortest)
             self._add(out, leg)
             length += leg.length
             pose = leg.poses[-1]
@@ -200,7 +203,8 @@ class PythonLoop:
                 if stalled_at < math.inf and left[i] < stalled_at - 1e-6:  # past the hard stretch
                     stalled_at, spacing = math.inf, self.spacing
                 continue
-            if leg.reason.startswith(("step budget", "stuck")):
+            capped = leg.reason.startswith("step budget") and not repeat and most < budget_left
+            if leg.reason.startswith(("step budget", "stuck")) and not capped:
                 out.reason = (
                     f"step budget: {budget} steps without reaching the goal"
                     if leg.reason.startswith("step budget")

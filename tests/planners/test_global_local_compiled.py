@@ -151,3 +151,25 @@ def test_a_plan_after_other_drives_on_the_same_arrays_is_unchanged(model, known)
         _same(alone, planner.plan(grid, s, g, h))
         planner.plan(other, os, og, oh)  # leaves it empty, on arrays sized for another map
         _same(alone, planner.plan(grid, s, g, h))
+
+
+def test_a_leg_at_its_cap_fails_as_a_loop_does_in_both_loops(model, monkeypatch):
+    """A policy leg takes at most ``leg_cap`` steps (1,024 or more: never met by the default
+    legs). With a cap of 3 most legs meet it: the run goes on as after a loop (a replan, then
+    the route follower for a repeat), the compiled loop and the Python one alike, and the run
+    still arrives."""
+    import qnav.planners.global_local.legs as legs
+
+    from . import gl_reference
+
+    monkeypatch.setattr(legs, "leg_cap", lambda spacing: 3)
+    monkeypatch.setattr(gl_reference, "leg_cap", lambda spacing: 3)
+    planner = GlobalLocalPlanner(model, align=False)
+    grid = MAPS["room"]
+    capped = 0
+    for start, goal, heading in random_pairs(grid, 6, seed=3):
+        r = planner.plan(grid, start, goal, heading)
+        _same(PythonLoop(planner).plan(grid, start, goal, heading), r)
+        assert r.success
+        capped += r.recoveries
+    assert capped > 0  # the cap was met, and its legs were taken over

@@ -79,13 +79,22 @@ class LegStatus(IntEnum):
 
 # Settings ``cfg``: the waypoint rule (a WaypointCode), k, the stall budget (-1: per leg),
 # align, max_revisits, the step budget, max_replans, the goal, shortest (forward only on an
-# octile-shortest step toward the waypoint).
-RULE, K, STALL, ALIGN, MAX_REVISITS, BUDGET, MAX_REPLANS, GX, GY, SHORTEST = range(10)
-N_CFG = 10
+# octile-shortest step toward the waypoint), the most steps of one leg (:func:`leg_cap`).
+RULE, K, STALL, ALIGN, MAX_REVISITS, BUDGET, MAX_REPLANS, GX, GY, SHORTEST, LEG_CAP = range(11)
+N_CFG = 11
 
 #: The per-leg stall budget (``stall_budget=None``) is min(spacing, route cells to the
 #: waypoint) plus this: room for a half turn and a detour as long as the leg.
 LEG_STALL_SLACK = 4
+
+
+def leg_cap(spacing: int) -> int:
+    """The most steps one policy leg may take: 128 per cell of spacing, at least 1,024. A leg to
+    a waypoint at most ``spacing`` cells away ends long before (on arrival, or stalled after a
+    few steps that bring it no nearer), so the cap only bounds the drive arrays a plan needs:
+    sized for the run's whole step budget they were tens of megabytes on a large sensed map,
+    every page touched by the first plan. A leg that reaches it has failed, as a loop has."""
+    return max(1024, 128 * int(spacing))
 
 _GOAL, _OUT_OF_STEPS, _REPLANS = int(LegStatus.GOAL), int(LegStatus.OUT_OF_STEPS), int(LegStatus.REPLANS)
 _REPEAT, _LEG_COLLISION = int(LegStatus.REPEAT), int(LegStatus.COLLISION)
@@ -204,11 +213,12 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
             left -= n
         start_entered(mem, view, x, y, h, tx, ty)
         # No cell memory: the route leads.
-        limits = Limits(tx, ty, left, budget, cfg[MAX_REVISITS], -1, 0, cfg[SHORTEST])
+        most = min(left, cfg[LEG_CAP])
+        limits = Limits(tx, ty, most, budget, cfg[MAX_REVISITS], -1, 0, cfg[SHORTEST])
         if sensing:
-            status, cut = _drive_sensing(policy, rules, view, limits, mem, left, space, km, route, at)
+            status, cut = _drive_sensing(policy, rules, view, limits, mem, most, space, km, route, at)
         else:
-            status, cut = drive_steps(policy, rules, view, limits, mem, left + 1), False
+            status, cut = drive_steps(policy, rules, view, limits, mem, most + 1), False
         ints = mem.ints
         steps = ints[STEPS]
         u = st[STEPS]
@@ -222,7 +232,7 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
             st[c] += ints[c]
         fl[LENGTH] += mem.floats[LENGTH]
         x, y, h = ints[X], ints[Y], ints[H]
-        st[LEG_STATUS], st[LEG_STALL], st[LEG_MAX] = status, budget, left
+        st[LEG_STATUS], st[LEG_STALL], st[LEG_MAX] = status, budget, most
         st[LEG_CELLS], st[LEG_ENTERED] = i - at, ints[ENTERED]
         st[LEG_EX], st[LEG_EY], st[LEG_EH] = x, y, h
         forget(mem, view, steps + 1)
@@ -236,9 +246,9 @@ def drive_legs(drive, world, route, to_go, state, failed, mem, out):  # type: ig
         if status == _ARRIVED:
             arrive(st, fl, to_go, i, k)
             continue
-        if status == _STEP_BUDGET:
+        if status == _STEP_BUDGET and most == left:
             return _OUT_OF_STEPS, route, to_go, waypoints, failed
-        # Stalled or looped: remember the failure (by where the leg began).
+        # Stalled, looped or at the leg cap: remember the failure (by where the leg began).
         if row < 0:
             failed = _grown(failed, st[N_FAILED] + 1)
             row = st[N_FAILED]

@@ -14,6 +14,7 @@ from qnav.planners.global_local.kernel import (
     BUDGET,
     GX,
     GY,
+    LEG_CAP,
     MAX_REPLANS,
     MAX_REVISITS,
     N_CFG,
@@ -25,6 +26,7 @@ from qnav.planners.global_local.kernel import (
     arrive,
     drive_legs,
     failure_row,
+    leg_cap,
     lengths_left,
 )
 from qnav.planners.global_local.recovery import follow_route
@@ -99,14 +101,15 @@ class LegLoop:
             self.free, self.space, self.km = sensed.km.passable, sensed.space, sensed.km
         self.room = np.zeros((1, 1)) if room is None else np.ascontiguousarray(room, dtype=np.float64)
         self.budget = int(budget)
-        self.mem = local.leg_memory(self.budget, empty=True)  # drive_legs keeps it empty
+        cap = leg_cap(planner.spacing)
+        self.mem = local.leg_memory(min(self.budget, cap), empty=True)  # drive_legs keeps it empty
         self.cfg = np.zeros(N_CFG, dtype=np.int64)
         cfg = self.cfg
         cfg[RULE], cfg[K] = int(WaypointCode[planner.waypoints.name]), planner.spacing
         cfg[STALL] = -1 if planner.stall_budget is None else planner.stall_budget
         cfg[ALIGN], cfg[MAX_REVISITS], cfg[BUDGET] = int(planner.align), local.max_revisits, self.budget
         cfg[MAX_REPLANS], cfg[GX], cfg[GY] = planner.max_replans, goal[0], goal[1]
-        cfg[SHORTEST] = int(planner.shortest)
+        cfg[SHORTEST], cfg[LEG_CAP] = int(planner.shortest), cap
         self.route = route
         self.to_go = to_go
         self.st = np.zeros(N_PLAN, dtype=np.int64)

@@ -55,6 +55,7 @@ import numpy as np
 
 from qnav.planners.astar import AStar
 from qnav.planners.drive import DriveRun, Status
+from qnav.planners.global_local.kernel import leg_cap
 from qnav.planners.global_local.recovery import align_turns
 from qnav.planners.global_local.sensing import route_cut
 from qnav.planners.global_local.waypoints import WaypointCode, next_waypoint
@@ -162,7 +163,8 @@ class WalkingRun:
         self.live = LiveMaps(MapSet.build([grid], cc), schedule, cc)
         local = planner.local
         self.policy, self.rules = local.policy(), local.rules()
-        self.mem = local.leg_memory(self.budget)
+        self.leg_cap = leg_cap(planner.spacing)
+        self.mem = local.leg_memory(min(self.budget, self.leg_cap))
         self.patience = patience(schedule.period)
         self.belief = Belief(grid, planner.known, cc, self.patience)
         self.x, self.y = schedule.start
@@ -345,7 +347,7 @@ class WalkingRun:
             self.live.view,
             (self.x, self.y, self.h),
             (tx, ty),
-            left,
+            min(left, self.leg_cap),  # a leg at its cap ends; the next starts where it stopped
             pl.stall_budget,
             pl.local.max_revisits,
             self.mem,
