@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qnav.robot import Action, Heading, Motion, Pose, heading_towards, path_length, step, validate_path
+from qnav.robot.motion import can_advance, move_masks
 from qnav.world.ascii import parse_ascii
 from qnav.world.grid import Grid
 
@@ -102,3 +103,16 @@ def test_random_walks_never_leave_free_cells(grid: Grid, seed: int) -> None:
             assert pose == before
         elif pose.cell != before.cell:
             assert validate_path(grid, [before.cell, pose.cell]) is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(grid=grids(max_side=20), corner_cutting=st.booleans())
+def test_the_move_masks_are_can_advance_on_every_cell_and_heading(grid, corner_cutting):
+    """The per-map table the drive reads (computed once per map over a padded copy) says what
+    :func:`can_advance` says, cell by cell and heading by heading, the map's edges included."""
+    masks = move_masks(grid.free, corner_cutting)
+    for y in range(grid.height):
+        for x in range(grid.width):
+            legal = [grid.free[y, x] and can_advance(grid.free, x, y, h, corner_cutting) for h in range(8)]
+            want = sum(1 << h for h in range(8) if legal[h])
+            assert masks[y, x] == want, (x, y)

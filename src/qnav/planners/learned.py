@@ -76,8 +76,9 @@ from qnav.planners.slots import (
 from qnav.robot.actions import N_ACTIONS, Action
 from qnav.robot.headings import N_HEADINGS, Heading
 from qnav.robot.map_arrays import MapSet, MapView
+from qnav.robot.motion import move_masks
 from qnav.robot.moving_map_arrays import LiveMaps
-from qnav.robot.sensing import bearing, goal_distance
+from qnav.robot.sensing import bearing, goal_distance, window_masks
 from qnav.world.grid import Cell, Grid
 from qnav.world.obstacle_schedule import ObstacleSchedule
 
@@ -167,7 +168,7 @@ class LearnedPlanner:
             raise ArgumentError(f"stale_sides {stale_sides} must be positive (or None: never)")
         self.cell_memory = bool(cell_memory)
         self.stale_sides = stale_sides
-        self._maps: dict[str, MapSet] = {}
+        self._views: dict[str, MapView] = {}
         # Reused from plan to plan (the Python around a compiled drive is most of a short plan's
         # time): the rules of the model's config (frozen, so one per config object) and the
         # drive's arrays (a drive's results are copied out before the next one starts).
@@ -213,8 +214,14 @@ class LearnedPlanner:
         return self._rules[1]
 
     def map_view(self, grid: Grid) -> MapView:
-        """``grid`` as the compiled drive reads it (built once per map)."""
-        return self._mapset(grid).view()
+        """``grid`` as the compiled drive reads it, built once per map: its legal moves and
+        windows only (a drive needs no regions: those are training's, to draw its starts)."""
+        key = grid.digest()
+        if key not in self._views:
+            corner_cutting = self.model.config.learning.corner_cutting
+            moves = move_masks(grid.free, corner_cutting).ravel()
+            self._views[key] = MapView(moves, window_masks(grid.free).ravel(), 0, grid.width, grid.height)
+        return self._views[key]
 
     def leg_memory(self, max_steps: int, *, empty: bool = False) -> Memory:
         """The planner's drive arrays, big enough for drives of up to ``max_steps`` steps (for a
@@ -233,12 +240,6 @@ class LearnedPlanner:
     def table_left_empty(self) -> None:
         """The caller of :meth:`leg_memory` has left the entered-pose table empty."""
         self._table_empty = True
-
-    def _mapset(self, grid: Grid) -> MapSet:
-        key = grid.digest()
-        if key not in self._maps:
-            self._maps[key] = MapSet.build([grid], self.model.config.learning.corner_cutting)
-        return self._maps[key]
 
     def _run(
         self,
@@ -356,7 +357,7 @@ class LearnedPlanner:
         with ``stall_budget``, when ``stall_budget`` steps in a row brought the robot no nearer
         (Euclidean) to ``goal`` than it had been (reason ``stall``).
         """
-        view = self._mapset(grid).view()
+        view = self.map_view(grid)
         run = self._run(view, pose, goal, max_steps, stall_budget, shortest=shortest)
         status = run.step()
         if status == Status.COLLISION:  # the shield's promise; a failure here is a bug in qnav

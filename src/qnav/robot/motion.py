@@ -52,15 +52,25 @@ def move_masks(free: np.ndarray, corner_cutting: bool) -> np.ndarray:
     Shape ``(H, W)``, ``uint8``; 0 on blocked cells. :func:`can_advance` on every cell, computed
     once per map so the training loop tests one bit.
     """
+    height, width = free.shape
+    # A blocked border round the map: the neighbours are read without tests for the map's edge
+    # (the same rule as can_advance, whose cells outside the map are blocked).
+    pad = np.zeros((height + 2, width + 2), dtype=np.bool_)
+    pad[1:-1, 1:-1] = free
     out = np.zeros(free.shape, dtype=np.uint8)
-    for y in range(free.shape[0]):
-        for x in range(free.shape[1]):
+    for y in range(height):
+        for x in range(width):
             if not free[y, x]:
                 continue
             m = 0
             for h in range(N_HEADINGS):
-                if can_advance(free, x, y, h, corner_cutting):
-                    m |= 1 << h
+                dx, dy = HEADING_DX[h], HEADING_DY[h]
+                if not pad[y + 1 + dy, x + 1 + dx]:
+                    continue
+                sides_free = pad[y + 1, x + 1 + dx] and pad[y + 1 + dy, x + 1]
+                if dx != 0 and dy != 0 and not corner_cutting and not sides_free:
+                    continue
+                m |= 1 << h
             out[y, x] = m
     return out
 
