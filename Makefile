@@ -53,8 +53,15 @@ test: $(STAMP)
 	  $(PYC) NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q $(XDIST)
 
 # The inner loop: everything but the tests marked @pytest.mark.slow (the demo, suites, Ray).
+# Its numba cache is kept, one per state of the sources (a digest of every file under src/qnav):
+# the next run of the same code compiles nothing, and any edit starts a fresh cache, so no
+# compiled copy of an edited helper is ever reused. Caches of earlier sources are removed.
+NUMBA_KEPT := $(abspath $(VENV))/numba-cache
 test-fast: $(STAMP)
-	$(PYC) $(PY) -m pytest -q -m "not slow" $(XDIST)
+	@key=$$(find src/qnav -type f \( -name '*.py' -o -name '*.npz' \) | LC_ALL=C sort | xargs sha1sum | sha1sum | cut -c1-12) && \
+	  mkdir -p $(NUMBA_KEPT) && find $(NUMBA_KEPT) -mindepth 1 -maxdepth 1 ! -name "$$key" -exec rm -rf {} + && \
+	  echo "NUMBA_CACHE_DIR=$(NUMBA_KEPT)/$$key $(PY) -m pytest -q -m 'not slow' $(XDIST)" && \
+	  $(PYC) NUMBA_CACHE_DIR="$(NUMBA_KEPT)/$$key" $(PY) -m pytest -q -m "not slow" $(XDIST)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests
