@@ -174,7 +174,7 @@ def test_a_suite_with_moving_obstacles_runs_every_robot_on_the_same_schedules(tm
 def test_each_extra_column_is_written_only_when_some_row_has_it():
     base = dict.fromkeys(ROW_FIELDS, 1)
     static_gl = {**base, "planner": "global-local", "replans": 3}
-    moving = {**base, "replans": 0, "waits": 2, "extra_length": None}
+    moving = {**base, "replans": 0, "waits": 2, "extra_length": None, "impossible": 0}
     header = {
         name: csv_text(rows).splitlines()[0].split(",")
         for name, rows in {
@@ -187,4 +187,4 @@ def test_each_extra_column_is_written_only_when_some_row_has_it():
     assert header["plain"] == list(ROW_FIELDS)
     assert header["global-local"] == [*ROW_FIELDS, "replans"]  # no empty waits / extra_length
     assert header["moving"] == header["both"] == [*ROW_FIELDS, *DYNAMIC_FIELDS]
-    assert csv_text([moving]).splitlines()[1].endswith(",0,2,")  # None as an empty cell
+    assert csv_text([moving]).splitlines()[1].endswith(",0,2,,0")  # None as an empty cell

@@ -36,7 +36,7 @@ def test_the_suite_package_imports_no_plot_module_nor_matplotlib():
 
 def test_the_row_schema_is_the_row_dataclass():
     assert ROW_FIELDS[:3] == ("map", "regime", "planner") and ROW_FIELDS[-1] == "reason"
-    assert DYNAMIC_FIELDS == ("replans", "waits", "extra_length")
+    assert DYNAMIC_FIELDS == ("replans", "waits", "extra_length", "impossible")
     assert len(set(ROW_FIELDS + DYNAMIC_FIELDS)) == len(ROW_FIELDS) + len(DYNAMIC_FIELDS)
 
 
@@ -62,11 +62,11 @@ def test_rows_read_back_as_written(tmp_path):
         seconds=0.25,
         reason="stuck: no move",
     ).as_dict()
-    moving = row | vars(MovingColumns(replans=2, waits=1, extra_length=None))
+    moving = row | vars(MovingColumns(replans=2, waits=1, extra_length=None, impossible=1))
     path = tmp_path / "rows.csv"
     path.write_text(csv_text([row, moving]))
     back = read_rows(path)
-    assert back[0] == {**row, "replans": None, "waits": None, "extra_length": None}
+    assert back[0] == {**row, "replans": None, "waits": None, "extra_length": None, "impossible": None}
     assert back[1] == moving
     assert isinstance(back[0]["seed"], int) and isinstance(back[0]["astar_length"], float)
 

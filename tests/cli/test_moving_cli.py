@@ -83,6 +83,20 @@ def test_evaluate_among_obstacles_gives_collisions_per_planner(qnav):
     replan, once = out["planners"]["astar-replan"], out["planners"]["astar-once"]
     assert replan["runs"] == 3 and replan["collisions"] == 0 and replan["success_rate"] == 1.0
     assert once["collisions"] >= 0 and "seen_mean" not in replan
+    assert out["impossible_pairs"] == [] and replan["success_rate_possible"] == 1.0
+
+
+def test_a_pair_no_robot_can_do_is_named_so(qnav):
+    # Walkers in the one-cell corridor of builtin:corridor: the one on the route shuts it for ever.
+    shut = ["plan", "--map", "builtin:corridor", "--start", "2,5", "--goal", "27,3", *WALK]
+    out = json.loads(qnav(*shut, "--planner", "astar-replan", "--json").out)
+    assert not out["success"] and out["collisions"] == 0 and isinstance(out["impossible"], int)
+    text = qnav(*shut, "--planner", "astar-replan").out
+    assert f"no robot can: obstacle {out['impossible']} alone blocks the only way for ever" in text
+    ok = json.loads(qnav(*QUERY, "--planner", "astar-replan", *WALK, "--seed", "5", "--json").out)
+    assert ok["impossible"] is None
+    table = qnav("evaluate", "--map", "builtin:corridor", "--pairs", "8", *WALK, "--planners", "astar-replan")
+    assert "pairs proven impossible" in table.out and "possible" in table.out.splitlines()[1]
 
 
 def test_evaluate_sensed_skips_default_planners_that_cannot_and_refuses_named_ones(qnav, refused):

@@ -168,6 +168,25 @@ def test_a_missed_target_says_by_how_much(tmp_path: Path) -> None:
     assert _table_row(text[text.index("still sensed, per kind") :], "rooms")[1] == "missed by 1.0 pts (98.5%)"
 
 
+def test_impossible_pairs_are_left_out_of_the_walking_success_and_counted(tmp_path: Path) -> None:
+    # 20 walking pairs: global-local fails 4, three of them proven impossible.
+    rows = []
+    for pair in range(20):
+        failed, shut = pair < 4, int(pair < 3)
+        rows.append(_row("rooms-w", "global-local", pair, None if failed else 1.0, impossible=shut, waits=0))
+        rows.append(_row("rooms-w", "astar-replan", pair, None if failed else 1.0, impossible=shut, waits=0))
+    walking = _section(_report_of(rows, tmp_path), "The targets")
+    walking = walking[walking.index("walking known, per map") :]
+    cell = _table_row(walking, "four-rooms")[1]
+    assert cell == "missed by 4.9 pts (94.1%); 3 of 20 pairs impossible, 80.0% of all"
+    for r in rows:
+        r["impossible"] = 0
+    walking = _section(_report_of(rows, tmp_path), "The targets")
+    assert _table_row(walking[walking.index("walking known, per map") :], "four-rooms")[1] == (
+        "missed by 19.0 pts (80.0%)"
+    )
+
+
 def _floor_rows(n: int, mine: list[float | None], floor: list[float | None]) -> list[dict[str, Any]]:
     """``n`` sensed plans of each planner, plan ``k`` solved with ratio ``mine[k]``, ``floor[k]``."""
     return [

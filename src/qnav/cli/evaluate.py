@@ -149,7 +149,13 @@ def run(args: argparse.Namespace) -> int:
             )
         if args.json:
             summary = moving.summary()
-            out = {"map": grid.name, "pairs": len(pairs), **sensing, "obstacles": obstacles.to_dict()}
+            out = {
+                "map": grid.name,
+                "pairs": len(pairs),
+                **sensing,
+                "obstacles": obstacles.to_dict(),
+                "impossible_pairs": moving.impossible,
+            }
             print(json_text({**out, "planners": summary}))
         else:
             print(format_dynamic(moving))

@@ -149,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
         check_model_fits(model, grid)
     schedule = None
     if obstacles is not None:
-        schedule, result = _moving_run(args, grid, start, goal, heading, model, obstacles, known)
+        schedule, result, blocker = _moving_run(args, grid, start, goal, heading, model, obstacles, known)
         yardstick = False
     else:
         planner = _make(args, args.planner, model, known, sense_radius, spacing, settings)
@@ -207,13 +207,17 @@ def run(args: argparse.Namespace) -> int:
             "known": used,
             "sense_radius": sense_radius if used == "sensed" else None,
             "yardstick": yardstick,
-            **({} if obstacles is None else {"obstacles": obstacles.to_dict(), "seed": args.seed or 0}),
+            **(
+                {}
+                if obstacles is None
+                else {"obstacles": obstacles.to_dict(), "seed": args.seed or 0, "impossible": blocker}
+            ),
             **result.to_dict(),
             **world_keys(result, grid),
         }
         print(json_text(out))
     elif result.moving:
-        print(_moving_line(args.planner, grid, start, goal, result))
+        print(_moving_line(args.planner, grid, start, goal, result, blocker))
     elif result.success:
         print(
             f"{args.planner} on {grid.name}: {start} -> {goal}{_facing(args.yaw, heading, grid)}: "
@@ -331,9 +335,11 @@ def _moving_run(
     model: Model | None,
     obstacles: ObstacleSpec,
     known: str,
-) -> tuple[ObstacleSchedule, PlanResult]:
+) -> tuple[ObstacleSchedule, PlanResult, int | None]:
     """``--obstacles``: the planner's run among the schedule of the query (pair 0 of
-    ``qnav evaluate --seed`` with the same obstacles), and that schedule."""
+    ``qnav evaluate --seed`` with the same obstacles), that schedule, and the obstacle that alone
+    makes the query impossible for every robot (``None``: none is proven to)."""
+    from qnav.evaluate.feasibility import blocking_obstacle
     from qnav.evaluate.moving import pair_schedule, run_dynamic
     from qnav.planners.registry import MODEL_HINT, planner_spec
 
@@ -344,11 +350,15 @@ def _moving_run(
     schedule = pair_schedule(obstacles, grid, start, goal, args.seed or 0)
     cc = True if args.corner_cutting else None  # else the model's rule, else none
     result = run_dynamic(args.planner, schedule, heading, model=model, corner_cutting=cc, known=known)
-    return schedule, result
+    rule = bool(args.corner_cutting) or (model is not None and bool(model.config.learning.corner_cutting))
+    return schedule, result, blocking_obstacle(schedule, corner_cutting=rule)
 
 
-def _moving_line(name: str, grid: Grid, start: Cell, goal: Cell, result: PlanResult) -> str:
-    """The text line of a run among moving obstacles."""
+def _moving_line(
+    name: str, grid: Grid, start: Cell, goal: Cell, result: PlanResult, blocker: int | None
+) -> str:
+    """The text line of a run among moving obstacles (``blocker``: the obstacle that makes the
+    query impossible, if one is proven to)."""
     head = f"{name} on {grid.name} among moving obstacles: {start} -> {goal}: "
     counts = (
         f"{result.steps} steps, {result.turns} turns, {result.waits} waits, {result.replans} replans, "
@@ -356,7 +366,12 @@ def _moving_line(name: str, grid: Grid, start: Cell, goal: Cell, result: PlanRes
         + ("" if result.seen is None else f", saw {100 * result.seen:.1f}% of the free cells")
     )
     if not result.success:
-        return head + f"FAILED: {result.reason}; {counts}"
+        why = (
+            ""
+            if blocker is None
+            else f"; no robot can: obstacle {blocker} alone blocks the only way for ever"
+        )
+        return head + f"FAILED: {result.reason}; {counts}{why}"
     ratio = result.length_ratio
     against = "" if ratio is None else f" ({ratio:.3f} x the static optimum {result.astar_length:.3f})"
     return head + f"length {_length(result.length, grid)}{against}, {counts}"

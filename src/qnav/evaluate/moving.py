@@ -28,7 +28,10 @@ one). Waiting for an obstacle to pass costs steps, and with the map sensed so do
 ``4 * (width + height)`` (256 steps on a 32x32 map) ended most runs in a sensed maze. Per run (a
 :class:`~qnav.planners.result.PlanResult` with ``moving`` set): success, collisions, length
 (cells), its excess over the static A* optimum, replans (A* searches after the first: one per
-step on which it planned again), waits, steps, turns and the reason of a failure.
+step on which it planned again), waits, steps, turns and the reason of a failure. Per pair, whether
+an obstacle alone makes it impossible for every robot
+(:func:`~qnav.evaluate.feasibility.blocking_obstacle`), so that a success rate can leave out the
+pairs no planner could do.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ import numpy as np
 
 from qnav.compiling import compile_seconds
 from qnav.errors import ArgumentError
+from qnav.evaluate.feasibility import blocking_obstacle
 from qnav.learn.model import Model
 from qnav.planners.astar import AStar
 from qnav.planners.learned import LearnedPlanner
@@ -131,24 +135,37 @@ def pair_schedule(
 @dataclass
 class DynamicEvaluation:
     """Planners on one map's pairs, each pair with its schedule: ``results[name][i]`` is planner
-    ``name`` on ``pairs[i]`` among ``schedules[i]``."""
+    ``name`` on ``pairs[i]`` among ``schedules[i]``; ``blocked[i]`` the index of an obstacle that
+    alone makes pair ``i`` impossible for every robot
+    (:func:`~qnav.evaluate.feasibility.blocking_obstacle`), else ``None``."""
 
     map: str
     pairs: list[Pair]
     schedules: list[ObstacleSchedule]
     results: dict[str, list[PlanResult]]
+    blocked: list[int | None]
+
+    @property
+    def impossible(self) -> list[int]:
+        """The pairs (indices) proven impossible."""
+        return [i for i, b in enumerate(self.blocked) if b is not None]
 
     def summary(self) -> dict[str, dict[str, Any]]:
-        """Per planner: runs, success rate, collisions, mean extra length and length ratio (over
-        successes), mean replans, waits and steps; for a learned planner also who decided the
-        steps and the shield's vetoes, over every run's steps
+        """Per planner: runs, success rate, success rate on the pairs not proven impossible
+        (``success_rate_possible``; ``None`` if every pair is), collisions, mean extra length and
+        length ratio (over successes), mean replans, waits and steps; for a learned planner also
+        who decided the steps and the shield's vetoes, over every run's steps
         (:meth:`~qnav.planners.result.Decisions.to_dict`)."""
         out = {}
         for name, rs in self.results.items():
             ok = [r for r in rs if r.success]
+            possible = [r for r, b in zip(rs, self.blocked, strict=True) if b is None]
             out[name] = {
                 "runs": len(rs),
                 "success_rate": len(ok) / len(rs) if rs else math.nan,
+                "success_rate_possible": (
+                    sum(r.success for r in possible) / len(possible) if possible else None
+                ),
                 "collisions": sum(r.collisions for r in rs),
                 "extra_length_mean": _mean([r.extra_length for r in ok]),
                 "length_ratio_mean": _mean([r.length_ratio for r in ok]),
@@ -196,11 +213,13 @@ def evaluate_dynamic(
     budget = max_steps if max_steps is not None else drive_budget(grid, steps_per_side)
     robots = {p: _robot(p, model, cc, steps_per_side, known) for p in dict.fromkeys(planners)}
     schedules = []
+    blocked: list[int | None] = []
     results: dict[str, list[PlanResult]] = {p: [] for p in planners}
     routes = AStar(grid)  # the static routes the obstacles are placed on: one search set-up per map
     for i, (s, g, h) in enumerate(pairs):
         schedule = pair_schedule(obstacles, grid, s, g, seed, i, routes)
         schedules.append(schedule)
+        blocked.append(blocking_obstacle(schedule, corner_cutting=cc))
         ref = static_optimum(schedule, cc)
         for p in planners:
             c0 = compile_seconds()
@@ -213,7 +232,7 @@ def evaluate_dynamic(
             results[p].append(run)
         if progress:
             progress(i + 1)
-    return DynamicEvaluation(grid.name, list(pairs), schedules, results)
+    return DynamicEvaluation(grid.name, list(pairs), schedules, results, blocked)
 
 
 def _robot(
@@ -238,17 +257,26 @@ def format_dynamic(evaluation: DynamicEvaluation) -> str:
     def num(v: float | None, fmt: str) -> str:
         return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
 
+    impossible = evaluation.impossible
     lines = [
         f"{evaluation.map}: {len(evaluation.pairs)} runs among moving obstacles",
-        f"{'planner':13} {'success':>8} {'collisions':>10} {'vetoes':>6} {'extra len':>9} {'len/A*':>7} "
+        f"{'planner':13} {'success':>8} {'possible':>8} {'collisions':>10} {'vetoes':>6} "
+        f"{'extra len':>9} {'len/A*':>7} "
         f"{'replans':>7} {'waits':>6} {'steps':>6} {'seen':>6}",
     ]
     for name, s in evaluation.summary().items():
         lines.append(
-            f"{name:13} {100 * s['success_rate']:>7.1f}% {s['collisions']:>10} "
+            f"{name:13} {100 * s['success_rate']:>7.1f}% {pct(s['success_rate_possible']):>8} "
+            f"{s['collisions']:>10} "
             f"{pct(s.get('shield_vetoes', {}).get('share')):>6} "
             f"{num(s['extra_length_mean'], '.2f'):>9} {num(s['length_ratio_mean'], '.3f'):>7} "
             f"{num(s['replans_mean'], '.2f'):>7} {num(s['waits_mean'], '.2f'):>6} "
             f"{num(s['steps_mean'], '.1f'):>6} {pct(s.get('seen_mean')):>6}"
+        )
+    if impossible:
+        shown = ", ".join(map(str, impossible[:10])) + (", ..." if len(impossible) > 10 else "")
+        lines.append(
+            f"{len(impossible)} of {len(evaluation.pairs)} pairs proven impossible (an obstacle alone "
+            f"blocks the only way for ever): {shown}; 'possible' is the success on the others"
         )
     return "\n".join(lines)

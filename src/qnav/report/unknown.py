@@ -299,6 +299,23 @@ def time_check(mine: Rows, peer: Rows, goal: float) -> str:
     return at_most((_mean(mine, "seconds") or 0.0) / peer_ms, goal, "x")
 
 
+def possible_success_check(rows: Rows, goal: float) -> str:
+    """``rows``' success against ``goal`` on the pairs not proven impossible (the ``impossible``
+    column), with how many were and the success over all of them."""
+    gone = _missing((LEARNED, rows))
+    if gone:
+        return gone
+    possible = [r for r in rows if not r.get("impossible")]
+    out = len(rows) - len(possible)
+    if not possible:
+        return f"n/a: all {len(rows)} pairs proven impossible"
+    text = at_least(sum(bool(r["success"]) for r in possible) / len(possible), goal)
+    if not out:
+        return text
+    everywhere = 100 * sum(bool(r["success"]) for r in rows) / len(rows)
+    return f"{text}; {out} of {len(rows)} pairs impossible, {everywhere:.1f}% of all"
+
+
 def collision_check(rows: Rows) -> str:
     hits = sum(r["collisions"] or 0 for r in rows)
     return _missing((LEARNED, rows)) or ("met (0)" if hits == 0 else f"missed by {hits} ({hits} collisions)")
@@ -321,7 +338,7 @@ def walking_checks(rows: Rows) -> list[str]:
     by = _by_planner(rows)
     gl = by.get(LEARNED, [])
     return [
-        success_check(gl, WALK_SUCCESS),
+        possible_success_check(gl, WALK_SUCCESS),
         collision_check(gl),
         length_check(gl, REPLAN, by.get(REPLAN, []), WALK_LENGTH),
     ]
@@ -334,7 +351,7 @@ SENSED_HEAD = [
     f"{LEARNED} ms per plan <= {SENSED_TIME:g} x {CLASSIC}'s",
 ]
 WALK_HEAD = [
-    f"{LEARNED} success >= {100 * WALK_SUCCESS:g}%",
+    f"{LEARNED} success >= {100 * WALK_SUCCESS:g}% on the pairs not proven impossible",
     f"{LEARNED} collisions = 0",
     f"{LEARNED} median <= {REPLAN}'s, same pairs",
 ]
@@ -346,7 +363,10 @@ def targets(rows: Rows, infos: dict[str, MapInfo]) -> str:
         "## The targets",
         "",
         "Each: `met (figure)` or `missed by GAP (figure)`; success gaps in points, length and time "
-        "as the quotient of the two planners' figures (length: medians of the ratio over the same pairs).",
+        "as the quotient of the two planners' figures (length: medians of the ratio over the same pairs). "
+        "Among walking obstacles a pair is *impossible* when one obstacle alone keeps every robot from "
+        "the goal for ever, whatever its draws (`qnav.evaluate.feasibility`: a walker pacing the only "
+        "one-cell corridor); the success target leaves those out and the cell says how many there were.",
     ]
     groups = [
         ("still sensed", lambda i: i.known == "sensed" and i.motion is None, SENSED_HEAD, sensed_checks),

@@ -276,7 +276,12 @@ def _moving_job_parts(
     for name in planners:
         for i, (res, query) in enumerate(zip(evaluation.results[name], pairs, strict=True)):
             ref = res.astar_length if np.isfinite(res.astar_length) else None
-            extra = MovingColumns(replans=res.replans, waits=res.waits, extra_length=res.extra_length)
+            extra = MovingColumns(
+                replans=res.replans,
+                waits=res.waits,
+                extra_length=res.extra_length,
+                impossible=int(evaluation.blocked[i] is not None),
+            )
             row = _row(spec, regime, name, seed, i, query, res, ref, res.length_ratio, res.seconds)
             rows.append(row | vars(extra) | _decided(res) | _seen(res, spec))
     first = {name: evaluation.results[name][0] for name in planners}

@@ -53,11 +53,14 @@ class Row:
 
 @dataclass(frozen=True)
 class MovingColumns:
-    """The extra columns: re-plans, steps spent waiting, and length minus the static A* optimum."""
+    """The extra columns: re-plans, steps spent waiting, length minus the static A* optimum, and
+    ``impossible``: 1 when an obstacle alone keeps every robot from the goal for ever
+    (:func:`~qnav.evaluate.feasibility.blocking_obstacle`), else 0."""
 
     replans: int
     waits: int
     extra_length: float | None
+    impossible: int = 0
 
 
 @dataclass(frozen=True)
