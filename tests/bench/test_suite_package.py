@@ -5,15 +5,18 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from importlib import resources
 
 import pytest
 
 from qnav.bench.suite import (
     DYNAMIC_FIELDS,
     ROW_FIELDS,
+    SHIPPED,
     MovingColumns,
     Row,
     csv_text,
+    load_suite,
     parse_suite,
     read_rows,
 )
@@ -21,6 +24,18 @@ from qnav.errors import ArgumentError
 from qnav.planners.registry import PLANNERS, PlannerSpec
 
 MAP = "[[maps]]\nmap = 'builtin:arena'\n"
+
+
+def test_the_shipped_suites_are_the_suite_files_and_the_help_names_each():
+    files = sorted(p.name[: -len(".toml")] for p in (resources.files("qnav") / "bench" / "suites").iterdir()
+                   if p.name.endswith(".toml"))  # fmt: skip
+    assert sorted(SHIPPED) == files
+    assert all(load_suite(name).name == name for name in SHIPPED)
+    run = subprocess.run(
+        [sys.executable, "-m", "qnav", "bench", "suite", "--help"], capture_output=True, text=True
+    )
+    shown = " ".join(run.stdout.split())
+    assert all(name in shown for name in SHIPPED)
 
 
 def test_the_suite_package_imports_no_plot_module_nor_matplotlib():

@@ -9,6 +9,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from pathlib import Path
 
+from qnav.bench.suite_names import SHIPPED
 from qnav.cli import bench_rl, bench_scaling
 from qnav.cli.notes import wrote
 from qnav.errors import ArgumentError
@@ -50,7 +51,7 @@ def _define_suite(su: argparse.ArgumentParser) -> None:
         "--suite",
         required=True,
         metavar="NAME|FILE",
-        help="a shipped suite (smoke, paper, movingai, moving) or a suite .toml file",
+        help=f"a shipped suite ({', '.join(SHIPPED)}) or a suite .toml file",
     )
     su.add_argument("--out", metavar="DIR", help="results folder (default bench-NAME); a re-run resumes it")
     su.add_argument(

@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from qnav.bench.suite_names import SHIPPED
 from qnav.errors import ArgumentError
 from qnav.evaluate.compare import MAX_PAIRS
 from qnav.fileio.reading import load_toml, read_text
@@ -24,8 +25,6 @@ from qnav.robot.known_modes import KNOWN_MODES, MAX_SENSE_RADIUS, WINDOW_RADIUS
 from qnav.world.movingai import MAX_SCEN_LINES
 from qnav.world.obstacle_schedule import ObstacleSpec
 
-#: The suites shipped in ``qnav/bench/suites/NAME.toml``.
-SHIPPED = ("smoke", "paper", "movingai", "moving", "large", "generalise", "unknown")
 #: Regime kinds: train on the test map itself, or on generated maps only.
 REGIME_KINDS = ("self", "generated", "model")
 START_GOALS = ("auto", "fixed", "random")
