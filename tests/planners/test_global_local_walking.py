@@ -8,13 +8,15 @@ import itertools
 
 import pytest
 
+from qnav.errors import ArgumentError
 from qnav.evaluate.compare import random_pairs
-from qnav.evaluate.moving import evaluate_dynamic, pair_schedule
+from qnav.evaluate.moving import evaluate_dynamic, pair_schedule, run_dynamic
 from qnav.learn.model import Model, load_model
 from qnav.planners.registry import make_moving_planner, planner_spec
 from qnav.robot.headings import heading_towards
 from qnav.robot.motion import can_advance
 from qnav.world.generators.registry import generate
+from qnav.world.load import load_map
 from qnav.world.obstacle_schedule import ObstacleSpec
 
 WALKERS = ObstacleSpec(count=10, period=3, kind="walk")
@@ -71,7 +73,7 @@ def test_it_waits_where_astar_replan_gives_up(general: Model) -> None:
     assert len(rescued) >= 2 and all(g.waits > 0 for g in rescued)
 
 
-def test_the_command_line_runs_it_among_walkers_and_refuses_unread_settings(capsys) -> None:  # type: ignore[no-untyped-def]
+def test_the_command_line_runs_it_among_walkers_with_the_settings_it_reads(capsys) -> None:  # type: ignore[no-untyped-def]
     from qnav.cli.main import main
 
     base = ["evaluate", "--model", "builtin:general", "--map", "builtin:empty-16-16", "--pairs", "2"]
@@ -79,5 +81,21 @@ def test_the_command_line_runs_it_among_walkers_and_refuses_unread_settings(caps
     assert main([*base, "--planners", "global-local", *walk]) == 0
     out = capsys.readouterr().out
     assert '"global-local"' in out and '"collisions": 0' in out
-    assert main([*base, "--planners", "global-local", *walk, "--planner-option", "spacing=4"]) == 2
-    assert "not read among moving obstacles" in capsys.readouterr().err
+    assert main([*base, "--planners", "global-local", *walk, "--planner-option", "spacing=4"]) == 0
+    assert main([*base, "--planners", "global-local", *walk, "--spacing", "2"]) == 0
+    capsys.readouterr()
+    assert main([*base, "--planners", "global-local", *walk, "--planner-option", "waypoints=fixed"]) == 2
+    err = capsys.readouterr().err
+    assert "waypoints not read among moving obstacles" in err and "spacing, stall_budget" in err
+
+
+def test_its_settings_steer_the_walking_drive(general: Model) -> None:
+    grid = load_map("builtin:empty-32-32")
+    schedule = pair_schedule(WALKERS, grid, (2, 2), (29, 27), seed=4)
+    default = run_dynamic("global-local", schedule, 4, model=general)  # facing away: it turns
+    tight = run_dynamic("global-local", schedule, 4, model=general, settings={"spacing": 1, "align": False})
+    assert default.success and tight.success
+    assert len(tight.waypoints) > 2 * len(default.waypoints)  # a waypoint a route cell
+    assert default.aligned_steps > 0 and tight.aligned_steps == 0
+    with pytest.raises(ArgumentError, match="max_replans not read among moving obstacles"):
+        run_dynamic("global-local", schedule, 0, model=general, settings={"max_replans": 3})

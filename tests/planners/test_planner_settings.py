@@ -152,3 +152,15 @@ def test_a_suite_sets_a_planners_settings():
     ):
         with pytest.raises(ArgumentError, match=words):
             parse_suite(SUITE + extra, "s.toml")
+
+
+def test_a_suite_with_moving_obstacles_takes_only_the_settings_read_there():
+    moving = SUITE.replace('"astar"]', '"astar-replan"]')
+    moving += '[[maps]]\nmap = "builtin:empty-16-16"\nlabel = "walk"\npairs = 2\n'
+    moving += 'obstacles = { count = 3, period = 3, kind = "walk" }\n'
+    ok = parse_suite(moving + "[settings.global-local]\nspacing = 3\nshortest = false\n", "s.toml")
+    assert ok.settings == {"global-local": {"spacing": 3, "shortest": False}}
+    with pytest.raises(ArgumentError, match=r"settings\.global-local: waypoints not read among moving"):
+        parse_suite(moving + '[settings.global-local]\nwaypoints = "fixed"\n', "s.toml")
+    # Without a moving map every setting is read.
+    assert parse_suite(SUITE + '[settings.global-local]\nwaypoints = "fixed"\n', "s.toml").settings

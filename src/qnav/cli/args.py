@@ -170,26 +170,24 @@ def add_spacing_option(parser: argparse.ArgumentParser) -> None:
         metavar="NAME=VALUE",
         help="a planner setting, repeatable; global-local: spacing, stall_budget (or none: per "
         "leg), max_replans, steps_per_side, max_revisits, recover, waypoints (sight, fixed, "
-        "clearance), align and shortest (true/false)",
+        "clearance), align and shortest (true/false); among moving obstacles spacing, "
+        "stall_budget, max_revisits, align and shortest",
     )
 
 
-def refuse_settings_among_obstacles(args: argparse.Namespace) -> None:
-    """Refuse ``--planner-option`` and ``--spacing`` with ``--obstacles``: runs among moving
-    obstacles build every planner with its defaults, so they would be silently unread."""
-    given = [
-        flag
-        for flag, v in (
-            ("--planner-option", bool(args.planner_option)),
-            ("--spacing", args.spacing is not None),
-        )
-        if v
-    ]
-    if given:
-        raise ArgumentError(
-            f"{' and '.join(given)}: not read among moving obstacles (--obstacles): "
-            "every planner runs there with its default settings"
-        )
+def moving_settings_arg(args: argparse.Namespace, names: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """Among moving obstacles (``--obstacles``): ``--planner-option`` (as
+    :func:`planner_options_arg`) and ``--spacing`` for each of the planners ``names`` that takes
+    them. A setting a planner's runs there do not read is refused when the planner is made
+    (:func:`~qnav.planners.registry.make_moving_planner`), rather than silently unread."""
+    from qnav.planners.registry import setting_names
+
+    out = planner_options_arg(args, names)
+    if args.spacing is not None:
+        for name in names:
+            if "spacing" in setting_names(name):
+                out.setdefault(name, {})["spacing"] = spacing_arg(args)
+    return out
 
 
 def planner_options_arg(args: argparse.Namespace, names: Sequence[str]) -> dict[str, dict[str, Any]]:

@@ -15,9 +15,9 @@ from qnav.cli.args import (
     known_args,
     load_map_arg,
     load_model_arg,
+    moving_settings_arg,
     obstacle_args,
     planner_options_arg,
-    refuse_settings_among_obstacles,
     spacing_arg,
 )
 from qnav.cli.notes import note
@@ -96,8 +96,6 @@ def run(args: argparse.Namespace) -> int:
     spacing = spacing_arg(args)
     known, sense_radius = known_args(args)
     obstacles = obstacle_args(args)
-    if obstacles is not None:
-        refuse_settings_among_obstacles(args)
     if args.limit is not None and args.scen is None:
         raise ArgumentError("--limit: applies only with --scen (it counts the scenario's lines)")
     given = args.planners
@@ -119,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
             these = [n for n in skipped if lacking[n] == why]
             note(args, f"skipped {', '.join(these)}: the model {args.model} has {why}")
         names = [n for n in names if n not in skipped]
-    settings = planner_options_arg(args, names)
+    settings = (planner_options_arg if obstacles is None else moving_settings_arg)(args, names)
     scen, brought = scen_source(args.scen) if args.scen is not None else (None, None)
     if args.map is None and brought is None:
         raise ArgumentError("--map: required (or --scen builtin:NAME, which brings its map)")
@@ -145,7 +143,15 @@ def run(args: argparse.Namespace) -> int:
 
         with meter.stage(f"{len(pairs)} runs x {len(names)} planners", len(pairs), "runs") as stage:
             moving = evaluate_dynamic(
-                grid, names, pairs, obstacles, model=model, seed=args.seed, progress=stage.update, known=known
+                grid,
+                names,
+                pairs,
+                obstacles,
+                model=model,
+                seed=args.seed,
+                progress=stage.update,
+                known=known,
+                settings=settings,
             )
         if args.json:
             summary = moving.summary()

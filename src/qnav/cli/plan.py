@@ -20,10 +20,10 @@ from qnav.cli.args import (
     known_args,
     load_map_arg,
     load_model_arg,
+    moving_settings_arg,
     obstacle_args,
     parse_heading,
     planner_options_arg,
-    refuse_settings_among_obstacles,
     spacing_arg,
 )
 from qnav.cli.notes import note, wrote
@@ -120,10 +120,9 @@ def run(args: argparse.Namespace) -> int:
     heading = parse_heading(args.heading or "e")
     spacing = spacing_arg(args)
     known, sense_radius = known_args(args)
-    settings = planner_options_arg(args, [args.planner]).get(args.planner)
     obstacles = obstacle_args(args)
-    if obstacles is not None:
-        refuse_settings_among_obstacles(args)
+    read = planner_options_arg if obstacles is None else moving_settings_arg
+    settings = read(args, [args.planner]).get(args.planner)
     if args.seed is not None and obstacles is None:
         raise ArgumentError("--seed: applies only with --obstacles N (it seeds their schedule)")
     refused = unsupported(args.planner, known, sense_radius, moving=obstacles is not None)
@@ -149,7 +148,9 @@ def run(args: argparse.Namespace) -> int:
         check_model_fits(model, grid)
     schedule = None
     if obstacles is not None:
-        schedule, result, blocker = _moving_run(args, grid, start, goal, heading, model, obstacles, known)
+        schedule, result, blocker = _moving_run(
+            args, grid, start, goal, heading, model, obstacles, known, settings
+        )
         yardstick = False
     else:
         planner = _make(args, args.planner, model, known, sense_radius, spacing, settings)
@@ -335,10 +336,11 @@ def _moving_run(
     model: Model | None,
     obstacles: ObstacleSpec,
     known: str,
+    settings: Mapping[str, Any] | None,
 ) -> tuple[ObstacleSchedule, PlanResult, int | None]:
-    """``--obstacles``: the planner's run among the schedule of the query (pair 0 of
-    ``qnav evaluate --seed`` with the same obstacles), that schedule, and the obstacle that alone
-    makes the query impossible for every robot (``None``: none is proven to)."""
+    """``--obstacles``: the planner's run (with its ``settings``) among the schedule of the query
+    (pair 0 of ``qnav evaluate --seed`` with the same obstacles), that schedule, and the obstacle
+    that alone makes the query impossible for every robot (``None``: none is proven to)."""
     from qnav.evaluate.feasibility import blocking_obstacle
     from qnav.evaluate.moving import pair_schedule, run_dynamic
     from qnav.planners.registry import MODEL_HINT, planner_spec
@@ -349,7 +351,9 @@ def _moving_run(
         raise ArgumentError(f"--model: planner {args.planner} needs a trained model: {MODEL_HINT}")
     schedule = pair_schedule(obstacles, grid, start, goal, args.seed or 0)
     cc = True if args.corner_cutting else None  # else the model's rule, else none
-    result = run_dynamic(args.planner, schedule, heading, model=model, corner_cutting=cc, known=known)
+    result = run_dynamic(
+        args.planner, schedule, heading, model=model, corner_cutting=cc, known=known, settings=settings
+    )
     rule = bool(args.corner_cutting) or (model is not None and bool(model.config.learning.corner_cutting))
     return schedule, result, blocking_obstacle(schedule, corner_cutting=rule)
 

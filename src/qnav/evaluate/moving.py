@@ -37,7 +37,7 @@ pairs no planner could do.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -90,12 +90,14 @@ def run_dynamic(
     corner_cutting: bool | None = None,
     steps_per_side: int = 4,
     known: str = "full",
+    settings: Mapping[str, Any] | None = None,
 ) -> PlanResult:
     """Run the planner called ``name`` (a dynamic planner of the registry) on ``schedule``;
     learned planners need ``model`` (or a ready ``planner``). The budget is ``max_steps``, else
     ``steps_per_side * (width + height)`` for every kind of robot; the corner rule (of the A*
     robots and of the reference) is ``corner_cutting``, else the model's, else none; ``known``
-    what the robot built here knows of the static map at the start."""
+    and ``settings`` what the robot built here knows of the static map at the start and its own
+    settings (:func:`~qnav.planners.registry.make_moving_planner`)."""
     names = planner_names(dynamic=True)
     if name not in names:
         raise ArgumentError(f"planner {name!r} is not one of {', '.join(names)}")
@@ -103,7 +105,7 @@ def run_dynamic(
     cc = _corner_rule(own, corner_cutting)  # a contrary rule is refused
     if planner is None:
         planner = make_moving_planner(
-            name, model, corner_cutting=cc, steps_per_side=steps_per_side, known=known
+            name, model, corner_cutting=cc, steps_per_side=steps_per_side, known=known, settings=settings
         )
     budget = max_steps if max_steps is not None else drive_budget(schedule.grid, steps_per_side)
     return planner.run(schedule, heading, max_steps=budget, astar_length=astar_length)
@@ -199,19 +201,23 @@ def evaluate_dynamic(
     corner_cutting: bool | None = None,
     steps_per_side: int = 4,
     known: str = "full",
+    settings: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> DynamicEvaluation:
     """Every planner on every pair, all of them on the same schedule per pair
     (:func:`pair_schedule` of ``seed`` and the pair's index), with the same step budget
     (``max_steps``, else :func:`~qnav.planners.sensed.drive_budget`) and the same corner rule
     (``corner_cutting``, else the model's, else none), which the static A* reference follows;
     ``known``: what every robot knows of the static map at the start (``"sensed"``: nothing;
-    a planner that cannot run so is refused)."""
+    a planner that cannot run so is refused); ``settings``: per planner, its own settings."""
     unknown = [p for p in planners if p not in planner_names(dynamic=True)]
     if unknown:
         raise ArgumentError(f"planner(s) {', '.join(unknown)} cannot run among moving obstacles")
     cc = _corner_rule(model, corner_cutting)
     budget = max_steps if max_steps is not None else drive_budget(grid, steps_per_side)
-    robots = {p: _robot(p, model, cc, steps_per_side, known) for p in dict.fromkeys(planners)}
+    chosen = settings or {}
+    robots = {
+        p: _robot(p, model, cc, steps_per_side, known, chosen.get(p)) for p in dict.fromkeys(planners)
+    }
     schedules = []
     blocked: list[int | None] = []
     results: dict[str, list[PlanResult]] = {p: [] for p in planners}
@@ -236,14 +242,24 @@ def evaluate_dynamic(
 
 
 def _robot(
-    name: str, model: Model | None, corner_cutting: bool, steps_per_side: int, known: str = "full"
+    name: str,
+    model: Model | None,
+    corner_cutting: bool,
+    steps_per_side: int,
+    known: str = "full",
+    settings: Mapping[str, Any] | None = None,
 ) -> MovingPlanner | None:
     """The planner ``name`` (a dynamic one) for a whole evaluation: ``None`` for a learned one
     without a model (its runs then refuse, naming it)."""
     if planner_spec(name).needs_model and model is None:
         return None
     return make_moving_planner(
-        name, model, corner_cutting=corner_cutting, steps_per_side=steps_per_side, known=known
+        name,
+        model,
+        corner_cutting=corner_cutting,
+        steps_per_side=steps_per_side,
+        known=known,
+        settings=settings,
     )
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 from qnav.errors import ArgumentError
-from qnav.planners.global_local.settings import GlobalLocalSettings
+from qnav.planners.global_local.settings import MOVING_SETTINGS, GlobalLocalSettings
 from qnav.planners.result import PlanResult
 from qnav.robot.headings import Heading
 from qnav.robot.known_modes import WINDOW_RADIUS, check_known
@@ -117,6 +117,8 @@ class PlannerSpec:
             ``[settings.NAME]``; :func:`planner_settings`), or ``None`` for none.
         fixed_window: it senses only the paper's 5x5 window (the reactive planners), so a
             ``--sense-radius`` other than 2 is refused.
+        moving_settings: those of its settings its runs among moving obstacles read (the others
+            are refused there rather than left unread).
     """
 
     name: str
@@ -130,6 +132,7 @@ class PlannerSpec:
     yardstick: bool = False
     settings: type | None = None
     fixed_window: bool = False
+    moving_settings: tuple[str, ...] = ()
 
 
 def _reactive(planner: LearnedPlanner, known: str) -> LearnedPlanner | WindowSensing:
@@ -249,6 +252,7 @@ PLANNERS: dict[str, PlannerSpec] = {
             replans=True,
             known=("full", "sensed"),
             settings=GlobalLocalSettings,
+            moving_settings=MOVING_SETTINGS,
         ),
         PlannerSpec(
             "global-rule",
@@ -257,6 +261,7 @@ PLANNERS: dict[str, PlannerSpec] = {
             replans=True,
             known=("full", "sensed"),
             settings=GlobalLocalSettings,
+            moving_settings=MOVING_SETTINGS,
         ),
         PlannerSpec("rule", _rule, dynamic=True, **_REACTIVE),
         PlannerSpec("astar", _search, yardstick=True),
@@ -393,18 +398,29 @@ def make_moving_planner(
     steps_per_side: int = 4,
     model_file: str | None = None,
     known: str = "full",
+    settings: Mapping[str, Any] | None = None,
 ) -> MovingPlanner:
     """The planner called ``name`` for runs among moving obstacles (:mod:`qnav.evaluate.moving`):
     learned ones need ``model``; the A* robots follow ``corner_cutting``; ``steps_per_side``
     sets the step budget of a run given none; ``known`` what it knows of the static map at the
-    start (every robot senses the paper's 5x5 window there)."""
+    start (every robot senses the paper's 5x5 window there); ``settings`` the planner's own
+    (checked as :func:`planner_settings` does; one its runs here do not read,
+    :attr:`PlannerSpec.moving_settings`, is refused, naming those it reads)."""
     spec = planner_spec(name)
     refused = unsupported(name, known, moving=True)
     if refused:
         raise ArgumentError(refused)
     _check_model(spec, model, model_file)
+    chosen = planner_settings(name, settings or {})
+    unread = [key for key in chosen if key not in spec.moving_settings]
+    if unread:
+        reads = ", ".join(spec.moving_settings) or "none"
+        raise ArgumentError(
+            f"planner {name}: setting(s) {', '.join(unread)} not read among moving obstacles "
+            f"(the settings it reads there: {reads})"
+        )
     options = {"corner_cutting": corner_cutting, "steps_per_side": steps_per_side, "known": known}
-    return spec.factory(name, model, **options)
+    return spec.factory(name, model, **options, **({"settings": chosen} if chosen else {}))
 
 
 def unsupported(

@@ -165,7 +165,7 @@ def run_job(
     if spec.obstacles is not None:
         return {
             **record,
-            **_moving_job_parts(spec, regime, seed, planners, grid, pairs, model),
+            **_moving_job_parts(spec, regime, seed, planners, grid, pairs, model, settings),
             "curves": curves,
         }
     made = [
@@ -258,9 +258,10 @@ def _moving_job_parts(
     grid: Grid,
     pairs: Sequence[Pair],
     model: Model | None,
+    settings: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, Any]:
-    """Run ``planners`` on ``pairs`` among the moving obstacles of ``spec`` and return the parts of
-    the job record they make:
+    """Run ``planners`` (with their ``settings``) on ``pairs`` among the moving obstacles of
+    ``spec`` and return the parts of the job record they make:
 
     - ``rows``: one result row per planner and pair, with the :class:`MovingColumns`;
     - ``gallery``: every planner's cells on pair 0 (as static maps' records have it);
@@ -271,7 +272,9 @@ def _moving_job_parts(
 
     assert spec.obstacles is not None
     known = spec.knowledge[0]
-    evaluation = evaluate_dynamic(grid, planners, pairs, spec.obstacles, model=model, seed=seed, known=known)
+    evaluation = evaluate_dynamic(
+        grid, planners, pairs, spec.obstacles, model=model, seed=seed, known=known, settings=settings
+    )
     rows = []
     for name in planners:
         for i, (res, query) in enumerate(zip(evaluation.results[name], pairs, strict=True)):

@@ -192,6 +192,15 @@ def parse_suite(text: str, where: str = "<suite>") -> Suite:
     if report is not None and report not in REPORTS:
         raise ArgumentError(f"{where}: report must be one of {', '.join(REPORTS)}")
     settings = _settings(data.get("settings", {}), planners, where)
+    moving = next((m.label for m in maps if m.obstacles is not None), None)
+    for name, chosen in settings.items():
+        unread = [k for k in chosen if k not in PLANNERS[name].moving_settings]
+        if moving is not None and unread:
+            raise ArgumentError(
+                f"{where}: settings.{name}: {', '.join(unread)} not read among moving obstacles "
+                f"(map {moving}); the settings {name} reads there: "
+                f"{', '.join(PLANNERS[name].moving_settings) or 'none'}"
+            )
     return Suite(
         str(data.get("name", Path(where).stem)),
         str(data.get("description", "")),

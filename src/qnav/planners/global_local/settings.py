@@ -51,6 +51,12 @@ def _flag(value: object, label: str) -> bool:
     return bool(value)
 
 
+#: The settings the drive among moving obstacles reads (:mod:`.walking`); the others steer only
+#: a plan on a still map (that drive's step budget is the evaluation's, its waypoints always the
+#: ``sight`` rule's, its replans and recoveries its own).
+MOVING_SETTINGS = ("spacing", "stall_budget", "max_revisits", "align", "shortest")
+
+
 @dataclass(frozen=True)
 class GlobalLocalSettings:
     """The planner's settings (the rules they steer: :mod:`qnav.planners.global_local`).
