@@ -99,3 +99,14 @@ def test_its_settings_steer_the_walking_drive(general: Model) -> None:
     assert default.aligned_steps > 0 and tight.aligned_steps == 0
     with pytest.raises(ArgumentError, match="max_replans not read among moving obstacles"):
         run_dynamic("global-local", schedule, 0, model=general, settings={"max_replans": 3})
+
+
+def test_a_route_through_a_doubtful_wall_is_replanned_when_the_wall_comes_in_sight(general: Model) -> None:
+    """Sensed: a route planned through a cell seen blocked only briefly (a walker, or a wall) is
+    cut when the window shows it blocked again; before, the robot waited at it to the end of
+    its budget (1,692 waits at one cell) where astar-replan arrived."""
+    grid = generate("corridors", 48, 48, seed=10_007 * 2 + 17)
+    schedule = pair_schedule(WALKERS, grid, (37, 21), (14, 25), seed=2, pair=1)
+    gl = run_dynamic("global-local", schedule, 6, model=general, known="sensed")
+    assert run_dynamic("astar-replan", schedule, 6, known="sensed").success
+    assert gl.success and gl.collisions == 0 and gl.waits < 100

@@ -13,7 +13,9 @@ A cell free in that belief that the window shows blocked now is a moving obstacl
 Each step, in order:
 
 - **Walls**: in sensed mode, a newly seen wall that cuts the route left gives a new route, A*
-  on the belief from where the robot stands (``replans`` counts it).
+  on the belief from where the robot stands (``replans`` counts it); so does a route cell in
+  the window that the belief holds a wall (a route planned through a doubtful wall, one seen
+  blocked only briefly, that the window shows blocked again).
 - **An obstacle on the leg**: a route cell between the robot and its waypoint (or a side cell
   of a diagonal step there) blocked now. The robot compares the route round the obstacles it
   senses (A* on the belief minus them) with the route through them (A* on the belief): if the
@@ -233,6 +235,16 @@ class WalkingRun:
             return True
         return bool(route_cut(self.route[j : j + 2], 0, ~self.belief.blocked_now, self.cc))
 
+    def _walled_in_sight(self) -> bool:
+        """Whether the route ahead, as far as the window reaches, crosses a cell believed a wall.
+        A route planned through a doubtful wall (:meth:`Belief.route`) meets it here when the
+        window shows the wall again: no new wall, but the route is cut all the same."""
+        assert self.route is not None
+        ahead = self.route[self.at :]
+        far = np.abs(ahead - (self.x, self.y)).max(axis=1) > WINDOW_RADIUS
+        end = int(np.argmax(far)) if far.any() else ahead.shape[0]
+        return bool(route_cut(ahead[:end], 0, self.belief.static, self.cc))
+
     def _around(self) -> bool:
         """An obstacle blocks the leg: take the way round (True) or wait (False)."""
         here = (self.x, self.y)
@@ -406,7 +418,10 @@ class WalkingRun:
             return ""
         self.live.advance((self.x, self.y))
         walled = self.belief.sense(self.live.free, (self.x, self.y))
-        if walled and self.route is not None and route_cut(self.route, self.at, self.belief.static, self.cc):
+        static = self.belief.static
+        if self.route is not None and (
+            (walled and route_cut(self.route, self.at, static, self.cc)) or self._walled_in_sight()
+        ):
             way = self.belief.route((self.x, self.y), self.goal, avoid=False)
             if way is None:
                 self._end_leg()
