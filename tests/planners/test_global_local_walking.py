@@ -110,3 +110,15 @@ def test_a_route_through_a_doubtful_wall_is_replanned_when_the_wall_comes_in_sig
     gl = run_dynamic("global-local", schedule, 6, model=general, known="sensed")
     assert run_dynamic("astar-replan", schedule, 6, known="sensed").success
     assert gl.success and gl.collisions == 0 and gl.waits < 100
+
+
+def test_it_gives_way_to_a_walker_it_holds_in(general: Model) -> None:
+    """room-32-32-4, the map known: the robot waited in a doorway for a walker that could leave
+    its room only through that doorway (2,690 waits to the end of the budget). Now, after
+    ``4 * patience`` waits with no way round, it backs off the way it came, holds still, and
+    then goes on; astar-replan gives up there."""
+    grid = load_map("builtin:room-32-32-4")
+    schedule = pair_schedule(WALKERS, grid, (21, 14), (2, 3), seed=2, pair=2)
+    gl = run_dynamic("global-local", schedule, 2, model=general)
+    assert not run_dynamic("astar-replan", schedule, 2).success
+    assert gl.success and gl.collisions == 0 and gl.waits < 200

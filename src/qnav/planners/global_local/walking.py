@@ -24,7 +24,10 @@ Each step, in order:
   to its next route cell is blocked, and after ``patience`` waits in a row (4 ticks of obstacle
   motion, at least 8 steps: the A* robots' rule) takes the way round if there is one, else
   waits on. Waiting costs steps, not length: an obstacle that steps aside in
-  a tick or two is cheaper to wait for than a detour.
+  a tick or two is cheaper to wait for than a detour. After ``4 * patience`` waits with no way
+  round it **gives way**: the obstacle may be one it holds in (a walker that can leave its
+  corridor or room only by the robot's cell), so it backs off :data:`GIVE_WAY_CELLS` cells
+  the way it came, holds still for ``2 * patience`` steps, and goes on from there.
 - **An obstacle in sight, none on the leg**: while the window shows a moving obstacle and the
   robot stands on its route, the route follower takes the step (below): a policy trained on a
   still world swerves from an obstacle beside its way, stalls and replans, which drove 10% more
@@ -77,6 +80,11 @@ from qnav.world.obstacle_schedule import ObstacleSchedule
 #: The most a way round the sensed obstacles may be longer (cells) than the way through them
 #: for the robot to take it rather than wait: a step aside, not a detour.
 DETOUR_SLACK = 2.0
+
+
+#: The cells a robot that gives way backs off along the way it came (its window's radius and
+#: one: out of the mouth of a corridor it was holding shut).
+GIVE_WAY_CELLS = WINDOW_RADIUS + 1
 
 
 def patience(period: int) -> int:
@@ -182,6 +190,9 @@ class WalkingRun:
         self.failed: set[tuple[int, int, int, int]] = set()
         self.follow = False  # the route follower takes the next route cell
         self.waited = 0
+        # Giving way: the cells still to back off to, then the steps to hold still there.
+        self.retreat: list[Cell] = []
+        self.hold = 0
         self.poses = [(self.x, self.y, self.h)]
         self.cells = [(self.x, self.y)]
         self.length = 0.0
@@ -296,6 +307,41 @@ class WalkingRun:
         if way is not None:
             self._new_route(way)
 
+    def _give_way(self) -> bool:
+        """Start giving way (True) after ``4 * patience`` waits in a row with no way round: the
+        obstacle it waits for may be one it holds in (a walker that can leave a corridor only
+        by the robot's cell), so back off along the cells it came by, then hold still a while."""
+        if self.waited < 4 * self.patience or len(self.cells) < 2:
+            return False
+        self._end_leg()
+        self.retreat = self.cells[-2 : -2 - GIVE_WAY_CELLS : -1]
+        self.hold = 2 * self.patience
+        return True
+
+    def _giving_way_step(self) -> None:
+        """One step of giving way: toward the next cell to back off to, then holding still; at
+        the end a route from where it stands."""
+        while self.retreat and self.retreat[0] == (self.x, self.y):
+            self.retreat.pop(0)
+        if self.retreat:
+            tx, ty = self.retreat[0]
+            want = int(heading_towards(tx - self.x, ty - self.y))
+            if self.h != want:
+                action = turn_toward(self.h, want)
+                self._act(action, True)
+                self._moved_to(self.x, self.y, (self.h + action.rotation) % N_HEADINGS)
+                return
+            if can_advance(self.live.free, self.x, self.y, self.h, self.cc):
+                self._act(Action.FORWARD, True)
+                self._moved_to(tx, ty, self.h)
+                return
+            self.retreat = []  # the way back is blocked now: hold here
+        self._wait()
+        self.hold -= 1
+        if self.hold <= 0:
+            self.waited = 0
+            self._resync()
+
     def _follower_step(self) -> None:
         """The route follower: one action toward the next route cell (the robot stands on the
         route at ``at``)."""
@@ -402,8 +448,13 @@ class WalkingRun:
             if way is not None:
                 self._new_route(way)
         steps = len(self.poses)
-        if self.route is None or (self._leg_blocked() and not self._around() and self._next_blocked()):
-            self._wait()
+        if self.hold > 0:
+            self._giving_way_step()
+        elif self.route is None or (self._leg_blocked() and not self._around() and self._next_blocked()):
+            if self.route is not None and self._give_way():
+                self._giving_way_step()
+            else:
+                self._wait()
         elif self.belief.blocked_now.any() and self._on_route() >= 0:  # an obstacle in sight
             self._end_leg()
             self.at = self._on_route()
