@@ -4,7 +4,7 @@ map and the learned policy driving from waypoint to waypoint behind the SCP shie
 per time step, the obstacles taking their step after each (as every robot of
 :mod:`qnav.evaluate.moving`; the robot senses them only through its 5x5 window).
 
-What the robot believes (:class:`Belief`): the static map (``known="full"``), or (``"sensed"``)
+What the robot believes (:class:`~.belief.Belief`): the static map (``known="full"``), or (``"sensed"``)
 every cell free until its window showed it, then free once it was ever seen free, else a wall.
 A cell free in that belief that the window shows blocked now is a moving obstacle: a
 *temporary* block, which the route search avoids only when the robot must decide around it
@@ -58,8 +58,8 @@ from typing import Any
 
 import numpy as np
 
-from qnav.planners.astar import AStar
 from qnav.planners.drive import DriveRun, Status
+from qnav.planners.global_local.belief import Belief
 from qnav.planners.global_local.kernel import leg_cap
 from qnav.planners.global_local.recovery import align_turns
 from qnav.planners.global_local.sensing import route_cut
@@ -74,7 +74,7 @@ from qnav.robot.map_arrays import MapSet
 from qnav.robot.motion import can_advance
 from qnav.robot.moving_map_arrays import LiveMaps
 from qnav.robot.sensing import WINDOW_RADIUS
-from qnav.world.grid import Cell, Grid
+from qnav.world.grid import Cell
 from qnav.world.obstacle_schedule import ObstacleSchedule
 
 #: The most a way round the sensed obstacles may be longer (cells) than the way through them
@@ -91,70 +91,6 @@ def patience(period: int) -> int:
     """Waits in a row before the robot takes a longer way round: 4 ticks of obstacle motion, at
     least 8 steps (the A* robots' ``wait_budget``)."""
     return max(8, 4 * int(period))
-
-
-class Belief:
-    """What the robot believes of the static map, and the obstacles its window shows now.
-
-    ``static`` bool ``(H, W)``: free in the belief (full: the map; sensed: unseen, or ever seen
-    free); ``blocked_now``: cells the window shows blocked now that ``static`` says are free
-    (moving obstacles), reset at every :meth:`sense`."""
-
-    def __init__(self, grid: Grid, known: str, corner_cutting: bool, confirm: int = 8) -> None:
-        self.full = known == "full"
-        self.corner_cutting = corner_cutting
-        self.confirm = int(confirm)
-        self.time = 0
-        # Sensed: when a cell never seen free was first and last seen blocked (-1: never).
-        self._first = np.full(grid.shape, -1, dtype=np.int64)
-        self._last = np.full(grid.shape, -1, dtype=np.int64)
-        self.static = grid.free.copy() if self.full else np.ones(grid.shape, dtype=np.bool_)
-        self._seen = np.zeros(grid.shape, dtype=np.bool_)
-        self._ever_free = np.zeros(grid.shape, dtype=np.bool_)
-        self.blocked_now = np.zeros(grid.shape, dtype=np.bool_)
-        self._window: tuple[slice, slice] = (slice(0, 0), slice(0, 0))
-
-    def sense(self, world_free: np.ndarray, cell: Cell) -> bool:
-        """Sense the window around ``cell`` in ``world_free`` (the live map now); whether the
-        belief gained a wall."""
-        r, (x, y) = WINDOW_RADIUS, cell
-        h, w = world_free.shape
-        self.blocked_now[self._window] = False
-        sl = (slice(max(0, y - r), min(h, y + r + 1)), slice(max(0, x - r), min(w, x + r + 1)))
-        self._window = sl
-        now = world_free[sl]
-        walled = False
-        if not self.full:
-            self._ever_free[sl] |= now
-            self._seen[sl] = True
-            static = self._ever_free[sl] | ~self._seen[sl]
-            walled = bool((self.static[sl] & ~static).any())
-            self.static[sl] = static
-            wall = ~static & ~now
-            first = self._first[sl]
-            first[wall & (first < 0)] = self.time
-            self._last[sl][wall] = self.time
-        self.blocked_now[sl] = self.static[sl] & ~now
-        self.time += 1
-        return walled
-
-    def _doubtful(self) -> np.ndarray:
-        """Cells outside the window taken for walls (seen blocked, never free) on sightings
-        less than ``confirm`` steps apart: an obstacle standing there may have been one."""
-        out = (self._first >= 0) & (self._last - self._first < self.confirm)
-        out[self._window] = False
-        return out
-
-    def route(self, start: Cell, goal: Cell, avoid: bool) -> np.ndarray | None:
-        """A* on the belief from ``start`` to ``goal`` (int64 ``(n, 2)``), round the obstacles
-        sensed now with ``avoid``; ``None``: no way."""
-        free = self.static & ~self.blocked_now if avoid else self.static.copy()
-        free[start[1], start[0]] = True  # the robot's own cell
-        plan = AStar(Grid(free.copy(), name="belief"), 8, self.corner_cutting).plan(start, goal)
-        if not plan.success and not self.full:  # none: the doubtful walls may have walked off
-            free |= self._doubtful()
-            plan = AStar(Grid(free.copy(), name="belief"), 8, self.corner_cutting).plan(start, goal)
-        return np.array(plan.path, dtype=np.int64).reshape(-1, 2) if plan.success else None
 
 
 def _length(route: np.ndarray) -> float:
@@ -248,7 +184,7 @@ class WalkingRun:
 
     def _walled_in_sight(self) -> bool:
         """Whether the route ahead, as far as the window reaches, crosses a cell believed a wall.
-        A route planned through a doubtful wall (:meth:`Belief.route`) meets it here when the
+        A route planned through a doubtful wall (:meth:`~.belief.Belief.route`) meets it here when the
         window shows the wall again: no new wall, but the route is cut all the same."""
         assert self.route is not None
         ahead = self.route[self.at :]
