@@ -184,10 +184,14 @@ class WalkingRun:
 
     def _walled_in_sight(self) -> bool:
         """Whether the route ahead, as far as the window reaches, crosses a cell believed a wall.
-        A route planned through a doubtful wall (:meth:`~.belief.Belief.route`) meets it here when the
-        window shows the wall again: no new wall, but the route is cut all the same."""
+        A route planned through a doubtful wall (:meth:`~.belief.Belief.route`) meets it here
+        when the window shows the wall again: no new wall, but the route is cut all the same.
+        From the robot's route cell (else the leg's start): a route steps one cell at a time, so
+        it leaves the window within ``WINDOW_RADIUS + 1`` cells."""
         assert self.route is not None
-        ahead = self.route[self.at :]
+        j = self._on_route()
+        start = j if j >= 0 else self.at
+        ahead = self.route[start : start + WINDOW_RADIUS + 2]
         far = np.abs(ahead - (self.x, self.y)).max(axis=1) > WINDOW_RADIUS
         end = int(np.argmax(far)) if far.any() else ahead.shape[0]
         return bool(route_cut(ahead[:end], 0, self.belief.static, self.cc))
@@ -405,9 +409,9 @@ class WalkingRun:
             return ""
         self.live.advance((self.x, self.y))
         walled = self.belief.sense(self.live.free, (self.x, self.y))
-        static = self.belief.static
         if self.route is not None and (
-            (walled and route_cut(self.route, self.at, static, self.cc)) or self._walled_in_sight()
+            (walled and route_cut(self.route, self.at, self.belief.static, self.cc))
+            or self._walled_in_sight()
         ):
             way = self.belief.route((self.x, self.y), self.goal, avoid=False)
             if way is None:
