@@ -190,3 +190,17 @@ def test_stop_rule_and_patience_flags(tmp_path, qnav, refused):
     refused(["train", "--map", "builtin:corridor", "--patience", "0", "--out", other], "--patience")
     refused(["train", "--map", "builtin:corridor", "--preset", "nope", "--out", other], "preset")
     assert not other.exists()
+
+
+def test_known_sensed_takes_the_general_potential_over_the_sensed_map(tmp_path, qnav, refused):
+    out = tmp_path / "s.npz"
+    args = ["train", "--map", "builtin:u-trap", "--preset", "general", "--episodes", "300", "--cycles", "1"]
+    summary = _summary(qnav(*args, "--known", "sensed", "--json", "--out", out))
+    assert summary["episodes"] == 300
+    model = load_model(out)
+    assert model.config.learning.known == "sensed" and model.config.reward.w_geodesic == 1.0
+    other = tmp_path / "t.npz"
+    # without the path-distance potential there is nothing for it to change
+    refused(["train", "--map", "builtin:corridor", "--known", "sensed", "--out", other], "--known")
+    refused(["train", "--map", "builtin:corridor", "--known", "partly", "--out", other], "--known")
+    assert not other.exists()

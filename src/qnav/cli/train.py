@@ -66,6 +66,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=("auto", "fixed", "random"),
         help="fixed start/goal (the map's S/G or --start/--goal) or random per episode",
     )
+    p.add_argument(
+        "--known",
+        choices=_known_modes(),
+        help="the map the reward's path-distance potential reads (--preset general's): full, the "
+        "true map (default), or sensed, what the robot's 5x5 window has shown it this episode, "
+        "every other cell taken as free",
+    )
     add_endpoint_options(p, required=False)
     p.add_argument(
         "--hybrid",
@@ -103,6 +110,12 @@ def _preset_help() -> dict[str, str]:
     from qnav.learn.presets import PRESETS
 
     return {name: p.description for name, p in PRESETS.items()}
+
+
+def _known_modes() -> list[str]:
+    from qnav.robot.known_modes import KNOWN_MODES
+
+    return list(KNOWN_MODES)
 
 
 def _stop_rules() -> list[str]:
@@ -194,6 +207,7 @@ def settings_from_args(args: argparse.Namespace) -> TrainSettings:
         hybrid=args.hybrid,
         cycles=args.cycles,
         network=args.network,
+        known=args.known,
     )
 
 

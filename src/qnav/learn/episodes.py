@@ -18,7 +18,7 @@ import numba.core.cpu
 import numpy as np
 
 from qnav.learn.encoders import network_key
-from qnav.learn.geodesic import Field, path_shaping, settle
+from qnav.learn.geodesic import Field, SeenWalls, path_shaping, sense_walls, settle
 from qnav.learn.network import scores_into
 from qnav.learn.rng import rand_below, rand_unit
 from qnav.learn.scp import FORWARD_ONLY
@@ -124,7 +124,9 @@ class Learning(NamedTuple):
     :class:`StopRule`. ``goal_radius`` (> 0: random episodes draw the goal first, then a start at
     most that path distance from it) and ``w_geodesic`` (> 0: the path distance to the goal, times
     this, joins the potential) read the goal's path distances, which :func:`~qnav.learn.geodesic.settle`
-    computes into ``field`` once an episode.
+    computes into ``field`` once an episode. With ``sensed`` the potential's distances are those of
+    the map the robot believes (``walls``, the walls its window has shown it, under the move rule
+    ``corner_cutting``), settled again whenever it sees a wall that could change one.
     """
 
     rules: Rules
@@ -141,6 +143,9 @@ class Learning(NamedTuple):
     goal_radius: float
     w_geodesic: float
     field: Field
+    sensed: bool
+    corner_cutting: bool
+    walls: SeenWalls
 
 
 class NetArrays(NamedTuple):
@@ -325,6 +330,7 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
     goal_radius, w_geodesic, field = learning.goal_radius, learning.w_geodesic, learning.field
     field_dist, field_order = field.dist, field.order
     geodesic = w_geodesic > 0.0
+    sensed, corner_cutting, walls = learning.sensed and geodesic, learning.corner_cutting, learning.walls
     # The search's bound: twice the radius (room for a detour), else the whole region.
     bound = 2.0 * goal_radius if goal_radius > 0.0 else np.inf
     shaping = int(reward_params[0])
@@ -401,8 +407,13 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
             x, y = free[i] % w, free[i] // w
             gx, gy = free[j] % w, free[j] // w
             state, h = rand_below(state, N_HEADINGS)
-        if geodesic and not goal_radius > 0.0:
+        if sensed:  # the start and goal were drawn on the map; the potential reads the belief
+            walls.epoch[0] += 1
+            sense_walls(view, walls, field_dist, x, y)
+            settle(view, field, gx, gy, bound, walls, corner_cutting)
+        elif geodesic and not goal_radius > 0.0:
             settle(view, field, gx, gy, bound)
+        g = min(field_dist[y * w + x], bound) if geodesic else 0.0
         ep_start[ep, Start.X], ep_start[ep, Start.Y], ep_start[ep, Start.HEADING] = x, y, h
         ep_start[ep, Start.GOAL_X], ep_start[ep, Start.GOAL_Y] = gx, gy
 
@@ -426,9 +437,11 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
             )
             terminal = reached or hit
             if geodesic:
-                r += path_shaping(
-                    shaping, gamma, w_geodesic, field_dist, bound, y * w + x, y2 * w + x2, terminal
-                )
+                if sensed and not terminal and sense_walls(view, walls, field_dist, x2, y2):
+                    settle(view, field, gx, gy, bound, walls, corner_cutting)
+                g2 = min(field_dist[y2 * w + x2], bound)
+                r += path_shaping(shaping, gamma, w_geodesic, g, g2, terminal)
+                g = g2
             row2 = row if hit else find_or_insert(keys, size, key2)
             mask2 = mask
             if terminal:

@@ -13,6 +13,13 @@ minimises the path's real costs.
 which already holds the corner rule; moves are symmetric, so distances *from* the goal are
 distances *to* it), stopped past a bound, in work arrays the caller owns so that one episode
 after another allocates nothing.
+
+Training where the map is sensed (``QLearningConfig.known = "sensed"``) takes the potential over
+what the robot knows instead: the walls its 5x5 window has shown it this episode
+(:func:`sense_walls` into :class:`SeenWalls`), every cell it has not seen taken as free (the
+freespace assumption D* Lite plans under). :func:`settle` with ``walls`` searches that map, and the
+episode settles again whenever a wall it sees could change a distance, so a step into what turns
+out to be a dead end is charged the moment the window shows it.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ import numpy as np
 from qnav.learn.reward import Shaping
 from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS
 from qnav.robot.motion import DIAGONAL_COST
+from qnav.robot.sensing import WINDOW_RADIUS
 
 
 class Field(NamedTuple):
@@ -40,6 +48,20 @@ class Field(NamedTuple):
     heap_d: np.ndarray
     heap_c: np.ndarray
     count: np.ndarray
+
+
+class SeenWalls(NamedTuple):
+    """The walls a training episode's robot has seen: ``stamp`` int64 ``(cells,)``, a cell's entry
+    equal to ``epoch[0]`` once seen blocked in this episode, and ``epoch`` int64 ``[1]``, the
+    episode's number. A new episode forgets the walls by counting on, not by clearing the array."""
+
+    stamp: np.ndarray
+    epoch: np.ndarray
+
+
+def new_walls(cells: int) -> SeenWalls:
+    """A :class:`SeenWalls` for maps of at most ``cells`` cells (one entry when 0: unused)."""
+    return SeenWalls(np.zeros(max(int(cells), 1), dtype=np.int64), np.zeros(1, dtype=np.int64))
 
 
 def new_field(cells: int) -> Field:
@@ -90,12 +112,31 @@ def _pop(heap_d: np.ndarray, heap_c: np.ndarray, n: int) -> tuple[float, int, in
     return d, c, n
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _believed_open(view, walls, x: int, y: int, h: int, corner_cutting: bool) -> bool:  # type: ignore[no-untyped-def]
+    """Whether forward along heading ``h`` from ``(x, y)`` is legal on the map the robot believes:
+    the cell ahead inside the map and not seen blocked, and for a diagonal without corner cutting
+    neither side cell seen blocked (every cell not seen is taken as free)."""
+    w, x2, y2 = view.width, x + HEADING_DX[h], y + HEADING_DY[h]
+    if not (0 <= x2 < w and 0 <= y2 < view.height):
+        return False
+    stamp, now = walls.stamp, walls.epoch[0]
+    if stamp[y2 * w + x2] == now:
+        return False
+    if h & 1 and not corner_cutting:
+        return stamp[y * w + x2] != now and stamp[y2 * w + x] != now
+    return True
+
+
 @numba.njit(cache=True, nogil=True)
-def settle(view, field, gx: int, gy: int, bound: float) -> int:  # type: ignore[no-untyped-def]
+def settle(view, field, gx: int, gy: int, bound: float, walls=None, corner_cutting=False) -> int:  # type: ignore[no-untyped-def]
     """Path distances from ``(gx, gy)`` on ``view`` into ``field.dist`` (cells ``y * width + x``
     of the map, ``inf`` beyond ``bound`` or unreached), the settled cells nearest first into
     ``field.order``; returns how many were settled. The cells the previous call touched are
-    reset first, so calls follow one another without clearing the whole array."""
+    reset first, so calls follow one another without clearing the whole array.
+
+    With ``walls`` (:class:`SeenWalls`) the search runs on the map the robot believes: the
+    walls seen so far blocked, every other cell free, under the move rule ``corner_cutting``."""
     dist, order, touched = field.dist, field.order, field.touched
     heap_d, heap_c, count = field.heap_d, field.heap_c, field.count
     for i in range(count[1]):
@@ -117,7 +158,10 @@ def settle(view, field, gx: int, gy: int, bound: float) -> int:  # type: ignore[
         x, y = c % w, c // w
         bits = view.moves[view.base + c]
         for h in range(N_HEADINGS):
-            if (bits >> h) & 1:
+            legal = (bits >> h) & 1 != 0
+            if walls is not None and not legal:  # a move the map forbids may look open
+                legal = _believed_open(view, walls, x, y, h, corner_cutting)
+            if legal:
                 c2 = (y + HEADING_DY[h]) * w + x + HEADING_DX[h]
                 d2 = d + (DIAGONAL_COST if h & 1 else 1.0)
                 if d2 < dist[c2]:
@@ -135,18 +179,42 @@ def settle(view, field, gx: int, gy: int, bound: float) -> int:  # type: ignore[
     return settled
 
 
+@numba.njit(cache=True, nogil=True)
+def sense_walls(view, walls, dist, x: int, y: int) -> bool:  # type: ignore[no-untyped-def]
+    """Mark the blocked cells of the window at ``(x, y)`` (the map's 24 window bits) as seen;
+    True when one of them is new and could change a distance in ``dist``: it, or a cell beside it
+    (a diagonal's side), had a finite distance. Cells outside the map are left alone: no move
+    reaches them anyway."""
+    w, h = view.width, view.height
+    bits = view.windows[view.base + y * w + x]
+    stamp, now = walls.stamp, walls.epoch[0]
+    changed = False
+    i = 0
+    for dy in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1):
+        for dx in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1):
+            if dx == 0 and dy == 0:
+                continue
+            x2, y2 = x + dx, y + dy
+            if not (bits >> i) & 1 and 0 <= x2 < w and 0 <= y2 < h and stamp[y2 * w + x2] != now:
+                stamp[y2 * w + x2] = now
+                if not changed:
+                    for ny in range(max(y2 - 1, 0), min(y2 + 2, h)):
+                        for nx in range(max(x2 - 1, 0), min(x2 + 2, w)):
+                            changed = changed or dist[ny * w + nx] < np.inf
+            i += 1
+    return changed
+
+
 _POTENTIAL, _DIFFERENCE = int(Shaping.POTENTIAL), int(Shaping.DIFFERENCE)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def path_shaping(  # type: ignore[no-untyped-def]
-    shaping, gamma, weight, dist, bound, cell, cell2, terminal
-) -> float:
-    """The path-distance term of the step's shaping: its potential is ``-weight`` times the path
-    distance to the goal (a cell past the search's bound reads as the bound), 0 at the end of an
-    episode under potential shaping, as the rest of the potential (:mod:`qnav.learn.reward`)."""
-    g1 = min(dist[cell], bound)
-    g2 = min(dist[cell2], bound)
+def path_shaping(shaping: int, gamma: float, weight: float, g1: float, g2: float, terminal: bool) -> float:
+    """The path-distance term of the step's shaping, from the path distances ``g1`` before and
+    ``g2`` after the step (each capped at the search's bound): its potential is ``-weight`` times
+    the path distance to the goal, 0 at the end of an episode under potential shaping, as the rest
+    of the potential (:mod:`qnav.learn.reward`). ``g1`` is the value the step before took as its
+    ``g2``, so the terms telescope even when the distances change in between."""
     if shaping == _POTENTIAL:
         return weight * g1 - (0.0 if terminal else gamma * weight * g2)
     if shaping == _DIFFERENCE:

@@ -48,7 +48,7 @@ from qnav.learn.episodes import (
     learning_rates,
     run_episodes,
 )
-from qnav.learn.geodesic import new_field
+from qnav.learn.geodesic import new_field, new_walls
 from qnav.learn.network import Network
 from qnav.learn.reward import RewardConfig
 from qnav.learn.rng import make_state
@@ -58,6 +58,7 @@ from qnav.learn.table import QTable
 from qnav.learn.transition import Rules, make_rules
 from qnav.robot.actions import N_ACTIONS
 from qnav.robot.headings import N_HEADINGS
+from qnav.robot.known_modes import KNOWN_MODES
 from qnav.robot.map_arrays import MapSet
 from qnav.world.grid import Cell, Grid
 
@@ -131,6 +132,12 @@ class QLearningConfig:
         goal_radius: with random starts and goals, > 0 draws the goal first and then a start at
             most this path distance (cells, along the free cells) from it: the short legs
             global-local asks the policy to drive. 0 (default): any two joined cells.
+        known: what the reward's path-distance potential (``RewardConfig.w_geodesic``) is taken
+            over: ``"full"`` (default), the true map; ``"sensed"``, the map the robot believes
+            in the episode, the walls its 5x5 window has shown it and every other cell free (the
+            freespace assumption D* Lite and global-local plan under with ``--known sensed``), so
+            a step toward what turns out to be a dead end is charged when the window shows it.
+            Starts and goals are drawn on the true map either way.
     """
 
     episodes: int = 5000
@@ -150,6 +157,7 @@ class QLearningConfig:
     corner_cutting: bool = False
     q_init: float = 0.0
     goal_radius: float = 0.0
+    known: str = "full"
 
     def __post_init__(self) -> None:
         checks = [
@@ -175,6 +183,7 @@ class QLearningConfig:
                 math.isfinite(self.goal_radius) and (self.goal_radius == 0 or self.goal_radius >= 1.5),
                 "goal_radius must be 0 (off) or at least 1.5 cells",
             ),
+            (self.known in KNOWN_MODES, f"known must be one of {', '.join(KNOWN_MODES)}"),
         ]
         for ok, message in checks:
             if not ok:
@@ -377,6 +386,13 @@ def train(
     )
     mode, power, scale, constant = cfg._alpha_args()
     guided = cfg.goal_radius > 0 or config.reward.w_geodesic > 0  # path distances needed
+    sensed = cfg.known == "sensed"
+    if sensed and not config.reward.w_geodesic > 0:
+        raise ArgumentError(
+            "Q-learning config: known = 'sensed' changes only the path-distance potential, "
+            "which is off: set the reward's w_geodesic above 0"
+        )
+    cells = int((maps.width * maps.height).max())
     learning = Learning(
         config.rules(),
         cfg.alpha_table(),
@@ -391,7 +407,10 @@ def train(
         int(STOP_RULES[cfg.stop_rule]),
         float(cfg.goal_radius),
         float(config.reward.w_geodesic),
-        new_field(int((maps.width * maps.height).max()) if guided else 0),
+        new_field(cells if guided else 0),
+        sensed,
+        cfg.corner_cutting,
+        new_walls(cells if sensed else 0),
     )
     if network is not None:
         weights = (network.w1, network.b1, network.w2, network.b2)

@@ -9,7 +9,7 @@ name, ``--stop-rule`` as ``stop_rule``); :func:`build_run_config` turns it into 
    preset names one (the library's own default, for ``TrainConfig()``, stays ``dq``);
 3. the ``preset``'s fields (:func:`~qnav.learn.presets.apply_preset`);
 4. the single choices: ``network``, ``episodes``, ``start_goal``, ``stop_rule``, ``patience``,
-   ``encoder``, and with the pipeline ``cycles``.
+   ``encoder``, ``known``, and with the pipeline ``cycles``.
 
 Every fault is one :class:`~qnav.errors.ArgumentError` line naming the flag, or the file and key.
 """
@@ -26,6 +26,7 @@ from qnav.fileio.reading import load_toml, read_text
 from qnav.learn.config import RunConfig, load_run_config
 from qnav.learn.network import WIDE
 from qnav.learn.presets import apply_preset, preset
+from qnav.robot.known_modes import KNOWN_MODES
 
 #: The stopping rule of a run when neither the preset nor the config file names one: of the
 #: three rules it is the one that ends training on 32x32 MovingAI maps with random starts and
@@ -47,7 +48,8 @@ class TrainSettings:
     :data:`qnav.learn.presets.PRESETS`; ``None`` leaves a choice to the file, the preset or the
     defaults. ``hybrid`` runs the whole pipeline (networks and hybrid cycles; a preset may ask
     for it too: :attr:`pipeline`), ``cycles`` caps its cycles, ``network`` is ``paper``
-    (the ``[network]`` table's net) or ``wide`` (28-64-7 by backprop).
+    (the ``[network]`` table's net) or ``wide`` (28-64-7 by backprop). ``known`` is the map the
+    reward's path-distance potential reads (``QLearningConfig.known``: ``full`` or ``sensed``).
     """
 
     config: str | os.PathLike[str] | None = None
@@ -60,6 +62,7 @@ class TrainSettings:
     hybrid: bool = False
     cycles: int | None = None
     network: Literal["paper", "wide"] = "paper"
+    known: str | None = None
 
     @property
     def pipeline(self) -> bool:
@@ -98,6 +101,15 @@ def build_run_config(settings: TrainSettings) -> RunConfig:
     if settings.patience is not None:
         _at_least_one("--patience", settings.patience)
         learning = dataclasses.replace(learning, patience=settings.patience)
+    if settings.known is not None:
+        if settings.known not in KNOWN_MODES:
+            raise ArgumentError(f"--known: {settings.known!r} is not one of {', '.join(KNOWN_MODES)}")
+        if not config.reward.w_geodesic > 0:
+            raise ArgumentError(
+                "--known: it picks the map of the reward's path-distance potential, which is off "
+                "here; use --preset general or set [reward] w_geodesic above 0"
+            )
+        learning = dataclasses.replace(learning, known=settings.known)
     state = dataclasses.replace(config.state, encoder=settings.encoder) if settings.encoder else config.state
     if settings.pipeline and settings.cycles is not None:
         if settings.cycles > MAX_CYCLES:
