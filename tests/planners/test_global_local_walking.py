@@ -12,6 +12,7 @@ from qnav.errors import ArgumentError
 from qnav.evaluate.compare import random_pairs
 from qnav.evaluate.moving import evaluate_dynamic, pair_schedule, run_dynamic
 from qnav.learn.model import Model, load_model
+from qnav.planners.global_local.walking import way_back
 from qnav.planners.registry import make_moving_planner, planner_spec
 from qnav.robot.headings import heading_towards
 from qnav.robot.motion import can_advance
@@ -122,3 +123,24 @@ def test_it_gives_way_to_a_walker_it_holds_in(general: Model) -> None:
     gl = run_dynamic("global-local", schedule, 2, model=general)
     assert not run_dynamic("astar-replan", schedule, 2).success
     assert gl.success and gl.collisions == 0 and gl.waits < 200
+
+
+def test_giving_way_again_at_the_same_place_backs_off_further(general: Model) -> None:
+    """maze-32-32-2, the map known: walkers held in a one-cell corridor behind and ahead of the
+    robot. Backing off 3 cells each time, it waited to the end of its budget (2,664 steps); now
+    each give-way at the same place doubles the cells backed off and the hold, it waits while a
+    walker stands on its way back, and it arrives. astar-replan gives up there."""
+    grid = load_map("builtin:maze-32-32-2")
+    schedule = pair_schedule(WALKERS, grid, (13, 24), (26, 26), seed=1, pair=7)
+    gl = run_dynamic("global-local", schedule, 4, model=general)
+    assert not run_dynamic("astar-replan", schedule, 4).success
+    assert gl.success and gl.collisions == 0
+
+
+def test_the_way_back_cuts_out_the_loops() -> None:
+    # came east to (3, 0), went back to (1, 0), stepped aside and back, then east to (2, 0)
+    cells = [(0, 0), (1, 0), (2, 0), (3, 0), (2, 0), (1, 0), (1, 1), (1, 0), (2, 0)]
+    assert way_back(cells) == [(1, 0), (0, 0)]
+    assert way_back([(0, 0), (1, 0), (2, 0)]) == [(1, 0), (0, 0)]
+    assert way_back([(0, 0), (1, 0), (0, 0)]) == []  # back where it began
+    assert way_back([(5, 5)]) == []

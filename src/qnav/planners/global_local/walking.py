@@ -27,7 +27,10 @@ Each step, in order:
   a tick or two is cheaper to wait for than a detour. After ``4 * patience`` waits with no way
   round it **gives way**: the obstacle may be one it holds in (a walker that can leave its
   corridor or room only by the robot's cell), so it backs off :data:`GIVE_WAY_CELLS` cells
-  the way it came, holds still for ``2 * patience`` steps, and goes on from there.
+  the way it came, holds still for ``2 * patience`` steps, and goes on from there. Giving way
+  again where it gave way before (within the window's radius of that cell) doubles both, up to
+  :data:`GIVE_WAY_DOUBLINGS` times: a walker held in a long one-cell corridor can come out only
+  once the robot has left the whole corridor, and the robot cannot see how long it is.
 - **An obstacle in sight, none on the leg**: while the window shows a moving obstacle and the
   robot stands on its route, the route follower takes the step (below): a policy trained on a
   still world swerves from an obstacle beside its way, stalls and replans, which drove 10% more
@@ -85,12 +88,33 @@ DETOUR_SLACK = 2.0
 #: The cells a robot that gives way backs off along the way it came (its window's radius and
 #: one: out of the mouth of a corridor it was holding shut).
 GIVE_WAY_CELLS = WINDOW_RADIUS + 1
+#: How many times giving way again at the same place doubles the cells backed off and the hold
+#: (binary exponential backoff): 3 cells and 2 x patience steps at first, at most 48 cells and
+#: 32 x patience steps.
+GIVE_WAY_DOUBLINGS = 4
 
 
 def patience(period: int) -> int:
     """Waits in a row before the robot takes a longer way round: 4 ticks of obstacle motion, at
     least 8 steps (the A* robots' ``wait_budget``)."""
     return max(8, 4 * int(period))
+
+
+def way_back(cells: list[Cell]) -> list[Cell]:
+    """The way back along ``cells`` (the cells a robot stood on, the last where it stands now),
+    nearest first, with its loops cut out: where the robot came by a cell twice, the way back
+    skips what it did in between."""
+    back: list[Cell] = []
+    at: dict[Cell, int] = {cells[-1]: -1}
+    for c in reversed(cells[:-1]):
+        if c in at:  # a loop since the robot was here: cut it
+            for d in back[at[c] + 1 :]:
+                del at[d]
+            del back[at[c] + 1 :]
+        else:
+            at[c] = len(back)
+            back.append(c)
+    return back
 
 
 def _length(route: np.ndarray) -> float:
@@ -129,6 +153,8 @@ class WalkingRun:
         # Giving way: the cells still to back off to, then the steps to hold still there.
         self.retreat: list[Cell] = []
         self.hold = 0
+        self.gave_way_at: Cell | None = None  # where it last began giving way, and how often there
+        self.gave_way_times = 0
         self.poses = [(self.x, self.y, self.h)]
         self.cells = [(self.x, self.y)]
         self.length = 0.0
@@ -254,13 +280,20 @@ class WalkingRun:
         if self.waited < 4 * self.patience or len(self.cells) < 2:
             return False
         self._end_leg()
-        self.retreat = self.cells[-2 : -2 - GIVE_WAY_CELLS : -1]
-        self.hold = 2 * self.patience
+        here, last = (self.x, self.y), self.gave_way_at
+        again = last is not None and max(abs(here[0] - last[0]), abs(here[1] - last[1])) <= WINDOW_RADIUS
+        self.gave_way_times = self.gave_way_times + 1 if again else 0
+        if not again:
+            self.gave_way_at = here
+        scale = 1 << min(self.gave_way_times, GIVE_WAY_DOUBLINGS)
+        self.retreat = way_back(self.cells)[: scale * GIVE_WAY_CELLS]
+        self.hold = 2 * self.patience * scale
         return True
 
     def _giving_way_step(self) -> None:
-        """One step of giving way: toward the next cell to back off to, then holding still; at
-        the end a route from where it stands."""
+        """One step of giving way: toward the next cell to back off to (waiting while a walker
+        stands there), then holding still; every step counts against the hold, and at its end a
+        route from where it stands."""
         while self.retreat and self.retreat[0] == (self.x, self.y):
             self.retreat.pop(0)
         if self.retreat:
@@ -274,8 +307,8 @@ class WalkingRun:
             if can_advance(self.live.free, self.x, self.y, self.h, self.cc):
                 self._act(Action.FORWARD, True)
                 self._moved_to(tx, ty, self.h)
+                self.hold -= 1
                 return
-            self.retreat = []  # the way back is blocked now: hold here
         self._wait()
         self.hold -= 1
         if self.hold <= 0:
