@@ -203,4 +203,8 @@ def test_known_sensed_takes_the_general_potential_over_the_sensed_map(tmp_path, 
     # without the path-distance potential there is nothing for it to change
     refused(["train", "--map", "builtin:corridor", "--known", "sensed", "--out", other], "--known")
     refused(["train", "--map", "builtin:corridor", "--known", "partly", "--out", other], "--known")
+    config = write(tmp_path, "c.toml", '[learning]\nknown = "sensed"\n')
+    refused(
+        ["train", "--map", "builtin:corridor", "--config", config, "--out", other], "c.toml: [learning] known"
+    )
     assert not other.exists()

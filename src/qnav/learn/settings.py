@@ -104,12 +104,13 @@ def build_run_config(settings: TrainSettings) -> RunConfig:
     if settings.known is not None:
         if settings.known not in KNOWN_MODES:
             raise ArgumentError(f"--known: {settings.known!r} is not one of {', '.join(KNOWN_MODES)}")
-        if not config.reward.w_geodesic > 0:
-            raise ArgumentError(
-                "--known: it picks the map of the reward's path-distance potential, which is off "
-                "here; use --preset general or set [reward] w_geodesic above 0"
-            )
         learning = dataclasses.replace(learning, known=settings.known)
+    if learning.known == "sensed" and not config.reward.w_geodesic > 0:
+        where = "--known" if settings.known is not None else f"{settings.config}: [learning] known"
+        raise ArgumentError(
+            f"{where}: sensed picks the map of the reward's path-distance potential, which is off "
+            "here; use --preset general or set [reward] w_geodesic above 0"
+        )
     state = dataclasses.replace(config.state, encoder=settings.encoder) if settings.encoder else config.state
     if settings.pipeline and settings.cycles is not None:
         if settings.cycles > MAX_CYCLES:
