@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qnav.errors import ArgumentError
-from qnav.learn.geodesic import new_field, new_walls, sense_walls, settle
+from qnav.learn.geodesic import believed_distance, new_field, new_walls, sense_walls, settle
 from qnav.learn.qlearning import QLearningConfig, TrainConfig, train
 from qnav.learn.reward import RewardConfig
 from qnav.planners.dijkstra import Dijkstra
@@ -55,7 +55,7 @@ def test_believed_distances_are_dijkstras_on_the_map_of_the_seen_walls(
     walls.epoch[0] = 7  # walls of an earlier episode (stamp 6) are forgotten
     walls.stamp[:] = 6
     for x, y in stood:
-        sense_walls(view, walls, field.dist, x, y)
+        sense_walls(view, walls, field.dist, np.inf, x, y)
     believed = _believed(grid, stood)
     np.testing.assert_array_equal((walls.stamp == 7).reshape(h, w), ~believed.free)
     settle(view, field, goal[0], goal[1], np.inf, walls, corner_cutting)
@@ -64,7 +64,44 @@ def test_believed_distances_are_dijkstras_on_the_map_of_the_seen_walls(
 
 
 @pytest.mark.slow
-def test_a_wall_seen_reports_a_change_only_where_it_can_change_a_distance() -> None:
+@settings(max_examples=20, deadline=None)
+@given(
+    st.integers(6, 16),
+    st.integers(6, 16),
+    st.sampled_from([0.15, 0.3]),
+    st.booleans(),
+    st.sampled_from([6.0, np.inf]),
+    st.integers(0, 2**31),
+    st.data(),
+)
+def test_the_distance_on_a_walk_is_always_that_of_the_map_believed_then(
+    w, h, density, corner_cutting, bound, seed, data
+) -> None:
+    # The field is settled again only when a new wall can change the robot's own distance; at
+    # every step of a random walk that distance is Dijkstra's on the map of the walls seen so far.
+    grid = random_field(w, h, density, seed=seed, single_component=True)
+    cells = [tuple(int(v) for v in c) for c in grid.free_cells()]
+    goal = cells[data.draw(st.integers(0, len(cells) - 1))]
+    x, y = cells[data.draw(st.integers(0, len(cells) - 1))]
+    view = MapSet.build([grid], corner_cutting).view(0)
+    field, walls = new_field(w * h), new_walls(w * h)
+    walls.epoch[0] = 1
+    sense_walls(view, walls, field.dist, bound, x, y)
+    settle(view, field, goal[0], goal[1], bound, walls, corner_cutting)
+    stale, stood = np.inf, [(x, y)]
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        steps = [(x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if (dx, dy) != (0, 0)]
+        steps = [c for c in steps if grid.is_free(c)]
+        x, y = steps[rng.integers(len(steps))]
+        stood.append((x, y))
+        g, stale = believed_distance(view, field, walls, goal[0], goal[1], bound, corner_cutting, x, y, stale)
+        want = Dijkstra(_believed(grid, stood), 8, corner_cutting).distances(goal)[y, x]
+        assert g == pytest.approx(min(want, bound), abs=1e-9)
+
+
+@pytest.mark.slow
+def test_a_wall_seen_marks_the_distances_it_can_change() -> None:
     grid = load_builtin("u-trap")
     view = MapSet.build([grid], False).view(0)
     field, walls = new_field(grid.width * grid.height), new_walls(grid.width * grid.height)
@@ -80,9 +117,9 @@ def test_a_wall_seen_reports_a_change_only_where_it_can_change_a_distance() -> N
     far = [c for c in blocked if abs(c[0] - goal[0]) + abs(c[1] - goal[1]) > 12]
     near = [c for c in blocked if max(abs(c[0] - goal[0]), abs(c[1] - goal[1])) <= 2]
     assert far and near
-    assert not sense_walls(view, walls, field.dist, *far[0])  # walls far past the bound
-    assert sense_walls(view, walls, field.dist, *near[0])
-    assert not sense_walls(view, walls, field.dist, *near[0])  # the same walls again: nothing new
+    assert sense_walls(view, walls, field.dist, 3.0, *far[0]) == np.inf  # walls far past the bound
+    assert sense_walls(view, walls, field.dist, 3.0, *near[0]) < 3.0
+    assert sense_walls(view, walls, field.dist, 3.0, *near[0]) == np.inf  # the same walls: nothing new
 
 
 def _shaping_only(known: str) -> TrainConfig:

@@ -18,7 +18,7 @@ import numba.core.cpu
 import numpy as np
 
 from qnav.learn.encoders import network_key
-from qnav.learn.geodesic import Field, SeenWalls, path_shaping, sense_walls, settle
+from qnav.learn.geodesic import Field, SeenWalls, believed_distance, path_shaping, sense_walls, settle
 from qnav.learn.network import scores_into
 from qnav.learn.rng import rand_below, rand_unit
 from qnav.learn.scp import FORWARD_ONLY
@@ -407,9 +407,10 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
             x, y = free[i] % w, free[i] // w
             gx, gy = free[j] % w, free[j] // w
             state, h = rand_below(state, N_HEADINGS)
+        stale = np.inf  # with sensed: the path distance from which the field may be out of date
         if sensed:  # the start and goal were drawn on the map; the potential reads the belief
             walls.epoch[0] += 1
-            sense_walls(view, walls, field_dist, x, y)
+            sense_walls(view, walls, field_dist, bound, x, y)
             settle(view, field, gx, gy, bound, walls, corner_cutting)
         elif geodesic and not goal_radius > 0.0:
             settle(view, field, gx, gy, bound)
@@ -437,9 +438,12 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
             )
             terminal = reached or hit
             if geodesic:
-                if sensed and not terminal and sense_walls(view, walls, field_dist, x2, y2):
-                    settle(view, field, gx, gy, bound, walls, corner_cutting)
-                g2 = min(field_dist[y2 * w + x2], bound)
+                if sensed and not terminal:
+                    g2, stale = believed_distance(
+                        view, field, walls, gx, gy, bound, corner_cutting, x2, y2, stale
+                    )
+                else:
+                    g2 = min(field_dist[y2 * w + x2], bound)
                 r += path_shaping(shaping, gamma, w_geodesic, g, g2, terminal)
                 g = g2
             row2 = row if hit else find_or_insert(keys, size, key2)

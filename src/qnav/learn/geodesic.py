@@ -17,9 +17,10 @@ after another allocates nothing.
 Training where the map is sensed (``QLearningConfig.known = "sensed"``) takes the potential over
 what the robot knows instead: the walls its 5x5 window has shown it this episode
 (:func:`sense_walls` into :class:`SeenWalls`), every cell it has not seen taken as free (the
-freespace assumption D* Lite plans under). :func:`settle` with ``walls`` searches that map, and the
-episode settles again whenever a wall it sees could change a distance, so a step into what turns
-out to be a dead end is charged the moment the window shows it.
+freespace assumption D* Lite plans under). :func:`settle` with ``walls`` searches that map, and
+:func:`believed_distance` settles it again whenever a wall the robot sees could change the
+distance of the cell it stands on, so a step into what turns out to be a dead end is charged the
+moment the window shows it.
 """
 
 from __future__ import annotations
@@ -180,15 +181,21 @@ def settle(view, field, gx: int, gy: int, bound: float, walls=None, corner_cutti
 
 
 @numba.njit(cache=True, nogil=True)
-def sense_walls(view, walls, dist, x: int, y: int) -> bool:  # type: ignore[no-untyped-def]
-    """Mark the blocked cells of the window at ``(x, y)`` (the map's 24 window bits) as seen;
-    True when one of them is new and could change a distance in ``dist``: it, or a cell beside it
-    (a diagonal's side), had a finite distance. Cells outside the map are left alone: no move
-    reaches them anyway."""
+def sense_walls(view, walls, dist, bound: float, x: int, y: int) -> float:  # type: ignore[no-untyped-def]
+    """Mark the blocked cells of the window at ``(x, y)`` (the map's 24 window bits) as seen, and
+    return the lowest path distance a new one can change: cells of ``dist`` below it keep theirs.
+
+    Why: blocking cells only lengthens paths, so a cell keeps its distance when its shortest path
+    survives. Every cell ``u`` of that path has ``dist[u] <= dist[x]``; a new wall ``c`` on it, or
+    beside one of its diagonal steps, is an orthogonal neighbour of such a ``u`` or ``u`` itself,
+    so ``dist[c] <= dist[x] + 1``. A cell with ``dist[x] < dist[c] - 1`` for every new ``c``
+    therefore keeps its distance. A wall past the search's bound (``inf``) is at least ``bound``
+    away; one with no neighbour within the bound cannot touch a settled cell at all. ``inf``:
+    nothing new that matters. Cells outside the map are left alone: no move reaches them."""
     w, h = view.width, view.height
     bits = view.windows[view.base + y * w + x]
     stamp, now = walls.stamp, walls.epoch[0]
-    changed = False
+    lowest = np.inf
     i = 0
     for dy in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1):
         for dx in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1):
@@ -197,12 +204,32 @@ def sense_walls(view, walls, dist, x: int, y: int) -> bool:  # type: ignore[no-u
             x2, y2 = x + dx, y + dy
             if not (bits >> i) & 1 and 0 <= x2 < w and 0 <= y2 < h and stamp[y2 * w + x2] != now:
                 stamp[y2 * w + x2] = now
-                if not changed:
-                    for ny in range(max(y2 - 1, 0), min(y2 + 2, h)):
-                        for nx in range(max(x2 - 1, 0), min(x2 + 2, w)):
-                            changed = changed or dist[ny * w + nx] < np.inf
+                near = np.inf  # the nearest settled cell of the wall's 3x3
+                for ny in range(max(y2 - 1, 0), min(y2 + 2, h)):
+                    for nx in range(max(x2 - 1, 0), min(x2 + 2, w)):
+                        near = min(near, dist[ny * w + nx])
+                if near < np.inf:
+                    d = dist[y2 * w + x2]
+                    lowest = min(lowest, (d if d < np.inf else bound) - 1.0)
             i += 1
-    return changed
+    return lowest
+
+
+@numba.njit(cache=True, nogil=True)
+def believed_distance(  # type: ignore[no-untyped-def]
+    view, field, walls, gx: int, gy: int, bound: float, corner_cutting: bool, x: int, y: int, stale: float
+) -> tuple[float, float]:
+    """The robot at ``(x, y)`` senses its window; returns ``(g, stale)``: its path distance to
+    ``(gx, gy)`` on the map it now believes (capped at ``bound``), and the distance from which
+    ``field`` may be out of date (``inf``: nowhere). The caller passes back the ``stale`` it got
+    last; the field is settled again only when the robot's own cell is at or past it
+    (:func:`sense_walls` says why the cells below keep their distances)."""
+    stale = min(stale, sense_walls(view, walls, field.dist, bound, x, y))
+    c = y * view.width + x
+    if stale <= field.dist[c] < np.inf:
+        settle(view, field, gx, gy, bound, walls, corner_cutting)
+        stale = np.inf
+    return min(field.dist[c], bound), stale
 
 
 _POTENTIAL, _DIFFERENCE = int(Shaping.POTENTIAL), int(Shaping.DIFFERENCE)
