@@ -12,7 +12,7 @@ from qnav.errors import ArgumentError
 from qnav.evaluate.compare import random_pairs
 from qnav.evaluate.moving import evaluate_dynamic, pair_schedule, run_dynamic
 from qnav.learn.model import Model, load_model
-from qnav.planners.global_local.walking import way_back
+from qnav.planners.global_local.give_way import way_back
 from qnav.planners.registry import make_moving_planner, planner_spec
 from qnav.robot.headings import heading_towards
 from qnav.robot.motion import can_advance

@@ -295,13 +295,8 @@ def run_episodes(maps, table, learning, net, out, n_episodes):  # type: ignore[n
     stop code)``, a :class:`Stop`. Stops early when the table could fill during the next episode
     (:attr:`Stop.TABLE_FULL`: grow it and call again) or on convergence (:attr:`Stop.CONVERGED`)."""
     # The bundles unpacked once: the loop below reads plain locals.
-    moves, windows, map_offset, map_width, map_height = (
-        maps.moves,
-        maps.windows,
-        maps.offset,
-        maps.width,
-        maps.height,
-    )
+    moves, windows, map_offset = maps.moves, maps.windows, maps.offset
+    map_width, map_height = maps.width, maps.height
     free, free_offset, region_start, region_end = (
         maps.free,
         maps.free_offset,

@@ -33,7 +33,7 @@ import numpy as np
 from qnav.learn.reward import Shaping
 from qnav.robot.headings import HEADING_DX, HEADING_DY, N_HEADINGS
 from qnav.robot.motion import DIAGONAL_COST
-from qnav.robot.sensing import WINDOW_RADIUS
+from qnav.robot.sensing import WINDOW_CELLS, WINDOW_OFFSETS
 
 
 class Field(NamedTuple):
@@ -196,22 +196,17 @@ def sense_walls(view, walls, dist, bound: float, x: int, y: int) -> float:  # ty
     bits = view.windows[view.base + y * w + x]
     stamp, now = walls.stamp, walls.epoch[0]
     lowest = np.inf
-    i = 0
-    for dy in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1):
-        for dx in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1):
-            if dx == 0 and dy == 0:
-                continue
-            x2, y2 = x + dx, y + dy
-            if not (bits >> i) & 1 and 0 <= x2 < w and 0 <= y2 < h and stamp[y2 * w + x2] != now:
-                stamp[y2 * w + x2] = now
-                near = np.inf  # the nearest settled cell of the wall's 3x3
-                for ny in range(max(y2 - 1, 0), min(y2 + 2, h)):
-                    for nx in range(max(x2 - 1, 0), min(x2 + 2, w)):
-                        near = min(near, dist[ny * w + nx])
-                if near < np.inf:
-                    d = dist[y2 * w + x2]
-                    lowest = min(lowest, (d if d < np.inf else bound) - 1.0)
-            i += 1
+    for i in range(WINDOW_CELLS):
+        x2, y2 = x + WINDOW_OFFSETS[i, 0], y + WINDOW_OFFSETS[i, 1]
+        if not (bits >> i) & 1 and 0 <= x2 < w and 0 <= y2 < h and stamp[y2 * w + x2] != now:
+            stamp[y2 * w + x2] = now
+            near = np.inf  # the nearest settled cell of the wall's 3x3
+            for ny in range(max(y2 - 1, 0), min(y2 + 2, h)):
+                for nx in range(max(x2 - 1, 0), min(x2 + 2, w)):
+                    near = min(near, dist[ny * w + nx])
+            if near < np.inf:
+                d = dist[y2 * w + x2]
+                lowest = min(lowest, (d if d < np.inf else bound) - 1.0)
     return lowest
 
 

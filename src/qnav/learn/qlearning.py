@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qnav.errors import ArgumentError
+from qnav.learn.endpoints import episode_endpoints
 from qnav.learn.episodes import (
     ALPHA_CONSTANT,
     STAT_FIELDS,
@@ -57,7 +58,6 @@ from qnav.learn.stop_rules import STOP_RULES
 from qnav.learn.table import QTable
 from qnav.learn.transition import Rules, make_rules
 from qnav.robot.actions import N_ACTIONS
-from qnav.robot.headings import N_HEADINGS
 from qnav.robot.known_modes import KNOWN_MODES
 from qnav.robot.map_arrays import MapSet
 from qnav.world.grid import Cell, Grid
@@ -287,36 +287,6 @@ class TrainResult:
         }
 
 
-def _endpoints(
-    grids: Sequence[Grid], cfg: QLearningConfig, start: Cell | None, goal: Cell | None, heading: int | None
-) -> tuple[np.ndarray, np.ndarray]:
-    fs = np.full((len(grids), 3), -1, dtype=np.int64)
-    fg = np.full((len(grids), 2), -1, dtype=np.int64)
-    mode = cfg.start_goal
-    if mode == "auto":
-        given = start is not None or goal is not None
-        mode = (
-            "fixed" if given or all(g.start is not None and g.goal is not None for g in grids) else "random"
-        )
-    if mode == "random":
-        if start is not None or goal is not None:
-            raise ArgumentError("a start or goal was given, but start_goal is 'random'; set it to 'fixed'")
-        return fs, fg
-    for m, g in enumerate(grids):
-        s = start if start is not None else g.start
-        t = goal if goal is not None else g.goal
-        if s is None or t is None:
-            raise ArgumentError(
-                f"map {g.name}: fixed start_goal needs a start and goal (give them, or S/G in the map)"
-            )
-        s, t = g.require_free(s, "start"), g.require_free(t, "goal")
-        if s == t:
-            raise ArgumentError(f"map {g.name}: start and goal are the same cell {s}")
-        fs[m] = (s[0], s[1], -1 if heading is None else int(heading) % N_HEADINGS)
-        fg[m] = t
-    return fs, fg
-
-
 def train(
     grids: Grid | Sequence[Grid],
     config: TrainConfig | None = None,
@@ -358,7 +328,7 @@ def train(
     if step_budget is not None and step_budget < 0:
         raise ArgumentError(f"step budget {step_budget} must be >= 0")
     maps = MapSet.build(grids, cfg.corner_cutting)
-    fixed_start, fixed_goal = _endpoints(grids, cfg, start, goal, heading)
+    fixed_start, fixed_goal = episode_endpoints(grids, cfg.start_goal, start, goal, heading)
     budgets = np.array([cfg.step_budget(g) for g in grids], dtype=np.int64)
     orig_budgets = budgets.copy()
     continued = table

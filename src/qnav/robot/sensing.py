@@ -17,6 +17,16 @@ import numpy as np
 from qnav.robot.known_modes import WINDOW_RADIUS as WINDOW_RADIUS
 
 WINDOW_CELLS = 24
+#: The window's cells in bit order: row ``i`` is the ``(dx, dy)`` of window cell ``i``, int64 ``(24, 2)``.
+WINDOW_OFFSETS = np.array(
+    [
+        (dx, dy)
+        for dy in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1)
+        for dx in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1)
+        if (dx, dy) != (0, 0)
+    ],
+    dtype=np.int64,
+)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -27,15 +37,10 @@ def window_masks(free: np.ndarray) -> np.ndarray:
     for y in range(h):
         for x in range(w):
             m = 0
-            i = 0
-            for dy in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1):
-                for dx in range(-WINDOW_RADIUS, WINDOW_RADIUS + 1):
-                    if dx == 0 and dy == 0:
-                        continue
-                    yy, xx = y + dy, x + dx
-                    if 0 <= yy < h and 0 <= xx < w and free[yy, xx]:
-                        m |= 1 << i
-                    i += 1
+            for i in range(WINDOW_CELLS):
+                yy, xx = y + WINDOW_OFFSETS[i, 1], x + WINDOW_OFFSETS[i, 0]
+                if 0 <= yy < h and 0 <= xx < w and free[yy, xx]:
+                    m |= 1 << i
             out[y, x] = m
     return out
 

@@ -26,10 +26,10 @@ Each step, in order:
   waits on. Waiting costs steps, not length: an obstacle that steps aside in
   a tick or two is cheaper to wait for than a detour. After ``4 * patience`` waits with no way
   round it **gives way**: the obstacle may be one it holds in (a walker that can leave its
-  corridor or room only by the robot's cell), so it backs off :data:`GIVE_WAY_CELLS` cells
+  corridor or room only by the robot's cell), so it backs off :data:`~.give_way.GIVE_WAY_CELLS` cells
   the way it came, holds still for ``2 * patience`` steps, and goes on from there. Giving way
   again where it gave way before (within the window's radius of that cell) doubles both, up to
-  :data:`GIVE_WAY_DOUBLINGS` times: a walker held in a long one-cell corridor can come out only
+  :data:`~.give_way.GIVE_WAY_DOUBLINGS` times: a walker held in a long one-cell corridor can come out only
   once the robot has left the whole corridor, and the robot cannot see how long it is.
 - **An obstacle in sight, none on the leg**: while the window shows a moving obstacle and the
   robot stands on its route, the route follower takes the step (below): a policy trained on a
@@ -63,6 +63,7 @@ import numpy as np
 
 from qnav.planners.drive import DriveRun, Status
 from qnav.planners.global_local.belief import Belief
+from qnav.planners.global_local.give_way import backoff
 from qnav.planners.global_local.kernel import leg_cap
 from qnav.planners.global_local.recovery import align_turns
 from qnav.planners.global_local.sensing import route_cut
@@ -85,36 +86,10 @@ from qnav.world.obstacle_schedule import ObstacleSchedule
 DETOUR_SLACK = 2.0
 
 
-#: The cells a robot that gives way backs off along the way it came (its window's radius and
-#: one: out of the mouth of a corridor it was holding shut).
-GIVE_WAY_CELLS = WINDOW_RADIUS + 1
-#: How many times giving way again at the same place doubles the cells backed off and the hold
-#: (binary exponential backoff): 3 cells and 2 x patience steps at first, at most 48 cells and
-#: 32 x patience steps.
-GIVE_WAY_DOUBLINGS = 4
-
-
 def patience(period: int) -> int:
     """Waits in a row before the robot takes a longer way round: 4 ticks of obstacle motion, at
     least 8 steps (the A* robots' ``wait_budget``)."""
     return max(8, 4 * int(period))
-
-
-def way_back(cells: list[Cell]) -> list[Cell]:
-    """The way back along ``cells`` (the cells a robot stood on, the last where it stands now),
-    nearest first, with its loops cut out: where the robot came by a cell twice, the way back
-    skips what it did in between."""
-    back: list[Cell] = []
-    at: dict[Cell, int] = {cells[-1]: -1}
-    for c in reversed(cells[:-1]):
-        if c in at:  # a loop since the robot was here: cut it
-            for d in back[at[c] + 1 :]:
-                del at[d]
-            del back[at[c] + 1 :]
-        else:
-            at[c] = len(back)
-            back.append(c)
-    return back
 
 
 def _length(route: np.ndarray) -> float:
@@ -285,9 +260,7 @@ class WalkingRun:
         self.gave_way_times = self.gave_way_times + 1 if again else 0
         if not again:
             self.gave_way_at = here
-        scale = 1 << min(self.gave_way_times, GIVE_WAY_DOUBLINGS)
-        self.retreat = way_back(self.cells)[: scale * GIVE_WAY_CELLS]
-        self.hold = 2 * self.patience * scale
+        self.retreat, self.hold = backoff(self.cells, self.gave_way_times, self.patience)
         return True
 
     def _giving_way_step(self) -> None:
