@@ -126,7 +126,7 @@ class Learning(NamedTuple):
     this, joins the potential) read the goal's path distances, which :func:`~qnav.learn.geodesic.settle`
     computes into ``field`` once an episode. With ``sensed`` the potential's distances are those of
     the map the robot believes (``walls``, the walls its window has shown it, under the move rule
-    ``corner_cutting``), settled again whenever it sees a wall that could change one.
+    ``corner_cutting``), settled again when a wall it sees could change the distance of its cell.
     """
 
     rules: Rules

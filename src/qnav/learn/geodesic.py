@@ -185,11 +185,11 @@ def sense_walls(view, walls, dist, bound: float, x: int, y: int) -> float:  # ty
     """Mark the blocked cells of the window at ``(x, y)`` (the map's 24 window bits) as seen, and
     return the lowest path distance a new one can change: cells of ``dist`` below it keep theirs.
 
-    Why: blocking cells only lengthens paths, so a cell keeps its distance when its shortest path
-    survives. Every cell ``u`` of that path has ``dist[u] <= dist[x]``; a new wall ``c`` on it, or
-    beside one of its diagonal steps, is an orthogonal neighbour of such a ``u`` or ``u`` itself,
-    so ``dist[c] <= dist[x] + 1``. A cell with ``dist[x] < dist[c] - 1`` for every new ``c``
-    therefore keeps its distance. A wall past the search's bound (``inf``) is at least ``bound``
+    Why: blocking cells only lengthens paths, so a cell ``p`` keeps its distance when its
+    shortest path survives. Every cell ``u`` of that path has ``dist[u] <= dist[p]``; a new wall
+    ``c`` on it, or beside one of its diagonal steps, is such a ``u`` or an orthogonal neighbour
+    of one, so ``dist[c] <= dist[p] + 1``. A cell with ``dist[p] < dist[c] - 1`` for every new
+    ``c`` therefore keeps its distance. A wall past the search's bound (``inf``) is at least ``bound``
     away; one with no neighbour within the bound cannot touch a settled cell at all. ``inf``:
     nothing new that matters. Cells outside the map are left alone: no move reaches them."""
     w, h = view.width, view.height

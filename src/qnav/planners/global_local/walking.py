@@ -26,11 +26,13 @@ Each step, in order:
   waits on. Waiting costs steps, not length: an obstacle that steps aside in
   a tick or two is cheaper to wait for than a detour. After ``4 * patience`` waits with no way
   round it **gives way**: the obstacle may be one it holds in (a walker that can leave its
-  corridor or room only by the robot's cell), so it backs off :data:`~.give_way.GIVE_WAY_CELLS` cells
-  the way it came, holds still for ``2 * patience`` steps, and goes on from there. Giving way
+  corridor or room only by the robot's cell), so it backs off
+  :data:`~.give_way.GIVE_WAY_CELLS` cells the way it came (waiting while a walker stands on
+  it), holds still until ``2 * patience`` steps have passed, and goes on from there. Giving way
   again where it gave way before (within the window's radius of that cell) doubles both, up to
-  :data:`~.give_way.GIVE_WAY_DOUBLINGS` times: a walker held in a long one-cell corridor can come out only
-  once the robot has left the whole corridor, and the robot cannot see how long it is.
+  :data:`~.give_way.GIVE_WAY_DOUBLINGS` times (:mod:`.give_way`): a walker held in a long
+  one-cell corridor can come out only once the robot has left the whole corridor, and the
+  robot cannot see how long it is.
 - **An obstacle in sight, none on the leg**: while the window shows a moving obstacle and the
   robot stands on its route, the route follower takes the step (below): a policy trained on a
   still world swerves from an obstacle beside its way, stalls and replans, which drove 10% more
