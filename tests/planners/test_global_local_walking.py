@@ -144,3 +144,16 @@ def test_the_way_back_cuts_out_the_loops() -> None:
     assert way_back([(0, 0), (1, 0), (2, 0)]) == [(1, 0), (0, 0)]
     assert way_back([(0, 0), (1, 0), (0, 0)]) == []  # back where it began
     assert way_back([(5, 5)]) == []
+
+
+def test_a_wall_out_of_sight_may_have_been_a_walker(general: Model) -> None:
+    """maze-32-32-2, the map sensed: ten walkers in the one-cell corridor to the goal. Walkers
+    that stood still in the window longer than the belief's ``confirm`` steps were believed walls,
+    and once out of sight they stayed walls: no route on what the robot believed, and it waited
+    to the end of its budget (2,664 steps). Now, with no route even through the doubtful walls,
+    it plans through the walls out of sight, goes to look, and arrives."""
+    grid = load_map("builtin:maze-32-32-2")
+    schedule = pair_schedule(WALKERS, grid, (31, 17), (31, 29), seed=0, pair=6)
+    gl = run_dynamic("global-local", schedule, 2, model=general, known="sensed")
+    assert not run_dynamic("astar-replan", schedule, 2, known="sensed").success
+    assert gl.success and gl.collisions == 0

@@ -5,6 +5,10 @@ Known in full, the belief is the map. Sensed, every cell is free until the windo
 then free once it was ever seen free, else a wall; a wall seen only on sightings less than
 ``confirm`` steps apart is *doubtful* (an obstacle standing there may have been one), and a
 route search that finds no way tries again with the doubtful walls out of sight taken for free.
+When even that finds none, the way on what it believes (obstacles sensed now not avoided) tries
+once more with every wall out of sight taken for free: a walker that stood still in the window
+for longer than ``confirm`` steps is believed a wall until the robot looks again, and a robot
+waiting where it cannot see the cell would wait for ever.
 """
 
 from __future__ import annotations
@@ -77,4 +81,13 @@ class Belief:
         if not plan.success and not self.full:  # none: the doubtful walls may have walked off
             free |= self._doubtful()
             plan = AStar(Grid(free.copy(), name="belief"), 8, self.corner_cutting).plan(start, goal)
+        if not plan.success and not self.full and not avoid:  # any wall out of sight may have
+            free |= self._out_of_sight()
+            plan = AStar(Grid(free.copy(), name="belief"), 8, self.corner_cutting).plan(start, goal)
         return np.array(plan.path, dtype=np.int64).reshape(-1, 2) if plan.success else None
+
+    def _out_of_sight(self) -> np.ndarray:
+        """Every cell outside the window believed a wall (seen blocked, never seen free)."""
+        out = ~self.static
+        out[self._window] = False
+        return out
