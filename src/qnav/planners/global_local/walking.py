@@ -8,7 +8,10 @@ What the robot believes (:class:`~.belief.Belief`): the static map (``known="ful
 every cell free until its window showed it, then free once it was ever seen free, else a wall.
 A cell free in that belief that the window shows blocked now is a moving obstacle: a
 *temporary* block, which the route search avoids only when the robot must decide around it
-(the obstacles move: a route planned around where they were is a detour around nothing).
+(the obstacles move: a route planned around where they were is a detour around nothing). A
+walker that stood still in the window long enough passes for a wall; when no route is left on
+the belief, the search takes the walls out of sight for free and the robot goes to look
+(:meth:`~.belief.Belief.route`).
 
 Each step, in order:
 
