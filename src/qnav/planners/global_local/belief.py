@@ -77,14 +77,16 @@ class Belief:
         sensed now with ``avoid``; ``None``: no way."""
         free = self.static & ~self.blocked_now if avoid else self.static.copy()
         free[start[1], start[0]] = True  # the robot's own cell
-        plan = AStar(Grid(free.copy(), name="belief"), 8, self.corner_cutting).plan(start, goal)
-        if not plan.success and not self.full:  # none: the doubtful walls may have walked off
-            free |= self._doubtful()
+        # Sensed, when no way is found: the doubtful walls may have walked off; then, for the way
+        # on what it believes (not round what it senses now), any wall out of sight may have.
+        relaxed = [] if self.full else [self._doubtful] + ([] if avoid else [self._out_of_sight])
+        for more in [None, *relaxed]:
+            if more is not None:
+                free |= more()
             plan = AStar(Grid(free.copy(), name="belief"), 8, self.corner_cutting).plan(start, goal)
-        if not plan.success and not self.full and not avoid:  # any wall out of sight may have
-            free |= self._out_of_sight()
-            plan = AStar(Grid(free.copy(), name="belief"), 8, self.corner_cutting).plan(start, goal)
-        return np.array(plan.path, dtype=np.int64).reshape(-1, 2) if plan.success else None
+            if plan.success:
+                return np.array(plan.path, dtype=np.int64).reshape(-1, 2)
+        return None
 
     def _out_of_sight(self) -> np.ndarray:
         """Every cell outside the window believed a wall (seen blocked, never seen free)."""
